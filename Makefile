@@ -1,0 +1,77 @@
+# owmr: the one entry point. `make help` lists the targets.
+#
+# Each layer adds its own rules in a fragment next to its sources
+# (firmware/firmware.mk, can_protocol/can_protocol.mk, host_sim/host_sim.mk,
+# tools/tools.mk, tests/tests.mk). A fragment that takes part in `make test`
+# appends a suite name to SUITES and defines the target `suite-NAME`, which
+# builds what it needs and runs it. tests/run_suites.py runs every suite in
+# order and prints the one closing line "N passed, N failed".
+
+SHELL        := /bin/bash
+.DEFAULT_GOAL := help
+.DELETE_ON_ERROR:
+
+BUILD        ?= build
+OUT          ?= out
+VENV         ?= .venv
+PYTHON       ?= python3
+PY           := $(VENV)/bin/python
+VENV_STAMP   := $(VENV)/.owmr-stamp
+UNITY_DIR    ?= $(BUILD)/unity
+UNITY_STAMP  := $(BUILD)/unity/.owmr-stamp
+
+HOST_CC      ?= cc
+HOST_WARN    := -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion
+HOST_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+HOST_CFLAGS  ?= -std=c11 -O1 -g $(HOST_WARN) $(HOST_SAN)
+
+SUITES       :=
+
+.PHONY: help setup setup-apt setup-venv setup-unity test clean distclean
+
+help:
+	@echo "owmr targets:"
+	@echo "  make setup          install everything (apt as root, .venv, Unity)"
+	@echo "  make test           build and run every test suite"
+	@echo "  make demo           the paper's point-to-point task over CAN, BLS vs PID"
+	@echo "  make firmware       cross-compile build/target/owmr-fw.elf"
+	@echo "  make test-target    the core's Unity suite on an emulated Cortex-M4"
+	@echo "  make bench-firmware flash/RAM and instructions per control step"
+	@echo "  make bench-vcan     CAN runner start-up and AF_CAN throughput"
+	@echo "  make bench-loop     closed-loop speed, latency and bus load"
+	@echo "  make bench-planner  A* against peers, the paper's Table 2"
+	@echo "  make clean          remove build/ and out/"
+
+# ---- setup ---------------------------------------------------------------
+setup: setup-apt setup-venv setup-unity
+
+setup-apt:
+	@tools/setup_apt.sh
+
+setup-venv: $(VENV_STAMP)
+
+$(VENV_STAMP): requirements.txt tools/pyproject.toml
+	@echo "setup: creating $(VENV) from requirements.txt"
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	@$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e tools/
+	@touch $@
+
+setup-unity: $(if $(filter $(BUILD)/unity,$(UNITY_DIR)),$(UNITY_STAMP),)
+	@test -f $(UNITY_DIR)/src/unity.c || { echo "error: UNITY_DIR=$(UNITY_DIR) has no src/unity.c" >&2; exit 1; }
+
+$(UNITY_STAMP): tools/unity.lock tools/fetch_unity.sh | $(VENV_STAMP)
+	@tools/fetch_unity.sh $(PY) $(BUILD)/unity
+
+# ---- layers ----------------------------------------------------------------
+include $(sort $(wildcard firmware/*.mk can_protocol/*.mk host_sim/*.mk tools/*.mk tests/*.mk))
+
+# ---- tests -----------------------------------------------------------------
+test: setup
+	@$(PY) tests/run_suites.py $(SUITES)
+
+clean:
+	rm -rf $(BUILD) $(OUT)
+
+distclean: clean
+	rm -rf $(VENV)

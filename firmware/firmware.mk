@@ -1,0 +1,26 @@
+# firmware/core on the host: every core module's Unity tests, built with
+# warnings as errors under ASan and UBSan. Included by the top Makefile.
+#
+# Each tests/firmware/core/test_<module>.c is one Unity binary with its own
+# main(); it is linked with every core source and Unity.
+
+FW_CORE_INC   := firmware/core/include
+FW_CORE_SRC   := $(sort $(wildcard firmware/core/src/*.c))
+FW_CORE_TESTS := $(sort $(wildcard tests/firmware/core/test_*.c))
+FW_HOST_DIR   := $(BUILD)/host
+FW_HOST_BINS  := $(patsubst tests/firmware/core/%.c,$(FW_HOST_DIR)/tests/%,$(FW_CORE_TESTS))
+UNITY_SRC     := $(UNITY_DIR)/src/unity.c
+UNITY_CFLAGS  := -I$(UNITY_DIR)/src -DUNITY_INCLUDE_DOUBLE
+
+.PHONY: test-firmware-host suite-firmware-host
+SUITES += firmware-host
+
+$(FW_HOST_DIR)/tests/%: tests/firmware/core/%.c $(FW_CORE_SRC) $(wildcard $(FW_CORE_INC)/*.h tests/firmware/core/*.h) | setup-unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_CORE_INC) -Itests/firmware/core $(UNITY_CFLAGS) \
+	  -o $@ $< $(FW_CORE_SRC) $(UNITY_SRC) -lm
+
+test-firmware-host: $(FW_HOST_BINS)
+	@fail=0; for t in $(FW_HOST_BINS); do echo "--- $$t"; $$t || fail=1; done; exit $$fail
+
+suite-firmware-host: test-firmware-host

@@ -1,0 +1,17 @@
+"""The exceptions owmr's commands raise for a user's mistake or a failed run.
+
+The CLI prints them as ``error: ...`` and exits non-zero, without a traceback
+unless ``--debug`` is given.
+"""
+
+
+class OwmrError(Exception):
+    """Base class: a clear message for the user, and the exit status to use."""
+
+    exit_code = 1
+
+
+class UsageError(OwmrError):
+    """A bad command-line argument or input file."""
+
+    exit_code = 2

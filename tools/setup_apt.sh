@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Installs the Debian packages owmr needs (Debian 12). Run by `make setup`.
+# As root it runs apt-get; otherwise it prints the exact command and fails.
+# A second run only asks dpkg and takes well under a second.
+set -euo pipefail
+
+# Always needed: the Cortex-M4 cross toolchain and its C library, the
+# emulator for the target test suite, can-utils for bus tools and tests,
+# valgrind for the host instruction counts.
+pkgs=(gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm can-utils valgrind)
+
+# The venv needs ensurepip, which Debian ships separately.
+if ! python3 -c 'import ensurepip, venv' 2>/dev/null; then
+  pkgs+=(python3-venv)
+fi
+
+# Without SocketCAN in the running kernel, `owmr vcan` boots a QEMU guest
+# running Debian's kernel, which needs these (see docs/vcan.md).
+kernel_has_socketcan() {
+  python3 - <<'PY' 2>/dev/null
+import socket, sys
+try:
+    socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+except OSError:
+    sys.exit(1)
+PY
+}
+if ! kernel_has_socketcan && ! { command -v modprobe >/dev/null && modprobe -n -q vcan 2>/dev/null; }; then
+  pkgs+=(qemu-system-x86 busybox-static kmod)
+fi
+
+missing=()
+for p in "${pkgs[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [ "$status" = "install ok installed" ] || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+cmd="apt-get update && apt-get install -y --no-install-recommends ${missing[*]}"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "error: owmr needs these Debian packages: ${missing[*]}" >&2
+  echo "run as root:  $cmd" >&2
+  echo "then run 'make setup' again." >&2
+  exit 1
+fi
+echo "setup: apt-get install ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"
