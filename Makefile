@@ -75,3 +75,11 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV)
+
+# ---- pytest, outside any CAN bus ---------------------------------------------
+# Layers add what these tests need to PYTEST_DEPS; tests that need a CAN bus
+# are marked `bus` and run in the suites that start one.
+SUITES += pytest
+.PHONY: suite-pytest
+suite-pytest: $(PYTEST_DEPS) | setup-venv
+	@$(PY) -m pytest -q -m "not bus" $(PYTEST_ARGS)

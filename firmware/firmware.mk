@@ -24,3 +24,12 @@ test-firmware-host: $(FW_HOST_BINS)
 	@fail=0; for t in $(FW_HOST_BINS); do echo "--- $$t"; $$t || fail=1; done; exit $$fail
 
 suite-firmware-host: test-firmware-host
+
+# The core as a shared library, for the pytest comparisons against the
+# double-precision reference model (ctypes). No sanitizers: it is loaded by Python.
+FW_CORE_LIB := $(FW_HOST_DIR)/libowmr_core.so
+PYTEST_DEPS += $(FW_CORE_LIB)
+
+$(FW_CORE_LIB): $(FW_CORE_SRC) $(wildcard $(FW_CORE_INC)/*.h)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) -fPIC -shared -I$(FW_CORE_INC) -o $@ $(FW_CORE_SRC)
