@@ -1,0 +1,138 @@
+"""``owmr plot LOG``: trajectory, pose error against time and wheel speeds, as PNG.
+
+Reads a run's LCM event log (the plant's state on every step) and draws
+three figures next to each other in one PNG, or three PNGs with ``--split``.
+"""
+
+import argparse
+import os
+
+import numpy as np
+
+from .errors import OwmrError
+
+
+def add_subparser(subparsers):
+    p = subparsers.add_parser(
+        "plot",
+        help="plot a run's LCM log (trajectory, errors, wheel speeds) as PNG",
+        description="Plots the trajectory, the pose error against time and the wheel speeds "
+        "of one or more runs' LCM logs. Several logs are drawn on the same axes, "
+        "labelled by --label or by file name.",
+    )
+    p.add_argument("logs", nargs="+", metavar="LOG", help="LCM event log of a run")
+    p.add_argument("-o", "--output", default=None, help="PNG to write (default: LOG with .png)")
+    p.add_argument("--label", action="append", default=None, help="label of each LOG, in order")
+    p.add_argument("--split", action="store_true", help="write trajectory/error/wheels as three PNGs")
+    p.add_argument("--title", default=None)
+    p.set_defaults(func=run)
+
+
+def _load(path):
+    from .lcmlog import read_states
+
+    if not os.path.isfile(path):
+        raise OwmrError(f"no such log file: {path}")
+    states = read_states(path)
+    if len(states["t"]) == 0:
+        raise OwmrError(f"{path}: holds no plant state messages")
+    return states
+
+
+def wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def errors(s):
+    """Distance and heading error of the true pose against the setpoint, per step."""
+    dist = np.hypot(s["target_x"] - s["x"], s["target_y"] - s["y"])
+    head = wrap(s["target_theta"] - s["theta"])
+    return dist, head
+
+
+def draw_trajectory(ax, runs):
+    for label, s in runs:
+        ax.plot(s["x"], s["y"], label=f"{label} true")
+        if "x_meas" in s:
+            ax.plot(s["x_meas"], s["y_meas"], ".", ms=1, alpha=0.3, label=f"{label} measured")
+    s0 = runs[0][1]
+    ax.plot(s0["x"][0], s0["y"][0], "bo", label="start")
+    ax.plot(s0["target_x"][-1], s0["target_y"][-1], "r*", ms=12, label="target")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True)
+    ax.legend(fontsize=7)
+    ax.set_title("trajectory")
+
+
+def draw_errors(ax, runs):
+    ax2 = ax.twinx()
+    for label, s in runs:
+        dist, head = errors(s)
+        (line,) = ax.plot(s["t"], dist, label=f"{label} distance")
+        ax2.plot(s["t"], np.degrees(head), "--", color=line.get_color(), label=f"{label} heading")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance error [m]")
+    ax2.set_ylabel("heading error [deg] (dashed)")
+    ax.grid(True)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title("pose error")
+
+
+def draw_wheels(ax, runs):
+    for label, s in runs:
+        for i in range(s["wheel_actual"].shape[1]):
+            ax.plot(s["t"], s["wheel_actual"][:, i], label=f"{label} w{i + 1}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("wheel speed [rad/s]")
+    ax.grid(True)
+    ax.legend(fontsize=6, ncol=2)
+    ax.set_title("wheel speeds (actual)")
+
+
+def plot_runs(runs, output, title=None, split=False):
+    """Draws runs, a list of (label, states), into output (a .png path). Returns the files."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    drawers = [("trajectory", draw_trajectory), ("error", draw_errors), ("wheels", draw_wheels)]
+    written = []
+    if split:
+        stem = output[:-4] if output.endswith(".png") else output
+        for name, draw in drawers:
+            fig, ax = plt.subplots(figsize=(6, 5))
+            draw(ax, runs)
+            if title:
+                fig.suptitle(title)
+            fig.tight_layout()
+            path = f"{stem}_{name}.png"
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            written.append(path)
+        return written
+    fig, axes = plt.subplots(1, 3, figsize=(17, 5))
+    for ax, (_, draw) in zip(axes, drawers):
+        draw(ax, runs)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+    return [output]
+
+
+def run(args):
+    labels = args.label or []
+    if labels and len(labels) != len(args.logs):
+        raise OwmrError(f"{len(labels)} --label for {len(args.logs)} logs: give one per log or none")
+    runs = []
+    for i, path in enumerate(args.logs):
+        label = labels[i] if labels else os.path.splitext(os.path.basename(path))[0]
+        runs.append((label, _load(path)))
+    output = args.output or os.path.splitext(args.logs[0])[0] + ".png"
+    for path in plot_runs(runs, output, args.title, args.split):
+        print(path)
+    return 0
