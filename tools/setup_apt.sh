@@ -8,6 +8,8 @@ set -euo pipefail
 # emulator for the target test suite, can-utils for bus tools and tests,
 # valgrind for the host instruction counts.
 pkgs=(gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm can-utils valgrind)
+# The planner reads ROS map_server maps: YAML (libyaml) and PNG (libpng).
+pkgs+=(libpng-dev libyaml-dev)
 
 # The venv needs ensurepip, which Debian ships separately.
 if ! python3 -c 'import ensurepip, venv' 2>/dev/null; then

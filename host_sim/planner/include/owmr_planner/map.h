@@ -1,0 +1,58 @@
+/**
+ * @file map.h
+ * @brief Loading ROS map_server maps (YAML + PGM/PNG) into a grid_t.
+ *
+ * YAML keys (map_server): image (path, relative to the YAML file's folder),
+ * resolution (m/pixel), origin [x, y, yaw] (pose of the lower-left pixel;
+ * yaw must be 0), occupied_thresh, free_thresh, negate (0/1, true/false), and
+ * optionally mode (trinary, the default, or scale/raw, read as trinary).
+ * Pixel occupancy p = (255 - v) / 255 (v the grey value, the mean of RGB;
+ * negate swaps to p = v / 255); p > occupied_thresh is occupied,
+ * p < free_thresh is free, anything between is unknown. An alpha of 0 is
+ * unknown. Unknown cells are BLOCKED in the grid (the planner only drives
+ * through known free space).
+ * Images: binary PGM (P5, maxval <= 65535; 16-bit values are scaled to 8 bits),
+ * and PNG of any bit depth / colour type (libpng).
+ */
+#ifndef OWMR_PLANNER_MAP_H
+#define OWMR_PLANNER_MAP_H
+
+#include <stddef.h>
+
+#include "owmr_planner/grid.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Size of the error message buffer map_load() fills. */
+#define MAP_ERR_LEN 512
+
+/**
+ * Loads the map described by the YAML file at yaml_path into *g (allocated
+ * here; grid_free it). On failure returns PLAN_EMAP (or PLAN_ENOMEM) and
+ * writes a message naming the file and the problem into err (if not NULL).
+ */
+int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN]);
+
+/**
+ * Loads only an image (PGM or PNG, by content) with the given thresholds.
+ * Used by map_load(); exposed for tools and tests.
+ */
+int map_load_image(const char *image_path, double occupied_thresh, double free_thresh,
+                   int negate, grid_t *g, char err[MAP_ERR_LEN]);
+
+/**
+ * Writes an 8-bit RGB PNG of grid g (free white, blocked black), with cells of
+ * `overlay` (may be NULL; same size, value 1 grey = inflated, 2 red = path,
+ * 3 green = start, 4 blue = goal) drawn on top. Row 0 of the grid is the
+ * bottom row of the picture. Returns PLAN_OK or PLAN_EMAP with err filled.
+ */
+int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
+                  char err[MAP_ERR_LEN]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* OWMR_PLANNER_MAP_H */
