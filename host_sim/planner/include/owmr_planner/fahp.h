@@ -29,6 +29,8 @@
 #ifndef OWMR_PLANNER_FAHP_H
 #define OWMR_PLANNER_FAHP_H
 
+#include <stddef.h>
+
 #include "owmr_planner/ahp.h"
 
 /** A triangular fuzzy number (l <= m <= u). */
@@ -98,6 +100,6 @@ int fahp_weights(const fahp_params_t *p, fahp_result_t *out);
  * Writes a one-line message for an error of fahp_weights(), with the
  * values that caused it (e.g. the CR), into @p buf.
  */
-void fahp_explain(int err, const fahp_params_t *p, const fahp_result_t *r, char *buf, unsigned long size);
+void fahp_explain(int err, const fahp_params_t *p, const fahp_result_t *r, char *buf, size_t size);
 
 #endif /* OWMR_PLANNER_FAHP_H */
