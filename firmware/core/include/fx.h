@@ -13,8 +13,8 @@
  * floating point at run time.
  *
  * Each function's error bound, measured against libm in double precision over
- * its whole input range (tests/firmware/core/test_fx.c and
- * tests/python/test_fx_bounds.py), is written next to it.
+ * its whole input range (tests/firmware/core/test_fx_reference.py, asserted
+ * again by tests/firmware/core/test_fx.c), is written next to it.
  */
 #ifndef OWMR_FX_H
 #define OWMR_FX_H
@@ -61,6 +61,7 @@ fx_t fx_sqrt(fx_t a);            /**< a < 0 gives 0. */
 fx_t fx_hypot(fx_t a, fx_t b);   /**< sqrt(a^2 + b^2) without intermediate overflow, saturating. */
 fx_t fx_sin(fx_t a);             /**< Any a; reduced modulo 2*pi. */
 fx_t fx_cos(fx_t a);
+void fx_sincos(fx_t a, fx_t *s, fx_t *c); /**< Both at once (one reduction); either pointer may be NULL. */
 fx_t fx_atan2(fx_t y, fx_t x);   /**< In [-pi, pi]; atan2(0, 0) = 0. */
 fx_t fx_exp(fx_t a);             /**< Saturates to FX_MAX above ln(32768). */
 fx_t fx_sigmoid(fx_t a);         /**< 1 / (1 + exp(-a)), in [0, 1]. */

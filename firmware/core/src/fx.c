@@ -1,0 +1,505 @@
+/*
+ * Q16.16 fixed-point arithmetic. See fx.h for the contract and the measured
+ * error bound of each function, docs/fixed-point.md for the design.
+ *
+ * Internal formats: polynomials are evaluated in Q2.30 (int32_t, products in
+ * 64 bits); argument reductions are done in Q46 (int64_t) against constants
+ * with 46 fraction bits. Signed right shifts are arithmetic (floor), as on
+ * every compiler the project uses (GCC, Clang); left shifts are only applied
+ * to unsigned values or written as multiplications, so no shift is undefined.
+ */
+#include "fx.h"
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* ---- helpers ------------------------------------------------------------ */
+
+static fx_t sat64(int64_t v)
+{
+    if (v > INT32_MAX) {
+        return FX_MAX;
+    }
+    if (v < INT32_MIN) {
+        return FX_MIN;
+    }
+    return (fx_t)v;
+}
+
+/* |v| as an unsigned value; exact for INT32_MIN (2^31). */
+static uint32_t mag32(int32_t v)
+{
+    return v < 0 ? 0u - (uint32_t)v : (uint32_t)v;
+}
+
+/* Count of leading zeros; x != 0. */
+static int clz32(uint32_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_clz(x);
+#else
+    int n = 0;
+    if (x <= 0x0000FFFFu) {
+        n += 16;
+        x <<= 16;
+    }
+    if (x <= 0x00FFFFFFu) {
+        n += 8;
+        x <<= 8;
+    }
+    if (x <= 0x0FFFFFFFu) {
+        n += 4;
+        x <<= 4;
+    }
+    if (x <= 0x3FFFFFFFu) {
+        n += 2;
+        x <<= 2;
+    }
+    if (x <= 0x7FFFFFFFu) {
+        n += 1;
+    }
+    return n;
+#endif
+}
+
+static int clz64(uint64_t x)
+{
+    uint32_t hi = (uint32_t)(x >> 32);
+    return hi != 0u ? clz32(hi) : 32 + clz32((uint32_t)x);
+}
+
+/* Q30 product, rounded half up. */
+static int32_t mul30(int32_t a, int32_t b)
+{
+    return (int32_t)(((int64_t)a * b + ((int64_t)1 << 29)) >> 30);
+}
+
+/* Q30 to Q16, rounded half away from zero (keeps odd functions odd). */
+static fx_t q30_to_fx(int32_t v)
+{
+    return v >= 0 ? (fx_t)((v + (1 << 13)) >> 14) : (fx_t)(-((-v + (1 << 13)) >> 14));
+}
+
+/*
+ * v * 2^d, rounded half away from zero, saturated to int32_t. Any d: shifts
+ * left by 32 or more saturate (v != 0), shifts right by more than 32 give 0.
+ */
+static int32_t shift_round_sat(int32_t v, int d)
+{
+    if (v == 0) {
+        return 0;
+    }
+    if (d >= 0) {
+        if (d >= 32) {
+            return v > 0 ? INT32_MAX : INT32_MIN;
+        }
+        return sat64((int64_t)v * ((int64_t)1 << d));
+    }
+    if (d < -32) {
+        return 0;
+    }
+    uint64_t m = mag32(v);
+    int s = -d;
+    uint64_t q = (m + ((uint64_t)1 << (s - 1))) >> s;
+    return v < 0 ? (int32_t)(-(int64_t)q) : (int32_t)q;
+}
+
+/* ---- conversions -------------------------------------------------------- */
+
+fx_t fx_from_int(int32_t i)
+{
+    return shift_round_sat(i, FX_FRAC_BITS);
+}
+
+int32_t fx_to_int(fx_t a)
+{
+    return shift_round_sat(a, -FX_FRAC_BITS);
+}
+
+/* Shifts are clamped to a range where every result is already decided, so
+ * 16 - shift cannot overflow. */
+static int clamp_shift(int shift)
+{
+    return shift < -64 ? -64 : (shift > 96 ? 96 : shift);
+}
+
+fx_t fx_from_q(int32_t v, int shift)
+{
+    return shift_round_sat(v, FX_FRAC_BITS - clamp_shift(shift));
+}
+
+int32_t fx_to_q(fx_t a, int shift)
+{
+    return shift_round_sat(a, clamp_shift(shift) - FX_FRAC_BITS);
+}
+
+/* ---- basic arithmetic --------------------------------------------------- */
+
+fx_t fx_add(fx_t a, fx_t b)
+{
+    return sat64((int64_t)a + b);
+}
+
+fx_t fx_sub(fx_t a, fx_t b)
+{
+    return sat64((int64_t)a - b);
+}
+
+fx_t fx_neg(fx_t a)
+{
+    return a == FX_MIN ? FX_MAX : -a;
+}
+
+fx_t fx_abs(fx_t a)
+{
+    return a < 0 ? fx_neg(a) : a;
+}
+
+fx_t fx_mul(fx_t a, fx_t b)
+{
+    return sat64(((int64_t)a * b + 0x8000) >> FX_FRAC_BITS);
+}
+
+fx_t fx_div(fx_t a, fx_t b)
+{
+    if (b == 0) {
+        return a > 0 ? FX_MAX : (a < 0 ? FX_MIN : 0);
+    }
+    uint32_t ua = mag32(a);
+    uint32_t ub = mag32(b);
+    /* floor(2|a|/|b| * 2^16), then halve with rounding: half away from zero. */
+    uint64_t q = ((((uint64_t)ua << (FX_FRAC_BITS + 1)) / ub) + 1u) >> 1;
+    if ((a < 0) != (b < 0)) {
+        return q >= 0x80000000u ? FX_MIN : (fx_t)(-(int64_t)q);
+    }
+    return q > (uint64_t)INT32_MAX ? FX_MAX : (fx_t)q;
+}
+
+fx_t fx_min(fx_t a, fx_t b)
+{
+    return a < b ? a : b;
+}
+
+fx_t fx_max(fx_t a, fx_t b)
+{
+    return a > b ? a : b;
+}
+
+fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
+{
+    return fx_max(lo, fx_min(a, hi));
+}
+
+/* ---- square root -------------------------------------------------------- */
+
+/*
+ * 1/sqrt(M) in Q1.31 for the midpoints (geometric mean rule) of the twelve
+ * intervals M in [i/4, (i+1)/4), i = 4..15, which cover M in [1, 4).
+ * Relative error of a seed: at most 5.6 %.
+ */
+static const uint32_t rsqrt_seed[12] = {
+    2027808486u, 1833279004u, 1685874034u, 1569173291u, 1473799776u, 1393954487u,
+    1325831753u, 1266816279u, 1215043330u, 1169142594u, 1128081402u, 1091064748u,
+};
+
+/*
+ * round(sqrt(n)) for n <= 2^63, exactly rounded. Normalises n, takes
+ * 1/sqrt of the top 32 bits by three Newton steps (x <- x (3 - M x^2) / 2,
+ * multiplications only), multiplies back, then fixes the last unit with
+ * exact 64-bit checks: round(sqrt(n)) = r iff r^2 - r < n <= r^2 + r.
+ */
+static uint32_t isqrt64_round(uint64_t n)
+{
+    if (n == 0u) {
+        return 0u;
+    }
+    int s = clz64(n) & ~1;
+    uint32_t m = (uint32_t)((n << s) >> 32); /* M = m / 2^30 in [1, 4) */
+    uint32_t x = rsqrt_seed[(m >> 28) - 4u];
+    for (int i = 0; i < 3; i++) {
+        uint32_t x2 = (uint32_t)(((uint64_t)x * x) >> 31); /* Q.31 */
+        uint32_t t = (uint32_t)(((uint64_t)m * x2) >> 31); /* Q.30, M x^2 */
+        uint32_t u = 3221225472u - t;                      /* Q.30, 3 - M x^2 */
+        x = (uint32_t)(((uint64_t)x * u) >> 31);
+    }
+    uint64_t sm = (uint64_t)m * x; /* sqrt(M) in Q.61 */
+    int sh = 30 + s / 2;
+    uint64_t r = (sm + ((uint64_t)1 << (sh - 1))) >> sh;
+    for (int i = 0; i < 4 && r * r + r < n; i++) {
+        r++;
+    }
+    for (int i = 0; i < 4 && r * r - r >= n; i++) {
+        r--;
+    }
+    return (uint32_t)r;
+}
+
+fx_t fx_sqrt(fx_t a)
+{
+    if (a <= 0) {
+        return 0;
+    }
+    return (fx_t)isqrt64_round((uint64_t)a << FX_FRAC_BITS);
+}
+
+fx_t fx_hypot(fx_t a, fx_t b)
+{
+    uint64_t ua = mag32(a);
+    uint64_t ub = mag32(b);
+    uint32_t r = isqrt64_round(ua * ua + ub * ub); /* sum <= 2^63 */
+    return r > (uint32_t)INT32_MAX ? FX_MAX : (fx_t)r;
+}
+
+/* ---- reciprocal --------------------------------------------------------- */
+
+/*
+ * 1/D in Q2.30 for D = d / 2^32 in [0.5, 1): linear seed 48/17 - 32/17 D
+ * (relative error <= 1/17), then three Newton steps R <- R (2 - D R).
+ * Relative error about 2^-29.
+ */
+static uint32_t recip_q30(uint32_t d)
+{
+    uint32_t r = 3031741621u - (uint32_t)(((uint64_t)2021161080u * d) >> 32);
+    for (int i = 0; i < 3; i++) {
+        uint32_t p = (uint32_t)(((uint64_t)d * r) >> 32); /* D R, Q.30 */
+        uint32_t e = 2147483648u - p;                      /* 2 - D R, Q.30 */
+        r = (uint32_t)(((uint64_t)r * e) >> 30);
+    }
+    return r;
+}
+
+/* ---- sine and cosine ---------------------------------------------------- */
+
+#define Q46_ONE ((int64_t)1 << 46)
+#define PIO2_Q46 ((int64_t)110534964875444)   /* pi/2 * 2^46 */
+#define PI_Q46 ((int64_t)221069929750889)     /* pi * 2^46 */
+#define TWO_PI_Q46 ((int64_t)442139859501778) /* 2 pi * 2^46 */
+#define LN2_Q46 ((int64_t)48775896626292)     /* ln 2 * 2^46 */
+#define TWO_OVER_PI_Q30 ((int64_t)683565276)  /* 2/pi * 2^30 */
+#define INV_TWO_PI_Q30 ((int64_t)170891319)   /* 1/(2 pi) * 2^30 */
+#define INV_LN2_Q30 ((int64_t)1549082005)     /* 1/ln 2 * 2^30 */
+#define PI_Q29 ((int32_t)1686629713)          /* pi * 2^29 */
+#define PIO2_Q29 ((int32_t)843314857)         /* pi/2 * 2^29 */
+
+/*
+ * |a| = k pi/2 + r with |r| <= pi/4 (plus a hair where the estimate of k
+ * is off by one at a boundary); r in Q30, returns k mod 4. The product
+ * k * (pi/2) is exact to 2^-47 per unit of k, so r is good to 2^-31 over
+ * the whole Q16.16 range (|k| <= 21000).
+ */
+static uint32_t reduce_pio2(fx_t a, int32_t *r30)
+{
+    int64_t ua = (int64_t)mag32(a);
+    int64_t k = (ua * TWO_OVER_PI_Q30 + (Q46_ONE >> 1)) >> 46;
+    int64_t r46 = ua * ((int64_t)1 << 30) - k * PIO2_Q46;
+    *r30 = (int32_t)((r46 + (1 << 15)) >> 16);
+    return (uint32_t)k & 3u;
+}
+
+/* Near-minimax polynomials on [0, pi/4 + 0.002], coefficients Q30. */
+static int32_t sin_poly(int32_t r)
+{
+    int32_t s = mul30(r, r);
+    int32_t p = -209323;
+    p = 8946358 + mul30(p, s);
+    p = -178956773 + mul30(p, s);
+    p = 1073741819 + mul30(p, s);
+    return mul30(r, p); /* |error| <= 4.6e-9 */
+}
+
+static int32_t cos_poly(int32_t r)
+{
+    int32_t s = mul30(r, r);
+    int32_t p = -1457881;
+    p = 44725865 + mul30(p, s);
+    p = -536869137 + mul30(p, s);
+    return 1073741781 + mul30(p, s); /* |error| <= 4.1e-8 */
+}
+
+void fx_sincos(fx_t a, fx_t *s, fx_t *c)
+{
+    int32_t r;
+    uint32_t q = reduce_pio2(a, &r);
+    int32_t ps = sin_poly(r);
+    int32_t pc = cos_poly(r);
+    int32_t sv;
+    int32_t cv;
+    switch (q) {
+    case 0:
+        sv = ps;
+        cv = pc;
+        break;
+    case 1:
+        sv = pc;
+        cv = -ps;
+        break;
+    case 2:
+        sv = -ps;
+        cv = -pc;
+        break;
+    default:
+        sv = -pc;
+        cv = ps;
+        break;
+    }
+    if (a < 0) {
+        sv = -sv;
+    }
+    if (s != 0) {
+        *s = q30_to_fx(sv);
+    }
+    if (c != 0) {
+        *c = q30_to_fx(cv);
+    }
+}
+
+fx_t fx_sin(fx_t a)
+{
+    int32_t r;
+    uint32_t q = reduce_pio2(a, &r);
+    int32_t v = (q & 1u) != 0u ? cos_poly(r) : sin_poly(r);
+    if ((q & 2u) != 0u) {
+        v = -v;
+    }
+    if (a < 0) {
+        v = -v;
+    }
+    return q30_to_fx(v);
+}
+
+fx_t fx_cos(fx_t a)
+{
+    int32_t r;
+    uint32_t q = reduce_pio2(a, &r);
+    int32_t v = (q & 1u) != 0u ? sin_poly(r) : cos_poly(r);
+    if (q == 1u || q == 2u) {
+        v = -v;
+    }
+    return q30_to_fx(v);
+}
+
+/* ---- arc tangent -------------------------------------------------------- */
+
+/* atan(t) for t in [0, 1], Q30 in and out: t P(t^2), near-minimax degree 15. */
+static int32_t atan_poly(int32_t t)
+{
+    int32_t s = mul30(t, t);
+    int32_t p = -5072164;
+    p = 26136442 + mul30(p, s);
+    p = -63969906 + mul30(p, s);
+    p = 106487483 + mul30(p, s);
+    p = -150528011 + mul30(p, s);
+    p = 214417832 + mul30(p, s);
+    p = -357898596 + mul30(p, s);
+    p = 1073741684 + mul30(p, s);
+    return mul30(t, p); /* |error| <= 1.3e-7 */
+}
+
+fx_t fx_atan2(fx_t y, fx_t x)
+{
+    uint32_t ux = mag32(x);
+    uint32_t uy = mag32(y);
+    if (ux == 0u && uy == 0u) {
+        return 0;
+    }
+    bool swap = uy > ux;
+    uint32_t hi = swap ? uy : ux;
+    uint32_t lo = swap ? ux : uy;
+    int z = clz32(hi);
+    hi <<= z;
+    lo <<= z;
+    /* t = lo / hi in Q30, through 1/hi. */
+    int32_t t = (int32_t)(((uint64_t)lo * recip_q30(hi)) >> 32);
+    int32_t a = (atan_poly(t) + 1) >> 1; /* Q29, in [0, pi/4] */
+    if (swap) {
+        a = PIO2_Q29 - a;
+    }
+    if (x < 0) {
+        a = PI_Q29 - a;
+    }
+    fx_t r = (fx_t)((a + (1 << 12)) >> 13);
+    return y < 0 ? -r : r;
+}
+
+/* ---- exponential and sigmoid -------------------------------------------- */
+
+#define EXP_SAT_FX ((fx_t)681392)   /* exp(a) >= 32768: saturate */
+#define EXP_ZERO_FX ((fx_t)-772243) /* below: exp(a) < 2^-17, rounds to 0 */
+
+/*
+ * exp(a) = m * 2^(k - 30) with m = exp(r) in Q30, |r| <= ln2/2 + a hair.
+ * Valid for the a the callers pass (|a| < 2^24). Near-minimax degree 6,
+ * |error| <= 2e-9 relative.
+ */
+static uint32_t exp_parts(fx_t a, int32_t *k_out)
+{
+    int64_t k = ((int64_t)a * INV_LN2_Q30 + (Q46_ONE >> 1)) >> 46;
+    int64_t r46 = (int64_t)a * ((int64_t)1 << 30) - k * LN2_Q46;
+    int32_t r = (int32_t)((r46 + (1 << 15)) >> 16);
+    int32_t p = 1499102;
+    p = 8993245 + mul30(p, r);
+    p = 44738511 + mul30(p, r);
+    p = 178954211 + mul30(p, r);
+    p = 536870935 + mul30(p, r);
+    p = 1073741866 + mul30(p, r);
+    p = 1073741824 + mul30(p, r);
+    *k_out = (int32_t)k;
+    return (uint32_t)p;
+}
+
+fx_t fx_exp(fx_t a)
+{
+    if (a >= EXP_SAT_FX) {
+        return FX_MAX;
+    }
+    if (a < EXP_ZERO_FX) {
+        return 0;
+    }
+    int32_t k;
+    uint32_t m = exp_parts(a, &k); /* k in [-17, 15] */
+    int sh = 14 - k;
+    if (sh > 0) {
+        return (fx_t)((m + (1u << (sh - 1))) >> sh);
+    }
+    return sat64((int64_t)((uint64_t)m << -sh));
+}
+
+#define SIG_ONE_FX ((fx_t)-1100000) /* exp(a) < 2^-24 below: sigmoid(-a) is 1 */
+
+fx_t fx_sigmoid(fx_t a)
+{
+    if (a == 0) {
+        return FX_HALF;
+    }
+    fx_t z = a > 0 ? -a : a; /* -|a|; INT32_MIN stays */
+    fx_t hi;                 /* sigmoid(|a|) */
+    if (z < SIG_ONE_FX) {
+        hi = FX_ONE;
+    } else {
+        int32_t k;
+        uint32_t m = exp_parts(z, &k); /* k in [-24, 0] */
+        /* e = exp(z) in Q31, then D = (1 + e) / 2 in Q32. */
+        int sh = -k - 1;
+        uint32_t e31 = sh < 0 ? m << 1 : (sh == 0 ? m : (m + (1u << (sh - 1))) >> sh);
+        uint32_t r = recip_q30(2147483648u + e31); /* 2 / (1 + e), Q30 */
+        hi = (fx_t)((r + (1u << 14)) >> 15);
+    }
+    return a > 0 ? hi : FX_ONE - hi;
+}
+
+/* ---- angle wrapping ----------------------------------------------------- */
+
+fx_t fx_wrap_angle(fx_t a)
+{
+    if (a >= -FX_PI && a <= FX_PI) {
+        return a; /* already inside [-pi, pi): FX_PI < pi */
+    }
+    int64_t k = ((int64_t)a * INV_TWO_PI_Q30 + (Q46_ONE >> 1)) >> 46;
+    int64_t r46 = (int64_t)a * ((int64_t)1 << 30) - k * TWO_PI_Q46;
+    if (r46 >= PI_Q46) {
+        r46 -= TWO_PI_Q46;
+    } else if (r46 < -PI_Q46) {
+        r46 += TWO_PI_Q46;
+    }
+    return (fx_t)((r46 + ((int64_t)1 << 29)) >> 30);
+}
