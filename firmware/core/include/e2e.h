@@ -1,0 +1,114 @@
+/**
+ * @file e2e.h
+ * @brief End-to-end protection of owmr CAN frames, AUTOSAR E2E style.
+ *
+ * Every protected frame ends with a CRC byte; the low nibble of the byte before
+ * it is a 4-bit alive counter. The CRC is CRC-8/SAE-J1850 (polynomial 0x1D,
+ * init 0xFF, xorout 0xFF, not reflected; check value 0x4B for "123456789")
+ * computed in one run over the message's 16-bit Data ID (low byte, then high
+ * byte) and the payload bytes 0 .. dlc-2. docs/can-protocol.md has the Data ID
+ * table and the receiver rules implemented here.
+ *
+ * No heap, no floating point, no file-scope state: one e2e_tx_t per message a
+ * node sends and one e2e_rx_t per message it receives.
+ */
+#ifndef OWMR_E2E_H
+#define OWMR_E2E_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define E2E_CRC8_POLY 0x1Du
+#define E2E_CRC8_INIT 0xFFu
+#define E2E_CRC8_XOROUT 0xFFu
+#define E2E_COUNTER_MOD 16u         /**< Counter 0..15, wraps 15 -> 0. */
+#define E2E_MAX_DELTA_DEFAULT 2u    /**< Accepted counter step: 1 or 2 (one lost frame). */
+#define E2E_RESYNC_MS_DEFAULT 1000u /**< Silence after which the next frame is INITIAL. */
+#define E2E_MIN_DLC 2u              /**< Counter byte + CRC byte. */
+#define E2E_MAX_DLC 8u
+
+/** Result of a receive check. Values >= 0 accept the frame, < 0 reject it. */
+typedef enum {
+    E2E_OK = 0,           /**< Counter advanced by 1. */
+    E2E_OK_LOST = 1,      /**< Counter advanced by 2..max_delta: frames lost. */
+    E2E_OK_INITIAL = 2,   /**< First frame, or first after resynchronisation. */
+    E2E_ERR_DLC = -1,     /**< Wrong DLC. */
+    E2E_ERR_CRC = -2,     /**< CRC mismatch. */
+    E2E_ERR_REPEATED = -3, /**< Counter equal to the last accepted one. */
+    E2E_ERR_JUMP = -4     /**< Counter advanced by more than max_delta; resynchronised. */
+} e2e_status_t;
+
+/** Static description of one protected message. */
+typedef struct {
+    uint16_t data_id;   /**< Implicit Data ID, covered by the CRC, never sent. */
+    uint8_t dlc;        /**< The message's only valid DLC, E2E_MIN_DLC..8. */
+    uint8_t max_delta;  /**< Largest accepted counter step, 1..15. */
+    uint32_t resync_ms; /**< Silence (ms) after which the next frame is INITIAL; 0 = never. */
+} e2e_cfg_t;
+
+/** Sender state of one message. */
+typedef struct {
+    uint16_t data_id; /**< Data ID of the message. */
+    uint8_t dlc;      /**< DLC of the message. */
+    uint8_t counter;  /**< Counter the next frame carries. */
+} e2e_tx_t;
+
+/** Receiver state and counters of one message. */
+typedef struct {
+    e2e_cfg_t cfg;        /**< Copy of the configuration. */
+    bool synced;          /**< A frame has been accepted since init/resync. */
+    uint8_t last_counter; /**< Counter of the last accepted (or resync) frame. */
+    uint32_t last_ms;     /**< Time of the last accepted frame. */
+    uint32_t n_ok;        /**< Accepted frames, saturating. */
+    uint32_t n_lost;      /**< Frames lost as seen from counter steps, saturating. */
+    uint32_t n_dlc;       /**< Rejected: wrong DLC. */
+    uint32_t n_crc;       /**< Rejected: bad CRC. */
+    uint32_t n_repeated;  /**< Rejected: repeated counter. */
+    uint32_t n_jump;      /**< Rejected: counter jump. */
+} e2e_rx_t;
+
+/**
+ * CRC-8/SAE-J1850 of len bytes, continuing from crc (pass E2E_CRC8_INIT to
+ * start). Returns the register before the final xor; apply E2E_CRC8_XOROUT
+ * once at the end. data may be NULL only if len is 0.
+ */
+uint8_t e2e_crc8_update(uint8_t crc, const uint8_t *data, size_t len);
+
+/** Complete CRC-8/SAE-J1850 of a buffer (init and xorout applied). */
+uint8_t e2e_crc8(const uint8_t *data, size_t len);
+
+/**
+ * The E2E CRC of a frame: over data_id (low, high) and frame[0 .. dlc-2].
+ * dlc must be E2E_MIN_DLC..E2E_MAX_DLC (else 0 is returned).
+ */
+uint8_t e2e_frame_crc(uint16_t data_id, const uint8_t *frame, uint8_t dlc);
+
+/** Sets up a sender; counter starts at 0. Returns 0 or FW_EINVAL/FW_EFAULT. */
+int e2e_tx_init(e2e_tx_t *tx, uint16_t data_id, uint8_t dlc);
+
+/**
+ * Writes the counter (low nibble of byte dlc-2; the high nibble is kept) and
+ * the CRC (byte dlc-1) into frame, which already holds the payload, then
+ * advances the counter. Returns 0 or FW_EFAULT.
+ */
+int e2e_tx_protect(e2e_tx_t *tx, uint8_t *frame);
+
+/** Sets up a receiver. Returns 0, FW_EFAULT or FW_EINVAL (bad dlc/max_delta). */
+int e2e_rx_init(e2e_rx_t *rx, const e2e_cfg_t *cfg);
+
+/** Forgets the counter history: the next CRC-valid frame is INITIAL. Keeps the counts. */
+void e2e_rx_resync(e2e_rx_t *rx);
+
+/**
+ * Checks one received frame at time now_ms (a free-running ms clock; wrap-around
+ * is handled by unsigned differences). Updates the state and the counters as
+ * described in docs/can-protocol.md and returns the status. frame may be NULL
+ * only with dlc 0 (rejected as E2E_ERR_DLC).
+ */
+e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint32_t now_ms);
+
+/** The alive counter carried by a frame of the given dlc (0 if dlc < 2). */
+uint8_t e2e_frame_counter(const uint8_t *frame, uint8_t dlc);
+
+#endif /* OWMR_E2E_H */

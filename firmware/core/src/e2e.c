@@ -1,0 +1,146 @@
+/* End-to-end protection of CAN frames: CRC-8/SAE-J1850 and alive counter. */
+#include "e2e.h"
+
+#include "fw_err.h"
+
+static uint32_t sat_inc(uint32_t v)
+{
+    return v == UINT32_MAX ? v : v + 1u;
+}
+
+static uint32_t sat_add(uint32_t v, uint32_t d)
+{
+    return v > UINT32_MAX - d ? UINT32_MAX : v + d;
+}
+
+uint8_t e2e_crc8_update(uint8_t crc, const uint8_t *data, size_t len)
+{
+    for (size_t i = 0; i < len; i++) {
+        crc = (uint8_t)(crc ^ data[i]);
+        for (int bit = 0; bit < 8; bit++) {
+            if ((crc & 0x80u) != 0u) {
+                crc = (uint8_t)((uint8_t)(crc << 1) ^ E2E_CRC8_POLY);
+            } else {
+                crc = (uint8_t)(crc << 1);
+            }
+        }
+    }
+    return crc;
+}
+
+uint8_t e2e_crc8(const uint8_t *data, size_t len)
+{
+    return (uint8_t)(e2e_crc8_update(E2E_CRC8_INIT, data, len) ^ E2E_CRC8_XOROUT);
+}
+
+uint8_t e2e_frame_crc(uint16_t data_id, const uint8_t *frame, uint8_t dlc)
+{
+    if (frame == NULL || dlc < E2E_MIN_DLC || dlc > E2E_MAX_DLC) {
+        return 0u;
+    }
+    const uint8_t id[2] = {(uint8_t)(data_id & 0xFFu), (uint8_t)(data_id >> 8)};
+    uint8_t crc = e2e_crc8_update(E2E_CRC8_INIT, id, sizeof id);
+    crc = e2e_crc8_update(crc, frame, (size_t)(dlc - 1u));
+    return (uint8_t)(crc ^ E2E_CRC8_XOROUT);
+}
+
+uint8_t e2e_frame_counter(const uint8_t *frame, uint8_t dlc)
+{
+    if (frame == NULL || dlc < E2E_MIN_DLC || dlc > E2E_MAX_DLC) {
+        return 0u;
+    }
+    return (uint8_t)(frame[dlc - 2u] & 0x0Fu);
+}
+
+int e2e_tx_init(e2e_tx_t *tx, uint16_t data_id, uint8_t dlc)
+{
+    if (tx == NULL) {
+        return FW_EFAULT;
+    }
+    if (dlc < E2E_MIN_DLC || dlc > E2E_MAX_DLC) {
+        return FW_EINVAL;
+    }
+    tx->data_id = data_id;
+    tx->dlc = dlc;
+    tx->counter = 0u;
+    return FW_OK;
+}
+
+int e2e_tx_protect(e2e_tx_t *tx, uint8_t *frame)
+{
+    if (tx == NULL || frame == NULL) {
+        return FW_EFAULT;
+    }
+    const uint8_t ci = (uint8_t)(tx->dlc - 2u);
+    frame[ci] = (uint8_t)((frame[ci] & 0xF0u) | (tx->counter & 0x0Fu));
+    frame[tx->dlc - 1u] = e2e_frame_crc(tx->data_id, frame, tx->dlc);
+    tx->counter = (uint8_t)((tx->counter + 1u) % E2E_COUNTER_MOD);
+    return FW_OK;
+}
+
+int e2e_rx_init(e2e_rx_t *rx, const e2e_cfg_t *cfg)
+{
+    if (rx == NULL || cfg == NULL) {
+        return FW_EFAULT;
+    }
+    if (cfg->dlc < E2E_MIN_DLC || cfg->dlc > E2E_MAX_DLC || cfg->max_delta < 1u ||
+        cfg->max_delta >= E2E_COUNTER_MOD) {
+        return FW_EINVAL;
+    }
+    *rx = (e2e_rx_t){0};
+    rx->cfg = *cfg;
+    return FW_OK;
+}
+
+void e2e_rx_resync(e2e_rx_t *rx)
+{
+    if (rx != NULL) {
+        rx->synced = false;
+    }
+}
+
+e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint32_t now_ms)
+{
+    if (rx == NULL) {
+        return E2E_ERR_DLC;
+    }
+    if (frame == NULL || dlc != rx->cfg.dlc) {
+        rx->n_dlc = sat_inc(rx->n_dlc);
+        return E2E_ERR_DLC;
+    }
+    if (e2e_frame_crc(rx->cfg.data_id, frame, dlc) != frame[dlc - 1u]) {
+        rx->n_crc = sat_inc(rx->n_crc);
+        return E2E_ERR_CRC;
+    }
+    const uint8_t counter = e2e_frame_counter(frame, dlc);
+    if (rx->synced && rx->cfg.resync_ms != 0u && (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms) {
+        rx->synced = false;
+    }
+    if (!rx->synced) {
+        rx->synced = true;
+        rx->last_counter = counter;
+        rx->last_ms = now_ms;
+        rx->n_ok = sat_inc(rx->n_ok);
+        return E2E_OK_INITIAL;
+    }
+    const uint8_t delta = (uint8_t)((counter - rx->last_counter) & 0x0Fu);
+    if (delta == 0u) {
+        rx->n_repeated = sat_inc(rx->n_repeated);
+        return E2E_ERR_REPEATED;
+    }
+    if (delta > rx->cfg.max_delta) {
+        /* Resynchronise on this counter, so the next consecutive frame is
+         * accepted; the silence timer is not refreshed by a rejected frame. */
+        rx->last_counter = counter;
+        rx->n_jump = sat_inc(rx->n_jump);
+        return E2E_ERR_JUMP;
+    }
+    rx->last_counter = counter;
+    rx->last_ms = now_ms;
+    rx->n_ok = sat_inc(rx->n_ok);
+    if (delta > 1u) {
+        rx->n_lost = sat_add(rx->n_lost, (uint32_t)(delta - 1u));
+        return E2E_OK_LOST;
+    }
+    return E2E_OK;
+}

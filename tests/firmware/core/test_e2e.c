@@ -1,0 +1,242 @@
+/* Unity tests of the E2E protection (CRC-8/SAE-J1850 and alive counter). */
+#include <string.h>
+
+#include "e2e.h"
+#include "fw_err.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static const e2e_cfg_t CFG = {.data_id = 0x1120u, .dlc = 5u, .max_delta = 2u, .resync_ms = 1000u};
+
+/* The catalogue check value of CRC-8/SAE-J1850. */
+static void test_crc8_check_value(void)
+{
+    const uint8_t msg[] = "123456789";
+    TEST_ASSERT_EQUAL_HEX8(0x4B, e2e_crc8(msg, 9));
+}
+
+/* The examples of the AUTOSAR CRC library specification for its 8-bit SAE J1850 CRC. */
+static void test_crc8_autosar_examples(void)
+{
+    static const uint8_t a[] = {0x00, 0x00, 0x00, 0x00};
+    static const uint8_t b[] = {0xF2, 0x01, 0x83};
+    static const uint8_t c[] = {0x0F, 0xAA, 0x00, 0x55};
+    static const uint8_t d[] = {0x00, 0xFF, 0x55, 0x11};
+    static const uint8_t e[] = {0x33, 0x22, 0x55, 0xAA, 0xBB, 0xCC, 0xDD, 0xEE, 0xFF};
+    static const uint8_t f[] = {0x92, 0x6B, 0x55};
+    static const uint8_t g[] = {0xFF, 0xFF, 0xFF, 0xFF};
+    TEST_ASSERT_EQUAL_HEX8(0x59, e2e_crc8(a, sizeof a));
+    TEST_ASSERT_EQUAL_HEX8(0x37, e2e_crc8(b, sizeof b));
+    TEST_ASSERT_EQUAL_HEX8(0x79, e2e_crc8(c, sizeof c));
+    TEST_ASSERT_EQUAL_HEX8(0xB8, e2e_crc8(d, sizeof d));
+    TEST_ASSERT_EQUAL_HEX8(0xCB, e2e_crc8(e, sizeof e));
+    TEST_ASSERT_EQUAL_HEX8(0x8C, e2e_crc8(f, sizeof f));
+    TEST_ASSERT_EQUAL_HEX8(0x74, e2e_crc8(g, sizeof g));
+}
+
+static void test_crc8_empty_and_chained(void)
+{
+    const uint8_t msg[] = "123456789";
+    TEST_ASSERT_EQUAL_HEX8(0x00, e2e_crc8(NULL, 0));
+    uint8_t crc = e2e_crc8_update(E2E_CRC8_INIT, msg, 4);
+    crc = e2e_crc8_update(crc, msg + 4, 5);
+    TEST_ASSERT_EQUAL_HEX8(0x4B, crc ^ E2E_CRC8_XOROUT);
+}
+
+/* The frame CRC covers data id low, data id high, then the payload without the CRC byte. */
+static void test_frame_crc_covers_data_id_then_payload(void)
+{
+    const uint8_t frame[5] = {0x10, 0x27, 0x05, 0x03, 0x00};
+    const uint8_t buf[6] = {0x20, 0x11, 0x10, 0x27, 0x05, 0x03};
+    TEST_ASSERT_EQUAL_HEX8(e2e_crc8(buf, sizeof buf), e2e_frame_crc(0x1120u, frame, 5));
+    TEST_ASSERT_NOT_EQUAL(e2e_frame_crc(0x1120u, frame, 5), e2e_frame_crc(0x1121u, frame, 5));
+    TEST_ASSERT_EQUAL_HEX8(0, e2e_frame_crc(0x1120u, frame, 1));
+    TEST_ASSERT_EQUAL_HEX8(0, e2e_frame_crc(0x1120u, frame, 9));
+}
+
+static void test_tx_protect_places_counter_and_crc(void)
+{
+    e2e_tx_t tx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_init(&tx, 0x1120u, 5));
+    uint8_t frame[5] = {0x34, 0x12, 0x07, 0xA0, 0x00};
+    for (uint8_t i = 0; i < 20; i++) {
+        frame[3] = 0xA0;
+        TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_protect(&tx, frame));
+        TEST_ASSERT_EQUAL_HEX8(0xA0u | (i % 16u), frame[3]); /* high nibble kept */
+        TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(0x1120u, frame, 5), frame[4]);
+        TEST_ASSERT_EQUAL_UINT8(i % 16u, e2e_frame_counter(frame, 5));
+    }
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_tx_init(&tx, 1, 1));
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_tx_init(&tx, 1, 9));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, e2e_tx_init(NULL, 1, 5));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, e2e_tx_protect(&tx, NULL));
+}
+
+static void make_frame(uint8_t *frame, uint8_t counter, uint8_t payload)
+{
+    frame[0] = payload;
+    frame[1] = 0x55;
+    frame[2] = 0x01;
+    frame[3] = (uint8_t)(counter & 0x0Fu);
+    frame[4] = e2e_frame_crc(CFG.data_id, frame, 5);
+}
+
+static void test_rx_sequence_wraps_and_accepts(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[5];
+    make_frame(f, 9, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+    for (uint32_t i = 1; i <= 40; i++) {
+        make_frame(f, (uint8_t)((9u + i) % 16u), (uint8_t)i);
+        TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, i * 10u));
+    }
+    TEST_ASSERT_EQUAL_UINT32(41, rx.n_ok);
+    TEST_ASSERT_EQUAL_UINT32(0, rx.n_lost + rx.n_crc + rx.n_dlc + rx.n_jump + rx.n_repeated);
+}
+
+static void test_rx_repeated_lost_and_jump(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[5];
+    make_frame(f, 14, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+    /* The same frame again is a repeat, however often. */
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 1));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 2));
+    TEST_ASSERT_EQUAL_UINT32(2, rx.n_repeated);
+    /* 14 -> 0 is a step of 2 over the wrap: one frame lost, accepted. */
+    make_frame(f, 0, 1);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 3));
+    TEST_ASSERT_EQUAL_UINT32(1, rx.n_lost);
+    /* 0 -> 3 is a step of 3 > max_delta 2: rejected, resynchronised on 3. */
+    make_frame(f, 3, 2);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, 4));
+    TEST_ASSERT_EQUAL_UINT32(1, rx.n_jump);
+    make_frame(f, 4, 3);
+    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 5));
+    /* Every step from 3 to 15 is a jump; 1 and 2 are accepted. */
+    for (uint8_t d = 3; d < 16; d++) {
+        e2e_rx_t r;
+        (void)e2e_rx_init(&r, &CFG);
+        make_frame(f, 5, 0);
+        (void)e2e_rx_check(&r, f, 5, 0);
+        make_frame(f, (uint8_t)((5u + d) % 16u), 0);
+        TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&r, f, 5, 1));
+    }
+}
+
+static void test_rx_bad_crc_every_bit(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[5];
+    make_frame(f, 1, 0x42);
+    for (int bit = 0; bit < 40; bit++) {
+        uint8_t g[5];
+        memcpy(g, f, sizeof g);
+        g[bit / 8] ^= (uint8_t)(1u << (bit % 8));
+        TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, g, 5, 0));
+    }
+    TEST_ASSERT_EQUAL_UINT32(40, rx.n_crc);
+    TEST_ASSERT_FALSE(rx.synced); /* a bad frame never synchronises */
+    /* A frame protected with another data id (a masquerading message) fails too. */
+    uint8_t h[5];
+    memcpy(h, f, sizeof h);
+    h[4] = e2e_frame_crc(0x1121u, h, 5);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, h, 5, 0));
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+}
+
+static void test_rx_wrong_dlc(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[8] = {0};
+    make_frame(f, 1, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, f, 4, 0));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, f, 6, 0));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, f, 0, 0));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, NULL, 5, 0));
+    TEST_ASSERT_EQUAL_UINT32(4, rx.n_dlc);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+}
+
+static void test_rx_resync_after_silence(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[5];
+    make_frame(f, 0, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u));
+    /* Within the window a restarted sender's counter 0 is a repeat... */
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 999u));
+    /* ...after 1000 ms of silence (across the clock wrap) it is INITIAL. */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 1000u));
+    /* Explicit resynchronisation. */
+    e2e_rx_resync(&rx);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 1001u));
+    /* resync_ms 0 never expires. */
+    e2e_cfg_t never = CFG;
+    never.resync_ms = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &never));
+    (void)e2e_rx_check(&rx, f, 5, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0x7FFFFFFFu));
+}
+
+/* Consecutive counters after any history: at least one of two is accepted. */
+static void test_rx_two_consecutive_always_get_through(void)
+{
+    for (uint8_t last = 0; last < 16; last++) {
+        for (uint8_t start = 0; start < 16; start++) {
+            e2e_rx_t rx;
+            (void)e2e_rx_init(&rx, &CFG);
+            uint8_t f[5];
+            make_frame(f, last, 0);
+            (void)e2e_rx_check(&rx, f, 5, 0);
+            make_frame(f, start, 1);
+            int a = e2e_rx_check(&rx, f, 5, 1);
+            make_frame(f, (uint8_t)((start + 1u) % 16u), 1);
+            int b = e2e_rx_check(&rx, f, 5, 2);
+            TEST_ASSERT_TRUE(a >= 0 || b >= 0);
+        }
+    }
+}
+
+static void test_rx_init_rejects_bad_config(void)
+{
+    e2e_rx_t rx;
+    e2e_cfg_t c = CFG;
+    c.dlc = 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    c = CFG;
+    c.max_delta = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    c.max_delta = 16;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, e2e_rx_init(NULL, &CFG));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, e2e_rx_init(&rx, NULL));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(NULL, NULL, 0, 0));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_crc8_check_value);
+    RUN_TEST(test_crc8_autosar_examples);
+    RUN_TEST(test_crc8_empty_and_chained);
+    RUN_TEST(test_frame_crc_covers_data_id_then_payload);
+    RUN_TEST(test_tx_protect_places_counter_and_crc);
+    RUN_TEST(test_rx_sequence_wraps_and_accepts);
+    RUN_TEST(test_rx_repeated_lost_and_jump);
+    RUN_TEST(test_rx_bad_crc_every_bit);
+    RUN_TEST(test_rx_wrong_dlc);
+    RUN_TEST(test_rx_resync_after_silence);
+    RUN_TEST(test_rx_two_consecutive_always_get_through);
+    RUN_TEST(test_rx_init_rejects_bad_config);
+    return UNITY_END();
+}
