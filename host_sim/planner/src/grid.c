@@ -146,8 +146,8 @@ int grid_inflate(grid_t *dst, const grid_t *src, double radius_m)
     const size_t n = (size_t)w * (size_t)h;
     const int32_t m = w > h ? w : h;
     double *dist = malloc(n * sizeof *dist);
-    double *f = malloc((size_t)m * sizeof *f);
-    double *d = malloc((size_t)m * sizeof *d);
+    double *f = calloc((size_t)m, sizeof *f);
+    double *d = calloc((size_t)m, sizeof *d);
     double *z = malloc(((size_t)m + 1) * sizeof *z);
     int32_t *v = malloc((size_t)m * sizeof *v);
     if (dist == NULL || f == NULL || d == NULL || z == NULL || v == NULL) {
