@@ -15,6 +15,7 @@ from .errors import OwmrError
 # Subcommand modules of this package, in the order `owmr --help` lists them.
 COMMANDS = [
     "vcan",
+    "plan",
 ]
 
 
