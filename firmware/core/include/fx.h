@@ -62,6 +62,8 @@ fx_t fx_hypot(fx_t a, fx_t b);   /**< sqrt(a^2 + b^2) without intermediate overf
 fx_t fx_sin(fx_t a);             /**< Any a; reduced modulo 2*pi. */
 fx_t fx_cos(fx_t a);
 void fx_sincos(fx_t a, fx_t *s, fx_t *c); /**< Both at once (one reduction); either pointer may be NULL. */
+/** sin and cos in Q2.30 (int32_t, 1.0 = 2^30), for callers that need more than 16 fraction bits. */
+void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c);
 fx_t fx_atan2(fx_t y, fx_t x);   /**< In [-pi, pi]; atan2(0, 0) = 0. */
 fx_t fx_exp(fx_t a);             /**< Saturates to FX_MAX above ln(32768). */
 fx_t fx_sigmoid(fx_t a);         /**< 1 / (1 + exp(-a)), in [0, 1]. */

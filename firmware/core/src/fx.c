@@ -316,7 +316,7 @@ static int32_t cos_poly(int32_t r)
     return 1073741781 + mul30(p, s); /* |error| <= 4.1e-8 */
 }
 
-void fx_sincos(fx_t a, fx_t *s, fx_t *c)
+void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c)
 {
     int32_t r;
     uint32_t q = reduce_pio2(a, &r);
@@ -345,6 +345,19 @@ void fx_sincos(fx_t a, fx_t *s, fx_t *c)
     if (a < 0) {
         sv = -sv;
     }
+    if (s != 0) {
+        *s = sv;
+    }
+    if (c != 0) {
+        *c = cv;
+    }
+}
+
+void fx_sincos(fx_t a, fx_t *s, fx_t *c)
+{
+    int32_t sv;
+    int32_t cv;
+    fx_sincos_q30(a, &sv, &cv);
     if (s != 0) {
         *s = q30_to_fx(sv);
     }
