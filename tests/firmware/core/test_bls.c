@@ -1,0 +1,327 @@
+/* Unity tests of the BLS controller (bls.h). Integer-only, so the same file
+ * runs on the host and on the Cortex-M4 target. */
+#include <stdint.h>
+
+#include "bls.h"
+#include "fw_err.h"
+#include "fx.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static uint32_t rng_state;
+
+static uint32_t rng(void)
+{
+    rng_state = rng_state * 1664525u + 1013904223u;
+    return rng_state;
+}
+
+/* Uniform in [lo, hi]. */
+static fx_t rng_fx(fx_t lo, fx_t hi)
+{
+    uint64_t span = (uint64_t)((int64_t)hi - (int64_t)lo) + 1u;
+    return (fx_t)((int64_t)lo + (int64_t)(((uint64_t)rng() * span) >> 32));
+}
+
+static bls_t make(bls_channel_t ch)
+{
+    bls_params_t p;
+    bls_t s;
+    bls_default_params(&p, ch);
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    return s;
+}
+
+static fx_t sig_curve(fx_t rho)
+{
+    return fx_sigmoid(12 * (rho - FX_HALF));
+}
+
+static fx_t sin_curve(fx_t rho)
+{
+    return fx_sin(fx_mul(FX_HALF_PI, rho));
+}
+
+/* The crossing of sin(pi/2 x) and 1/(1+exp(-12(x-0.5))) in [0.5, 0.75] is
+ * 0.6419320... (double precision); the fixed-point functions' errors of a
+ * few LSB move it by at most a few LSB. */
+static void test_rho_c_is_the_crossing(void)
+{
+    fx_t rc = bls_rho_c();
+    TEST_ASSERT_INT32_WITHIN(4, FX(0.6419320), rc);
+    /* It is computed, and it is the crossing of the functions the core uses. */
+    TEST_ASSERT_TRUE(sig_curve(rc) <= sin_curve(rc));
+    TEST_ASSERT_TRUE(sig_curve(rc + 1) > sin_curve(rc + 1));
+    bls_t s = make(BLS_CH_TRANS);
+    TEST_ASSERT_EQUAL_INT32(rc, s.rho_c);
+}
+
+static void test_si_shape_and_range(void)
+{
+    fx_t rc = bls_rho_c();
+    TEST_ASSERT_EQUAL_INT32(0, bls_si(0, rc));
+    TEST_ASSERT_EQUAL_INT32(0, bls_si(-FX_ONE, rc));
+    TEST_ASSERT_EQUAL_INT32(0, bls_si(FX_MIN, rc));
+    /* SI(1) = sigmoid(6) = 0.9975274. */
+    TEST_ASSERT_INT32_WITHIN(3, FX(0.9975274), bls_si(FX_ONE, rc));
+    TEST_ASSERT_EQUAL_INT32(bls_si(FX_ONE, rc), bls_si(FX_MAX, rc));
+    TEST_ASSERT_EQUAL_INT32(bls_si(FX_ONE, rc), bls_si(FX(7.5), rc));
+    /* sin(pi/4) below the crossing, sigmoid(3) above it. */
+    TEST_ASSERT_INT32_WITHIN(3, FX(0.7071068), bls_si(FX_HALF, rc));
+    TEST_ASSERT_INT32_WITHIN(3, FX(0.9525741), bls_si(FX(0.75), rc));
+    /* Continuous at rho_c: the two curves meet there. */
+    TEST_ASSERT_INT32_WITHIN(3, bls_si(rc, rc), bls_si(rc + 1, rc));
+    /* In [0, 1] everywhere, and increasing up to rho = 0.9 (the sigmoid
+     * dips below the sine again near 0.933, by < 0.0025, as in Eq. 9). */
+    fx_t prev = -1;
+    for (fx_t r = 0; r <= FX(0.9); r += 97) {
+        fx_t si = bls_si(r, rc);
+        TEST_ASSERT_TRUE(si >= 0 && si <= FX_ONE);
+        TEST_ASSERT_TRUE(si >= prev);
+        prev = si;
+    }
+    for (int i = 0; i < 20000; i++) {
+        fx_t si = bls_si((fx_t)rng(), rc);
+        TEST_ASSERT_TRUE(si >= 0 && si <= FX_ONE);
+    }
+}
+
+static void test_init_rejects_bad_params(void)
+{
+    bls_params_t p;
+    bls_t s;
+    bls_default_params(&p, BLS_CH_TRANS);
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, bls_init(NULL, &p));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, bls_init(&s, NULL));
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    bls_params_t q;
+
+    q = p; q.alpha = q.beta; /* alpha < beta */
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.alpha = FX(0.2); /* alpha > beta */
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.beta = FX(1.5);
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.alpha = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.err_norm = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.dt = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.g_a_max = BLS_PARAM_MAX + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.g_a_init = q.g_a_max + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.g_ofc_init = -q.g_ofc_max - 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.rew_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.rew_zero = 0; /* c_v must be a positive constant */
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.rew_zero = q.rew_max + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.int_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p; q.out_max = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+}
+
+/* First step: the integral of MO is 0, so 1/(SI I) is unbounded and the
+ * reward takes its bound; no division by zero. */
+static void test_first_step_reward_is_bounded(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    TEST_ASSERT_EQUAL_INT32(0, s.mo_int);
+    bls_step(&s, FX(2.0));
+    TEST_ASSERT_EQUAL_INT32(s.p.rew_max, s.rew);
+    TEST_ASSERT_TRUE(s.si > 0);
+}
+
+/* Zero error: SI = 0, the reward is c (rew_zero), and nothing is learnt,
+ * because both updates are proportional to SI. */
+static void test_zero_error_keeps_gains(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    for (int i = 0; i < 50; i++) {
+        bls_step(&s, FX(1.0));
+    }
+    fx_t ga = s.g_a;
+    fx_t go = s.g_ofc;
+    fx_t u = bls_step(&s, 0);
+    TEST_ASSERT_EQUAL_INT32(0, s.si);
+    TEST_ASSERT_EQUAL_INT32(s.p.rew_zero, s.rew);
+    TEST_ASSERT_EQUAL_INT32(0, u);
+    TEST_ASSERT_EQUAL_INT32(ga, s.g_a);
+    TEST_ASSERT_EQUAL_INT32(go, s.g_ofc);
+}
+
+/* Eq. 11 once the integral is large: Rew - SI = 1/(SI I), checked as
+ * (Rew - SI) * SI * I = 1 within the rounding of the Q16.16 values. */
+static void test_reward_formula(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    for (int i = 0; i < 600; i++) {
+        bls_step(&s, FX(4.0));
+    }
+    int checked = 0;
+    for (int i = 0; i < 100; i++) {
+        fx_t i_prev = s.mo_int;
+        bls_step(&s, FX(4.0) - i * FX(0.01));
+        if (s.rew < s.p.rew_max) {
+            /* (rew - si) * si * I in Q48, compared with 2^48. */
+            int64_t lhs = (int64_t)(s.rew - s.si) * s.si * i_prev;
+            int64_t one = (int64_t)1 << 48;
+            int64_t tol = one / 500; /* 0.2 %: a few LSB of the reciprocal term */
+            TEST_ASSERT_TRUE(lhs > one - tol && lhs < one + tol);
+            checked++;
+        }
+    }
+    TEST_ASSERT_TRUE(checked > 50);
+}
+
+/* Random error sequences: G_A never decreases (Eq. 7's max(0, .)), and every
+ * gain, the integral, the reward and the output stay in their bounds. */
+static void test_bounds_and_monotonic_amygdala(void)
+{
+    rng_state = 12345u;
+    for (int ch = 0; ch < BLS_CH_COUNT; ch++) {
+        for (int run = 0; run < 20; run++) {
+            bls_t s = make((bls_channel_t)ch);
+            fx_t scale = run < 10 ? FX(8.0) : FX_MAX;
+            fx_t prev_ga = s.g_a;
+            for (int i = 0; i < 500; i++) {
+                fx_t e = (run % 3 == 0) ? rng_fx(-scale, scale) : fx_abs(rng_fx(-scale, scale));
+                fx_t u = bls_step(&s, e);
+                TEST_ASSERT_TRUE(s.g_a >= prev_ga);
+                TEST_ASSERT_TRUE(s.g_a >= s.p.g_a_init && s.g_a <= s.p.g_a_max);
+                TEST_ASSERT_TRUE(s.g_ofc >= -s.p.g_ofc_max && s.g_ofc <= s.p.g_ofc_max);
+                TEST_ASSERT_TRUE(s.mo_int >= 0 && s.mo_int <= s.p.int_max);
+                TEST_ASSERT_TRUE(s.rew >= 0 && s.rew <= s.p.rew_max);
+                TEST_ASSERT_TRUE(s.si >= 0 && s.si <= FX_ONE);
+                TEST_ASSERT_TRUE(u >= -s.p.out_max && u <= s.p.out_max);
+                prev_ga = s.g_a;
+            }
+        }
+    }
+}
+
+/* The amygdala gain actually learns while a reward is pending. */
+static void test_amygdala_learns(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    for (int i = 0; i < 200; i++) {
+        bls_step(&s, FX(3.0));
+    }
+    TEST_ASSERT_TRUE(s.g_a > s.p.g_a_init);
+    /* OFC learning is inhibitory: it tracks MO towards Rew, here by going
+     * negative while MO is below the reward. */
+    TEST_ASSERT_TRUE(s.mo > 0);
+}
+
+/* Gains saturate at their bounds and no further. */
+static void test_gain_bounds_reached(void)
+{
+    bls_params_t p;
+    bls_t s;
+    bls_default_params(&p, BLS_CH_TRANS);
+    p.g_a_max = FX(0.5);
+    p.g_ofc_max = FX(0.25);
+    p.alpha = FX(0.5);
+    p.beta = FX(1.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    for (int i = 0; i < 300; i++) {
+        bls_step(&s, FX(0.2));
+    }
+    TEST_ASSERT_EQUAL_INT32(p.g_a_max, s.g_a);
+    TEST_ASSERT_EQUAL_INT32(-p.g_ofc_max, s.g_ofc);
+    /* MO = (G_A - G_OFC) SI at most (0.5 + 0.25) SI. */
+    TEST_ASSERT_INT32_WITHIN(2, fx_mul(FX(0.75), s.si), s.mo);
+}
+
+/* The extremes of the input: FX_MIN and FX_MAX saturate rho at 1 and give
+ * outputs of opposite sign and equal size. */
+static void test_extreme_inputs(void)
+{
+    bls_t a = make(BLS_CH_ROT);
+    bls_t b = make(BLS_CH_ROT);
+    for (int i = 0; i < 300; i++) {
+        fx_t ua = bls_step(&a, FX_MIN);
+        fx_t ub = bls_step(&b, FX_MAX);
+        TEST_ASSERT_TRUE(ua <= 0);
+        TEST_ASSERT_TRUE(ub >= 0);
+        TEST_ASSERT_EQUAL_INT32(-ub, ua);
+        TEST_ASSERT_EQUAL_INT32(a.si, b.si);
+    }
+    TEST_ASSERT_INT32_WITHIN(3, FX(0.9975274), a.si);
+    TEST_ASSERT_EQUAL_INT32(-a.p.out_max, a.u);
+}
+
+/* A signed error enters through |e|; the sign goes to the output. */
+static void test_sign_symmetry(void)
+{
+    bls_t a = make(BLS_CH_ROT);
+    bls_t b = make(BLS_CH_ROT);
+    rng_state = 99u;
+    for (int i = 0; i < 1000; i++) {
+        fx_t e = rng_fx(0, FX(3.2));
+        TEST_ASSERT_EQUAL_INT32(-bls_step(&a, e), bls_step(&b, -e));
+    }
+}
+
+static void test_reset_restores_initial_state(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    bls_t fresh = s;
+    for (int i = 0; i < 100; i++) {
+        bls_step(&s, FX(2.5));
+    }
+    TEST_ASSERT_NOT_EQUAL(fresh.g_a, s.g_a);
+    bls_reset(&s);
+    TEST_ASSERT_EQUAL_INT32(fresh.g_a, s.g_a);
+    TEST_ASSERT_EQUAL_INT32(fresh.g_ofc, s.g_ofc);
+    TEST_ASSERT_EQUAL_INT32(0, s.mo_int);
+    /* Same inputs after a reset give the same outputs. */
+    bls_t t = fresh;
+    for (int i = 0; i < 50; i++) {
+        TEST_ASSERT_EQUAL_INT32(bls_step(&t, FX(1.5)), bls_step(&s, FX(1.5)));
+    }
+    bls_reset(NULL);
+    TEST_ASSERT_EQUAL_INT32(0, bls_step(NULL, FX_ONE));
+}
+
+/* Closed loop on a fixed-point integrator x' = u: BLS drives a 4 m error
+ * below 1 mm and a 2 rad heading error below 1 mrad within 12 s. */
+static void test_drives_integrator_to_zero(void)
+{
+    bls_t t = make(BLS_CH_TRANS);
+    bls_t r = make(BLS_CH_ROT);
+    fx_t d = FX(4.0);
+    fx_t e = FX(-2.0);
+    for (int i = 0; i < 1200; i++) {
+        d = fx_sub(d, fx_mul(bls_step(&t, d), t.p.dt));
+        e = fx_sub(e, fx_mul(bls_step(&r, e), r.p.dt));
+    }
+    TEST_ASSERT_INT32_WITHIN(FX(0.001), 0, d);
+    TEST_ASSERT_INT32_WITHIN(FX(0.001), 0, e);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_rho_c_is_the_crossing);
+    RUN_TEST(test_si_shape_and_range);
+    RUN_TEST(test_init_rejects_bad_params);
+    RUN_TEST(test_first_step_reward_is_bounded);
+    RUN_TEST(test_zero_error_keeps_gains);
+    RUN_TEST(test_reward_formula);
+    RUN_TEST(test_bounds_and_monotonic_amygdala);
+    RUN_TEST(test_amygdala_learns);
+    RUN_TEST(test_gain_bounds_reached);
+    RUN_TEST(test_extreme_inputs);
+    RUN_TEST(test_sign_symmetry);
+    RUN_TEST(test_reset_restores_initial_state);
+    RUN_TEST(test_drives_integrator_to_zero);
+    return UNITY_END();
+}
