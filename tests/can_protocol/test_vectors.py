@@ -1,0 +1,161 @@
+"""The shared vectors and the DBC's E2E layout against owmr.protocol (cantools)."""
+
+import glob
+import json
+import os
+import random
+
+import pytest
+from crccheck.crc import Crc8SaeJ1850
+
+from owmr import protocol as p
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
+VECTOR_FILES = sorted(glob.glob(os.path.join(ROOT, "can_protocol", "vectors", "*.json")))
+
+
+def load_vectors():
+    out = []
+    for path in VECTOR_FILES:
+        with open(path) as f:
+            for i, v in enumerate(json.load(f)["vectors"]):
+                out.append(pytest.param(v, id=f"{os.path.basename(path)}:{i}:{v['message']}"))
+    return out
+
+
+VECTORS = load_vectors()
+
+
+@pytest.fixture(scope="module")
+def proto():
+    return p.Protocol()
+
+
+def test_vectors_cover_every_message(proto):
+    names = {v.values[0]["message"] for v in VECTORS}
+    assert names == {m.name for m in proto.db.messages}
+
+
+@pytest.mark.parametrize("v", VECTORS)
+def test_vector_encode_decode(proto, v):
+    name = v["message"]
+    data = bytes.fromhex(v["data"])
+    assert proto.frame_id(name) == v["frame_id"]
+    assert proto.data_id(name) == v["data_id"]
+    phys = dict(v["physical"])
+    counter = phys.pop("counter") if proto.is_protected(name) else 0
+    if proto.is_protected(name):
+        phys.pop("crc")
+    # Encode: the E2E fields are filled by the helper.
+    assert proto.encode(name, phys, counter) == data
+    # Decode: checked, physical values within half a scale step.
+    got_name, values = proto.decode(v["frame_id"], data)
+    assert got_name == name
+    msg = proto.message(name)
+    for sig in msg.signals:
+        assert values[sig.name] == pytest.approx(v["physical"][sig.name], abs=sig.scale / 2)
+    # Raw values.
+    raw = msg.decode(data, decode_choices=False, scaling=False)
+    assert raw == v["raw"]
+
+
+@pytest.mark.parametrize("v", VECTORS)
+def test_vector_rejections(proto, v):
+    name = v["message"]
+    data = bytes.fromhex(v["data"])
+    rx = p.E2ERx(proto, name)
+    if not proto.is_protected(name):
+        assert rx.check(data, now=0.0) == p.OK
+        return
+    assert rx.check(data, now=0.0) == p.OK_INITIAL
+    assert rx.check(data, now=0.1) == "repeated"
+    assert rx.check(data[:-1], now=0.2) == "dlc"
+    assert rx.check(data + b"\0", now=0.2) == "dlc"
+    for i in range(len(data)):
+        bad = bytearray(data)
+        bad[i] ^= 0x10
+        assert rx.check(bytes(bad), now=0.3) == "crc"
+        with pytest.raises(p.E2EError) as exc:
+            proto.decode(v["frame_id"], bytes(bad))
+        assert exc.value.reason == "crc"
+    assert rx.counts == {"ok": 0, "lost": 0, "initial": 1, "dlc": 2, "crc": len(data), "repeated": 1, "jump": 0}
+
+
+def test_dbc_e2e_layout(proto):
+    """Every message but Sync: crc is the last byte, counter the low nibble of the one before,
+    Data ID = 0x1000 | default id, unique; DLC <= 8, 11-bit ids."""
+    seen = set()
+    for m in proto.db.messages:
+        assert m.frame_id < 0x800 and not m.is_extended_frame and 1 <= m.length <= 8
+        sig = {s.name: s for s in m.signals}
+        if m.name == p.SYNC:
+            assert m.frame_id == p.SYNC_ID and m.length == 1 and proto.data_id(m.name) is None
+            continue
+        assert proto.data_id(m.name) == 0x1000 | m.frame_id
+        assert proto.data_id(m.name) not in seen
+        seen.add(proto.data_id(m.name))
+        assert (sig["crc"].start, sig["crc"].length) == (8 * (m.length - 1), 8)
+        assert (sig["counter"].start, sig["counter"].length) == (8 * (m.length - 2), 4)
+        for s in m.signals:
+            assert s.byte_order == "little_endian"
+            if s.name != "crc":
+                assert s.start + s.length <= 8 * (m.length - 1), f"{m.name}.{s.name} overlaps the CRC"
+    assert proto.frame_id(p.HB_FW) == p.heartbeat_id(p.NODE_FW)
+    assert proto.frame_id(p.HB_CMD) == p.heartbeat_id(p.NODE_COMMANDER)
+    assert proto.frame_id(p.HB_PLANT) == p.heartbeat_id(p.NODE_PLANT)
+    assert proto.frame_id(p.EMCY_FW) == p.emcy_id(p.NODE_FW)
+    assert proto.frame_id(p.NMT) == p.NMT_ID
+
+
+def test_setpoint_resolution_and_range(proto):
+    for name, sig_names in ((p.POSE_SP_POS, ("x", "y")),):
+        for s in proto.message(name).signals:
+            if s.name in sig_names:
+                assert s.scale <= 0.001 and s.minimum <= -300 and s.maximum >= 300
+    theta = next(s for s in proto.message(p.POSE_SP_HEAD).signals if s.name == "theta")
+    assert theta.scale <= 0.001 and theta.minimum <= -3.1416 + 0.001 and theta.maximum >= 3.1416 - 0.001
+
+
+def test_crc8_check_value_and_against_crccheck():
+    assert p.crc8(b"123456789") == 0x4B
+    rng = random.Random(7)
+    for _ in range(300):
+        data = bytes(rng.randrange(256) for _ in range(rng.randrange(0, 12)))
+        assert p.crc8(data) == Crc8SaeJ1850.calc(data)
+
+
+def test_receiver_counter_rules(proto):
+    tx = p.E2ETx(proto, p.WHEEL_CMD[0], counter=14)
+    rx = p.E2ERx(proto, p.WHEEL_CMD[0])
+    vals = {"speed": 1.0, "sync_counter": 1, "node_state": 2}
+    frames = [tx.encode(vals)[1] for _ in range(6)]  # counters 14, 15, 0, 1, 2, 3
+    assert rx.check(frames[0], 0.0) == p.OK_INITIAL
+    assert rx.check(frames[1], 0.01) == p.OK  # 14 -> 15
+    assert rx.check(frames[3], 0.02) == p.OK_LOST  # 15 -> 1 over the wrap: one lost
+    assert rx.check(frames[3], 0.03) == "repeated"
+    assert rx.check(frames[2], 0.04) == "jump"  # 1 -> 0 is a step of 15
+    assert rx.check(frames[3], 0.05) == p.OK  # resynchronised on 0
+    # Silence longer than the resync time: the next frame is INITIAL even if repeated.
+    assert rx.check(frames[3], 0.05 + p.RESYNC_S) == p.OK_INITIAL
+
+
+def test_encode_rejects_bad_input(proto):
+    with pytest.raises(p.ProtocolError):
+        proto.encode(p.POSE_SP_POS, {"x": 300.001, "y": 0, "setpoint_id": 0})
+    with pytest.raises(p.ProtocolError):
+        proto.encode(p.POSE_SP_POS, {"x": 0, "setpoint_id": 0})
+    with pytest.raises(p.ProtocolError):
+        proto.encode(p.POSE_SP_POS, {"x": 0, "y": 0, "setpoint_id": 0, "z": 1})
+    with pytest.raises(p.ProtocolError):
+        proto.decode(0x7FF, b"\0")
+    with pytest.raises(p.E2EError):
+        proto.decode(p.SYNC_ID, b"")
+
+
+def test_receiver_feed_and_heartbeat_of_other_node(proto):
+    rx = p.E2EReceiver(proto)
+    msg = proto.can_message(p.HB_CMD, {"nmt_state": 5, "node_state": 0}, counter=3, frame_id=p.heartbeat_id(9))
+    assert rx.feed(msg.arbitration_id, msg.data, 0.0) == (None, None, "unknown")
+    name, values, status = rx.feed(msg.arbitration_id, msg.data, 0.0, name=p.HB_CMD)
+    assert (name, values["nmt_state"], values["counter"], status) == (p.HB_CMD, 5, 3, p.OK_INITIAL)
+    assert p.next_sync_counter(240) == 1 and p.next_sync_counter(0) == 1 and p.next_sync_counter(7) == 8
