@@ -148,3 +148,183 @@ def run(args):
         if args.png:
             print(f"picture: {args.png}")
     return 0
+
+
+# ---- the C library from Python (ctypes), for tests and benchmarks -----------
+
+PLAN_STATUS = {
+    0: "ok", -1: "invalid argument", -2: "out of memory", -3: "bad map",
+    -4: "start is outside the map", -5: "start is inside an obstacle",
+    -6: "goal is outside the map", -7: "goal is inside an obstacle",
+    -8: "goal is unreachable from start", -9: "method not available",
+}
+
+
+def default_library():
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.environ.get("OWMR_PLANNER_LIB") or os.path.join(
+        here, os.pardir, os.pardir, "build", "host_sim", "libowmr_planner.so"
+    )
+
+
+class PlanError(OwmrError):
+    """A planning call returned a negative status (in .status)."""
+
+    def __init__(self, status):
+        super().__init__(PLAN_STATUS.get(status, f"status {status}"))
+        self.status = status
+
+
+class GridPlanner:
+    """Plans on numpy occupancy arrays with libowmr_planner.so.
+
+    ``blocked[y, x]`` is truthy for an obstacle, row 0 the BOTTOM row (the
+    grid_t convention, y up). Results are dicts with ``cells`` (an (n, 2)
+    array of x, y), ``cost`` (cells), ``length_m``, ``expanded``, ``time_ms``.
+    One workspace is reused between calls, as a planner process would.
+    """
+
+    def __init__(self, lib_path=None):
+        import ctypes as C
+
+        self.C = C
+
+        class Grid(C.Structure):
+            _fields_ = [("width", C.c_int32), ("height", C.c_int32), ("resolution", C.c_double),
+                        ("origin_x", C.c_double), ("origin_y", C.c_double),
+                        ("cells", C.POINTER(C.c_uint8))]
+
+        class Cell(C.Structure):
+            _fields_ = [("x", C.c_int32), ("y", C.c_int32)]
+
+        class Path(C.Structure):
+            _fields_ = [("cells", C.POINTER(Cell)), ("xy", C.POINTER(C.c_double)),
+                        ("n", C.c_size_t), ("cap", C.c_size_t), ("cost", C.c_double),
+                        ("length_m", C.c_double), ("expanded", C.c_uint64),
+                        ("time_ms", C.c_double)]
+
+        self.Grid, self.Cell, self.Path = Grid, Cell, Path
+        path = lib_path or default_library()
+        if not os.path.isfile(path):
+            raise OwmrError(f"the planner library is not built ({path}): run `make planner`")
+        lib = self.lib = C.CDLL(path)
+        G, P = C.POINTER(Grid), C.POINTER(Path)
+        lib.plan_ws_create.restype = C.c_void_p
+        lib.plan_ws_destroy.argtypes = [C.c_void_p]
+        for name in ("astar_plan", "jps_plan"):
+            fn = getattr(lib, name)
+            fn.argtypes = [G, Cell, Cell, C.c_void_p, P]
+            fn.restype = C.c_int
+        lib.plan_downscaled.argtypes = [G, C.c_int32, C.c_void_p, Cell, Cell, C.c_void_p, P]
+        lib.plan_downscaled.restype = C.c_int
+        lib.plan_path_free.argtypes = [P]
+        lib.grid_inflate.argtypes = [G, G, C.c_double]
+        lib.grid_inflate.restype = C.c_int
+        lib.grid_downscale.argtypes = [G, G, C.c_int32]
+        lib.grid_downscale.restype = C.c_int
+        lib.grid_free.argtypes = [G]
+        lib.map_load.argtypes = [C.c_char_p, G, C.c_char_p]
+        lib.map_load.restype = C.c_int
+        self.ws = lib.plan_ws_create()
+        self.search = {"astar": C.cast(lib.astar_plan, C.c_void_p),
+                       "jps": C.cast(lib.jps_plan, C.c_void_p)}
+
+    def close(self):
+        if self.ws:
+            self.lib.plan_ws_destroy(self.ws)
+            self.ws = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def _grid(self, blocked, resolution=1.0, origin=(0.0, 0.0)):
+        import numpy as np
+
+        arr = np.ascontiguousarray(np.asarray(blocked) != 0, dtype=np.uint8)
+        h, w = arr.shape
+        g = self.Grid(w, h, resolution, origin[0], origin[1],
+                      arr.ctypes.data_as(self.C.POINTER(self.C.c_uint8)))
+        return g, arr  # keep arr alive while g is used
+
+    def _take(self, grid_struct):
+        import numpy as np
+
+        g = grid_struct
+        out = np.ctypeslib.as_array(g.cells, shape=(g.height, g.width)).copy()
+        self.lib.grid_free(self.C.byref(g))
+        return out
+
+    def plan(self, blocked, start, goal, method="astar", scale=1, resolution=1.0):
+        """start/goal are (x, y) cells. Raises PlanError on a negative status."""
+        import numpy as np
+
+        C = self.C
+        g, keep = self._grid(blocked, resolution)
+        p = self.Path()
+        s, t = self.Cell(*start), self.Cell(*goal)
+        if scale == 1:
+            rc = getattr(self.lib, f"{method}_plan")(C.byref(g), s, t, self.ws, C.byref(p))
+        else:
+            rc = self.lib.plan_downscaled(C.byref(g), scale, self.search[method], s, t, self.ws,
+                                          C.byref(p))
+        try:
+            if rc != 0:
+                err = PlanError(rc)
+                err.expanded = p.expanded
+                raise err
+            cells = np.array([(p.cells[i].x, p.cells[i].y) for i in range(p.n)], dtype=np.int64)
+            return {"cells": cells, "cost": p.cost, "length_m": p.length_m,
+                    "expanded": int(p.expanded), "time_ms": p.time_ms}
+        finally:
+            self.lib.plan_path_free(C.byref(p))
+            del keep
+
+    def time_plan(self, blocked, start, goal, method="astar", repeat=5):
+        """Median time_ms of `repeat` searches (the library's own clock) and the cost."""
+        import statistics
+
+        C = self.C
+        g, keep = self._grid(blocked)
+        fn = getattr(self.lib, f"{method}_plan")
+        p = self.Path()
+        s, t = self.Cell(*start), self.Cell(*goal)
+        times = []
+        try:
+            for _ in range(repeat):
+                rc = fn(C.byref(g), s, t, self.ws, C.byref(p))
+                if rc != 0:
+                    raise PlanError(rc)
+                times.append(p.time_ms)
+            return statistics.median(times), p.cost, int(p.expanded)
+        finally:
+            self.lib.plan_path_free(C.byref(p))
+            del keep
+
+    def inflate(self, blocked, radius_cells):
+        g, keep = self._grid(blocked)
+        out = self.Grid()
+        rc = self.lib.grid_inflate(self.C.byref(out), self.C.byref(g), float(radius_cells))
+        if rc != 0:
+            raise PlanError(rc)
+        return self._take(out)
+
+    def downscale(self, blocked, k):
+        g, keep = self._grid(blocked)
+        out = self.Grid()
+        rc = self.lib.grid_downscale(self.C.byref(out), self.C.byref(g), int(k))
+        if rc != 0:
+            raise PlanError(rc)
+        return self._take(out)
+
+    def load_map(self, yaml_path):
+        """(blocked array with row 0 at the bottom, resolution, origin) or OwmrError."""
+        out = self.Grid()
+        err = self.C.create_string_buffer(512)
+        rc = self.lib.map_load(os.fsencode(yaml_path), self.C.byref(out), err)
+        if rc != 0:
+            raise OwmrError(err.value.decode(errors="replace"))
+        res, origin = out.resolution, (out.origin_x, out.origin_y)  # before grid_free
+        return self._take(out).astype(bool), res, origin
