@@ -1,0 +1,302 @@
+/* Motion controller: pose error -> wheel speeds. See motion.h and docs/controller.md. */
+#include "motion.h"
+
+#include <stddef.h>
+
+#include "fw_err.h"
+
+#define MOVE_LIMIT ((fx_t)0x40000000) /* 16384 m */
+
+/* Errors and measurement changes handed to a controller. */
+typedef struct {
+    fx_t dist;    /* d [m] */
+    fx_t heading; /* e_theta [rad] */
+    fx_t dy_trans; /* displacement towards the target since the last step [m] */
+    fx_t dy_rot;   /* heading change since the last step [rad] */
+} ctrl_in_t;
+
+typedef struct {
+    void (*reset)(motion_t *m);
+    void (*step)(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT], motion_telemetry_t *tm);
+} ctrl_ops_t;
+
+static void bls_ctrl_reset(motion_t *m)
+{
+    bls_reset(&m->bls[MOTION_CH_TRANS]);
+    bls_reset(&m->bls[MOTION_CH_ROT]);
+}
+
+static void bls_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT],
+                                                    motion_telemetry_t *tm) {
+    out[MOTION_CH_TRANS] = bls_step(&m->bls[MOTION_CH_TRANS], in->dist);
+    out[MOTION_CH_ROT] = bls_step(&m->bls[MOTION_CH_ROT], in->heading);
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        tm->si[c] = m->bls[c].si;
+        tm->rew[c] = m->bls[c].rew;
+        tm->mo[c] = m->bls[c].mo;
+    }
+}
+
+static void pid_ctrl_reset(motion_t *m)
+{
+    pidc_reset(&m->pid[MOTION_CH_TRANS]);
+    pidc_reset(&m->pid[MOTION_CH_ROT]);
+}
+
+static void pid_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT],
+                                                    motion_telemetry_t *tm) {
+    out[MOTION_CH_TRANS] = pidc_step(&m->pid[MOTION_CH_TRANS], in->dist, in->dy_trans);
+    out[MOTION_CH_ROT] = pidc_step(&m->pid[MOTION_CH_ROT], in->heading, in->dy_rot);
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        tm->si[c] = 0;
+        tm->rew[c] = 0;
+        tm->mo[c] = out[c];
+    }
+}
+
+/* Indexed by motion_ctrl_t. */
+static const ctrl_ops_t ctrl_table[MOTION_CTRL_COUNT] = {
+        [MOTION_CTRL_BLS] = {bls_ctrl_reset, bls_ctrl_step},
+        [MOTION_CTRL_PID] = {pid_ctrl_reset, pid_ctrl_step},
+};
+
+/* round(n / d) for d > 0, saturated to [-FX_MAX, FX_MAX]. */
+static fx_t div_sat(int64_t n, int64_t d)
+{
+    int64_t q = n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
+    if (q > FX_MAX) {
+        return FX_MAX;
+    }
+    if (q < -FX_MAX) {
+        return -FX_MAX;
+    }
+    return (fx_t)q;
+}
+
+/* round(a * b / c), c > 0, one rounding. */
+static fx_t muldiv(fx_t a, fx_t b, fx_t c) { return div_sat((int64_t)a * (int64_t)b, (int64_t)c); }
+
+void motion_default_params(motion_params_t *p)
+{
+    if (p == NULL) {
+        return;
+    }
+    kin_default_params(&p->kin);
+    bls_default_params(&p->bls[MOTION_CH_TRANS], BLS_CH_TRANS);
+    bls_default_params(&p->bls[MOTION_CH_ROT], BLS_CH_ROT);
+    pidc_default_params(&p->pid[MOTION_CH_TRANS], PIDC_CH_TRANS);
+    pidc_default_params(&p->pid[MOTION_CH_ROT], PIDC_CH_ROT);
+    p->ctrl = MOTION_CTRL_BLS;
+    p->dt = FX(0.01);
+    p->v_max = FX(2.0);
+    p->w_max = FX(1.5);
+    p->a_max = FX(2.0);
+    p->alpha_max = FX(4.0);
+    p->wheel_max = FX(50.0);
+}
+
+int motion_init(motion_t *m, const motion_params_t *p)
+{
+    if (m == NULL || p == NULL) {
+        return FW_EFAULT;
+    }
+    if ((unsigned)p->ctrl >= (unsigned)MOTION_CTRL_COUNT || p->dt <= 0 || p->dt > FX_ONE ||
+            p->v_max <= 0 || p->w_max <= 0 || p->a_max <= 0 || p->alpha_max <= 0 ||
+            p->wheel_max <= 0) {
+        return FW_EINVAL;
+    }
+    m->p = *p;
+    int rc = kin_init(&m->kin, &p->kin);
+    if (rc != FW_OK) {
+        return rc;
+    }
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        bls_params_t bp = p->bls[c];
+        pidc_params_t pp = p->pid[c];
+        bp.dt = p->dt;
+        pp.dt = p->dt;
+        m->p.bls[c] = bp;
+        m->p.pid[c] = pp;
+        rc = bls_init(&m->bls[c], &bp);
+        if (rc != FW_OK) {
+            return rc;
+        }
+        rc = pidc_init(&m->pid[c], &pp);
+        if (rc != FW_OK) {
+            return rc;
+        }
+    }
+    m->dv_max = fx_mul(p->a_max, p->dt);
+    m->dw_max = fx_mul(p->alpha_max, p->dt);
+    m->ctrl = p->ctrl;
+    motion_reset(m);
+    return FW_OK;
+}
+
+void motion_reset(motion_t *m)
+{
+    if (m == NULL) {
+        return;
+    }
+    for (int c = 0; c < MOTION_CTRL_COUNT; c++) {
+        ctrl_table[c].reset(m);
+    }
+    m->prev_pose.x = 0;
+    m->prev_pose.y = 0;
+    m->prev_pose.theta = 0;
+    m->prev_cmd.vx = 0;
+    m->prev_cmd.vy = 0;
+    m->prev_cmd.wz = 0;
+    m->have_prev = 0;
+}
+
+int motion_set_controller(motion_t *m, motion_ctrl_t c)
+{
+    if (m == NULL) {
+        return FW_EFAULT;
+    }
+    if ((unsigned)c >= (unsigned)MOTION_CTRL_COUNT) {
+        return FW_EINVAL;
+    }
+    if (c != m->ctrl) {
+        ctrl_table[c].reset(m);
+        m->ctrl = c;
+    }
+    return FW_OK;
+}
+
+void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *target,
+                                  const motion_twist_t *ff, fx_t wheels[KIN_NUM_WHEELS], motion_telemetry_t *tm) {
+    if (wheels == NULL) {
+        return;
+    }
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        wheels[i] = 0;
+    }
+    if (m == NULL || pose == NULL || target == NULL) {
+        return;
+    }
+    motion_telemetry_t local;
+    if (tm == NULL) {
+        tm = &local;
+    }
+    uint32_t flags = 0;
+
+    /* 1. Errors. */
+    fx_t dx = fx_sub(target->x, pose->x);
+    fx_t dy = fx_sub(target->y, pose->y);
+    ctrl_in_t in;
+    in.dist = fx_hypot(dx, dy);
+    in.heading = fx_wrap_angle(fx_sub(target->theta, pose->theta));
+    in.dy_trans = 0;
+    in.dy_rot = 0;
+    if (m->have_prev) {
+        /* Displacements are clamped to +-16384 m so the dot product below
+     * stays within 2^62. */
+        fx_t mx = fx_clamp(fx_sub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
+        fx_t my = fx_clamp(fx_sub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
+        if (in.dist > 0) {
+            in.dy_trans = div_sat((int64_t)mx * dx + (int64_t)my * dy, in.dist);
+        }
+        in.dy_rot = fx_wrap_angle(fx_sub(pose->theta, m->prev_pose.theta));
+    }
+
+    /* 2. Controller. */
+    fx_t out[MOTION_CH_COUNT];
+    ctrl_table[m->ctrl].step(m, &in, out, tm);
+    fx_t s = fx_max(out[MOTION_CH_TRANS], 0);
+    fx_t w = out[MOTION_CH_ROT];
+
+    /* 3. Along the direction to the target, plus feed-forward. */
+    fx_t vx = 0;
+    fx_t vy = 0;
+    if (in.dist > 0) {
+        vx = muldiv(s, dx, in.dist);
+        vy = muldiv(s, dy, in.dist);
+    }
+    if (ff != NULL) {
+        vx = fx_add(vx, ff->vx);
+        vy = fx_add(vy, ff->vy);
+        w = fx_add(w, ff->wz);
+    }
+
+    /* 4. Velocity limits. */
+    fx_t n = fx_hypot(vx, vy);
+    if (n > m->p.v_max) {
+        vx = muldiv(vx, m->p.v_max, n);
+        vy = muldiv(vy, m->p.v_max, n);
+        flags |= MOTION_FLAG_VEL_LIMIT;
+    }
+    if (w > m->p.w_max || w < -m->p.w_max) {
+        w = fx_clamp(w, -m->p.w_max, m->p.w_max);
+        flags |= MOTION_FLAG_VEL_LIMIT;
+    }
+
+    /* 5. Acceleration limits. */
+    fx_t ddx = fx_sub(vx, m->prev_cmd.vx);
+    fx_t ddy = fx_sub(vy, m->prev_cmd.vy);
+    n = fx_hypot(ddx, ddy);
+    if (n > m->dv_max) {
+        vx = fx_add(m->prev_cmd.vx, muldiv(ddx, m->dv_max, n));
+        vy = fx_add(m->prev_cmd.vy, muldiv(ddy, m->dv_max, n));
+        flags |= MOTION_FLAG_ACC_LIMIT;
+    }
+    fx_t wlo = fx_sub(m->prev_cmd.wz, m->dw_max);
+    fx_t whi = fx_add(m->prev_cmd.wz, m->dw_max);
+    if (w > whi || w < wlo) {
+        w = fx_clamp(w, wlo, whi);
+        flags |= MOTION_FLAG_ACC_LIMIT;
+    }
+
+    /* 6. World -> body frame: rotation by -theta. */
+    fx_t c = fx_cos(pose->theta);
+    fx_t sn = fx_sin(pose->theta);
+    fx_t bx = fx_add(fx_mul(c, vx), fx_mul(sn, vy));
+    fx_t by = fx_sub(fx_mul(c, vy), fx_mul(sn, vx));
+
+    /* 7. Inverse kinematics. */
+    if (kin_inverse(&m->kin, bx, by, w, wheels) != FW_OK) {
+        for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+            wheels[i] = 0;
+        }
+        vx = 0;
+        vy = 0;
+        w = 0;
+        bx = 0;
+        by = 0;
+        flags |= MOTION_FLAG_KIN_ERROR;
+    }
+
+    /* 8. Wheel saturation, all four together. */
+    fx_t wmax = 0;
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        wmax = fx_max(wmax, fx_abs(wheels[i]));
+    }
+    if (wmax > m->p.wheel_max) {
+        for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+            wheels[i] = muldiv(wheels[i], m->p.wheel_max, wmax);
+        }
+        vx = muldiv(vx, m->p.wheel_max, wmax);
+        vy = muldiv(vy, m->p.wheel_max, wmax);
+        w = muldiv(w, m->p.wheel_max, wmax);
+        bx = muldiv(bx, m->p.wheel_max, wmax);
+        by = muldiv(by, m->p.wheel_max, wmax);
+        flags |= MOTION_FLAG_WHEEL_SCALE;
+    }
+
+    m->prev_cmd.vx = vx;
+    m->prev_cmd.vy = vy;
+    m->prev_cmd.wz = w;
+    m->prev_pose = *pose;
+    m->have_prev = 1;
+
+    tm->ctrl = m->ctrl;
+    tm->dist_err = in.dist;
+    tm->heading_err = in.heading;
+    tm->cmd[MOTION_CH_TRANS] = s;
+    tm->cmd[MOTION_CH_ROT] = out[MOTION_CH_ROT];
+    tm->body.vx = bx;
+    tm->body.vy = by;
+    tm->body.wz = w;
+    tm->flags = flags;
+}
