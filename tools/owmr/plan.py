@@ -13,6 +13,7 @@ the map or in an obstacle, 5 goal unreachable, 6 method not available.
 import argparse
 import json
 import os
+import re
 import subprocess
 
 from .errors import OwmrError, UsageError
@@ -77,6 +78,9 @@ def add_subparser(subparsers):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", metavar="FILE", default=None, help="draw the map and the path into FILE")
     p.add_argument("--tool", default=None, help=argparse.SUPPRESS)
+    # Let "--start -1.5,2" through: argparse takes only plain numbers like
+    # "-1.5" for negative values, and an X,Y pair is not one.
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[0-9.eE+-]*,[0-9.eE+-]*$")
     p.set_defaults(func=run)
 
 

@@ -69,7 +69,14 @@ int plan_downscaled(const grid_t *g, int32_t k, plan_search_fn search, grid_cell
         if (rc == PLAN_OK) {
             out->cells[out->n++] = start;
             grid_cell_t at = start;
+            /* The first and last coarse cells' representatives are skipped
+             * when there is a neighbouring coarse cell: the box from the start
+             * to the second representative lies in two free adjacent coarse
+             * cells, or in a 2x2 block of free ones for a diagonal step. */
             for (size_t i = 0; i < cp.n && rc == PLAN_OK; i++) {
+                if (cp.n >= 2 && (i == 0 || i == cp.n - 1)) {
+                    continue;
+                }
                 grid_cell_t r = representative(g, k, cp.cells[i]);
                 rc = append_segment(out, at, r);
                 at = r;

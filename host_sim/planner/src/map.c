@@ -11,7 +11,15 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <yaml.h>
+
+/* True when the open file f is a regular file (not a folder, not a device). */
+static int is_regular(FILE *f)
+{
+    struct stat st;
+    return fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
+}
 
 static void set_err(char *err, const char *fmt, ...)
 {
@@ -226,6 +234,11 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
         set_err(err, "%s: cannot open map image: %s", image_path, strerror(errno));
         return PLAN_EMAP;
     }
+    if (!is_regular(f)) {
+        fclose(f);
+        set_err(err, "%s: cannot read map image: not a regular file", image_path);
+        return PLAN_EMAP;
+    }
     unsigned char magic[8] = {0};
     size_t got = fread(magic, 1, sizeof magic, f);
     rewind(f);
@@ -319,6 +332,11 @@ int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN])
     FILE *f = fopen(yaml_path, "rb");
     if (f == NULL) {
         set_err(err, "%s: cannot open map YAML: %s", yaml_path, strerror(errno));
+        return PLAN_EMAP;
+    }
+    if (!is_regular(f)) {
+        fclose(f);
+        set_err(err, "%s: cannot read map YAML: not a regular file", yaml_path);
         return PLAN_EMAP;
     }
     yaml_parser_t parser;

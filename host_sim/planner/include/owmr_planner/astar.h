@@ -106,10 +106,11 @@ typedef int (*plan_search_fn)(const grid_t *g, grid_cell_t start, grid_cell_t go
  * The paper's downscaled planning: coarse = grid_downscale(g, k), search the
  * coarse grid with `search` from the coarse cells holding start and goal, then
  * map the coarse path back to full resolution: start cell -> representative
- * fine cell of each coarse cell (centre of its part inside the map) -> goal
- * cell, consecutive cells joined by diagonal-then-straight 8-connected steps
- * that stay inside the (all-free) coarse cells, so the fine path never passes
- * a blocked fine cell nor cuts a corner. k == 1 is the plain search.
+ * fine cell of each coarse cell (centre of its part inside the map; skipped
+ * for the first and last coarse cell of a path of two or more) -> goal cell,
+ * consecutive cells joined by diagonal-then-straight 8-connected steps that
+ * stay inside the (all-free) coarse cells, so the fine path never passes a
+ * blocked fine cell nor cuts a corner. k == 1 is the plain search.
  * out->cost/length_m are those of the fine path on g; expanded and time_ms
  * cover downscaling, search and mapping back.
  * Errors as astar_plan; a start/goal whose coarse cell is blocked gives
