@@ -16,6 +16,12 @@ from .errors import OwmrError
 COMMANDS = [
     "vcan",
     "plan",
+    "fahp",
+    "send",
+    "monitor",
+    "run",
+    "plot",
+    "demo",
 ]
 
 

@@ -1,0 +1,152 @@
+"""The commander node (CANopen node 0x02) as a Python object.
+
+It sends what docs/can-protocol.md assigns to the commander: NMT, ModeCmd,
+the two pose setpoint halves and its own heartbeat (HbCmd), all with correct
+E2E fields, and it watches the firmware's FwStatus/TelemErr/HbFw frames.
+Used by ``owmr send`` and ``owmr run``.
+
+The heartbeat runs in a thread while ``heartbeat()`` is active; when it stops
+(also on Ctrl-C or an exception) the firmware's commander watchdog brings the
+robot to a controlled stop: a dead-man's handle.
+"""
+
+import math
+import random
+import threading
+import time
+
+from . import protocol as p
+
+
+class Commander:
+    def __init__(self, bus, proto=None, fw_node=p.NODE_FW):
+        self.bus = bus
+        self.proto = proto or p.Protocol()
+        self.fw_node = fw_node
+        self.tx = {}
+        self.rx = p.E2EReceiver(self.proto)
+        self.status = None     # latest FwStatus values
+        self.telem = None      # latest TelemErr values
+        self.hb_fw = None      # latest HbFw values
+        self.diag = None       # latest FwDiag values
+        self._stop = threading.Event()
+        self._hb_thread = None
+        self._lock = threading.Lock()
+        # A fresh setpoint id, different from a previous run's with high probability.
+        self._setpoint_id = random.SystemRandom().randrange(1, 256)
+
+    # ---- sending ----
+    def _send(self, name, values, frame_id=None):
+        with self._lock:
+            tx = self.tx.get(name)
+            if tx is None:
+                tx = self.tx[name] = p.E2ETx(self.proto, name, frame_id=frame_id)
+            self.bus.send(tx.message(values))
+
+    def _send_twice(self, name, values):
+        # A receiver that still remembers an earlier commander's counter may
+        # reject our first frame as a repeat or jump (then resynchronises on
+        # it); event messages are idempotent, so the second one is accepted.
+        self._send(name, values)
+        self._send(name, values)
+
+    def nmt(self, command, node=None):
+        self._send_twice(p.NMT, {"command": int(command), "node_id": self.fw_node if node is None else node})
+
+    def start_node(self):
+        self.nmt(p.NmtCommand.START)
+
+    def mode(self, controller=None, enable=True, estop=False, reset=False):
+        if controller is None:
+            controller = self.status["controller"] if self.status else p.CONTROLLER_BLS
+        self._send_twice(
+            p.MODE_CMD,
+            {"controller": int(controller), "enable": int(enable), "estop": int(estop), "reset": int(reset)},
+        )
+
+    def estop(self):
+        self.mode(estop=True, enable=False)
+
+    def reset(self):
+        self.mode(reset=True)
+
+    def goto(self, x, y, theta):
+        """Sends both setpoint halves under a new setpoint id; returns the id."""
+        theta = math.atan2(math.sin(theta), math.cos(theta))
+        theta = max(-3.142, min(3.142, theta))
+        self._setpoint_id = self._setpoint_id % 255 + 1
+        sid = self._setpoint_id
+        self._send_twice(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
+        self._send_twice(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
+        return sid
+
+    def send_heartbeat(self):
+        self._send(p.HB_CMD, {"nmt_state": int(p.NmtState.OPERATIONAL), "node_state": 0})
+
+    def heartbeat(self, period_s=0.1):
+        """Starts the heartbeat thread; use as a context manager to stop it."""
+        self._stop.clear()
+
+        def beat():
+            while not self._stop.is_set():
+                try:
+                    self.send_heartbeat()
+                except Exception:  # a full TX queue must not end the handle silently
+                    pass
+                self._stop.wait(period_s)
+
+        self._hb_thread = threading.Thread(target=beat, name="owmr-heartbeat", daemon=True)
+        self._hb_thread.start()
+        return self
+
+    def stop_heartbeat(self):
+        self._stop.set()
+        if self._hb_thread:
+            self._hb_thread.join(timeout=1.0)
+            self._hb_thread = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop_heartbeat()
+        return False
+
+    # ---- receiving ----
+    def poll(self, timeout):
+        """Receives frames for up to ``timeout`` s (at least one read); updates the latest values."""
+        deadline = time.monotonic() + timeout
+        while True:
+            msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
+            if msg is not None and not msg.is_error_frame and not msg.is_remote_frame:
+                self._feed(msg)
+            if time.monotonic() >= deadline:
+                return
+
+    def _feed(self, msg):
+        fid = msg.arbitration_id
+        name = p.HB_FW if fid == p.heartbeat_id(self.fw_node) else None
+        if fid not in (self.proto.frame_id(p.FW_STATUS), self.proto.frame_id(p.TELEM_ERR),
+                       self.proto.frame_id(p.FW_DIAG)) and name is None:
+            return
+        name, values, _ = self.rx.feed(fid, msg.data, name=name)
+        if values is None:
+            return
+        if name == p.FW_STATUS:
+            self.status = values
+        elif name == p.TELEM_ERR:
+            self.telem = values
+        elif name == p.HB_FW:
+            self.hb_fw = values
+        elif name == p.FW_DIAG:
+            self.diag = values
+
+    def wait_for(self, predicate, timeout):
+        """Polls until predicate(self) is true; returns whether it became true in time."""
+        deadline = time.monotonic() + timeout
+        while not predicate(self):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            self.poll(min(0.05, left))
+        return True

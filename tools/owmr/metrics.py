@@ -1,0 +1,68 @@
+"""Performance figures of a point-to-point run, as the demo reports them.
+
+The paper (section 5.1.1) gives an "RMS error" of 5.69 (BLS) and 5.70 (PID)
+for the move (0,0,0) -> (12 m, 11 m, 2*pi/3), without units or a formula.
+The starting distance is 16.28 m, and a value of about 5.7 is what the
+root-mean-square of the distance to the target over the run gives for an
+approach that settles in about 11 s, so we read it as
+
+    RMS = sqrt(mean over the run's steps of |p_target - p(t)|^2)   [m]
+
+with the true position p(t) sampled at every control step from t = 0 to the
+end of the run (the demo runs 20 s). It depends on the run's length, which
+the paper does not state either; both controllers are measured over the same
+window, so their ratio is comparable.
+
+Settling time: the first time after which the distance error stays within
+2 % of the initial distance (0.33 m for the paper's task) and the heading
+error within 2 % of the initial heading error, until the end of the run.
+"""
+
+import numpy as np
+
+SETTLING_BAND = 0.02
+
+
+def wrap(a):
+    return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def distance_error(states):
+    return np.hypot(states["target_x"] - states["x"], states["target_y"] - states["y"])
+
+
+def heading_error(states):
+    return wrap(states["target_theta"] - states["theta"])
+
+
+def rms_distance_error(states):
+    d = distance_error(states)
+    return float(np.sqrt(np.mean(d**2)))
+
+
+def settling_time(states, band=SETTLING_BAND):
+    """Seconds from the start until both errors stay inside their bands; None if never."""
+    t = np.asarray(states["t"], dtype=float)
+    d = distance_error(states)
+    h = np.abs(heading_error(states))
+    ok = (d <= band * max(d[0], 1e-9)) & (h <= band * max(h[0], 1e-9))
+    if not ok[-1]:
+        return None
+    outside = np.nonzero(~ok)[0]
+    first_in = 0 if len(outside) == 0 else outside[-1] + 1
+    return float(t[first_in] - t[0])
+
+
+def summary(states):
+    """The figures the demo prints for one run."""
+    d = distance_error(states)
+    h = heading_error(states)
+    return {
+        "rms_distance_error_m": rms_distance_error(states),
+        "settling_time_s": settling_time(states),
+        "final_distance_error_m": float(d[-1]),
+        "final_heading_error_deg": float(np.degrees(abs(h[-1]))),
+        "max_distance_error_m": float(np.max(d)),
+        "steps": int(len(states["t"])),
+        "duration_s": float(states["t"][-1] - states["t"][0]),
+    }

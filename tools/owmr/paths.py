@@ -1,0 +1,30 @@
+"""Where owmr's built programs and shipped data live in the source tree.
+
+The package is installed editable from tools/, so the project root is two
+levels above this file. ``OWMR_BUILD`` overrides the build directory.
+"""
+
+import os
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+
+def build_dir():
+    return os.environ.get("OWMR_BUILD") or os.path.join(ROOT, "build")
+
+
+def firmware_bin():
+    """The firmware node as a Linux process (firmware/port/posix)."""
+    return os.path.join(build_dir(), "host", "owmr-fw")
+
+
+def plant_bin():
+    return os.path.join(build_dir(), "host_sim", "owmr-plant")
+
+
+def planner_bin():
+    return os.path.join(build_dir(), "host_sim", "owmr-planner")
+
+
+def scenario(name):
+    return os.path.join(ROOT, "host_sim", "scenarios", name)

@@ -1,0 +1,158 @@
+"""``owmr send``: command the firmware over CAN.
+
+    owmr send goto X Y THETA   setpoint, then heartbeat and progress until reached
+    owmr send estop            e-stop (latched until reset)
+    owmr send reset            clear a latched e-stop or fault
+    owmr send mode bls|pid     select the controller
+    owmr send start|stop       NMT start (OPERATIONAL) or stop
+
+``goto`` keeps the commander heartbeat going while it runs. Ctrl-C (or the
+end of the command) stops the heartbeat, and the firmware's commander
+watchdog stops the robot: a dead-man's handle.
+"""
+
+import math
+import signal
+import sys
+import time
+
+from . import protocol as p
+from .bus import add_bus_arguments, open_bus, parse_positive
+from .commander import Commander
+from .errors import OwmrError, UsageError
+
+
+def add_subparser(subparsers):
+    parser = subparsers.add_parser(
+        "send", help="send commands to the firmware (goto, estop, reset, mode, start, stop)",
+        description=__doc__.split("\n\n")[1] if __doc__ else None,
+    )
+    sub = parser.add_subparsers(dest="action", metavar="ACTION")
+    sub.required = True
+
+    g = sub.add_parser("goto", help="drive to a pose and show progress until it is reached")
+    g.add_argument("x", type=float, help="target x, m (world frame)")
+    g.add_argument("y", type=float, help="target y, m")
+    g.add_argument("theta", type=float, help="target heading, rad")
+    g.add_argument("--controller", choices=sorted(p.CONTROLLERS), default=None,
+                   help="select BLS or PID first (default: keep the current one)")
+    g.add_argument("--timeout", type=lambda s: parse_positive(s, "--timeout"), default=60.0,
+                   help="give up after this many seconds, exit 1 (default 60)")
+    g.add_argument("--tolerance", type=lambda s: parse_positive(s, "--tolerance"), default=0.02,
+                   help="distance that counts as reached, m (default 0.02)")
+    g.add_argument("--tolerance-deg", type=lambda s: parse_positive(s, "--tolerance-deg"), default=1.0,
+                   help="heading error that counts as reached, degrees (default 1)")
+    g.add_argument("--keep", action="store_true",
+                   help="keep heartbeating after the target is reached, until Ctrl-C or SIGTERM")
+    g.add_argument("--heartbeat-ms", type=lambda s: parse_positive(s, "--heartbeat-ms"), default=100.0,
+                   help="commander heartbeat period (default 100 ms)")
+    g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    add_bus_arguments(g)
+    g.set_defaults(func=cmd_goto)
+
+    for name, helptext in (("estop", "e-stop: wheels to 0 at once, latched until reset"),
+                           ("reset", "clear a latched e-stop or fault"),
+                           ("start", "NMT start: the firmware goes OPERATIONAL"),
+                           ("stop", "NMT stop: the firmware goes STOPPED")):
+        s = sub.add_parser(name, help=helptext)
+        add_bus_arguments(s)
+        s.set_defaults(func=cmd_simple)
+
+    m = sub.add_parser("mode", help="select the controller")
+    m.add_argument("controller", choices=sorted(p.CONTROLLERS))
+    add_bus_arguments(m)
+    m.set_defaults(func=cmd_simple)
+
+
+def cmd_simple(args):
+    with open_bus(args) as bus:
+        c = Commander(bus)
+        # Learn the current controller so that estop/reset do not change it.
+        c.wait_for(lambda c: c.status is not None, 0.3)
+        if args.action == "estop":
+            c.estop()
+        elif args.action == "reset":
+            c.reset()
+        elif args.action == "start":
+            c.start_node()
+        elif args.action == "stop":
+            c.nmt(p.NmtCommand.STOP)
+        elif args.action == "mode":
+            c.mode(controller=p.CONTROLLERS[args.controller])
+        if c.status is None:
+            print(f"sent {args.action}; no FwStatus seen from the firmware yet", file=sys.stderr)
+        else:
+            print(f"sent {args.action}")
+    return 0
+
+
+def _state_name(value):
+    try:
+        return p.NodeState(int(value)).name
+    except ValueError:
+        return str(value)
+
+
+def _faults(bits):
+    names = [n for b, n in p.FAULT_NAMES.items() if int(bits) & b]
+    return ",".join(names) or "none"
+
+
+def cmd_goto(args):
+    # SIGTERM (e.g. from `owmr run`) ends the command like Ctrl-C: heartbeat off.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    tty = sys.stderr.isatty()
+    tol_head = math.radians(args.tolerance_deg)
+    with open_bus(args) as bus:
+        with Commander(bus) as c:
+            c.heartbeat(args.heartbeat_ms / 1000.0)
+            c.start_node()
+            if args.controller:
+                c.mode(controller=p.CONTROLLERS[args.controller])
+            else:
+                c.wait_for(lambda c: c.status is not None, 0.3)
+                c.mode()
+            sid = c.goto(args.x, args.y, args.theta)
+            start = time.monotonic()
+            last_print = 0.0
+            reached = False
+            while True:
+                now = time.monotonic()
+                if now - start > args.timeout and not reached:
+                    break
+                c.poll(0.05)
+                s, t = c.status, c.telem
+                if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
+                    raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
+                                    f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
+                ok = (s is not None and t is not None and s["setpoint_valid"]
+                      and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head)
+                if not args.quiet and now - last_print >= 0.2:
+                    last_print = now
+                    line = _progress(s, t, now - start)
+                    print(("\r" + line + "\033[K") if tty else line, end="" if tty else "\n",
+                          file=sys.stderr, flush=True)
+                if ok and not reached:
+                    reached = True
+                    if not args.quiet:
+                        print(("\n" if tty else "") + f"reached ({args.x}, {args.y}, {args.theta}) "
+                              f"in {now - start:.2f} s: distance {t['dist'] * 1000:.1f} mm, "
+                              f"heading {math.degrees(t['heading']):.2f} deg", file=sys.stderr)
+                    if not args.keep:
+                        return 0
+            if tty and not args.quiet:
+                print(file=sys.stderr)
+            raise OwmrError(f"target not reached within {args.timeout:g} s "
+                            f"(setpoint id {sid}; {_progress(c.status, c.telem, args.timeout)})")
+
+
+def _progress(s, t, elapsed):
+    if s is None:
+        return f"{elapsed:6.1f} s  waiting for the firmware's FwStatus ..."
+    parts = [f"{elapsed:6.1f} s", _state_name(s["node_state"])]
+    if t is not None:
+        parts.append(f"distance {t['dist']:.3f} m")
+        parts.append(f"heading {math.degrees(t['heading']):+.2f} deg")
+    if int(s["faults"]):
+        parts.append(f"faults {_faults(s['faults'])}")
+    return "  ".join(parts)
