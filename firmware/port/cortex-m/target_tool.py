@@ -1,0 +1,355 @@
+#!/usr/bin/env python3
+"""Checks and figures for the Cortex-M4 target build (used by firmware/target.mk).
+
+Subcommands:
+  size       flash and RAM of the whole image, of the core archive, and of the
+             part of the core the image links (from the linker map)
+  softfloat  fails if an object or image references a soft-float helper or libm
+  checksums  compares the CHECKSUM lines of a host run and a target run
+  bench      instructions per control step on the target (qemu, one instruction
+             per translation block, exec log) and on the host (callgrind)
+
+Results of softfloat and checksums are printed in Unity's format
+("name:PASS", "N Tests N Failures N Ignored") so tests/run_suites.py counts
+them; the exit status is non-zero on any failure.
+"""
+
+import argparse
+import os
+import re
+import shlex
+import statistics
+import subprocess
+import sys
+import tempfile
+
+# Soft-float helpers of the ARM EABI run-time (RTABI 4.1.2) and their libgcc
+# names, plus the libm entry points the core could reach for by mistake.
+SOFTFLOAT_RE = re.compile(
+    r"^(__aeabi_[fd]\w*"
+    r"|__aeabi_u?[il]2[fd]|__aeabi_ul2[fd]"
+    r"|__(add|sub|mul|div|neg)[sd]f3"
+    r"|__(eq|ne|lt|le|gt|ge|unord|cmp)[sd]f2"
+    r"|__fix(uns)?[sd]f[sd]i|__float(un)?[sd]i[sd]f"
+    r"|__extendsfdf2|__truncdfsf2)$"
+)
+LIBM_RE = re.compile(
+    r"^(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|exp2|expm1|log|log2|log10|log1p"
+    r"|pow|sqrt|cbrt|hypot|fabs|floor|ceil|round|lround|trunc|fmod|modf|frexp|ldexp)f?$"
+)
+
+TOTAL_LINE = "-----------------------"
+
+
+def unity_summary(results):
+    """Prints Unity-style result lines; returns the number of failures."""
+    failures = 0
+    for name, ok, detail in results:
+        if ok:
+            print(f"{name}:PASS")
+        else:
+            failures += 1
+            print(f"{name}:FAIL: {detail}")
+    print(TOTAL_LINE)
+    print(f"{len(results)} Tests {failures} Failures 0 Ignored")
+    print("OK" if failures == 0 else "FAIL")
+    return failures
+
+
+def nm_symbols(nm, path):
+    """(undefined, defined) symbol names of an object, archive or ELF."""
+    out = subprocess.run([nm, "-A", path], check=True, capture_output=True, text=True).stdout
+    undefined, defined = set(), set()
+    for line in out.splitlines():
+        fields = line.split()
+        if len(fields) >= 2 and fields[-2] == "U":
+            undefined.add(fields[-1])
+        elif len(fields) >= 3:
+            defined.add(fields[-1])
+    return undefined, defined
+
+
+def float_refs(nm, path):
+    undefined, defined = nm_symbols(nm, path)
+    return sorted(s for s in undefined | defined if SOFTFLOAT_RE.match(s) or (s in undefined and LIBM_RE.match(s)))
+
+
+def cmd_softfloat(args):
+    results = []
+    for path in args.files:
+        bad = float_refs(args.nm, path)
+        results.append((f"softfloat:{os.path.basename(path)}", not bad, "references " + ", ".join(bad)))
+    if args.self_test:
+        # The check itself must catch a float: compile a probe that uses one.
+        with tempfile.TemporaryDirectory() as tmp:
+            src = os.path.join(tmp, "probe.c")
+            obj = os.path.join(tmp, "probe.o")
+            with open(src, "w") as f:
+                f.write("int probe(int a) { return (int)((float)a * 1.5f); }\n"
+                        "long long probe_d(long long a) { return (long long)((double)a / 3.0); }\n")
+            subprocess.run([args.self_test, "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=soft", "-O2",
+                            "-c", "-o", obj, src], check=True)
+            bad = float_refs(args.nm, obj)
+            caught = any(s.startswith("__aeabi_f") for s in bad) and any(s.startswith("__aeabi_d") or
+                                                                           s.startswith("__aeabi_l2d") for s in bad)
+            results.append(("softfloat:self-test-probe-is-caught", caught, f"probe flagged only {bad}"))
+    return 1 if unity_summary(results) else 0
+
+
+CHECKSUM_RE = re.compile(r"^CHECKSUM (\S+) (0x[0-9a-fA-F]{8})\s*$", re.M)
+
+
+def read_checksums(path):
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError as e:
+        return None, str(e)
+    found = {}
+    for name, value in CHECKSUM_RE.findall(text):
+        found[name] = value.lower()
+    return found, None
+
+
+def cmd_checksums(args):
+    host, herr = read_checksums(args.host_log)
+    target, terr = read_checksums(args.target_log)
+    results = []
+    if host is None or target is None:
+        results.append(("checksum:logs", False, herr or terr))
+    elif not host or not target:
+        results.append(("checksum:logs", False, f"no CHECKSUM lines (host {len(host)}, target {len(target)})"))
+    else:
+        for name in sorted(set(host) | set(target)):
+            h, t = host.get(name), target.get(name)
+            results.append((f"checksum:{name}", h == t, f"host {h} target {t}"))
+            print(f"checksum {name}: host {h} target {t}")
+    return 1 if unity_summary(results) else 0
+
+
+def size_sections(size_tool, path):
+    """{section: size} from `size -A`."""
+    out = subprocess.run([size_tool, "-A", path], check=True, capture_output=True, text=True).stdout
+    sections = {}
+    for line in out.splitlines():
+        fields = line.split()
+        if len(fields) >= 3 and fields[0].startswith(".") and fields[1].isdigit():
+            sections[fields[0]] = int(fields[1])
+    return sections
+
+
+def archive_size(size_tool, path):
+    """(flash, ram) of all objects of an archive: text+data, data+bss."""
+    out = subprocess.run([size_tool, "-B", "-t", path], check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        fields = line.split()
+        if "(TOTALS)" in line and len(fields) >= 3:
+            text, data, bss = int(fields[0]), int(fields[1]), int(fields[2])
+            return text + data, data + bss
+    raise SystemExit(f"error: no totals from {size_tool} -t {path}")
+
+
+MAP_ENTRY_RE = re.compile(r"^ (\.[\w.$]+)\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+)$")
+
+
+def map_core_usage(map_path, archive_name):
+    """(flash, ram, per-object flash) of the input sections the image took from the core archive."""
+    with open(map_path) as f:
+        text = f.read()
+    start = text.find("Linker script and memory map")
+    lines = text[start:].splitlines()
+    joined = []
+    for line in lines:
+        # ld wraps long section names onto their own line.
+        if joined and re.match(r"^ \.[\w.$]+$", joined[-1]) and re.match(r"^\s+0x", line):
+            joined[-1] = joined[-1] + " " + line.strip()
+        else:
+            joined.append(line)
+    flash = ram = 0
+    per_obj = {}
+    for line in joined:
+        m = MAP_ENTRY_RE.match(line)
+        if not m or archive_name not in m.group(4):
+            continue
+        name, size = m.group(1), int(m.group(3), 16)
+        obj = m.group(4).rsplit("(", 1)[-1].rstrip(")")
+        if name.startswith((".text", ".rodata")):
+            flash += size
+            per_obj[obj] = per_obj.get(obj, 0) + size
+        elif name.startswith(".data"):
+            flash += size
+            ram += size
+        elif name.startswith(".bss") or name.startswith("COMMON"):
+            ram += size
+    return flash, ram, per_obj
+
+
+FLASH_BUDGET = 16 * 1024
+RAM_BUDGET = 2 * 1024
+
+
+def cmd_size(args):
+    sec = size_sections(args.size, args.elf)
+    flash = sum(sec.get(s, 0) for s in (".isr_vector", ".text", ".ARM.exidx", ".data"))
+    stack = sec.get(".stack", 0)
+    ram = stack + sec.get(".data", 0) + sec.get(".bss", 0)
+    print(f"firmware image {args.elf}:")
+    print(f"  flash {flash} B ({flash / 1024:.1f} KiB of 1024 KiB)")
+    print(f"  RAM   {ram} B ({ram / 1024:.1f} KiB of 128 KiB: stack {stack} B, .data {sec.get('.data', 0)} B, "
+          f".bss {sec.get('.bss', 0)} B)")
+    cflash, cram = archive_size(args.size, args.core)
+    print(f"core archive {args.core} (every function, before --gc-sections):")
+    print(f"  flash {cflash} B ({cflash / 1024:.1f} KiB; budget 16 KiB: {cflash / FLASH_BUDGET:.0%})")
+    print(f"  RAM   {cram} B (static; budget 2 KiB)")
+    if args.map:
+        lflash, lram, per_obj = map_core_usage(args.map, os.path.basename(args.core))
+        objs = ", ".join(f"{o} {n}" for o, n in sorted(per_obj.items()))
+        print(f"core as linked into the image (from {args.map}):")
+        print(f"  flash {lflash} B ({lflash / 1024:.1f} KiB; budget 16 KiB: {lflash / FLASH_BUDGET:.0%})  [{objs}]")
+        print(f"  RAM   {lram} B static; instances live in the port's .bss (see below)")
+    return 0
+
+
+# ---- instruction counting --------------------------------------------------------
+
+TRACE_RE = re.compile(r"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/[0-9a-f]+\] (\S*)")
+
+
+def count_segments(log_path):
+    """{segment: [instructions per occurrence]} between bench_begin_<segment> and bench_end."""
+    segments = {}
+    current = None
+    in_marker = False
+    count = 0
+    with open(log_path, errors="replace") as f:
+        for line in f:
+            m = TRACE_RE.match(line)
+            if not m:
+                continue
+            sym = m.group(2)
+            if sym.startswith("bench_begin_"):
+                current = sym[len("bench_begin_"):]
+                in_marker = True
+                count = 0
+                continue
+            if sym == "bench_end":
+                if current is not None:
+                    segments.setdefault(current, []).append(count)
+                current = None
+                continue
+            if current is not None and not (in_marker and sym.startswith("bench_begin_")):
+                in_marker = False
+                count += 1
+    return segments
+
+
+def run_qemu_count(qemu, elf, steps, work):
+    log = os.path.join(work, "qemu-exec.log")
+    cmd = shlex.split(qemu) + ["-kernel", elf, "-singlestep", "-d", "exec,nochain", "-D", log]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        raise SystemExit(f"error: bench ELF exited {proc.returncode} under qemu:\n{proc.stdout}{proc.stderr}")
+    segs = count_segments(log)
+    os.remove(log)
+    return segs, proc.stdout
+
+
+def callgrind_count(host_bin, mode, steps, fn, work):
+    out = os.path.join(work, f"callgrind.{mode}.out")
+    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
+           f"--toggle-collect={fn}", host_bin, mode, str(steps)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        raise SystemExit(f"error: {' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
+    total = None
+    with open(out) as f:
+        for line in f:
+            if line.startswith("summary:") or line.startswith("totals:"):
+                total = int(line.split()[1])
+    os.remove(out)
+    if total is None:
+        raise SystemExit(f"error: no totals in callgrind output for {mode}")
+    return total / steps
+
+
+STEP_BUDGET = 1500
+
+# Bench segments: name in bench_steps.c -> (description, host mode, host function)
+SEGMENTS = [
+    ("motion_bls", "motion_step, BLS selected (errors, BLS x2, limits, rotation, inverse kinematics, wheel scaling)",
+     "motion-bls", "motion_step"),
+    ("motion_pid", "motion_step, PID selected (same pipeline with the PID)", "motion-pid", "motion_step"),
+    ("bls_step", "bls_step alone, one channel", "bls", "bls_step"),
+    ("pidc_step", "pidc_step alone, one channel", "pid", "pidc_step"),
+    ("kin_inverse", "kin_inverse alone", "kin", "kin_inverse"),
+]
+
+
+def cmd_bench(args):
+    os.makedirs(args.work, exist_ok=True)
+    print(f"instructions per control step, {args.steps} steps of the closed-loop run "
+          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) per controller")
+    segs, out = run_qemu_count(args.qemu, args.elf, args.steps, args.work)
+    sys.stdout.write("".join("  target run: " + line + "\n" for line in out.splitlines()))
+    empty = segs.get("empty", [0])
+    overhead = statistics.median(empty) if empty else 0
+    print(f"TARGET: Cortex-M4 (arm-none-eabi-gcc {args.opt}, qemu mps2-an386, one instruction per block, "
+          f"marker overhead {overhead:.0f} subtracted)")
+    target_median = {}
+    for name, desc, _, _ in SEGMENTS:
+        counts = [c - overhead for c in segs.get(name, [])]
+        if not counts:
+            print(f"  {name:12s} no samples")
+            continue
+        med = statistics.median(counts)
+        target_median[name] = med
+        print(f"  {name:12s} median {med:7.0f}  min {min(counts):6.0f}  max {max(counts):6.0f}  "
+              f"(n={len(counts)})  {desc}")
+    print(f"HOST: x86-64 (gcc {args.opt}, valgrind --tool=callgrind, inclusive Ir of the function / calls)")
+    host_median = {}
+    for name, _, mode, fn in SEGMENTS:
+        host_median[name] = callgrind_count(args.host, mode, args.steps, fn, args.work)
+        print(f"  {name:12s} mean   {host_median[name]:7.0f}")
+    if "motion_bls" in target_median:
+        t = target_median["motion_bls"]
+        verdict = "within" if t <= STEP_BUDGET else "over"
+        print(f"budget: one BLS step with kinematics <= {STEP_BUDGET} Cortex-M4 instructions: "
+              f"{t:.0f} ({t / STEP_BUDGET:.0%} of budget, {verdict}; {t - STEP_BUDGET:+.0f})")
+    for name in ("motion_bls", "motion_pid"):
+        if name in target_median and name in host_median and host_median[name]:
+            print(f"ratio target/host {name}: {target_median[name] / host_median[name]:.2f}")
+    return 0
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("softfloat")
+    p.add_argument("--nm", default="arm-none-eabi-nm")
+    p.add_argument("--self-test", metavar="CC", help="also check that a float-using probe built with CC is caught")
+    p.add_argument("files", nargs="+")
+    p.set_defaults(func=cmd_softfloat)
+    p = sub.add_parser("checksums")
+    p.add_argument("host_log")
+    p.add_argument("target_log")
+    p.set_defaults(func=cmd_checksums)
+    p = sub.add_parser("size")
+    p.add_argument("--size", default="arm-none-eabi-size")
+    p.add_argument("--elf", required=True)
+    p.add_argument("--core", required=True)
+    p.add_argument("--map")
+    p.set_defaults(func=cmd_size)
+    p = sub.add_parser("bench")
+    p.add_argument("--qemu", required=True)
+    p.add_argument("--elf", required=True)
+    p.add_argument("--host", required=True)
+    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--work", required=True)
+    p.add_argument("--opt", default="-O2")
+    p.set_defaults(func=cmd_bench)
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

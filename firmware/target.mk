@@ -1,0 +1,156 @@
+# The Cortex-M4 target: firmware image, the core's Unity suite on an emulated
+# Cortex-M4, the bxCAN driver's host tests, and the firmware benchmark.
+# Included by the top Makefile; docs/target.md explains the choices.
+#
+#   make firmware        build/target/owmr-fw.elf (+ .bin, .map), flash/RAM use
+#   make test-target     every tests/firmware/core/test_*.c on qemu mps2-an386,
+#                        host/target checksum comparison, soft-float check
+#   make suite-firmware-port   bxCAN driver tests on the host (ASan/UBSan)
+#   make bench-firmware  sizes and instructions per control step
+
+ARM_PREFIX   ?= arm-none-eabi-
+ARM_CC       := $(ARM_PREFIX)gcc
+ARM_NM       := $(ARM_PREFIX)nm
+ARM_SIZE     := $(ARM_PREFIX)size
+ARM_OBJCOPY  := $(ARM_PREFIX)objcopy
+QEMU_ARM     ?= qemu-system-arm
+QEMU_TIMEOUT ?= 600
+
+# Integer-only core: soft-float ABI, so any float or double operation that
+# slips into the core becomes an __aeabi_f*/__aeabi_d* call the symbol check
+# sees (with the FPU enabled it would be an inline VFP instruction instead).
+ARM_ARCH     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
+ARM_OPT      ?= -O2
+ARM_CFLAGS   := -std=c11 $(ARM_OPT) -g $(ARM_ARCH) -ffunction-sections -fdata-sections \
+                -fno-common $(HOST_WARN)
+ARM_LDFLAGS  := $(ARM_ARCH) -nostartfiles -Wl,--gc-sections
+
+FW_PORT_DIR  := firmware/port/cortex-m
+TGT_DIR      := $(BUILD)/target
+TGT_TOOL     := $(PY) $(FW_PORT_DIR)/target_tool.py
+
+FW_CORE_HDRS := $(wildcard $(FW_CORE_INC)/*.h)
+FW_PORT_HDRS := $(wildcard $(FW_PORT_DIR)/*.h)
+TGT_CORE_OBJ := $(patsubst firmware/core/src/%.c,$(TGT_DIR)/core/%.o,$(FW_CORE_SRC))
+TGT_CORE_LIB := $(TGT_DIR)/libowmr_core.a
+
+.PHONY: firmware test-target suite-firmware-target suite-firmware-port test-firmware-port \
+        bench-firmware softfloat-check
+SUITES += firmware-target firmware-port
+
+# ---- the core, cross-compiled --------------------------------------------------
+$(TGT_DIR)/core/%.o: firmware/core/src/%.c $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_CORE_INC) -c -o $@ $<
+
+$(TGT_CORE_LIB): $(TGT_CORE_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	$(ARM_PREFIX)ar rcs $@ $^
+
+# ---- the firmware image ----------------------------------------------------------
+FW_IMAGE_SRC := $(addprefix $(FW_PORT_DIR)/,startup.c main.c bxcan.c clock.c systick.c)
+FW_IMAGE_OBJ := $(patsubst $(FW_PORT_DIR)/%.c,$(TGT_DIR)/fw/%.o,$(FW_IMAGE_SRC))
+FW_ELF       := $(TGT_DIR)/owmr-fw.elf
+
+$(TGT_DIR)/fw/%.o: $(FW_PORT_DIR)/%.c $(FW_PORT_HDRS) $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) -c -o $@ $<
+
+# No heap and no semihosting: newlib-nano only for what the compiler may call
+# (memset/memcpy); nothing provides _sbrk, so a malloc fails the link.
+$(FW_ELF): $(FW_IMAGE_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
+	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs -T$(FW_PORT_DIR)/stm32f4.ld \
+	  -Wl,-Map=$(TGT_DIR)/owmr-fw.map -Wl,--print-memory-usage -o $@ $(FW_IMAGE_OBJ) $(TGT_CORE_LIB)
+	$(ARM_OBJCOPY) -O binary $@ $(TGT_DIR)/owmr-fw.bin
+
+firmware: $(FW_ELF) | setup-venv
+	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map
+	@$(TGT_TOOL) softfloat --nm $(ARM_NM) $(FW_ELF) $(TGT_CORE_OBJ)
+
+# ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
+TGT_TEST_SRC := $(FW_CORE_TESTS)
+TGT_TEST_ELF := $(patsubst tests/firmware/core/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC))
+TGT_SEMI_OBJ := $(TGT_DIR)/semihost/startup.o $(TGT_DIR)/semihost/unity.o
+# Test code may use doubles and libm (reference values); only the core must not.
+TGT_TEST_CFLAGS := $(filter-out -Wconversion,$(ARM_CFLAGS)) -DUNITY_INCLUDE_DOUBLE
+
+$(TGT_DIR)/semihost/startup.o: $(FW_PORT_DIR)/startup.c $(FW_PORT_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -DOWMR_SEMIHOST -I$(FW_PORT_DIR) -c -o $@ $<
+
+$(TGT_DIR)/semihost/unity.o: $(UNITY_SRC) | setup-unity
+	@mkdir -p $(@D)
+	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(UNITY_DIR)/src -c -o $@ $<
+
+$(TGT_DIR)/tests/%.elf: tests/firmware/core/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld \
+                        $(wildcard tests/firmware/core/*.h) | setup-unity
+	@mkdir -p $(@D)
+	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -Itests/firmware/core -I$(UNITY_DIR)/src \
+	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
+	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
+
+# qemu's exit status is the program's exit() status (semihosting SYS_EXIT).
+QEMU_SEMI := $(QEMU_ARM) -M mps2-an386 -nographic -monitor none -serial none \
+             -semihosting-config enable=on,target=native
+
+CHECKSUM_HOST := $(FW_HOST_DIR)/tests/test_checksum
+
+test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) | setup-venv
+	@mkdir -p $(TGT_DIR)/logs
+	@fail=0; for t in $(TGT_TEST_ELF); do \
+	  echo "--- qemu mps2-an386: $$t"; \
+	  log=$(TGT_DIR)/logs/$$(basename $$t .elf).log; \
+	  timeout $(QEMU_TIMEOUT) $(QEMU_SEMI) -kernel $$t > $$log 2>&1; rc=$$?; \
+	  cat $$log; \
+	  if [ $$rc -ne 0 ]; then echo "$$t: emulator exited $$rc"; fail=1; fi; \
+	done; \
+	echo "--- host checksums: $(CHECKSUM_HOST)"; \
+	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || fail=1; \
+	$(TGT_TOOL) checksums $(TGT_DIR)/logs/test_checksum.host.log $(TGT_DIR)/logs/test_checksum.log || fail=1; \
+	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(TGT_CORE_OBJ) || fail=1; \
+	exit $$fail
+
+suite-firmware-target: test-target
+
+softfloat-check: $(TGT_CORE_OBJ) | setup-venv
+	@$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(TGT_CORE_OBJ)
+
+# ---- the bxCAN driver on the host -------------------------------------------------
+FW_PORT_TEST_BIN := $(FW_HOST_DIR)/tests/port/test_bxcan
+
+$(FW_PORT_TEST_BIN): tests/firmware/port/cortex-m/test_bxcan.c $(FW_PORT_DIR)/bxcan.c $(FW_PORT_HDRS) \
+                     $(FW_CORE_HDRS) | setup-unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) $(UNITY_CFLAGS) \
+	  -o $@ $< $(FW_PORT_DIR)/bxcan.c $(UNITY_SRC)
+
+test-firmware-port: $(FW_PORT_TEST_BIN)
+	@$(FW_PORT_TEST_BIN)
+
+suite-firmware-port: test-firmware-port
+
+# ---- benchmark ---------------------------------------------------------------------
+# Instructions per control step on the target: a bench ELF runs a closed-loop
+# point-to-point task; qemu executes it one instruction per translation block
+# (-singlestep) and logs every executed block (-d exec,nochain), so the log
+# lines between the markers around each step are the step's instructions.
+# On the host: the same bench under callgrind (x86-64 instructions).
+BENCH_SRC      := $(FW_PORT_DIR)/bench_steps.c
+BENCH_ELF      := $(TGT_DIR)/bench/bench_steps.elf
+BENCH_HOST     := $(TGT_DIR)/bench/bench_steps.host
+BENCH_STEPS    ?= 200
+
+$(BENCH_ELF): $(BENCH_SRC) $(TGT_CORE_LIB) $(TGT_DIR)/semihost/startup.o $(FW_PORT_DIR)/mps2_an386.ld $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -DBENCH_STEPS=$(BENCH_STEPS) -I$(FW_CORE_INC) $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld \
+	  -o $@ $< $(TGT_DIR)/semihost/startup.o $(TGT_CORE_LIB)
+
+$(BENCH_HOST): $(BENCH_SRC) $(FW_CORE_SRC) $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 $(ARM_OPT) -g $(HOST_WARN) -I$(FW_CORE_INC) -o $@ $< $(FW_CORE_SRC)
+
+bench-firmware: $(FW_ELF) $(BENCH_ELF) $(BENCH_HOST) | setup-venv
+	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map
+	@$(TGT_TOOL) bench --qemu "$(QEMU_SEMI)" --elf $(BENCH_ELF) --host $(BENCH_HOST) \
+	  --steps $(BENCH_STEPS) --work $(TGT_DIR)/bench
