@@ -59,10 +59,11 @@ typedef enum {
     BLS_CH_COUNT
 } bls_channel_t;
 
-/** Largest |SI| difference to the double model (2^-16 units: 8 LSB). */
-#define BLS_SI_ERR_BOUND FX(0.000122)
-/** Largest |u| difference to the double model over a 2000-step sequence, in output units. */
-#define BLS_OUT_ERR_BOUND FX(0.01)
+/** Largest |SI| difference to the double model: 3 LSB (measured 1.01 LSB). */
+#define BLS_SI_ERR_BOUND FX(0.0000458)
+/** Largest |u| difference to the double model over 2000-step sequences, output units
+ * (measured 3.8e-4: the gains drift apart by the learning products' rounding, <= 6.4e-4). */
+#define BLS_OUT_ERR_BOUND FX(0.002)
 
 /** Parameter limits checked by bls_init() (they keep every product in range). */
 #define BLS_PARAM_MAX FX(1000.0)

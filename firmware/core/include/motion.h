@@ -31,8 +31,9 @@
  * metres and radians (|x|, |y| < 16384 m keep the differences exact);
  * angles may be unwrapped (|theta| < 16384 rad).
  *
- * Error against the double model (tests/reference/motion.py): one step from a
- * fresh state, wheel speeds within MOTION_WHEEL_ERR_BOUND rad/s.
+ * Error against the double model (tests/reference/motion.py): 40 steps from a
+ * fresh state at random poses, targets and feed-forward, wheel speeds within
+ * MOTION_WHEEL_ERR_BOUND rad/s.
  * Closed loop on the ideal plant (0,0,0) -> (12 m, 11 m, 2 pi / 3):
  * trajectory within MOTION_TRAJ_ERR_BOUND m of the double run, and the final
  * position error below MOTION_FINAL_ERR_BOUND m, for BLS and for PID
@@ -48,12 +49,15 @@
 #include "kin.h"
 #include "pid.h"
 
-/** Largest wheel-speed difference of one step to the double model [rad/s]. */
-#define MOTION_WHEEL_ERR_BOUND FX(0.01)
-/** Largest position difference along a closed-loop run to the double run [m]. */
-#define MOTION_TRAJ_ERR_BOUND FX(0.05)
-/** Largest final position error of the closed-loop runs [m]. */
-#define MOTION_FINAL_ERR_BOUND FX(0.01)
+/** Largest wheel-speed difference to the double model [rad/s] (measured 0.0072: the
+ * controllers' output error times 1/r = 20). */
+#define MOTION_WHEEL_ERR_BOUND FX(0.02)
+/** Largest position [m] and heading [rad] difference along a closed-loop run to the
+ * double run (measured 1.8e-4 m, 3.0e-5 rad). */
+#define MOTION_TRAJ_ERR_BOUND FX(0.002)
+/** Largest final position [m] and heading [rad] error of the closed-loop runs after 20 s
+ * (measured 3.5e-5 m fixed point, 1.7e-4 m for the double PID). */
+#define MOTION_FINAL_ERR_BOUND FX(0.001)
 
 /** The controllers, in the order of the dispatch table. */
 typedef enum {

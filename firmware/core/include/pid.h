@@ -35,8 +35,8 @@
 
 #include "fx.h"
 
-/** Largest |u| difference to the double model, output units. */
-#define PIDC_OUT_ERR_BOUND FX(0.01)
+/** Largest |u| difference to the double model, output units (measured 7.6e-5). */
+#define PIDC_OUT_ERR_BOUND FX(0.0005)
 
 /** Parameter limit checked by pidc_init() for gains and i_max. */
 #define PIDC_PARAM_MAX FX(1000.0)
