@@ -1,0 +1,94 @@
+"""Fixtures for the loop tests: real processes on a real SocketCAN bus.
+
+These tests are marked ``bus`` and run inside ``owmr vcan`` (suite-loop),
+which puts the interface name in OWMR_CAN_CHANNEL. Nothing is mocked: the
+firmware node, the plant and the owmr tools run as their own processes.
+"""
+
+import os
+import subprocess
+import sys
+import time
+
+import can
+import pytest
+
+from owmr import paths
+from owmr import protocol as p
+from owmr.commander import Commander
+from owmr.procs import ProcessGroup
+
+
+@pytest.fixture(scope="session")
+def channel():
+    ch = os.environ.get("OWMR_CAN_CHANNEL")
+    if not ch:
+        pytest.fail("OWMR_CAN_CHANNEL is not set: run the loop tests under `owmr vcan --`")
+    return ch
+
+
+@pytest.fixture(scope="session")
+def proto():
+    return p.Protocol()
+
+
+@pytest.fixture
+def bus(channel):
+    b = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
+    yield b
+    b.shutdown()
+
+
+@pytest.fixture
+def procs(tmp_path):
+    with ProcessGroup(str(tmp_path / "logs")) as group:
+        yield group
+
+
+def firmware_cmd(channel, *extra):
+    return [paths.firmware_bin(), "--channel", channel, *extra]
+
+
+def plant_cmd(channel, *extra):
+    return [paths.plant_bin(), "--channel", channel, "--lcm-url", "none", "-q", *extra]
+
+
+def owmr_cmd(*args):
+    return [sys.executable, "-m", "owmr.cli", *args]
+
+
+def wait_status(cmd, predicate, timeout, what):
+    """Polls the commander's view of FwStatus until predicate(status) holds."""
+    ok = cmd.wait_for(lambda c: c.status is not None and predicate(c.status), timeout)
+    assert ok, f"timed out after {timeout} s waiting for {what}; last FwStatus {cmd.status}"
+    return cmd.status
+
+
+class BusReader:
+    """Collects decoded frames of chosen messages from a bus for a while."""
+
+    def __init__(self, bus, proto):
+        self.bus, self.proto = bus, proto
+
+    def collect(self, names, duration):
+        ids = {self.proto.frame_id(n): n for n in names}
+        out = {n: [] for n in names}
+        end = time.monotonic() + duration
+        while time.monotonic() < end:
+            msg = self.bus.recv(timeout=0.05)
+            if msg is None or msg.arbitration_id not in ids:
+                continue
+            try:
+                out[ids[msg.arbitration_id]].append(self.proto.decode(msg.arbitration_id, msg.data)[1])
+            except p.ProtocolError:
+                pass
+        return out
+
+
+def cansend(channel, frame_id, data):
+    """Sends one frame with can-utils' cansend: ID#HEX."""
+    subprocess.run(["cansend", channel, f"{frame_id:03X}#{bytes(data).hex().upper()}"], check=True)
+
+
+def new_commander(bus, proto):
+    return Commander(bus, proto)

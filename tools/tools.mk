@@ -1,0 +1,19 @@
+# The closed loop: loop tests on a virtual CAN bus, `make demo` and `make bench-loop`.
+# Everything on the bus runs through `owmr vcan`, natively where the kernel has
+# SocketCAN and in a throwaway QEMU guest elsewhere (docs/vcan.md).
+
+OWMR        := $(VENV)/bin/owmr
+LOOP_BINS   := $(BUILD)/host/owmr-fw $(BUILD)/host_sim/owmr-plant
+
+.PHONY: demo suite-loop bench-loop
+SUITES += loop
+
+# One runner (one guest boot) serves the whole loop suite.
+suite-loop: $(LOOP_BINS) | setup-venv
+	@$(OWMR) vcan --timeout 1500 -- $(PY) -m pytest -q -m bus tests/loop $(PYTEST_ARGS)
+
+demo: setup $(LOOP_BINS)
+	@$(OWMR) vcan --timeout 1800 -- $(OWMR) demo --out $(OUT)/demo
+
+bench-loop: setup $(LOOP_BINS)
+	@$(OWMR) vcan --timeout 1800 -- $(PY) tools/bench_loop.py --out $(OUT)/bench-loop
