@@ -39,34 +39,75 @@ typedef int32_t fx_t; /**< Q16.16 value. */
  */
 #define FX(x) ((fx_t)((x) >= 0 ? ((x) * 65536.0 + 0.5) : ((x) * 65536.0 - 0.5)))
 
-/* Conversions. */
-fx_t fx_from_int(int32_t i);       /**< Saturating. Exact inside the range. */
-int32_t fx_to_int(fx_t a);         /**< Rounds half away from zero. */
-fx_t fx_from_q(int32_t v, int shift); /**< v * 2^-shift to Q16.16, rounded, saturating; shift 0..31. */
-int32_t fx_to_q(fx_t a, int shift);   /**< a to a fixed-point integer with `shift` fraction bits, rounded, saturating. */
+/*
+ * Error bounds in thousandths of an LSB (1 LSB = 2^-16), measured by
+ * `make measure-fx-bounds` against libm in double precision: every 251st of
+ * the 2^32 inputs (every 7th for the unary functions in the published run,
+ * docs/fixed-point.md), every input with |a| <= 32 (2^21 LSB), 4 million
+ * random inputs or pairs, and the edges (INT32_MIN, INT32_MAX, +-1, ...).
+ * A reference the type cannot hold is taken as the saturated value. The
+ * Unity suite (tests/firmware/core/test_fx.c) and the pytest comparison
+ * (tests/firmware/core/test_fx_reference.py) assert these numbers.
+ * 500 means correctly rounded; 0 means exact.
+ */
+#define FX_ERR_CONV_MLSB 0      /**< from_int, to_int, from_q, to_q, add, sub, neg, abs: exact. */
+#define FX_ERR_MUL_MLSB 500     /**< Correctly rounded. */
+#define FX_ERR_DIV_MLSB 500     /**< Correctly rounded. */
+#define FX_ERR_SQRT_MLSB 500    /**< Correctly rounded (exact integer square root). */
+#define FX_ERR_HYPOT_MLSB 500   /**< Correctly rounded. */
+#define FX_ERR_SIN_MLSB 501     /**< sin, cos, sincos; measured 0.50018 LSB. */
+#define FX_ERR_ATAN2_MLSB 506   /**< Measured 0.50549 LSB. */
+#define FX_ERR_EXP_MLSB 501     /**< For a <= 0 (results <= 1); measured 0.50006 LSB. */
+#define FX_ERR_EXP_REL_PPB 4    /**< Any a: |err| <= 0.5 LSB + 4e-9 * exp(a) (measured 3.64e-9). */
+#define FX_ERR_SIGMOID_MLSB 501 /**< Measured 0.50004 LSB. */
+#define FX_ERR_WRAP_MLSB 500    /**< Correctly rounded a - 2 pi k. */
+#define FX_ERR_SINCOS_Q30_PPB 4 /**< fx_sincos_q30: |err| <= 4e-9 absolute (measured 2.9e-9). */
 
-/* Saturating basic arithmetic. */
-fx_t fx_add(fx_t a, fx_t b);
-fx_t fx_sub(fx_t a, fx_t b);
-fx_t fx_neg(fx_t a);
-fx_t fx_abs(fx_t a);
-fx_t fx_mul(fx_t a, fx_t b); /**< Rounded to nearest. */
-fx_t fx_div(fx_t a, fx_t b); /**< Rounded to nearest; b == 0 gives FX_MAX, FX_MIN or 0 by the sign of a. */
+/* Conversions. Rounding is half away from zero; results saturate. */
+fx_t fx_from_int(int32_t i);          /**< Saturating. Exact inside the range. */
+int32_t fx_to_int(fx_t a);            /**< Rounds half away from zero. Exact. */
+/**
+ * v * 2^-shift to Q16.16, rounded half away from zero, saturating; exact.
+ * Any shift is accepted (shift 0..31 is the usual case; shift < 0 scales up).
+ */
+fx_t fx_from_q(int32_t v, int shift);
+/** a to an integer with `shift` fraction bits, rounded half away from zero, saturating; exact. */
+int32_t fx_to_q(fx_t a, int shift);
+
+/* Saturating basic arithmetic (64-bit intermediates). */
+fx_t fx_add(fx_t a, fx_t b); /**< Exact, saturating. */
+fx_t fx_sub(fx_t a, fx_t b); /**< Exact, saturating. */
+fx_t fx_neg(fx_t a);         /**< -FX_MIN gives FX_MAX. */
+fx_t fx_abs(fx_t a);         /**< |FX_MIN| gives FX_MAX. */
+fx_t fx_mul(fx_t a, fx_t b); /**< Rounded to nearest (ties toward +inf), saturating. 0.5 LSB. */
+/**
+ * Rounded to nearest (ties away from zero), saturating; 0.5 LSB.
+ * b == 0 gives FX_MAX, FX_MIN or 0 by the sign of a.
+ */
+fx_t fx_div(fx_t a, fx_t b);
 fx_t fx_min(fx_t a, fx_t b);
 fx_t fx_max(fx_t a, fx_t b);
-fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi);
+fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi); /**< max(lo, min(a, hi)): lo wins if lo > hi. */
 
-/* Functions. */
-fx_t fx_sqrt(fx_t a);            /**< a < 0 gives 0. */
-fx_t fx_hypot(fx_t a, fx_t b);   /**< sqrt(a^2 + b^2) without intermediate overflow, saturating. */
-fx_t fx_sin(fx_t a);             /**< Any a; reduced modulo 2*pi. */
-fx_t fx_cos(fx_t a);
-void fx_sincos(fx_t a, fx_t *s, fx_t *c); /**< Both at once (one reduction); either pointer may be NULL. */
-/** sin and cos in Q2.30 (int32_t, 1.0 = 2^30), for callers that need more than 16 fraction bits. */
+/* Functions. Table-free except a 12-entry seed table for sqrt. */
+fx_t fx_sqrt(fx_t a);          /**< a <= 0 gives 0. Correctly rounded. */
+fx_t fx_hypot(fx_t a, fx_t b); /**< sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX. */
+fx_t fx_sin(fx_t a);           /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */
+fx_t fx_cos(fx_t a);           /**< Any a. 0.501 LSB. */
+void fx_sincos(fx_t a, fx_t *s, fx_t *c); /**< Both at once (one reduction); either pointer may be NULL. 0.501 LSB. */
+/**
+ * sin and cos in Q2.30 (int32_t, 1.0 = 2^30), for callers that need more
+ * than 16 fraction bits: |error| <= 4e-9 (FX_ERR_SINCOS_Q30_PPB).
+ */
 void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c);
-fx_t fx_atan2(fx_t y, fx_t x);   /**< In [-pi, pi]; atan2(0, 0) = 0. */
-fx_t fx_exp(fx_t a);             /**< Saturates to FX_MAX above ln(32768). */
-fx_t fx_sigmoid(fx_t a);         /**< 1 / (1 + exp(-a)), in [0, 1]. */
-fx_t fx_wrap_angle(fx_t a);      /**< a wrapped into [-pi, pi). */
+fx_t fx_atan2(fx_t y, fx_t x); /**< In [-FX_PI, FX_PI]; atan2(0, 0) = 0; any inputs incl. FX_MIN. 0.506 LSB. */
+/**
+ * exp(a), saturating to FX_MAX for a >= 681392 (10.3972, where exp(a) no
+ * longer fits) and 0 for a < -772243 (exp(a) < 2^-17). |err| <= 0.501 LSB
+ * for a <= 0, and 0.5 LSB + 4e-9 exp(a) everywhere (up to 9 LSB near 32768).
+ */
+fx_t fx_exp(fx_t a);
+fx_t fx_sigmoid(fx_t a);    /**< 1 / (1 + exp(-a)) in [0, FX_ONE]; sigmoid(-a) = FX_ONE - sigmoid(a) exactly. 0.501 LSB. */
+fx_t fx_wrap_angle(fx_t a); /**< a - 2 pi k in [-pi, pi), correctly rounded; the result lies in [-FX_PI, FX_PI]. */
 
 #endif /* OWMR_FX_H */

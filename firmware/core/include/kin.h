@@ -43,6 +43,7 @@
 #include "fx.h"
 
 #define KIN_NUM_WHEELS 4
+#define KIN_FRAC_MAX 40 /**< Upper limit of kin_t.j_frac and kin_t.jp_frac. */
 
 /** Accepted wheel radius r [m], inclusive, in Q16.16. */
 #define KIN_WHEEL_RADIUS_MIN FX(0.005)
@@ -74,8 +75,8 @@ typedef struct {
     kin_params_t p;                    /**< The layout this instance was built for. */
     int32_t j[KIN_NUM_WHEELS][3];      /**< J, with j_frac fraction bits. */
     int32_t jp[3][KIN_NUM_WHEELS];     /**< J+, with jp_frac fraction bits. */
-    int j_frac;                        /**< Fraction bits of j (0..30). */
-    int jp_frac;                       /**< Fraction bits of jp (0..30). */
+    int j_frac;                        /**< Fraction bits of j (1..KIN_FRAC_MAX). */
+    int jp_frac;                       /**< Fraction bits of jp (1..KIN_FRAC_MAX). */
     int64_t det_q30;                   /**< det(B^T B) in Q30, the conditioning measure. */
 } kin_t;
 
@@ -84,8 +85,8 @@ void kin_default_params(kin_params_t *p);
 
 /**
  * Computes J and J+ for the layout in p.
- * @return FW_OK; FW_EINVAL for a NULL pointer, a radius outside the accepted
- *         range, or a rank-deficient or ill-conditioned layout
+ * @return FW_OK; FW_EFAULT for a NULL pointer; FW_EINVAL for a radius
+ *         outside the accepted range, or a rank-deficient or ill-conditioned layout
  *         (det(B^T B) < 1/16, see KIN_DET_MIN_Q30). On error k is zeroed
  *         and must not be used.
  */
@@ -96,13 +97,15 @@ int kin_init(kin_t *k, const kin_params_t *p);
  * @param vx, vy body-frame velocity [m/s]; wz yaw rate [rad/s].
  * @param w  out: KIN_NUM_WHEELS wheel speeds [rad/s].
  * @return FW_OK; FW_ERANGE if an output saturated (it then holds FX_MAX or
- *         FX_MIN); FW_EINVAL for NULL pointers.
+ *         FX_MIN); FW_EFAULT for NULL pointers; FW_EINVAL if k was not
+ *         initialised by a successful kin_init().
  */
 int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS]);
 
 /**
  * Forward kinematics (Eq. 2): wheel speeds to the least-squares body twist.
- * @return FW_OK; FW_ERANGE if an output saturated; FW_EINVAL for NULL pointers.
+ * @return FW_OK; FW_ERANGE if an output saturated; FW_EFAULT for NULL
+ *         pointers; FW_EINVAL if k was not initialised by a successful kin_init().
  */
 int kin_forward(const kin_t *k, const fx_t w[KIN_NUM_WHEELS], fx_t *vx, fx_t *vy, fx_t *wz);
 

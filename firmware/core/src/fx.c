@@ -296,7 +296,8 @@ static uint32_t reduce_pio2(fx_t a, int32_t *r30)
     return (uint32_t)k & 3u;
 }
 
-/* Near-minimax polynomials on [0, pi/4 + 0.002], coefficients Q30. */
+/* Near-minimax polynomials on [0, pi/4 + 0.002], coefficients Q30; the
+ * errors quoted are those of the quantised coefficients in exact arithmetic. */
 static int32_t sin_poly(int32_t r)
 {
     int32_t s = mul30(r, r);
@@ -310,10 +311,11 @@ static int32_t sin_poly(int32_t r)
 static int32_t cos_poly(int32_t r)
 {
     int32_t s = mul30(r, r);
-    int32_t p = -1457881;
-    p = 44725865 + mul30(p, s);
-    p = -536869137 + mul30(p, s);
-    return 1073741781 + mul30(p, s); /* |error| <= 4.1e-8 */
+    int32_t p = 26196;
+    p = -1491102 + mul30(p, s);
+    p = 44739211 + mul30(p, s);
+    p = -536870912 + mul30(p, s);
+    return 1073741824 + mul30(p, s); /* |error| <= 3e-10 */
 }
 
 void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c)

@@ -83,7 +83,8 @@ static int64_t rshr(int64_t v, int s)
     return (v + ((int64_t)1 << (s - 1))) >> s;
 }
 
-/* The largest fraction-bit count f <= 30 with max|x| * 2^(f - 32) < 2^30. */
+/* The largest fraction-bit count f <= KIN_FRAC_MAX with every entry of x
+ * (Q40) rounded to f bits below 2^30 in magnitude. */
 static int pick_frac(const int64_t *x, int n)
 {
     uint64_t m = 0;
@@ -91,8 +92,8 @@ static int pick_frac(const int64_t *x, int n)
         uint64_t a = mag64(x[i]);
         m = a > m ? a : m;
     }
-    int f = 30;
-    while (f > 0 && (m >> (32 - f)) >= ((uint64_t)1 << 30) - 1u) {
+    int f = KIN_FRAC_MAX;
+    while (f > 0 && (m >> (40 - f)) >= ((uint64_t)1 << 30) - 1u) {
         f--;
     }
     return f;
@@ -120,11 +121,11 @@ static void kin_zero(kin_t *k)
 int kin_init(kin_t *k, const kin_params_t *p)
 {
     if (k == 0) {
-        return FW_EINVAL;
+        return FW_EFAULT;
     }
     kin_zero(k);
     if (p == 0) {
-        return FW_EINVAL;
+        return FW_EFAULT;
     }
     fx_t r = p->wheel_radius_m;
     fx_t rr = p->mount_radius_m;
@@ -144,7 +145,12 @@ int kin_init(kin_t *k, const kin_params_t *p)
         b[i][2] = (int32_t)1 << 30;
     }
 
-    /* M = B^T B in Q28 (entries <= 4 in magnitude). */
+    /*
+     * M = B^T B in Q29. Its entries are bounded: m00 + m11 = 4, |m01| <= 2,
+     * |m02|, |m12| <= 4, m22 = 4; M is positive semi-definite, so is its
+     * adjugate, and every cofactor is at most 16 in magnitude (each product
+     * below at most 16, each difference at most 24).
+     */
     int64_t m[3][3];
     for (int u = 0; u < 3; u++) {
         for (int v = 0; v < 3; v++) {
@@ -152,11 +158,11 @@ int kin_init(kin_t *k, const kin_params_t *p)
             for (int i = 0; i < KIN_NUM_WHEELS; i++) {
                 acc += (int64_t)b[i][u] * b[i][v]; /* Q60, sum <= 2^62 */
             }
-            m[u][v] = rshr(acc, 32);
+            m[u][v] = rshr(acc, 31);
         }
     }
 
-    /* Cofactors in Q56 (|C| <= 32), the adjugate of the symmetric M. */
+    /* Cofactors in Q58, the adjugate of the symmetric M. */
     int64_t cof[3][3];
     for (int u = 0; u < 3; u++) {
         for (int v = 0; v < 3; v++) {
@@ -168,54 +174,57 @@ int kin_init(kin_t *k, const kin_params_t *p)
         }
     }
 
-    /* det(M) in Q54 from cofactors in Q26. */
+    /* det(M) <= 64 in Q55, from cofactors in Q26 (terms <= 64, 32, 32). */
     int64_t det = 0;
     for (int v = 0; v < 3; v++) {
-        det += m[0][v] * rshr(cof[0][v], 30);
+        det += m[0][v] * rshr(cof[0][v], 32);
     }
-    k->det_q30 = rshr(det, 24);
+    k->det_q30 = rshr(det, 25);
     if (k->det_q30 < KIN_DET_MIN_Q30) {
         kin_zero(k);
         return FW_EINVAL;
     }
 
-    /* J in Q32: [-sin a, cos a, R] / r. */
-    int64_t j32[KIN_NUM_WHEELS * 3];
+    /* J in Q40: [-sin a, cos a, R] / r (entries <= 4000). */
+    int64_t j40[KIN_NUM_WHEELS * 3];
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
         for (int v = 0; v < 2; v++) {
-            int64_t x = muldiv(mag64(b[i][v]), 1u, (uint64_t)r, 18);
-            j32[i * 3 + v] = with_sign(x, b[i][v] < 0);
+            int64_t x = muldiv(mag64(b[i][v]), 1u, (uint64_t)r, 26);
+            j40[i * 3 + v] = with_sign(x, b[i][v] < 0);
         }
-        j32[i * 3 + 2] = muldiv((uint64_t)rr, 1u, (uint64_t)r, 32);
+        j40[i * 3 + 2] = muldiv((uint64_t)rr, 1u, (uint64_t)r, 40);
     }
 
-    /* N = adj(M) B^T in Q54 (cofactors in Q24), so B+ = N / det; then
-     * J+ = r D^-1 B+ in Q32. */
-    int64_t jp32[3 * KIN_NUM_WHEELS];
+    /*
+     * N = adj(M) B^T in Q57 (cofactors in Q27; three terms of at most 16
+     * each), so B+ = N / det = 4 N_raw / det_raw; then J+ = r D^-1 B+ in Q40.
+     * r <= 2 and |B+| <= 16 keep every intermediate below 2^62.
+     */
+    int64_t jp40[3 * KIN_NUM_WHEELS];
     for (int u = 0; u < 3; u++) {
         for (int i = 0; i < KIN_NUM_WHEELS; i++) {
             int64_t n = 0;
             for (int v = 0; v < 3; v++) {
-                n += rshr(cof[u][v], 32) * b[i][v];
+                n += rshr(cof[u][v], 31) * b[i][v];
             }
             uint64_t an = mag64(n);
             int64_t x;
             if (u < 2) {
-                x = muldiv((uint64_t)r, an, (uint64_t)det, 16);
+                x = muldiv((uint64_t)r, an, (uint64_t)det, 40 - 16 - 2);
             } else {
-                int64_t y = muldiv((uint64_t)r, an, (uint64_t)det, 32); /* (r N/det) 2^48 */
+                int64_t y = muldiv((uint64_t)r, an, (uint64_t)det, 56 - 16 - 2); /* (r N/det) 2^56 */
                 x = muldiv((uint64_t)y, 1u, (uint64_t)rr, 0);
             }
-            jp32[u * KIN_NUM_WHEELS + i] = with_sign(x, n < 0);
+            jp40[u * KIN_NUM_WHEELS + i] = with_sign(x, n < 0);
         }
     }
 
-    k->j_frac = pick_frac(j32, KIN_NUM_WHEELS * 3);
-    k->jp_frac = pick_frac(jp32, 3 * KIN_NUM_WHEELS);
+    k->j_frac = pick_frac(j40, KIN_NUM_WHEELS * 3);
+    k->jp_frac = pick_frac(jp40, 3 * KIN_NUM_WHEELS);
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
         for (int v = 0; v < 3; v++) {
-            k->j[i][v] = (int32_t)rshr(j32[i * 3 + v], 32 - k->j_frac);
-            k->jp[v][i] = (int32_t)rshr(jp32[v * KIN_NUM_WHEELS + i], 32 - k->jp_frac);
+            k->j[i][v] = (int32_t)rshr(j40[i * 3 + v], 40 - k->j_frac);
+            k->jp[v][i] = (int32_t)rshr(jp40[v * KIN_NUM_WHEELS + i], 40 - k->jp_frac);
         }
     }
     k->p = *p;
@@ -239,8 +248,11 @@ static fx_t out_round(int64_t acc, int f, bool *sat)
 
 int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS])
 {
-    if (k == 0 || w == 0 || k->j_frac <= 0) {
-        return FW_EINVAL;
+    if (k == 0 || w == 0) {
+        return FW_EFAULT;
+    }
+    if (k->j_frac <= 0) {
+        return FW_EINVAL; /* not initialised, or kin_init failed */
     }
     bool sat = false;
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
@@ -252,7 +264,10 @@ int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS
 
 int kin_forward(const kin_t *k, const fx_t w[KIN_NUM_WHEELS], fx_t *vx, fx_t *vy, fx_t *wz)
 {
-    if (k == 0 || w == 0 || vx == 0 || vy == 0 || wz == 0 || k->jp_frac <= 0) {
+    if (k == 0 || w == 0 || vx == 0 || vy == 0 || wz == 0) {
+        return FW_EFAULT;
+    }
+    if (k->jp_frac <= 0) {
         return FW_EINVAL;
     }
     bool sat = false;

@@ -43,7 +43,8 @@ static double sat(double v)
 typedef struct {
     const char *name;
     double worst;    /* LSB */
-    double worst_rel; /* relative, for exp */
+    double worst_rel; /* relative, |ref| > 1 */
+    double excess_rel; /* max (|err| - 0.5 LSB) / |ref|, for exp */
     int32_t at_a;
     int32_t at_b;
     uint64_t n;
@@ -63,15 +64,22 @@ static void record(stat_t *s, double got, double ref, int32_t a, int32_t b)
         if (r > s->worst_rel && fabs(ref) > 1.0) {
             s->worst_rel = r;
         }
+        double x = (fabs(got - ref) - 0.5 * LSB) / fabs(ref);
+        if (x > s->excess_rel) {
+            s->excess_rel = x;
+        }
     }
 }
 
 static void print(const stat_t *s)
 {
-    printf("%-10s points=%-10llu max_err=%.4f LSB (%.3e) at a=%ld b=%ld", s->name,
+    printf("%-10s points=%-10llu max_err=%.5f LSB (%.3e) at a=%ld b=%ld", s->name,
            (unsigned long long)s->n, s->worst, s->worst * LSB, (long)s->at_a, (long)s->at_b);
     if (s->worst_rel > 0.0) {
         printf(" max_rel(|ref|>1)=%.3e", s->worst_rel);
+    }
+    if (s->excess_rel > 0.0) {
+        printf(" (|err|-0.5LSB)/|ref|<=%.3e", s->excess_rel);
     }
     printf("\n");
 }
@@ -118,9 +126,27 @@ static void c_wrap(stat_t *s, int32_t a)
     double r = x - 2.0 * M_PI * floor((x + M_PI) / (2.0 * M_PI));
     record(s, d(fx_wrap_angle(a)), r, a, 0);
 }
+/* Conversions are exact: errors are measured in units of the result. */
+static void c_to_int(stat_t *s, int32_t a)
+{
+    record(s, (double)fx_to_int(a) * LSB, round(d(a)) * LSB, a, 0);
+}
 static void c_from_int(stat_t *s, int32_t a)
 {
-    record(s, d(fx_to_int(a) * 65536), sat(round(d(a))), a, 0);
+    double ref = (double)a * 65536.0;
+    ref = ref > INT32_MAX ? INT32_MAX : (ref < INT32_MIN ? INT32_MIN : ref);
+    record(s, (double)fx_from_int(a) * LSB, ref * LSB, a, 0);
+}
+static void c_q(stat_t *s, int32_t a)
+{
+    for (int sh = -2; sh <= 34; sh += 3) {
+        double ref = round(ldexp((double)a, 16 - sh));
+        ref = ref > INT32_MAX ? INT32_MAX : (ref < INT32_MIN ? INT32_MIN : ref);
+        record(s, (double)fx_from_q(a, sh) * LSB, ref * LSB, a, sh);
+        ref = round(ldexp((double)a, sh - 16));
+        ref = ref > INT32_MAX ? INT32_MAX : (ref < INT32_MIN ? INT32_MIN : ref);
+        record(s, (double)fx_to_q(a, sh) * LSB, ref * LSB, a, 100 + sh);
+    }
 }
 
 static void sweep_unary(stat_t *s, unary_check f, uint32_t stride)
@@ -202,7 +228,8 @@ int main(int argc, char **argv)
         unary_check f;
     } un[] = {{"sqrt", c_sqrt},     {"sin", c_sin},         {"cos", c_cos},
               {"sincos", c_sincos}, {"exp", c_exp},         {"exp(a<=0)", c_exp_le0},
-              {"sigmoid", c_sigmoid}, {"wrap_angle", c_wrap}, {"to_int", c_from_int}};
+              {"sigmoid", c_sigmoid}, {"wrap_angle", c_wrap}, {"to_int", c_to_int},
+              {"from_int", c_from_int}, {"from_q/to_q", c_q}};
     struct {
         const char *name;
         binary_check f;
@@ -211,13 +238,13 @@ int main(int argc, char **argv)
     printf("stride %lu over the int32 range, plus dense |a| <= 2^21 and random\n",
            (unsigned long)stride);
     for (size_t i = 0; i < sizeof un / sizeof un[0]; i++) {
-        stat_t s = {un[i].name, 0.0, 0.0, 0, 0, 0};
+        stat_t s = {un[i].name, 0.0, 0.0, 0.0, 0, 0, 0};
         sweep_unary(&s, un[i].f, stride);
         print(&s);
         fflush(stdout);
     }
     for (size_t i = 0; i < sizeof bi / sizeof bi[0]; i++) {
-        stat_t s = {bi[i].name, 0.0, 0.0, 0, 0, 0};
+        stat_t s = {bi[i].name, 0.0, 0.0, 0.0, 0, 0, 0};
         sweep_binary(&s, bi[i].f);
         print(&s);
         fflush(stdout);

@@ -1,0 +1,498 @@
+/*
+ * Unity tests of the Q16.16 library (fx.h): saturation at the extremes,
+ * INT32_MIN and overflow paths, divide-by-zero guards, and every function's
+ * error bound (the FX_ERR_* constants of fx.h) against libm in double
+ * precision over edges, a stride sweep of all 2^32 inputs and random inputs.
+ * The point counts are moderate so the same suite runs on the emulated
+ * Cortex-M4, where the double reference is soft-float; the dense
+ * measurement is `make measure-fx-bounds`.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "fx.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+#define LSB (1.0 / 65536.0)
+#define PI_D 3.14159265358979323846
+#define STRIDE_POINTS 12000u /* stride sweep over the 2^32 inputs */
+#define RANDOM_POINTS 6000
+#define PAIR_POINTS 12000
+
+static uint32_t rng_state = 12345u;
+
+static uint32_t rng(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 17;
+    rng_state ^= rng_state << 5;
+    return rng_state;
+}
+
+/* Random value with a random magnitude (so small inputs are common too). */
+static int32_t rng_scaled(void)
+{
+    return (int32_t)rng() >> (rng() & 31u);
+}
+
+static double d(fx_t a)
+{
+    return (double)a * LSB;
+}
+
+static double sat(double v)
+{
+    double hi = (double)INT32_MAX * LSB;
+    double lo = (double)INT32_MIN * LSB;
+    return v > hi ? hi : (v < lo ? lo : v);
+}
+
+typedef struct {
+    double worst; /* LSB */
+    int32_t a;
+    int32_t b;
+} worst_t;
+
+static void note(worst_t *w, fx_t got, double ref, int32_t a, int32_t b)
+{
+    double e = fabs(d(got) - ref) / LSB;
+    if (e > w->worst) {
+        w->worst = e;
+        w->a = a;
+        w->b = b;
+    }
+}
+
+static void assert_bound(const worst_t *w, int bound_mlsb, const char *what)
+{
+    char msg[128];
+    snprintf(msg, sizeof msg, "%s: %.5f LSB at a=%ld b=%ld", what, w->worst, (long)w->a, (long)w->b);
+    TEST_ASSERT_LESS_OR_EQUAL_DOUBLE_MESSAGE((double)bound_mlsb / 1000.0 + 1e-9, w->worst, msg);
+}
+
+static const int32_t edges[] = {INT32_MIN, INT32_MIN + 1, -FX_TWO_PI, -FX_PI, -FX_HALF_PI, -FX_ONE,
+                                -FX_HALF, -1, 0, 1, FX_HALF, FX_ONE, FX_HALF_PI, FX_PI, FX_TWO_PI,
+                                INT32_MAX - 1, INT32_MAX};
+#define NEDGES ((int)(sizeof edges / sizeof edges[0]))
+
+/* Calls f on the edges, the stride sweep and random points. */
+typedef void (*visit_fn)(worst_t *w, int32_t a);
+
+static void sweep(worst_t *w, visit_fn f)
+{
+    for (int i = 0; i < NEDGES; i++) {
+        f(w, edges[i]);
+    }
+    uint32_t step = 0xFFFFFFFFu / STRIDE_POINTS;
+    for (uint32_t i = 0; i < STRIDE_POINTS; i++) {
+        f(w, (int32_t)(0x80000000u + i * step));
+    }
+    for (int i = 0; i < RANDOM_POINTS; i++) {
+        f(w, rng_scaled());
+    }
+}
+
+/* ---- conversions and basic arithmetic ------------------------------------ */
+
+static void test_conversions_saturate_and_round(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_ONE * 7, fx_from_int(7));
+    TEST_ASSERT_EQUAL_INT32(-FX_ONE * 32768, fx_from_int(-32768));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_from_int(32768));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_from_int(-32769));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_from_int(INT32_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_from_int(INT32_MIN));
+
+    TEST_ASSERT_EQUAL_INT32(3, fx_to_int(FX(2.5)));
+    TEST_ASSERT_EQUAL_INT32(-3, fx_to_int(FX(-2.5)));
+    TEST_ASSERT_EQUAL_INT32(2, fx_to_int(FX(2.4999)));
+    TEST_ASSERT_EQUAL_INT32(32768, fx_to_int(FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(-32768, fx_to_int(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(0, fx_to_int(-FX_HALF + 1));
+
+    /* Q31 and Q8 inputs. */
+    TEST_ASSERT_EQUAL_INT32(FX_HALF, fx_from_q(1 << 30, 31));
+    TEST_ASSERT_EQUAL_INT32(-FX_ONE, fx_from_q(INT32_MIN, 31));
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), fx_from_q(384, 8));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_from_q(INT32_MAX, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_from_q(INT32_MIN, 15));
+    TEST_ASSERT_EQUAL_INT32(1, fx_from_q(1, 16));
+    TEST_ASSERT_EQUAL_INT32(1, fx_from_q(1, 17));  /* 0.5 LSB rounds away from zero */
+    TEST_ASSERT_EQUAL_INT32(-1, fx_from_q(-1, 17));
+    TEST_ASSERT_EQUAL_INT32(0, fx_from_q(1, 18));
+    TEST_ASSERT_EQUAL_INT32(-1, fx_from_q(INT32_MIN, 48)); /* -0.5 LSB */
+    TEST_ASSERT_EQUAL_INT32(0, fx_from_q(INT32_MIN, 49));
+    TEST_ASSERT_EQUAL_INT32(0, fx_from_q(INT32_MAX, 1000));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_from_q(1, -1000));
+    TEST_ASSERT_EQUAL_INT32(0, fx_from_q(0, -1000));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_from_q(-1, INT32_MIN));
+
+    TEST_ASSERT_EQUAL_INT32(1 << 30, fx_to_q(FX_HALF, 31));
+    TEST_ASSERT_EQUAL_INT32(INT32_MAX, fx_to_q(FX_ONE, 31));
+    TEST_ASSERT_EQUAL_INT32(INT32_MIN, fx_to_q(-FX_ONE, 31));
+    TEST_ASSERT_EQUAL_INT32(INT32_MIN, fx_to_q(FX_MIN, 17));
+    TEST_ASSERT_EQUAL_INT32(384, fx_to_q(FX(1.5), 8));
+    TEST_ASSERT_EQUAL_INT32(-2, fx_to_q(FX(-1.5), 0));
+    TEST_ASSERT_EQUAL_INT32(0, fx_to_q(FX_MAX, -17));
+    TEST_ASSERT_EQUAL_INT32(INT32_MAX, fx_to_q(1, INT32_MAX));
+
+    /* Round trips are exact. */
+    for (int i = 0; i < 2000; i++) {
+        int32_t a = rng_scaled();
+        TEST_ASSERT_EQUAL_INT32(a >> 8, fx_from_q(fx_to_q(a >> 8, 24), 24));
+        TEST_ASSERT_EQUAL_INT32(a, fx_from_q(a, 16));
+        TEST_ASSERT_EQUAL_INT32(a, fx_to_q(a, 16));
+    }
+}
+
+static void test_add_sub_neg_abs_saturate(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_add(FX_MAX, 1));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_add(FX_MAX, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_add(FX_MIN, -1));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_add(FX_MIN, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(-1, fx_add(FX_MIN, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_sub(FX_MAX, -1));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_sub(0, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_sub(FX_MIN, 1));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_sub(FX_MIN + 5, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_neg(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN + 1, fx_neg(FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_abs(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(5, fx_abs(-5));
+    TEST_ASSERT_EQUAL_INT32(FX(-2.0), fx_min(FX(-2.0), FX(3.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(3.0), fx_max(FX(-2.0), FX(3.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), fx_clamp(FX(5.0), FX(-1.0), FX(1.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(-1.0), fx_clamp(FX_MIN, FX(-1.0), FX(1.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(0.25), fx_clamp(FX(0.25), FX(-1.0), FX(1.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), fx_clamp(FX(0.0), FX(2.0), FX(1.0))); /* lo wins */
+
+    for (int i = 0; i < PAIR_POINTS; i++) {
+        int32_t a = (int32_t)rng();
+        int32_t b = (int32_t)rng();
+        TEST_ASSERT_EQUAL_DOUBLE(sat(d(a) + d(b)), d(fx_add(a, b)));
+        TEST_ASSERT_EQUAL_DOUBLE(sat(d(a) - d(b)), d(fx_sub(a, b)));
+    }
+}
+
+static void test_mul_saturates_and_rounds(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_mul(FX_MAX, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_mul(FX_MIN, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_mul(FX_MIN, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_mul(FX_MIN, -FX_ONE)); /* +32768 does not fit */
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_mul(FX_MIN, FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_mul(FX(200.0), FX(200.0)));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_mul(FX(-200.0), FX(200.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(6.0), fx_mul(FX(2.0), FX(3.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(-0.25), fx_mul(FX(0.5), FX(-0.5)));
+    TEST_ASSERT_EQUAL_INT32(1, fx_mul(1, FX_HALF));  /* 0.5 LSB: ties toward +inf */
+    TEST_ASSERT_EQUAL_INT32(0, fx_mul(-1, FX_HALF));
+    TEST_ASSERT_EQUAL_INT32(0, fx_mul(1, FX_HALF - 1));
+
+    worst_t w = {0};
+    for (int i = 0; i < NEDGES; i++) {
+        for (int j = 0; j < NEDGES; j++) {
+            note(&w, fx_mul(edges[i], edges[j]), sat(d(edges[i]) * d(edges[j])), edges[i], edges[j]);
+        }
+    }
+    for (int i = 0; i < PAIR_POINTS; i++) {
+        int32_t a = rng_scaled();
+        int32_t b = rng_scaled();
+        note(&w, fx_mul(a, b), sat(d(a) * d(b)), a, b);
+    }
+    assert_bound(&w, FX_ERR_MUL_MLSB, "mul");
+}
+
+static void test_div_guards_zero_and_saturates(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_div(FX_ONE, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_div(1, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_div(-1, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_div(FX_MIN, 0));
+    TEST_ASSERT_EQUAL_INT32(0, fx_div(0, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_div(FX_MIN, -FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_div(FX_MIN, FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_div(FX_MIN, -1));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_div(FX_MAX, -1));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_div(FX_MAX, 1));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_div(FX_MIN, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(0, fx_div(1, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX(-2.5), fx_div(FX(5.0), FX(-2.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(1.0 / 3.0), fx_div(FX_ONE, FX(3.0)));
+    TEST_ASSERT_EQUAL_INT32(1, fx_div(1, 2 * FX_ONE));   /* 0.5 LSB: away from zero */
+    TEST_ASSERT_EQUAL_INT32(-1, fx_div(-1, 2 * FX_ONE));
+
+    worst_t w = {0};
+    for (int i = 0; i < NEDGES; i++) {
+        for (int j = 0; j < NEDGES; j++) {
+            if (edges[j] != 0) {
+                note(&w, fx_div(edges[i], edges[j]), sat(d(edges[i]) / d(edges[j])), edges[i], edges[j]);
+            }
+        }
+    }
+    for (int i = 0; i < PAIR_POINTS; i++) {
+        int32_t a = rng_scaled();
+        int32_t b = rng_scaled();
+        if (b != 0) {
+            note(&w, fx_div(a, b), sat(d(a) / d(b)), a, b);
+        }
+    }
+    assert_bound(&w, FX_ERR_DIV_MLSB, "div");
+}
+
+/* ---- sqrt and hypot ------------------------------------------------------ */
+
+static void v_sqrt(worst_t *w, int32_t a)
+{
+    note(w, fx_sqrt(a), a <= 0 ? 0.0 : sqrt(d(a)), a, 0);
+}
+
+static void test_sqrt(void)
+{
+    TEST_ASSERT_EQUAL_INT32(0, fx_sqrt(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(0, fx_sqrt(-1));
+    TEST_ASSERT_EQUAL_INT32(0, fx_sqrt(0));
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), fx_sqrt(FX(4.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), fx_sqrt(FX(0.25)));
+    TEST_ASSERT_EQUAL_INT32(FX(181.0), fx_sqrt(FX(32761.0)));
+    TEST_ASSERT_EQUAL_INT32(256, fx_sqrt(1)); /* sqrt(2^-16) = 2^-8 */
+    TEST_ASSERT_EQUAL_INT32(11863283, fx_sqrt(FX_MAX)); /* 181.01933598... * 2^16 */
+    worst_t w = {0};
+    sweep(&w, v_sqrt);
+    assert_bound(&w, FX_ERR_SQRT_MLSB, "sqrt");
+    /* Monotonic over a dense run. */
+    fx_t prev = 0;
+    for (int32_t a = 0; a < 200000; a += 7) {
+        fx_t r = fx_sqrt(a);
+        TEST_ASSERT_TRUE(r >= prev);
+        prev = r;
+    }
+}
+
+static void test_hypot_no_overflow(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX(5.0), fx_hypot(FX(3.0), FX(-4.0)));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot(FX_MAX, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot(FX_MIN, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot(FX_MIN, 0)); /* 32768 does not fit */
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot(FX_MAX, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX - 1, fx_hypot(0, FX_MAX - 1));
+    TEST_ASSERT_EQUAL_INT32(0, fx_hypot(0, 0));
+    TEST_ASSERT_EQUAL_INT32(1, fx_hypot(1, 1)); /* 1.414 LSB */
+    TEST_ASSERT_EQUAL_INT32(FX(20000.0), fx_hypot(FX(12000.0), FX(16000.0))); /* 2^60 squares */
+    worst_t w = {0};
+    for (int i = 0; i < NEDGES; i++) {
+        for (int j = 0; j < NEDGES; j++) {
+            note(&w, fx_hypot(edges[i], edges[j]), sat(hypot(d(edges[i]), d(edges[j]))), edges[i], edges[j]);
+        }
+    }
+    for (int i = 0; i < PAIR_POINTS; i++) {
+        int32_t a = rng_scaled();
+        int32_t b = (i & 1) != 0 ? rng_scaled() : (int32_t)rng();
+        note(&w, fx_hypot(a, b), sat(hypot(d(a), d(b))), a, b);
+    }
+    assert_bound(&w, FX_ERR_HYPOT_MLSB, "hypot");
+}
+
+/* ---- trigonometry -------------------------------------------------------- */
+
+static void v_sin(worst_t *w, int32_t a)
+{
+    fx_t s = fx_sin(a);
+    TEST_ASSERT_TRUE(s >= -FX_ONE && s <= FX_ONE);
+    note(w, s, sin(d(a)), a, 0);
+}
+
+static void v_cos(worst_t *w, int32_t a)
+{
+    fx_t c = fx_cos(a);
+    TEST_ASSERT_TRUE(c >= -FX_ONE && c <= FX_ONE);
+    note(w, c, cos(d(a)), a, 1);
+}
+
+static void v_sincos(worst_t *w, int32_t a)
+{
+    fx_t s;
+    fx_t c;
+    fx_sincos(a, &s, &c);
+    TEST_ASSERT_EQUAL_INT32(fx_sin(a), s);
+    TEST_ASSERT_EQUAL_INT32(fx_cos(a), c);
+    int32_t s30;
+    int32_t c30;
+    fx_sincos_q30(a, &s30, &c30);
+    /* Q30 results: FX_ERR_SINCOS_Q30_PPB, expressed here in LSB. */
+    double e = fmax(fabs((double)s30 / 1073741824.0 - sin(d(a))),
+                    fabs((double)c30 / 1073741824.0 - cos(d(a))));
+    if (e / LSB > w->worst) {
+        w->worst = e / LSB;
+        w->a = a;
+    }
+}
+
+static void test_sin_cos(void)
+{
+    TEST_ASSERT_EQUAL_INT32(0, fx_sin(0));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_cos(0));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_sin(FX_HALF_PI));
+    TEST_ASSERT_EQUAL_INT32(-FX_ONE, fx_cos(FX_PI));
+    TEST_ASSERT_EQUAL_INT32(fx_sin(FX(1.0)), -fx_sin(FX(-1.0)));
+    TEST_ASSERT_EQUAL_INT32(fx_cos(FX(1.0)), fx_cos(FX(-1.0)));
+    fx_t s;
+    fx_sincos(FX_MIN, &s, NULL); /* either pointer may be NULL */
+    TEST_ASSERT_EQUAL_INT32(fx_sin(FX_MIN), s);
+    fx_sincos(FX_MAX, NULL, &s);
+    TEST_ASSERT_EQUAL_INT32(fx_cos(FX_MAX), s);
+
+    worst_t ws = {0};
+    worst_t wc = {0};
+    worst_t wq = {0};
+    sweep(&ws, v_sin);
+    sweep(&wc, v_cos);
+    sweep(&wq, v_sincos);
+    assert_bound(&ws, FX_ERR_SIN_MLSB, "sin");
+    assert_bound(&wc, FX_ERR_SIN_MLSB, "cos");
+    TEST_ASSERT_LESS_OR_EQUAL_DOUBLE_MESSAGE((double)FX_ERR_SINCOS_Q30_PPB * 1e-9 / LSB, wq.worst,
+                                            "sincos_q30");
+}
+
+static void test_atan2(void)
+{
+    TEST_ASSERT_EQUAL_INT32(0, fx_atan2(0, 0));
+    TEST_ASSERT_EQUAL_INT32(0, fx_atan2(0, FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX_PI, fx_atan2(0, -FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX_PI, fx_atan2(0, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_HALF_PI, fx_atan2(FX_ONE, 0));
+    TEST_ASSERT_EQUAL_INT32(-FX_HALF_PI, fx_atan2(FX_MIN, 0));
+    TEST_ASSERT_EQUAL_INT32(FX(-2.35619449019234492), fx_atan2(FX_MIN, FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX(0.78539816339744831), fx_atan2(FX_MAX, FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX(0.78539816339744831), fx_atan2(1, 1));
+    TEST_ASSERT_EQUAL_INT32(-FX_PI, fx_atan2(-1, FX_MIN)); /* just below -pi rounds to -FX_PI */
+
+    worst_t w = {0};
+    for (int i = 0; i < NEDGES; i++) {
+        for (int j = 0; j < NEDGES; j++) {
+            int32_t y = edges[i];
+            int32_t x = edges[j];
+            note(&w, fx_atan2(y, x), (x == 0 && y == 0) ? 0.0 : atan2(d(y), d(x)), y, x);
+        }
+    }
+    for (int i = 0; i < PAIR_POINTS; i++) {
+        int32_t y = (i & 1) != 0 ? rng_scaled() : (int32_t)rng();
+        int32_t x = rng_scaled();
+        fx_t r = fx_atan2(y, x);
+        TEST_ASSERT_TRUE(r >= -FX_PI && r <= FX_PI);
+        note(&w, r, (x == 0 && y == 0) ? 0.0 : atan2(d(y), d(x)), y, x);
+    }
+    assert_bound(&w, FX_ERR_ATAN2_MLSB, "atan2");
+}
+
+static void v_wrap(worst_t *w, int32_t a)
+{
+    fx_t r = fx_wrap_angle(a);
+    TEST_ASSERT_TRUE(r >= -FX_PI && r <= FX_PI);
+    TEST_ASSERT_EQUAL_INT32(r, fx_wrap_angle(r));
+    double x = d(a);
+    double ref = x - 2.0 * PI_D * floor((x + PI_D) / (2.0 * PI_D));
+    note(w, r, ref, a, 0);
+}
+
+static void test_wrap_angle(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_PI, fx_wrap_angle(FX_PI));
+    TEST_ASSERT_EQUAL_INT32(-FX_PI, fx_wrap_angle(-FX_PI));
+    TEST_ASSERT_EQUAL_INT32(0, fx_wrap_angle(0));
+    TEST_ASSERT_EQUAL_INT32(FX_PI - FX_TWO_PI + 1, fx_wrap_angle(FX_PI + 1));
+    TEST_ASSERT_EQUAL_INT32(1, fx_wrap_angle(FX_TWO_PI + 1)); /* 2 pi is 411774.83 LSB */
+    worst_t w = {0};
+    sweep(&w, v_wrap);
+    assert_bound(&w, FX_ERR_WRAP_MLSB, "wrap_angle");
+}
+
+/* ---- exp and sigmoid ----------------------------------------------------- */
+
+static void v_exp(worst_t *w, int32_t a)
+{
+    fx_t r = fx_exp(a);
+    TEST_ASSERT_TRUE(r >= 0);
+    double ref = exp(d(a));
+    if (a <= 0) {
+        note(w, r, ref, a, 0);
+    } else {
+        double bound = 0.5 * LSB + (double)FX_ERR_EXP_REL_PPB * 1e-9 * ref;
+        TEST_ASSERT_TRUE_MESSAGE(fabs(d(r) - sat(ref)) <= bound, "exp relative bound");
+    }
+}
+
+static void test_exp(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_exp(0));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_exp(FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_exp(681392));
+    TEST_ASSERT_TRUE(fx_exp(681391) < FX_MAX);
+    TEST_ASSERT_TRUE(fx_exp(681391) > FX_MAX - 20000);
+    TEST_ASSERT_EQUAL_INT32(0, fx_exp(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(0, fx_exp(FX(-12.0)));
+    TEST_ASSERT_EQUAL_INT32(1, fx_exp(-772243)); /* just above 0.5 LSB */
+    TEST_ASSERT_EQUAL_INT32(0, fx_exp(-772244));
+    TEST_ASSERT_EQUAL_INT32(FX(2.718281828459045), fx_exp(FX_ONE));
+    worst_t w = {0};
+    sweep(&w, v_exp);
+    assert_bound(&w, FX_ERR_EXP_MLSB, "exp, a <= 0");
+    /* Monotonic over the range that is neither 0 nor saturated. */
+    fx_t prev = 0;
+    for (int32_t a = -800000; a < 700000; a += 37) {
+        fx_t r = fx_exp(a);
+        TEST_ASSERT_TRUE(r >= prev);
+        prev = r;
+    }
+}
+
+static void v_sigmoid(worst_t *w, int32_t a)
+{
+    fx_t r = fx_sigmoid(a);
+    TEST_ASSERT_TRUE(r >= 0 && r <= FX_ONE);
+    if (a != FX_MIN) {
+        TEST_ASSERT_EQUAL_INT32(FX_ONE - r, fx_sigmoid(-a));
+    }
+    note(w, r, 1.0 / (1.0 + exp(-d(a))), a, 0);
+}
+
+static void test_sigmoid(void)
+{
+    TEST_ASSERT_EQUAL_INT32(FX_HALF, fx_sigmoid(0));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_sigmoid(FX_MAX));
+    TEST_ASSERT_EQUAL_INT32(0, fx_sigmoid(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, fx_sigmoid(FX(12.0)));
+    TEST_ASSERT_EQUAL_INT32(FX(0.7310585786300049), fx_sigmoid(FX_ONE));
+    worst_t w = {0};
+    sweep(&w, v_sigmoid);
+    assert_bound(&w, FX_ERR_SIGMOID_MLSB, "sigmoid");
+    fx_t prev = 0;
+    for (int32_t a = -900000; a < 900000; a += 41) {
+        fx_t r = fx_sigmoid(a);
+        TEST_ASSERT_TRUE(r >= prev);
+        prev = r;
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_conversions_saturate_and_round);
+    RUN_TEST(test_add_sub_neg_abs_saturate);
+    RUN_TEST(test_mul_saturates_and_rounds);
+    RUN_TEST(test_div_guards_zero_and_saturates);
+    RUN_TEST(test_sqrt);
+    RUN_TEST(test_hypot_no_overflow);
+    RUN_TEST(test_sin_cos);
+    RUN_TEST(test_atan2);
+    RUN_TEST(test_wrap_angle);
+    RUN_TEST(test_exp);
+    RUN_TEST(test_sigmoid);
+    return UNITY_END();
+}
