@@ -1,0 +1,68 @@
+"""can-utils and cantools interoperate with the firmware and the DBC."""
+
+import math
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from owmr import paths
+from owmr import protocol as p
+from owmr.commander import Commander
+from owmr.run import DEFAULTS, run_scenario
+
+from . import handmade
+from .conftest import BusReader, cansend, firmware_cmd, plant_cmd
+
+pytestmark = pytest.mark.bus
+
+DBC = os.path.join(paths.ROOT, "can_protocol", "owmr.dbc")
+
+
+def test_candump_log_decodes_with_cantools(channel, tmp_path):
+    dump = tmp_path / "run.candump"
+    with open(dump, "w") as f:
+        cd = subprocess.Popen(["candump", "-L", channel], stdout=f)
+        try:
+            time.sleep(0.3)
+            run_scenario({**DEFAULTS, "goal": [1.0, 0.5, 0.3], "duration_s": 2.0}, channel,
+                         str(tmp_path / "run"), quiet=True)
+        finally:
+            cd.terminate()
+            cd.wait()
+    text = dump.read_text()
+    ids = {line.split()[2].split("#")[0] for line in text.splitlines() if len(line.split()) >= 3}
+    for ident in ("080", "120", "121", "122", "123", "130", "138", "139", "180", "702"):
+        assert ident in ids, f"candump saw no {ident}# frame"
+    out = subprocess.run([sys.executable, "-m", "cantools", "decode", DBC], input=text,
+                         capture_output=True, text=True, check=True).stdout
+    assert "WheelCmd1(" in out and "speed:" in out and "PoseFbPos(" in out
+    assert out.count("Sync(") >= 200
+
+
+def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto):
+    procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100"))
+    procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
+                                   "--noise", "0", "--wait", "fw"))
+    reader = BusReader(bus, proto)
+    with Commander(bus, proto) as hb:     # only the consumer heartbeat comes from python-can
+        hb.heartbeat(0.1)
+        time.sleep(1.5)
+        procs.check_alive()
+        for counter in (0, 1):
+            cansend(channel, *handmade.nmt_start(node=1, counter=counter))
+        for counter in (0, 1):
+            cansend(channel, *handmade.mode_cmd(controller=1, enable=1, counter=counter))
+        for counter in (0, 1):
+            cansend(channel, *handmade.pose_sp_pos(1.5, -0.8, sid=42, counter=counter))
+            cansend(channel, *handmade.pose_sp_head(0.5, sid=42, counter=counter))
+        got = reader.collect([p.FW_STATUS, p.TELEM_ERR], 0.6)
+        assert got[p.FW_STATUS][-1]["setpoint_valid"] == 1
+        assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
+        assert got[p.FW_STATUS][-1]["controller"] == p.CONTROLLER_PID
+        first = got[p.TELEM_ERR][0]["dist"]
+        assert first == pytest.approx(math.hypot(1.5, 0.8), abs=0.1)
+        got = reader.collect([p.TELEM_ERR], 3.0)
+        assert got[p.TELEM_ERR][-1]["dist"] < 0.5 * first, "the robot did not move to the setpoint"

@@ -1,0 +1,45 @@
+"""Frames with a corrupted CRC, a repeated or jumping counter or a wrong DLC,
+sent with can-utils' cansend, are rejected and counted; the robot keeps going."""
+
+import time
+
+import pytest
+
+from owmr import protocol as p
+
+from . import handmade
+from .conftest import BusReader, cansend
+from .test_watchdogs import max_speed, start_loop, wait_moving
+
+pytestmark = pytest.mark.bus
+
+
+def diag(reader):
+    got = reader.collect([p.FW_DIAG], 0.5)
+    assert got[p.FW_DIAG], "no FwDiag frame from the firmware"
+    return got[p.FW_DIAG][-1]
+
+
+def test_bad_frames_are_rejected_and_counted(procs, channel, bus, proto):
+    start_loop(procs, channel)
+    reader = BusReader(bus, proto)
+    wait_moving(reader, procs)
+    time.sleep(1.2)  # past the E2E resynchronisation window of the commander's ModeCmd
+    before = diag(reader)
+    fid, good = handmade.mode_cmd(controller=0, enable=1, counter=5)
+    cansend(channel, fid, good)                      # accepted (first after silence)
+    cansend(channel, fid, good)                      # same counter again: repeated
+    _, jump = handmade.mode_cmd(controller=0, enable=1, counter=12)
+    cansend(channel, fid, jump)                      # delta 7 > 2: jump
+    _, nxt = handmade.mode_cmd(controller=0, enable=1, counter=13)
+    bad_crc = nxt[:-1] + bytes([nxt[-1] ^ 0x5A])
+    cansend(channel, fid, bad_crc)                   # corrupted CRC
+    cansend(channel, fid, nxt[:3])                   # wrong DLC (3 instead of 4)
+    time.sleep(0.3)
+    after = diag(reader)
+    for key in ("rej_repeat", "rej_jump", "rej_crc", "rej_dlc"):
+        assert after[key] >= before[key] + 1, f"{key}: {before[key]} -> {after[key]}"
+    # The robot keeps going.
+    got = reader.collect([p.FW_STATUS, p.WHEEL_CMD[0]], 0.5)
+    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
+    assert max_speed(got[p.WHEEL_CMD[0]]) > 0.5

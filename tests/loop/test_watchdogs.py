@@ -1,0 +1,99 @@
+"""Watchdogs and e-stop, in real-time mode with the real plant and tools."""
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from owmr import protocol as p
+
+from .conftest import BusReader, firmware_cmd, owmr_cmd, plant_cmd
+
+pytestmark = pytest.mark.bus
+
+CMD_TIMEOUT_MS = 300
+
+
+def start_loop(procs, channel, commander=True):
+    procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
+                                         "--cmd-timeout-ms", str(CMD_TIMEOUT_MS)))
+    procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
+                                   "--noise", "0", "--wait", "fw"))
+    if commander:
+        procs.start("commander", owmr_cmd("send", "goto", "12", "11", "2.0944", "--keep", "--quiet",
+                                          "--timeout", "1e9", "--channel", channel))
+
+
+def max_speed(cmds):
+    return max(abs(c["speed"]) for c in cmds)
+
+
+def wait_moving(reader, procs, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        got = reader.collect([p.WHEEL_CMD[0], p.FW_STATUS], 0.3)
+        procs.check_alive()
+        st = got[p.FW_STATUS]
+        if st and st[-1]["node_state"] == p.NodeState.OPERATIONAL and got[p.WHEEL_CMD[0]] \
+                and max_speed(got[p.WHEEL_CMD[0]][-3:]) > 1.0:
+            return st[-1]
+    pytest.fail(f"the robot did not start moving within {timeout} s")
+
+
+def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, proto):
+    start_loop(procs, channel)
+    reader = BusReader(bus, proto)
+    wait_moving(reader, procs)
+    procs.procs["commander"][0].send_signal(signal.SIGKILL)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 2.0)
+    status = got[p.FW_STATUS]
+    assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
+    # Ramped, not cut: the largest wheel speed falls through intermediate values to 0.
+    speeds = [abs(c["speed"]) for c in got[p.WHEEL_CMD[0]]]
+    peak = max(speeds)
+    assert speeds[-1] == 0.0
+    assert any(0.05 * peak < s < 0.95 * peak for s in speeds), "wheel speeds jumped to 0 without a ramp"
+    start = speeds.index(peak)
+    tail = speeds[start:]
+    assert all(b <= a + 0.01 for a, b in zip(tail, tail[1:])), "the stop ramp is not monotonic"
+
+
+def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, proto):
+    start_loop(procs, channel)
+    reader = BusReader(bus, proto)
+    wait_moving(reader, procs)
+    plant = procs.procs["plant"][0]
+    os.kill(plant.pid, signal.SIGSTOP)  # the plant falls silent: no pose or wheel feedback
+    try:
+        got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 1.5)
+    finally:
+        os.kill(plant.pid, signal.SIGCONT)
+    status = got[p.FW_STATUS]
+    faulted = [i for i, s in enumerate(status) if s["node_state"] == p.NodeState.FAULT]
+    assert faulted, f"no FAULT after the feedback stopped; last status {status[-1]}"
+    assert int(status[faulted[0]]["faults"]) & (p.FAULT_POSE_TIMEOUT | p.FAULT_WHEEL_TIMEOUT)
+    # Every wheel command after the first few periods of silence is exactly zero.
+    for name in p.WHEEL_CMD:
+        cmds = got[name]
+        assert cmds and all(c["speed"] == 0.0 for c in cmds[-20:]), f"{name} not zero in FAULT"
+
+
+def test_estop_latches_until_reset(procs, channel, bus, proto):
+    start_loop(procs, channel)
+    reader = BusReader(bus, proto)
+    wait_moving(reader, procs)
+    subprocess.run(owmr_cmd("send", "estop", "--channel", channel), check=True, timeout=30)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 0.5)
+    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
+    for name in p.WHEEL_CMD:
+        assert all(c["speed"] == 0.0 for c in got[name][-10:]), f"{name} not zero after e-stop"
+    # Latched: another mode command does not release it.
+    subprocess.run(owmr_cmd("send", "mode", "pid", "--channel", channel), check=True, timeout=30)
+    got = reader.collect([p.FW_STATUS, p.WHEEL_CMD[0]], 1.0)
+    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
+    assert max_speed(got[p.WHEEL_CMD[0]]) == 0.0
+    subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=30)
+    st = wait_moving(reader, procs, timeout=10.0)
+    assert not int(st["faults"]) & p.FAULT_ESTOP
