@@ -12,7 +12,7 @@ sensor:
 fahp: {a: 2, b: 3, c: 2, d: 1, method: chang}
 planner:
   method: hybrid
-  scale: 15
+  scale: 5
   search: jps
   safety_margin: 0.05
   goal_tolerance: 0.1

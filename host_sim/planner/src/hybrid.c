@@ -31,6 +31,8 @@ struct hyb_planner {
     grid_t known;        /* configuration space as now known: infl | cnt > 0 */
     uint8_t *obs;        /* observed obstacle cells (not in the static map) */
     uint16_t *cnt;       /* observed cells within the robot radius of each cell */
+    uint32_t *hit;       /* scan number that last returned from each cell */
+    uint32_t scan_no;
     hyb_offset_t *disk;  /* cell offsets within the robot radius */
     size_t n_disk;
     hyb_offset_t *ring;  /* cell offsets within r_s, by distance */
@@ -160,6 +162,7 @@ void hyb_destroy(hyb_planner_t *h)
     grid_free(&h->known);
     free(h->obs);
     free(h->cnt);
+    free(h->hit);
     free(h->disk);
     free(h->ring);
     plan_ws_destroy(h->ws);
@@ -196,10 +199,11 @@ hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, d
     }
     h->obs = calloc(n, 1);
     h->cnt = calloc(n, sizeof(*h->cnt));
+    h->hit = calloc(n, sizeof(*h->hit));
     h->disk = make_offsets(p->robot_radius / map->resolution, &h->n_disk);
     h->ring = make_offsets(p->r_s / map->resolution, &h->n_ring);
     h->ws = plan_ws_create();
-    if (h->obs == NULL || h->cnt == NULL || h->disk == NULL || h->ring == NULL || h->ws == NULL) {
+    if (h->obs == NULL || h->cnt == NULL || h->hit == NULL || h->disk == NULL || h->ring == NULL || h->ws == NULL) {
         *err = PLAN_ENOMEM;
         hyb_destroy(h);
         return NULL;
@@ -291,7 +295,9 @@ static size_t clear_ray(hyb_planner_t *h, double x, double y, double dx, double 
         if (texit >= limit) {
             break; /* the hit (or the range end) is in this cell */
         }
-        changed += set_observed(h, ix, iy, false);
+        if (grid_in_bounds(g, ix, iy) && h->hit[cell_index(g, ix, iy)] != h->scan_no) {
+            changed += set_observed(h, ix, iy, false);
+        }
         if (tmx < tmy) {
             tmx += tdx;
             ix += sx;
@@ -310,20 +316,30 @@ size_t hyb_observe(hyb_planner_t *h, double x, double y, const double *ranges, s
     if (ranges == NULL || n_rays == 0) {
         return 0;
     }
+    /* First the cells this scan returns from, so that a ray grazing one of
+     * them does not clear it; then the clearing; then the returns. */
+    h->scan_no++;
     double eps = h->map.resolution * 1e-3;
-    for (size_t i = 0; i < n_rays; i++) {
-        double a = 2.0 * M_PI * (double)i / (double)n_rays;
-        changed += clear_ray(h, x, y, cos(a), sin(a), fmin(ranges[i], max_range));
-    }
-    for (size_t i = 0; i < n_rays; i++) {
-        if (!(ranges[i] < max_range)) {
-            continue;
-        }
-        double a = 2.0 * M_PI * (double)i / (double)n_rays;
-        double r = ranges[i] + eps;
-        grid_cell_t c;
-        if (grid_world_to_cell(&h->map, x + r * cos(a), y + r * sin(a), &c) == PLAN_OK) {
-            changed += set_observed(h, c.x, c.y, true);
+    for (int pass = 0; pass < 3; pass++) {
+        for (size_t i = 0; i < n_rays; i++) {
+            double a = 2.0 * M_PI * (double)i / (double)n_rays;
+            if (pass == 1) {
+                changed += clear_ray(h, x, y, cos(a), sin(a), fmin(ranges[i], max_range));
+                continue;
+            }
+            if (!(ranges[i] < max_range)) {
+                continue;
+            }
+            double r = ranges[i] + eps;
+            grid_cell_t c;
+            if (grid_world_to_cell(&h->map, x + r * cos(a), y + r * sin(a), &c) != PLAN_OK) {
+                continue;
+            }
+            if (pass == 0) {
+                h->hit[cell_index(&h->map, c.x, c.y)] = h->scan_no;
+            } else {
+                changed += set_observed(h, c.x, c.y, true);
+            }
         }
     }
     if (changed != 0) {
@@ -334,27 +350,25 @@ size_t hyb_observe(hyb_planner_t *h, double x, double y, const double *ranges, s
 
 /* ---- moves -------------------------------------------------------------- */
 
-/* True when the segment, sampled every half cell, stays off blocked cells of
- * g once it has left the blocked cells it may start in. */
-static bool segment_free(const grid_t *g, double x0, double y0, double x1, double y1)
+/* True when the segment, sampled every half cell, crosses no obstacle cell
+ * (static or observed; not the inflation around them). */
+static bool segment_crosses_nothing(const hyb_planner_t *h, double x0, double y0, double x1, double y1)
 {
+    const grid_t *g = &h->map;
     double len = hypot(x1 - x0, y1 - y0);
     size_t n = (size_t)ceil(len / (0.5 * g->resolution)) + 1u;
-    bool left = false;
     for (size_t i = 0; i <= n; i++) {
         double s = (double)i / (double)n;
         grid_cell_t c;
         if (grid_world_to_cell(g, x0 + s * (x1 - x0), y0 + s * (y1 - y0), &c) != PLAN_OK) {
             return false;
         }
-        bool b = grid_blocked(g, c.x, c.y);
-        if (!b) {
-            left = true;
-        } else if (left) {
+        size_t k = cell_index(g, c.x, c.y);
+        if (g->cells[k] != 0 || h->obs[k] != 0) {
             return false;
         }
     }
-    return left;
+    return true;
 }
 
 static double point_segment(double px, double py, double x0, double y0, double x1, double y1)
@@ -442,7 +456,7 @@ static bool alt_cell(const hyb_planner_t *h, grid_cell_t from, bool line, int sk
         if (line) {
             double cx, cy;
             grid_cell_to_world(g, c, &cx, &cy);
-            if (!segment_free(g, fx, fy, cx, cy)) {
+            if (!segment_crosses_nothing(h, fx, fy, cx, cy)) {
                 continue;
             }
         }

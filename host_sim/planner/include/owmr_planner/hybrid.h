@@ -44,8 +44,10 @@
  *
  * A start or goal coarse cell that downscaling blocks (a coarse cell is
  * blocked when any fine cell in it is) is replaced, for the search only, by
- * the nearest fine cell within r_s whose coarse cell is free and which a
- * straight move reaches in the known configuration space.
+ * the nearest fine cell within r_s whose coarse cell is free and, for the
+ * start, which a straight line reaches without crossing an obstacle cell
+ * (static or observed). So a robot that has come within the robot radius of
+ * a newly seen obstacle can still plan away from it, but never through it.
  */
 #ifndef OWMR_PLANNER_HYBRID_H
 #define OWMR_PLANNER_HYBRID_H

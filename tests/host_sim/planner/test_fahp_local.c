@@ -1,0 +1,399 @@
+/* Unity tests of the FAHP local planner: candidate geometry (Eq. 21-23), the
+ * objectives on constructed situations (Eq. 24-26), the weighted selection
+ * (Eq. 19-20), the simulated LiDAR and the known map of the hybrid. Expected
+ * values are worked by hand in the comments. */
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+#include "owmr_planner/candidates.h"
+#include "owmr_planner/hybrid.h"
+#include "owmr_planner/lidar.h"
+#include "unity.h"
+
+#define PI 3.14159265358979323846
+#define DEG (PI / 180.0)
+
+void setUp(void) {}
+void tearDown(void) {}
+
+static cand_t cs[CAND_MAX];
+
+static void test_candidate_geometry(void)
+{
+    /* dtheta = 10: N = 180/10 + 1 = 19, from ahead - 90 deg to ahead + 90 deg. */
+    int n = cand_generate(1.0, 2.0, 30.0 * DEG, 1.5, 10.0, cs, CAND_MAX);
+    TEST_ASSERT_EQUAL_INT(19, n);
+    for (int i = 0; i < n; i++) {
+        double want = (30.0 - 90.0 + 10.0 * i) * DEG;
+        TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.0, cand_wrap(cs[i].angle - want));
+        TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.5, hypot(cs[i].x - 1.0, cs[i].y - 2.0));
+        TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0 + 1.5 * cos(want), cs[i].x);
+        TEST_ASSERT_DOUBLE_WITHIN(1e-12, 2.0 + 1.5 * sin(want), cs[i].y);
+    }
+    /* The middle candidate lies straight ahead. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0 + 1.5 * cos(30.0 * DEG), cs[9].x);
+    /* dtheta = 7 does not divide 180: floor(180/7) + 1 = 26, last at +85 deg. */
+    n = cand_generate(0.0, 0.0, 0.0, 1.0, 7.0, cs, CAND_MAX);
+    TEST_ASSERT_EQUAL_INT(26, n);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 85.0 * DEG, cs[25].angle);
+    /* The angles wrap to (-pi, pi]: ahead = 180 deg, first at 90 deg, last at -90 deg. */
+    n = cand_generate(0.0, 0.0, 180.0 * DEG, 1.0, 90.0, cs, CAND_MAX);
+    TEST_ASSERT_EQUAL_INT(3, n);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 90.0 * DEG, cs[0].angle);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 180.0 * DEG, cs[1].angle);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, -90.0 * DEG, cs[2].angle);
+    /* dtheta = 0.25 gives the most candidates, CAND_MAX. */
+    TEST_ASSERT_EQUAL_INT(CAND_MAX, cand_generate(0.0, 0.0, 0.0, 1.0, 0.25, cs, CAND_MAX));
+}
+
+static void test_candidate_bad_input(void)
+{
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 0.0, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 0.2, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 181.0, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, NAN, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 0.0, 10.0, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, -1.0, 10.0, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(NAN, 0, 0, 1.0, 10.0, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, cs, 18)); /* needs 19 */
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, NULL, CAND_MAX));
+}
+
+static void test_closeness_and_rotation(void)
+{
+    /* O1: 3-4-5 triangle. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 5.0, obj_closeness(1.0, 1.0, 4.0, 5.0));
+    /* O3: target straight along the travel direction -> 0. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.0, obj_rotation(1.0, 0.0, 5.0, 0.0, 0.0));
+    /* Target behind -> pi. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, PI, obj_rotation(1.0, 0.0, -5.0, 0.0, 0.0));
+    /* Target at 45 deg left from a candidate, heading 0 -> pi/4. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, PI / 4, obj_rotation(0.0, 0.0, 2.0, 2.0, 0.0));
+    /* Wrap-around: heading 179 deg, target direction -179 deg -> 2 deg, not 358. */
+    double tx = cos(-179.0 * DEG), ty = sin(-179.0 * DEG);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 2.0 * DEG, obj_rotation(0.0, 0.0, tx, ty, 179.0 * DEG));
+    /* A candidate on the target itself needs no rotation. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.0, obj_rotation(2.0, 3.0, 2.0, 3.0, 1.0));
+}
+
+static double scan[360];
+
+/* Free rays (range 10) for ray indices in [lo, hi], blocked (range 1) else. */
+static void gap(int lo, int hi)
+{
+    for (int i = 0; i < 360; i++) {
+        scan[i] = (i >= lo && i <= hi) ? 10.0 : 1.0;
+    }
+}
+
+static void test_safety(void)
+{
+    const double rs = 2.0, free_range = 2.3, m = 0.2;
+    /* Nothing seen: SM_max everywhere. */
+    for (int i = 0; i < 360; i++) {
+        scan[i] = 10.0;
+    }
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MAX, obj_safety(scan, 360, 1.0, rs, free_range, m));
+    /* Free gap of rays 10..50 deg; its edges lie half a ray beyond: 9.5 and 50.5 deg. */
+    gap(10, 50);
+    /* Middle, 30 deg: e = 2 m * 20.5 deg = 0.716 m >= 2m -> SM_max. */
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MAX, obj_safety(scan, 360, 30.0 * DEG, rs, free_range, m));
+    /* 12 deg: e = 2 * 2.5 deg = 0.0873 m <= m -> SM_min. */
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MIN, obj_safety(scan, 360, 12.0 * DEG, rs, free_range, m));
+    /* 15.5 deg: e = 2 * 6 deg = 0.20944 m -> ramp (0.20944 - 0.2) / 0.2 = 0.04720. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-4, 0.04720, obj_safety(scan, 360, 15.5 * DEG, rs, free_range, m));
+    /* Mirror image near the other edge, 44.5 deg: the same value (case 4 of Eq. 25, read with theta_max). */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, obj_safety(scan, 360, 15.5 * DEG, rs, free_range, m),
+                              obj_safety(scan, 360, 44.5 * DEG, rs, free_range, m));
+    /* 20 deg: e = 2 * 10.5 deg = 0.36652 m -> (0.36652 - 0.2) / 0.2 = 0.8326. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-4, 0.8326, obj_safety(scan, 360, 20.0 * DEG, rs, free_range, m));
+    /* A direction inside the blocked part scores SM_min. */
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MIN, obj_safety(scan, 360, 5.0 * DEG, rs, free_range, m));
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MIN, obj_safety(scan, 360, -90.0 * DEG, rs, free_range, m));
+    /* A gap across ray 0 (350..10 deg): 0 deg is 10.5 deg from both edges. */
+    for (int i = 0; i < 360; i++) {
+        scan[i] = (i >= 350 || i <= 10) ? 10.0 : 1.0;
+    }
+    TEST_ASSERT_DOUBLE_WITHIN(1e-4, 0.8326, obj_safety(scan, 360, 0.0, rs, free_range, m));
+    /* A return farther than free_range is no obstacle for the candidate. */
+    gap(10, 50);
+    scan[30] = 2.31;
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MAX, obj_safety(scan, 360, 30.0 * DEG, rs, free_range, m));
+    scan[30] = 2.2; /* nearer than r_s + radius: the direction is blocked */
+    TEST_ASSERT_EQUAL_DOUBLE(OBJ_SM_MIN, obj_safety(scan, 360, 30.0 * DEG, rs, free_range, m));
+}
+
+static void set_raw(cand_t *c, double o1, double o2, double o3, bool blocked)
+{
+    memset(c, 0, sizeof(*c));
+    c->raw[0] = o1;
+    c->raw[1] = o2;
+    c->raw[2] = o3;
+    c->blocked = blocked;
+}
+
+static void test_selection(void)
+{
+    cand_t c[4];
+    set_raw(&c[0], 1.0, 0.0, 0.5, false);
+    set_raw(&c[1], 3.0, 1.0, 0.0, false);
+    set_raw(&c[2], 2.0, 0.5, 1.0, false);
+    set_raw(&c[3], 0.0, 1.0, 0.0, true); /* best in everything, but blocked */
+    const double w1[3] = {1, 0, 0}, w2[3] = {0, 1, 0}, w3[3] = {0, 0, 1};
+    TEST_ASSERT_EQUAL_INT(0, cand_select(c, 4, w1)); /* smallest O1 among the free */
+    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 4, w2)); /* largest O2 */
+    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 4, w3)); /* smallest O3 */
+    TEST_ASSERT_EQUAL_DOUBLE(-1.0, c[3].total);
+    /* Normalised scores, weights (0.5, 0.3, 0.2):
+     * O1 (smaller better, 1..3): 1, 0, 0.5;  O2 (larger better, 0..1): 0, 1, 0.5;
+     * O3 (smaller better, 0..1): 0.5, 1, 0.
+     * totals: 0.5 + 0 + 0.1 = 0.6;  0 + 0.3 + 0.2 = 0.5;  0.25 + 0.15 + 0 = 0.4. */
+    const double w[3] = {0.5, 0.3, 0.2};
+    TEST_ASSERT_EQUAL_INT(0, cand_select(c, 4, w));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, c[2].score[0]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, c[0].score[2]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.6, c[0].total);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, c[1].total);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.4, c[2].total);
+    /* Equal raw values score 1 and the first candidate wins the tie. */
+    set_raw(&c[0], 1.0, 0.5, 0.5, true);
+    set_raw(&c[1], 1.0, 0.5, 0.5, false);
+    set_raw(&c[2], 1.0, 0.5, 0.5, false);
+    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 3, w));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0, c[2].total);
+    /* Every candidate blocked: stop. */
+    for (int i = 0; i < 4; i++) {
+        c[i].blocked = true;
+    }
+    TEST_ASSERT_EQUAL_INT(-ENOENT, cand_select(c, 4, w));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_select(c, 0, w));
+}
+
+/* A 40 x 40 grid of 0.1 m at origin (-1, -1) with a wall in column 30. */
+static grid_t g;
+
+static void wall_grid(void)
+{
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_init(&g, 40, 40, 0.1, -1.0, -1.0));
+    for (int32_t y = 0; y < 40; y++) {
+        grid_set(&g, 30, y, true);
+    }
+}
+
+static void test_lidar_grid(void)
+{
+    wall_grid();
+    world_t w = {&g, NULL, 0, 0.0};
+    /* From (0.55, 0.05) east: the wall's cells begin at x = -1 + 3.0 = 2.0 -> 1.45 m. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.45, lidar_ray(&w, 0.55, 0.05, 1.0, 0.0, 5.0));
+    /* West: the map ends at x = -1 -> 1.55 m (outside counts as blocked). */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.55, lidar_ray(&w, 0.55, 0.05, -1.0, 0.0, 5.0));
+    /* Range-limited: nothing within 1 m -> the range. */
+    TEST_ASSERT_EQUAL_DOUBLE(1.0, lidar_ray(&w, 0.55, 0.05, 1.0, 0.0, 1.0));
+    /* 45 deg up-right from (1.5, 0.0): reaches x = 2.0 after 0.5 * sqrt(2). */
+    double s = sqrt(0.5);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 0.5 * sqrt(2.0), lidar_ray(&w, 1.5, 0.0, s, s, 5.0));
+    /* A scan: ray 0 points east, ray 90 north (map top y = 3.0 -> 2.95 m). */
+    double r[360];
+    TEST_ASSERT_EQUAL_INT(0, lidar_scan(&w, 0.55, 0.05, 5.0, 360, r));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.45, r[0]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 2.95, r[90]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.55, r[180]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.05, r[270]);
+    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, 5.0, 0, r));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, 0.0, 360, r));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, INFINITY, 360, r));
+    grid_free(&g);
+}
+
+static void test_lidar_obstacles(void)
+{
+    wall_grid();
+    world_obstacle_t o[2];
+    memset(o, 0, sizeof(o));
+    o[0] = (world_obstacle_t){WORLD_CIRCLE, 1.0, 0.0, 0.2, 0, 0, 0.0, 0.0, 5.0, INFINITY};
+    o[1] = (world_obstacle_t){WORLD_RECT, 0.0, 1.5, 0, 1.0, 0.4, 0.1, 0.0, 0.0, 10.0};
+    world_t w = {&g, o, 2, 0.0};
+    /* Before the circle appears the ray east reaches the wall. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 2.0, lidar_ray(&w, 0.0, 0.0, 1.0, 0.0, 5.0));
+    /* The rect (y 1.3 .. 1.7) is there from t = 0: north from the origin -> 1.3. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.3, lidar_ray(&w, 0.0, 0.0, 0.0, 1.0, 5.0));
+    w.t = 5.0;
+    /* Circle at (1, 0) r 0.2: east from the origin -> 0.8. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 0.8, lidar_ray(&w, 0.0, 0.0, 1.0, 0.0, 5.0));
+    /* The rect moves east at 0.1 m/s: at t = 5 its x span is 0 .. 1, so a
+     * ray north from x = -0.2 misses it and meets the map top (y = 3). */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 3.0, lidar_ray(&w, -0.2, 0.0, 0.0, 1.0, 5.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.3, lidar_ray(&w, 0.7, 0.0, 0.0, 1.0, 5.0));
+    /* Inside an obstacle every ray has range 0. */
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, lidar_ray(&w, 1.0, 0.05, 0.0, -1.0, 5.0));
+    /* The rect vanishes at t = 10. */
+    w.t = 10.0;
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 3.0, lidar_ray(&w, 0.7, 0.0, 0.0, 1.0, 5.0));
+    /* Clearance: from (0.5, 0) the circle is 0.3 away, the wall 1.5, the map edge 1.0. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 0.3, world_clearance(&w, 0.5, 0.0, 2.0));
+    /* Capped: nothing within 0.1 -> 0.1. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.1, world_clearance(&w, 0.5, 0.0, 0.1));
+    /* Next to the wall: (1.85, 2.0) is 0.15 from x = 2.0, the map top y=3 is 1.0 away. */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 0.15, world_clearance(&w, 1.85, 2.0, 2.0));
+    /* Outside the map: 0. */
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, world_clearance(&w, -1.5, 0.0, 2.0));
+    grid_free(&g);
+}
+
+static hyb_params_t params(hyb_method_t m)
+{
+    hyb_params_t p;
+    memset(&p, 0, sizeof(p));
+    p.method = m;
+    p.search = HYB_SEARCH_ASTAR;
+    p.scale = 1;
+    p.robot_radius = 0.2;
+    p.safety_margin = 0.05;
+    p.r_s = 0.5;
+    p.dtheta_deg = 10.0;
+    p.goal_tol = 0.05;
+    p.weights[0] = 0.5668;
+    p.weights[1] = 0.3563;
+    p.weights[2] = 0.0769;
+    return p;
+}
+
+static void test_known_map(void)
+{
+    wall_grid();
+    hyb_params_t p = params(HYB_HYBRID);
+    int err;
+    hyb_planner_t *h = hyb_create(&g, &p, 1.5, 1.5, &err);
+    TEST_ASSERT_NOT_NULL(h);
+    grid_cell_t c;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_world_to_cell(&g, 1.05, 0.05, &c));
+    TEST_ASSERT_FALSE(grid_blocked(hyb_known(h), c.x, c.y));
+    /* An obstacle seen 1 m east: a scan whose ray 0 returns at 1.0 m. */
+    double r[360];
+    for (int i = 0; i < 360; i++) {
+        r[i] = 3.0;
+    }
+    r[0] = 1.0;
+    TEST_ASSERT_EQUAL_size_t(1, hyb_observe(h, 0.05, 0.05, r, 360, 3.0));
+    /* The returned cell, and cells within the robot radius of it, are now blocked. */
+    TEST_ASSERT_TRUE(grid_blocked(hyb_known(h), c.x, c.y));
+    TEST_ASSERT_TRUE(grid_blocked(hyb_known(h), c.x, c.y + 2));
+    TEST_ASSERT_FALSE(grid_blocked(hyb_known(h), c.x, c.y + 3));
+    /* The same scan again changes nothing. */
+    TEST_ASSERT_EQUAL_size_t(0, hyb_observe(h, 0.05, 0.05, r, 360, 3.0));
+    /* The move east through it is not clear; the move north is. */
+    TEST_ASSERT_FALSE(hyb_move_clear(h, 0.05, 0.05, 1.5, 0.05, r, 360, 3.0));
+    TEST_ASSERT_TRUE(hyb_move_clear(h, 0.05, 0.05, 0.05, 0.5, r, 360, 3.0));
+    /* Later the ray passes through: the obstacle has gone and is cleared. */
+    r[0] = 3.0;
+    TEST_ASSERT_EQUAL_size_t(1, hyb_observe(h, 0.05, 0.05, r, 360, 3.0));
+    TEST_ASSERT_FALSE(grid_blocked(hyb_known(h), c.x, c.y));
+    /* Static cells are never cleared: the wall at column 30 stays. */
+    TEST_ASSERT_TRUE(grid_blocked(hyb_known(h), 30, c.y));
+    hyb_destroy(h);
+    grid_free(&g);
+}
+
+static void test_move_clear_rules(void)
+{
+    wall_grid();
+    hyb_params_t p = params(HYB_FAHP);
+    int err;
+    hyb_planner_t *h = hyb_create(&g, &p, 0.0, 0.0, &err);
+    TEST_ASSERT_NOT_NULL(h);
+    /* The static wall at x = 2.0: a move ending 0.2 m before it passes within
+     * radius + margin = 0.25 -> blocked; ending 0.3 m before -> clear. */
+    TEST_ASSERT_FALSE(hyb_move_clear(h, 1.0, 0.0, 1.8, 0.0, NULL, 0, 3.0));
+    TEST_ASSERT_TRUE(hyb_move_clear(h, 1.0, 0.0, 1.7, 0.0, NULL, 0, 3.0));
+    /* Ending outside the map. */
+    TEST_ASSERT_FALSE(hyb_move_clear(h, 0.0, 0.0, -1.5, 0.0, NULL, 0, 3.0));
+    /* A LiDAR return 0.1 m east of the robot (closer than 0.25): moving
+     * away is allowed, moving along it (closer) is not. */
+    double r[360];
+    for (int i = 0; i < 360; i++) {
+        r[i] = 3.0;
+    }
+    r[0] = 0.1;
+    TEST_ASSERT_TRUE(hyb_move_clear(h, 0.0, 0.0, -0.5, 0.0, r, 360, 3.0));
+    TEST_ASSERT_FALSE(hyb_move_clear(h, 0.0, 0.0, 0.5, 0.0, r, 360, 3.0));
+    TEST_ASSERT_FALSE(hyb_move_clear(h, 0.0, 0.0, 0.1, 0.4, r, 360, 3.0));
+    hyb_destroy(h);
+    grid_free(&g);
+}
+
+static void test_all_candidates_blocked_stops(void)
+{
+    /* Robot at (0, 0) inside a ring of radius 0.35 at t = 0: no move keeps
+     * 0.25 m from every return, so FAHP stops and says so. */
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_init(&g, 40, 40, 0.1, -2.0, -2.0));
+    world_obstacle_t o[12];
+    for (int i = 0; i < 12; i++) {
+        double a = 2.0 * PI * i / 12.0;
+        o[i] = (world_obstacle_t){WORLD_CIRCLE, 0.35 * cos(a), 0.35 * sin(a), 0.12, 0, 0, 0, 0, 0, INFINITY};
+    }
+    world_t w = {&g, o, 12, 0.0};
+    double r[720];
+    TEST_ASSERT_EQUAL_INT(0, lidar_scan(&w, 0.0, 0.0, 1.0, 720, r));
+    for (hyb_method_t m = HYB_HYBRID; m <= HYB_FAHP; m++) {
+        hyb_params_t p = params(m);
+        int err;
+        hyb_planner_t *h = hyb_create(&g, &p, 1.5, 1.5, &err);
+        TEST_ASSERT_NOT_NULL(h);
+        hyb_observe(h, 0.0, 0.0, r, 720, 1.0);
+        double sx = 99, sy = 99;
+        hyb_next_t nx = hyb_next(h, 0.0, 0.0, 0.0, r, 720, 1.0, &sx, &sy);
+        /* The hybrid's A* finds the ring closed on the known map: no path.
+         * FAHP alone finds every candidate blocked. Neither moves. */
+        TEST_ASSERT_EQUAL_INT(m == HYB_FAHP ? HYB_NEXT_BLOCKED : HYB_NEXT_NOPATH, nx);
+        TEST_ASSERT_EQUAL_DOUBLE(99, sx);
+        hyb_destroy(h);
+    }
+    grid_free(&g);
+}
+
+static void test_create_errors(void)
+{
+    wall_grid();
+    hyb_params_t p = params(HYB_HYBRID);
+    int err;
+    TEST_ASSERT_NULL(hyb_create(&g, &p, 10.0, 0.0, &err));
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_OUTSIDE, err);
+    TEST_ASSERT_NULL(hyb_create(&g, &p, 2.05, 0.0, &err)); /* in the wall */
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, err);
+    TEST_ASSERT_NULL(hyb_create(&g, &p, 1.9, 0.0, &err)); /* within the robot radius of it */
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, err);
+    hyb_params_t bad = p;
+    bad.scale = 0;
+    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, err);
+    bad = p;
+    bad.r_s = 0.0;
+    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    bad = p;
+    bad.weights[0] = bad.weights[1] = bad.weights[2] = 0.0;
+    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    bad = p;
+    bad.dtheta_deg = NAN;
+    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, err);
+    grid_free(&g);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_candidate_geometry);
+    RUN_TEST(test_candidate_bad_input);
+    RUN_TEST(test_closeness_and_rotation);
+    RUN_TEST(test_safety);
+    RUN_TEST(test_selection);
+    RUN_TEST(test_lidar_grid);
+    RUN_TEST(test_lidar_obstacles);
+    RUN_TEST(test_known_map);
+    RUN_TEST(test_move_clear_rules);
+    RUN_TEST(test_all_candidates_blocked_stops);
+    RUN_TEST(test_create_errors);
+    return UNITY_END();
+}
