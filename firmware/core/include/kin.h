@@ -19,21 +19,30 @@
  * default one.)
  *
  * Number formats. Inputs and outputs are Q16.16 (fx_t). J and J+ are stored
- * as int32_t with their own number of fraction bits (j_frac, jp_frac), the
- * largest that keeps every entry of the matrix below 2^30 in magnitude, at
- * most 30: for the default layout J is Q7.24 (entries up to 20 = 1/r) and J+
- * Q1.30 (entries 0.018-0.0625). Products are accumulated in 64 bits and
- * rounded once per output.
+ * as int32_t with their own number of fraction bits (j_frac, jp_frac): the
+ * largest, up to KIN_FRAC_MAX = 40, that keeps every entry below 2^30 in
+ * magnitude. For the default layout J has 26 fraction bits (entries up to
+ * 14.1 = sin 45 deg / r) and J+ 33 (entries 0.0177 and 0.0625). kin_init computes
+ * both from sin/cos in Q30 with 64-bit cofactors and a 128-bit
+ * multiply-divide into Q40 before rounding to those formats. kin_inverse and
+ * kin_forward accumulate the products in 64 bits (no overflow: |entry| <
+ * 2^30, |input| <= 2^31, at most 4 terms) and round once per output, half
+ * up; they cost 12 multiply-accumulates each.
  *
- * Error bounds (tests/firmware/core/test_kin_reference.py against numpy in
- * double precision, for the quantised alpha, R and r of the params, over
- * random layouts accepted by kin_init and random inputs; also asserted by
- * tests/firmware/core/test_kin.c):
- *  - kin_inverse: |w_i - (J v)_i| <= 0.5 LSB + 2^-24 (|vx| + |vy| + |wz|) * max|J|
- *                 (measured: 0.51 LSB for |v| <= 10);
- *  - kin_forward: |v_j - (J+ w)_j| <= 0.5 LSB + 2^-25 sum|w_i| * max|J+| / 2^-30...
- *                 (measured: 0.50 LSB for |w| <= 200 rad/s);
- *  - J+ entries:  relative error <= 2^-24 of the largest entry.
+ * Error bounds, against J and J+ = pinv(J) evaluated in double precision
+ * for the quantised alpha, R and r that the params hold:
+ *  - entries of J:   |dJ|  <= E_J  = 2^-(j_frac+1) + 4e-9 / r
+ *  - entries of J+:  |dJ+| <= E_J+ = 2^-(jp_frac+1) + 1.6e-7 / det(B^T B) * max|J+|
+ *    (the second term is the Q30 sin/cos error carried through the inverse;
+ *    for the default layout it is 1e-8 * max|J+|)
+ *  - kin_inverse:    |w_i - (J v)_i|  <= 0.5 LSB + E_J  (|vx| + |vy| + |wz|)
+ *  - kin_forward:    |v_j - (J+ w)_j| <= 0.5 LSB + E_J+ sum|w_i|
+ * Measured (tests/firmware/core/test_kin_reference.py, 386 random accepted
+ * layouts with R in [0.02, 3] m, r in [0.01, 0.5] m, 10 inputs each): worst
+ * error / bound 0.71 (J), 0.29 (J+), 0.995 (inverse), 0.99 (forward). For the
+ * default layout: 0.508 LSB (inverse, |v| <= 3) and 0.502 LSB (forward,
+ * |w_i| <= 200 rad/s), and kin_forward(kin_inverse(v)) returned v exactly in
+ * 3000 of 3000 trials. tests/firmware/core/test_kin.c asserts the same bounds.
  */
 #ifndef OWMR_KIN_H
 #define OWMR_KIN_H
