@@ -1,49 +1,120 @@
 /* Jump point search on the 8-connected grid without corner cutting.
  *
- * Straight scans (step d, side offset s perpendicular to d) stop at a cell
- * whose side neighbour (i + s or i - s) is free while the cell behind it
- * (i - d + s, resp. i - d - s) is blocked: that side cell, and the diagonal
- * beyond it, can be reached optimally only through this cell. Diagonal
- * scans need both side cells free at every step (no corner cutting) and stop
- * where one of their two straight component scans finds a jump point; with
- * that rule a diagonal move has no forced neighbours of its own. Every loop
- * ends at the padded map's blocked border, so no bounds are tested. */
+ * Straight scans (direction d) stop at a cell whose side neighbour is free
+ * while the cell behind that side neighbour (one step back along d) is
+ * blocked: the side cell, and the diagonal beyond it, can be reached
+ * optimally only through this cell (a forced neighbour). Diagonal scans need
+ * both side cells free at every step (no corner cutting) and stop where one
+ * of their two straight component scans finds a jump point; with that rule a
+ * diagonal move has no forced neighbours of its own.
+ *
+ * The straight scans read 64 cells at a time from bit maps of the padded grid
+ * (one by rows, one by columns, bit set = blocked): in a word of the scanned
+ * line C and of the two side lines U and D, the stops are
+ *     C | (~U & U_behind) | (~D & D_behind)
+ * where X_behind is X shifted by one cell against the direction of travel;
+ * the first set bit in the direction of travel is the answer (a blocked cell
+ * ends the scan with no jump point). The padded border is blocked, so every
+ * scan ends inside its line. */
 #include <stdlib.h>
 
 #include "owmr_planner/jps.h"
 #include "plan_internal.h"
 
-/* First jump point from i along d (not including i), or -1. */
-static inline int32_t jump_straight(const uint8_t *pad, int32_t i, int32_t d, int32_t s,
-                                    int32_t t)
+/* First stop q > from on a line (c: the line, u/d: its side lines);
+ * *blocked tells whether the line itself is blocked at q. */
+static inline int32_t scan_fwd(const uint64_t *c, const uint64_t *u, const uint64_t *d,
+                               int32_t from, int *blocked)
 {
-    for (;;) {
-        i += d;
-        if (pad[i]) {
-            return -1;
+    const int32_t p = from + 1;
+    size_t w = (size_t)(p >> 6);
+    uint64_t keep = ~0ull << (p & 63);
+    for (;; w++) {
+        const uint64_t cu = u[w], cd = d[w];
+        const uint64_t bu = (cu << 1) | (w ? u[w - 1] >> 63 : 1u);
+        const uint64_t bd = (cd << 1) | (w ? d[w - 1] >> 63 : 1u);
+        const uint64_t stop = (c[w] | (~cu & bu) | (~cd & bd)) & keep;
+        if (stop != 0) {
+            const int b = __builtin_ctzll(stop);
+            *blocked = (int)((c[w] >> b) & 1u);
+            return (int32_t)(w * 64u) + b;
         }
-        if (i == t) {
-            return i;
-        }
-        if ((!pad[i + s] && pad[i - d + s]) || (!pad[i - s] && pad[i - d - s])) {
-            return i;
-        }
+        keep = ~0ull;
     }
 }
 
-/* First jump point from i along the diagonal dx + dy (dx = +-1, dy = +-pw), or -1. */
-static int32_t jump_diag(const uint8_t *pad, int32_t i, int32_t dx, int32_t dy, int32_t pw,
-                         int32_t t)
+/* First stop q < from on a line, scanning towards lower positions. Reads the
+ * word after the one holding `from` (each line has a spare all-ones word). */
+static inline int32_t scan_bwd(const uint64_t *c, const uint64_t *u, const uint64_t *d,
+                               int32_t from, int *blocked)
+{
+    const int32_t p = from - 1;
+    size_t w = (size_t)(p >> 6);
+    uint64_t keep = (p & 63) == 63 ? ~0ull : ((1ull << ((p & 63) + 1)) - 1u);
+    for (;; w--) {
+        const uint64_t cu = u[w], cd = d[w];
+        const uint64_t bu = (cu >> 1) | (u[w + 1] << 63);
+        const uint64_t bd = (cd >> 1) | (d[w + 1] << 63);
+        const uint64_t stop = (c[w] | (~cu & bu) | (~cd & bd)) & keep;
+        if (stop != 0) {
+            const int b = 63 - __builtin_clzll(stop);
+            *blocked = (int)((c[w] >> b) & 1u);
+            return (int32_t)(w * 64u) + b;
+        }
+        keep = ~0ull;
+    }
+}
+
+typedef struct {
+    const uint64_t *R; /* rows */
+    const uint64_t *T; /* columns */
+    int32_t wr, wt, pw;
+    int32_t tx, ty, t;   /* goal, padded */
+} jps_map_t;
+
+static inline int blocked_at(const jps_map_t *m, int32_t x, int32_t y)
+{
+    return (int)((m->R[(size_t)y * m->wr + (size_t)(x >> 6)] >> (x & 63)) & 1u);
+}
+
+/* First jump point from (x, y) along the straight direction (dx, dy), or -1. */
+static inline int32_t jump_line(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, int32_t dy)
+{
+    int bl;
+    int32_t q;
+    if (dy == 0) {
+        const uint64_t *c = m->R + (size_t)y * m->wr;
+        const uint64_t *u = c + m->wr, *d = c - m->wr;
+        q = dx > 0 ? scan_fwd(c, u, d, x, &bl) : scan_bwd(c, u, d, x, &bl);
+        if (m->ty == y && (dx > 0 ? (m->tx > x && m->tx <= q) : (m->tx < x && m->tx >= q))) {
+            return m->t;
+        }
+        return bl ? -1 : y * m->pw + q;
+    }
+    const uint64_t *c = m->T + (size_t)x * m->wt;
+    const uint64_t *u = c + m->wt, *d = c - m->wt;
+    q = dy > 0 ? scan_fwd(c, u, d, y, &bl) : scan_bwd(c, u, d, y, &bl);
+    if (m->tx == x && (dy > 0 ? (m->ty > y && m->ty <= q) : (m->ty < y && m->ty >= q))) {
+        return m->t;
+    }
+    return bl ? -1 : q * m->pw + x;
+}
+
+/* First jump point from (x, y) along the diagonal (dx, dy), or -1. */
+static int32_t jump_diag(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, int32_t dy)
 {
     for (;;) {
-        if (pad[i + dx] || pad[i + dy] || pad[i + dx + dy]) {
+        if (blocked_at(m, x + dx, y) || blocked_at(m, x, y + dy) ||
+            blocked_at(m, x + dx, y + dy)) {
             return -1;
         }
-        i += dx + dy;
-        if (i == t) {
+        x += dx;
+        y += dy;
+        const int32_t i = y * m->pw + x;
+        if (i == m->t) {
             return i;
         }
-        if (jump_straight(pad, i, dx, pw, t) >= 0 || jump_straight(pad, i, dy, 1, t) >= 0) {
+        if (jump_line(m, x, y, dx, 0) >= 0 || jump_line(m, x, y, 0, dy) >= 0) {
             return i;
         }
     }
@@ -94,16 +165,17 @@ int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws
             return PLAN_ENOMEM;
         }
     }
-    rc = plan_ws_prepare(ws, g);
+    rc = plan_ws_prepare(ws, g, PLAN_PREP_BITS);
     if (rc != PLAN_OK) {
         plan_ws_destroy(own);
         return rc;
     }
     const int32_t pw = ws->pw;
-    const uint8_t *pad = ws->pad;
-    plan_node_t *node = ws->node;
+    const jps_map_t m = {ws->rbits, ws->tbits, ws->wr, ws->wt, pw,
+                         goal.x + 1, goal.y + 1, (goal.y + 1) * pw + goal.x + 1};
+    const int32_t t = m.t;
     const int32_t s = (start.y + 1) * pw + start.x + 1;
-    const int32_t t = (goal.y + 1) * pw + goal.x + 1;
+    plan_node_t *node = ws->node;
     node[s] = (plan_node_t){0.0, -1, -1, ws->gen};
     rc = plan_heap_push_or_decrease(ws, s, plan_octile(pw, s, t), 0.0);
     uint64_t expanded = 0;
@@ -116,36 +188,36 @@ int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws
         }
         expanded++;
         const int32_t p = node[cur].parent;
+        const int32_t cx = cur % pw, cy = cur / pw;
         if (p < 0) {
             /* the start: every direction, E N W S then the diagonals */
-            rc |= relax(ws, cur, jump_straight(pad, cur, 1, pw, t), t);
-            rc |= relax(ws, cur, jump_straight(pad, cur, pw, 1, t), t);
-            rc |= relax(ws, cur, jump_straight(pad, cur, -1, pw, t), t);
-            rc |= relax(ws, cur, jump_straight(pad, cur, -pw, 1, t), t);
-            rc |= relax(ws, cur, jump_diag(pad, cur, 1, pw, pw, t), t);
-            rc |= relax(ws, cur, jump_diag(pad, cur, -1, pw, pw, t), t);
-            rc |= relax(ws, cur, jump_diag(pad, cur, -1, -pw, pw, t), t);
-            rc |= relax(ws, cur, jump_diag(pad, cur, 1, -pw, pw, t), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, 1, 0), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, 0, 1), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, -1, 0), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, 0, -1), t);
+            rc |= relax(ws, cur, jump_diag(&m, cx, cy, 1, 1), t);
+            rc |= relax(ws, cur, jump_diag(&m, cx, cy, -1, 1), t);
+            rc |= relax(ws, cur, jump_diag(&m, cx, cy, -1, -1), t);
+            rc |= relax(ws, cur, jump_diag(&m, cx, cy, 1, -1), t);
             continue;
         }
-        const int32_t cx = cur % pw, cy = cur / pw, px = p % pw, py = p / pw;
-        const int32_t dx = (cx > px) - (cx < px);
-        const int32_t dy = ((cy > py) - (cy < py)) * pw;
+        const int32_t px = p % pw, py = p / pw;
+        const int32_t dx = (cx > px) - (cx < px), dy = (cy > py) - (cy < py);
         if (dx != 0 && dy != 0) {
-            rc |= relax(ws, cur, jump_straight(pad, cur, dx, pw, t), t);
-            rc |= relax(ws, cur, jump_straight(pad, cur, dy, 1, t), t);
-            rc |= relax(ws, cur, jump_diag(pad, cur, dx, dy, pw, t), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, dx, 0), t);
+            rc |= relax(ws, cur, jump_line(&m, cx, cy, 0, dy), t);
+            rc |= relax(ws, cur, jump_diag(&m, cx, cy, dx, dy), t);
             continue;
         }
-        const int32_t d = dx != 0 ? dx : dy;  /* the straight direction */
-        const int32_t sd = dx != 0 ? pw : 1;  /* one side, perpendicular */
-        rc |= relax(ws, cur, jump_straight(pad, cur, d, sd, t), t);
-        for (int k = 0; k < 2; k++) {
-            const int32_t side = k == 0 ? sd : -sd;
-            if (!pad[cur + side] && pad[cur - d + side]) {
-                rc |= relax(ws, cur, jump_straight(pad, cur, side, dx != 0 ? 1 : pw, t), t);
-                const int32_t ddx = dx != 0 ? dx : side, ddy = dx != 0 ? side : dy;
-                rc |= relax(ws, cur, jump_diag(pad, cur, ddx, ddy, pw, t), t);
+        rc |= relax(ws, cur, jump_line(&m, cx, cy, dx, dy), t);
+        for (int32_t side = -1; side <= 1; side += 2) {
+            /* the side cell (sx, sy) and the cell behind it (bx, by) */
+            const int32_t sx = cx + (dx == 0 ? side : 0), sy = cy + (dy == 0 ? side : 0);
+            const int32_t bx = sx - dx, by = sy - dy;
+            if (!blocked_at(&m, sx, sy) && blocked_at(&m, bx, by)) {
+                rc |= relax(ws, cur, jump_line(&m, cx, cy, sx - cx, sy - cy), t);
+                rc |= relax(ws, cur, jump_diag(&m, cx, cy, dx != 0 ? dx : side,
+                                               dy != 0 ? dy : side), t);
             }
         }
     }

@@ -33,14 +33,25 @@ struct plan_ws {
     size_t heap_n;
     size_t heap_cap;
     int32_t *tmp;         /* scratch for path reconstruction, `cap` entries */
+    uint64_t *rbits;      /* blocked bits by rows: ph lines of wr words (JPS) */
+    uint64_t *tbits;      /* blocked bits by columns: pw lines of wt words (JPS) */
+    size_t rbits_cap;     /* allocated words of rbits */
+    size_t tbits_cap;     /* allocated words of tbits */
+    int32_t wr;           /* words per row line: pw/64 + 2 (the last all ones) */
+    int32_t wt;           /* words per column line: ph/64 + 2 */
     uint32_t gen;
     int32_t pw;           /* padded width of the prepared grid */
     int32_t ph;           /* padded height */
 };
 
-/* Sizes the workspace for g, copies g into the padded map, starts a new
+/* What plan_ws_prepare builds besides the node array and the heap. */
+#define PLAN_PREP_PAD 1u   /* the padded byte map `pad` (A*) */
+#define PLAN_PREP_BITS 2u  /* the row and column bit maps (JPS) */
+
+/* Sizes the workspace for g, builds the maps asked for in `what` (padded:
+ * cell (x, y) of g is (x+1, y+1), the border is blocked), starts a new
  * generation and empties the heap. */
-int plan_ws_prepare(plan_ws_t *ws, const grid_t *g);
+int plan_ws_prepare(plan_ws_t *ws, const grid_t *g, unsigned what);
 
 /* Pushes idx with (f, g) or lowers its key; the node's hpos is kept. */
 int plan_heap_push_or_decrease(plan_ws_t *ws, int32_t idx, double f, double g);
