@@ -1,0 +1,996 @@
+/* The firmware's CAN node: state machine, watchdogs and frame handling.
+ * docs/firmware-node.md describes the behaviour implemented here. */
+#include "node.h"
+
+#include <stddef.h>
+
+#include "fw_err.h"
+#include "owmr.h"
+
+#define SYNC_COUNTER_MAX 240u
+#define NMT_START 0x01u
+#define NMT_STOP 0x02u
+#define NMT_PREOP 0x80u
+#define NMT_RESET_NODE 0x81u
+#define NMT_RESET_COMM 0x82u
+#define HEARTBEAT_BASE 0x700u
+#define EMCY_BASE 0x080u
+#define DATA_ID(id) ((uint16_t)(0x1000u | (id)))
+#define TELEM_STATUS_EVERY_MAX 1000u
+
+/* Static description of the receive slots: identifier (0 = node-relative), DLC, Data ID. */
+typedef struct {
+    uint16_t id;
+    uint8_t dlc;
+    uint16_t data_id;
+} slot_desc_t;
+
+static const slot_desc_t RX_DESC[NODE_RX_COUNT] = {
+    [NODE_RX_NMT] = {OWMR_NMT_FRAME_ID, OWMR_NMT_LENGTH, DATA_ID(OWMR_NMT_FRAME_ID)},
+    [NODE_RX_MODE] = {OWMR_MODE_CMD_FRAME_ID, OWMR_MODE_CMD_LENGTH, DATA_ID(OWMR_MODE_CMD_FRAME_ID)},
+    [NODE_RX_CONFIG] = {OWMR_CONFIG_CMD_FRAME_ID, OWMR_CONFIG_CMD_LENGTH, DATA_ID(OWMR_CONFIG_CMD_FRAME_ID)},
+    [NODE_RX_SP_POS] = {OWMR_POSE_SP_POS_FRAME_ID, OWMR_POSE_SP_POS_LENGTH, DATA_ID(OWMR_POSE_SP_POS_FRAME_ID)},
+    [NODE_RX_SP_HEAD] = {OWMR_POSE_SP_HEAD_FRAME_ID, OWMR_POSE_SP_HEAD_LENGTH, DATA_ID(OWMR_POSE_SP_HEAD_FRAME_ID)},
+    [NODE_RX_VEL_FF] = {OWMR_VEL_FF_FRAME_ID, OWMR_VEL_FF_LENGTH, DATA_ID(OWMR_VEL_FF_FRAME_ID)},
+    [NODE_RX_WHEEL_FB1] = {OWMR_WHEEL_FB1_FRAME_ID, OWMR_WHEEL_FB1_LENGTH, DATA_ID(OWMR_WHEEL_FB1_FRAME_ID)},
+    [NODE_RX_WHEEL_FB2] = {OWMR_WHEEL_FB2_FRAME_ID, OWMR_WHEEL_FB2_LENGTH, DATA_ID(OWMR_WHEEL_FB2_FRAME_ID)},
+    [NODE_RX_WHEEL_FB3] = {OWMR_WHEEL_FB3_FRAME_ID, OWMR_WHEEL_FB3_LENGTH, DATA_ID(OWMR_WHEEL_FB3_FRAME_ID)},
+    [NODE_RX_WHEEL_FB4] = {OWMR_WHEEL_FB4_FRAME_ID, OWMR_WHEEL_FB4_LENGTH, DATA_ID(OWMR_WHEEL_FB4_FRAME_ID)},
+    [NODE_RX_POSE_POS] = {OWMR_POSE_FB_POS_FRAME_ID, OWMR_POSE_FB_POS_LENGTH, DATA_ID(OWMR_POSE_FB_POS_FRAME_ID)},
+    [NODE_RX_POSE_HEAD] = {OWMR_POSE_FB_HEAD_FRAME_ID, OWMR_POSE_FB_HEAD_LENGTH, DATA_ID(OWMR_POSE_FB_HEAD_FRAME_ID)},
+    [NODE_RX_HB_CMD] = {0u, OWMR_HB_CMD_LENGTH, DATA_ID(OWMR_HB_CMD_FRAME_ID)},
+};
+
+static const slot_desc_t TX_DESC[NODE_TX_COUNT] = {
+    [NODE_TX_WHEEL1] = {OWMR_WHEEL_CMD1_FRAME_ID, OWMR_WHEEL_CMD1_LENGTH, DATA_ID(OWMR_WHEEL_CMD1_FRAME_ID)},
+    [NODE_TX_WHEEL2] = {OWMR_WHEEL_CMD2_FRAME_ID, OWMR_WHEEL_CMD2_LENGTH, DATA_ID(OWMR_WHEEL_CMD2_FRAME_ID)},
+    [NODE_TX_WHEEL3] = {OWMR_WHEEL_CMD3_FRAME_ID, OWMR_WHEEL_CMD3_LENGTH, DATA_ID(OWMR_WHEEL_CMD3_FRAME_ID)},
+    [NODE_TX_WHEEL4] = {OWMR_WHEEL_CMD4_FRAME_ID, OWMR_WHEEL_CMD4_LENGTH, DATA_ID(OWMR_WHEEL_CMD4_FRAME_ID)},
+    [NODE_TX_STATUS] = {OWMR_FW_STATUS_FRAME_ID, OWMR_FW_STATUS_LENGTH, DATA_ID(OWMR_FW_STATUS_FRAME_ID)},
+    [NODE_TX_DIAG] = {OWMR_FW_DIAG_FRAME_ID, OWMR_FW_DIAG_LENGTH, DATA_ID(OWMR_FW_DIAG_FRAME_ID)},
+    [NODE_TX_TELEM_ERR] = {OWMR_TELEM_ERR_FRAME_ID, OWMR_TELEM_ERR_LENGTH, DATA_ID(OWMR_TELEM_ERR_FRAME_ID)},
+    [NODE_TX_TELEM_V] = {OWMR_TELEM_V_FRAME_ID, OWMR_TELEM_V_LENGTH, DATA_ID(OWMR_TELEM_V_FRAME_ID)},
+    [NODE_TX_TELEM_W] = {OWMR_TELEM_W_FRAME_ID, OWMR_TELEM_W_LENGTH, DATA_ID(OWMR_TELEM_W_FRAME_ID)},
+    [NODE_TX_HB] = {0u, OWMR_HB_FW_LENGTH, DATA_ID(OWMR_HB_FW_FRAME_ID)},
+    [NODE_TX_EMCY] = {0u, OWMR_EMCY_FW_LENGTH, DATA_ID(OWMR_EMCY_FW_FRAME_ID)},
+};
+
+/* ---- arithmetic helpers ------------------------------------------------------- */
+
+static uint32_t sat_inc(uint32_t v)
+{
+    return v == UINT32_MAX ? v : v + 1u;
+}
+
+static uint32_t sat_add(uint32_t v, uint32_t d)
+{
+    return v > UINT32_MAX - d ? UINT32_MAX : v + d;
+}
+
+static uint8_t sat_u8(uint32_t v)
+{
+    return v > 255u ? 255u : (uint8_t)v;
+}
+
+/* a / b rounded half away from zero, b > 0. */
+static int64_t div_round(int64_t a, int64_t b)
+{
+    return a >= 0 ? (a + b / 2) / b : -((-a + b / 2) / b);
+}
+
+static int64_t clamp64(int64_t v, int64_t lo, int64_t hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* Raw value with scale 1/1000 (mm, mrad, mm/s) to Q16.16, rounded. */
+static fx_t milli_to_fx(int32_t raw)
+{
+    return (fx_t)clamp64(div_round((int64_t)raw * 65536, 1000), INT32_MIN, INT32_MAX);
+}
+
+/* Q16.16 to a raw integer of scale num/den units, rounded, saturated to [lo, hi]. */
+static int32_t fx_to_raw(fx_t v, int64_t per_unit, int64_t lo, int64_t hi)
+{
+    return (int32_t)clamp64(div_round((int64_t)v * per_unit, 65536), lo, hi);
+}
+
+/* Wheel speed raw (0.002 rad/s) to Q16.16. */
+static fx_t wheel_to_fx(int16_t raw)
+{
+    return (fx_t)div_round((int64_t)raw * 65536, 500);
+}
+
+/* ---- outbox ------------------------------------------------------------------- */
+
+static void out_push(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data)
+{
+    if (n->out_len >= NODE_OUTBOX_LEN) {
+        n->tx_drops = sat_inc(n->tx_drops);
+        n->faults |= NODE_FAULT_TX_DROP;
+        return;
+    }
+    node_frame_t *f = &n->out[(n->out_head + n->out_len) % NODE_OUTBOX_LEN];
+    f->id = id;
+    f->dlc = dlc;
+    for (uint8_t i = 0; i < 8u; i++) {
+        f->data[i] = i < dlc ? data[i] : 0u;
+    }
+    n->out_len++;
+}
+
+/* Protects buf (payload packed) with the slot's E2E sender and queues it. */
+static void out_e2e(node_t *n, node_tx_slot_t slot, uint16_t id, uint8_t *buf, int packed)
+{
+    if (packed != (int)TX_DESC[slot].dlc) {
+        n->faults |= NODE_FAULT_INTERNAL;
+        return;
+    }
+    (void)e2e_tx_protect(&n->tx[slot], buf);
+    out_push(n, id, TX_DESC[slot].dlc, buf);
+}
+
+static uint8_t nmt_state_of(node_state_t s)
+{
+    switch (s) {
+    case NODE_BOOT:
+        return 0x00u;
+    case NODE_OPERATIONAL:
+        return 0x05u;
+    case NODE_STOPPED:
+    case NODE_ESTOP:
+        return 0x04u;
+    case NODE_PRE_OPERATIONAL:
+    case NODE_FAULT:
+    default:
+        return 0x7Fu;
+    }
+}
+
+static void send_heartbeat(node_t *n, uint32_t now_ms)
+{
+    struct owmr_hb_fw_t m = {0};
+    uint8_t buf[8] = {0};
+    m.nmt_state = nmt_state_of(n->state);
+    m.node_state = (uint8_t)n->state;
+    out_e2e(n, NODE_TX_HB, (uint16_t)(HEARTBEAT_BASE + n->cfg.node_id), buf, owmr_hb_fw_pack(buf, &m, sizeof buf));
+    n->last_hb_ms = now_ms;
+}
+
+static void send_emcy(node_t *n, uint16_t code)
+{
+    struct owmr_emcy_fw_t m = {0};
+    uint8_t buf[8] = {0};
+    m.error_code = code;
+    m.error_register = code == NODE_EMCY_RESET ? 0u : (uint8_t)(0x01u | ((code & 0xF000u) == 0x8000u ? 0x10u : 0u));
+    m.faults = n->faults;
+    m.node_state = (uint8_t)n->state;
+    out_e2e(n, NODE_TX_EMCY, (uint16_t)(EMCY_BASE + n->cfg.node_id), buf, owmr_emcy_fw_pack(buf, &m, sizeof buf));
+}
+
+static void send_status(node_t *n)
+{
+    struct owmr_fw_status_t m = {0};
+    uint8_t buf[8] = {0};
+    m.node_state = (uint8_t)n->state;
+    m.controller = (uint8_t)n->motion.ctrl;
+    m.enabled = n->enabled ? 1u : 0u;
+    m.setpoint_valid = n->sp_valid ? 1u : 0u;
+    m.faults = n->faults;
+    m.overruns = (uint16_t)(n->overruns > 0xFFFFu ? 0xFFFFu : n->overruns);
+    m.tx_drops = sat_u8(n->tx_drops);
+    m.version_minor = NODE_VERSION_MINOR;
+    m.version_major = NODE_VERSION_MAJOR;
+    m.stopping = n->stopping ? 1u : 0u;
+    m.lockstep = n->cfg.lockstep ? 1u : 0u;
+    out_e2e(n, NODE_TX_STATUS, OWMR_FW_STATUS_FRAME_ID, buf, owmr_fw_status_pack(buf, &m, sizeof buf));
+}
+
+static void send_diag(node_t *n, uint32_t now_ms)
+{
+    struct owmr_fw_diag_t m = {0};
+    uint8_t buf[8] = {0};
+    m.rej_crc = sat_u8(n->rej[NODE_REJ_CRC]);
+    m.rej_repeat = sat_u8(n->rej[NODE_REJ_REPEAT]);
+    m.rej_jump = sat_u8(n->rej[NODE_REJ_JUMP]);
+    m.rej_dlc = sat_u8(n->rej[NODE_REJ_DLC]);
+    m.rej_invalid = sat_u8(n->rej[NODE_REJ_INVALID]);
+    m.can_errors = sat_u8(n->can_errors);
+    out_e2e(n, NODE_TX_DIAG, OWMR_FW_DIAG_FRAME_ID, buf, owmr_fw_diag_pack(buf, &m, sizeof buf));
+    n->last_diag_ms = now_ms;
+}
+
+static void send_telemetry(node_t *n)
+{
+    uint8_t buf[8] = {0};
+    struct owmr_telem_err_t e = {0};
+    e.dist = (uint32_t)fx_to_raw(n->tm.dist_err, 1000, 0, 0xFFFFFF);
+    e.heading = (int16_t)fx_to_raw(n->tm.heading_err, 1000, -3142, 3142);
+    e.sync_counter = n->sync_counter;
+    out_e2e(n, NODE_TX_TELEM_ERR, OWMR_TELEM_ERR_FRAME_ID, buf, owmr_telem_err_pack(buf, &e, sizeof buf));
+    for (int ch = 0; ch < (int)MOTION_CH_COUNT; ch++) {
+        struct owmr_telem_v_t t = {0};
+        uint8_t b[8] = {0};
+        t.si = (uint16_t)fx_to_raw(n->tm.si[ch], 32768, 0, 0xFFFF);
+        t.reward = (int16_t)fx_to_raw(n->tm.rew[ch], 256, INT16_MIN, INT16_MAX);
+        t.mo = (int16_t)fx_to_raw(n->tm.mo[ch], 1000, INT16_MIN, INT16_MAX);
+        /* TelemV and TelemW share one layout. */
+        int packed = owmr_telem_v_pack(b, &t, sizeof b);
+        if (ch == (int)MOTION_CH_TRANS) {
+            out_e2e(n, NODE_TX_TELEM_V, OWMR_TELEM_V_FRAME_ID, b, packed);
+        } else {
+            out_e2e(n, NODE_TX_TELEM_W, OWMR_TELEM_W_FRAME_ID, b, packed);
+        }
+    }
+}
+
+static void send_wheels(node_t *n)
+{
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        struct owmr_wheel_cmd1_t m = {0};
+        uint8_t buf[8] = {0};
+        m.speed = (int16_t)fx_to_raw(n->wheels[i], 500, -32767, 32767);
+        m.sync_counter = n->sync_counter;
+        m.node_state = (uint8_t)n->state;
+        /* The four channels share one layout. */
+        out_e2e(n, (node_tx_slot_t)(NODE_TX_WHEEL1 + i), TX_DESC[NODE_TX_WHEEL1 + i].id, buf,
+                owmr_wheel_cmd1_pack(buf, &m, sizeof buf));
+    }
+}
+
+/* ---- state machine ------------------------------------------------------------ */
+
+static void zero_wheels(node_t *n)
+{
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        n->wheels[i] = 0;
+    }
+}
+
+static void discard_setpoint(node_t *n)
+{
+    n->sp_valid = false;
+    n->ff = (motion_twist_t){0};
+    n->sp_latch.have_pos = false;
+    n->sp_latch.have_head = false;
+}
+
+static void enter_operational(node_t *n)
+{
+    n->state = NODE_OPERATIONAL;
+    n->pose_valid = false;
+    n->wheel_seen = 0u;
+    n->pose_age = 0u;
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        n->wheel_age[i] = 0u;
+    }
+    n->fb_latch.have_pos = false;
+    n->fb_latch.have_head = false;
+}
+
+static void set_state(node_t *n, node_state_t s)
+{
+    if (s == n->state) {
+        return;
+    }
+    if (s == NODE_OPERATIONAL) {
+        enter_operational(n);
+    } else {
+        n->state = s;
+    }
+}
+
+static void enter_estop(node_t *n)
+{
+    if (n->state != NODE_ESTOP) {
+        if (n->state != NODE_FAULT) {
+            n->resume = n->state;
+        }
+        n->state = NODE_ESTOP;
+        n->faults |= NODE_FAULT_ESTOP;
+        discard_setpoint(n);
+        n->stopping = false;
+        zero_wheels(n);
+        send_emcy(n, NODE_EMCY_ESTOP);
+        /* Real time: the zeros go out at once; lockstep: in the step of the next Sync. */
+        if (!n->cfg.lockstep) {
+            send_wheels(n);
+        }
+    }
+}
+
+static void enter_fault(node_t *n, uint8_t bits, uint16_t code)
+{
+    n->faults |= bits;
+    if (n->state == NODE_FAULT || n->state == NODE_ESTOP) {
+        return;
+    }
+    n->resume = n->state;
+    n->state = NODE_FAULT;
+    discard_setpoint(n);
+    n->stopping = false;
+    zero_wheels(n);
+    send_emcy(n, code);
+}
+
+static void clear_latch(node_t *n)
+{
+    if (n->state != NODE_FAULT && n->state != NODE_ESTOP) {
+        return;
+    }
+    n->faults &= (uint8_t)~(NODE_FAULT_ESTOP | NODE_FAULT_POSE_TIMEOUT | NODE_FAULT_WHEEL_TIMEOUT |
+                            NODE_FAULT_CMD_TIMEOUT | NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN |
+                            NODE_FAULT_TX_DROP);
+    const node_state_t back =
+        (n->resume == NODE_OPERATIONAL || n->resume == NODE_STOPPED) ? n->resume : NODE_PRE_OPERATIONAL;
+    n->state = NODE_PRE_OPERATIONAL;
+    set_state(n, back);
+    discard_setpoint(n);
+    n->stopping = false;
+    motion_reset(&n->motion);
+    n->driving = false;
+    send_emcy(n, NODE_EMCY_RESET);
+}
+
+static void reset_comm(node_t *n, uint32_t now_ms)
+{
+    for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
+        e2e_rx_resync(&n->rx[i]);
+    }
+    node_state_t s = n->state;
+    n->state = NODE_BOOT;
+    send_heartbeat(n, now_ms);
+    if (s == NODE_FAULT || s == NODE_ESTOP) {
+        n->state = s; /* communication reset does not clear a latched fault */
+    } else if (n->cfg.autostart) {
+        enter_operational(n);
+    } else {
+        n->state = NODE_PRE_OPERATIONAL;
+    }
+}
+
+/* ---- configuration ---------------------------------------------------------------- */
+
+void node_default_config(node_config_t *c)
+{
+    if (c == NULL) {
+        return;
+    }
+    c->node_id = NODE_ID_DEFAULT;
+    c->commander_id = NODE_COMMANDER_ID_DEFAULT;
+    c->lockstep = false;
+    c->autostart = false;
+    c->rate_hz = 100u;
+    c->cmd_timeout_ms = 500u;
+    c->fb_timeout_steps = 10u;
+    c->heartbeat_ms = 100u;
+    c->diag_ms = 100u;
+    c->e2e_resync_ms = E2E_RESYNC_MS_DEFAULT;
+    c->status_every = 1u;
+    c->telemetry_every = 1u;
+    c->stop_decel = FX(20.0);
+    motion_default_params(&c->motion);
+}
+
+static fx_t *param_ref(motion_params_t *p, uint8_t id)
+{
+    switch (id) {
+    case NODE_PARAM_PID_TRANS_KP:
+        return &p->pid[MOTION_CH_TRANS].kp;
+    case NODE_PARAM_PID_TRANS_KI:
+        return &p->pid[MOTION_CH_TRANS].ki;
+    case NODE_PARAM_PID_TRANS_KD:
+        return &p->pid[MOTION_CH_TRANS].kd;
+    case NODE_PARAM_PID_ROT_KP:
+        return &p->pid[MOTION_CH_ROT].kp;
+    case NODE_PARAM_PID_ROT_KI:
+        return &p->pid[MOTION_CH_ROT].ki;
+    case NODE_PARAM_PID_ROT_KD:
+        return &p->pid[MOTION_CH_ROT].kd;
+    case NODE_PARAM_BLS_TRANS_ALPHA:
+        return &p->bls[MOTION_CH_TRANS].alpha;
+    case NODE_PARAM_BLS_TRANS_BETA:
+        return &p->bls[MOTION_CH_TRANS].beta;
+    case NODE_PARAM_BLS_TRANS_OUT_GAIN:
+        return &p->bls[MOTION_CH_TRANS].out_gain;
+    case NODE_PARAM_BLS_TRANS_ERR_NORM:
+        return &p->bls[MOTION_CH_TRANS].err_norm;
+    case NODE_PARAM_BLS_ROT_ALPHA:
+        return &p->bls[MOTION_CH_ROT].alpha;
+    case NODE_PARAM_BLS_ROT_BETA:
+        return &p->bls[MOTION_CH_ROT].beta;
+    case NODE_PARAM_BLS_ROT_OUT_GAIN:
+        return &p->bls[MOTION_CH_ROT].out_gain;
+    case NODE_PARAM_BLS_ROT_ERR_NORM:
+        return &p->bls[MOTION_CH_ROT].err_norm;
+    case NODE_PARAM_V_MAX:
+        return &p->v_max;
+    case NODE_PARAM_W_MAX:
+        return &p->w_max;
+    case NODE_PARAM_A_MAX:
+        return &p->a_max;
+    case NODE_PARAM_ALPHA_MAX:
+        return &p->alpha_max;
+    case NODE_PARAM_WHEEL_MAX:
+        return &p->wheel_max;
+    default:
+        return NULL;
+    }
+}
+
+int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
+{
+    if (n == NULL || c == NULL) {
+        return FW_EFAULT;
+    }
+    if (c->node_id < 1u || c->node_id > 127u || c->commander_id < 1u || c->commander_id > 127u ||
+        c->commander_id == c->node_id || c->rate_hz < 1u || c->rate_hz > 1000u || c->cmd_timeout_ms < 1u ||
+        c->fb_timeout_steps < 1u || c->heartbeat_ms < 1u || c->diag_ms < 1u || c->status_every < 1u ||
+        c->status_every > TELEM_STATUS_EVERY_MAX || c->telemetry_every > TELEM_STATUS_EVERY_MAX ||
+        c->stop_decel <= 0) {
+        return FW_EINVAL;
+    }
+    *n = (node_t){0};
+    n->cfg = *c;
+    if (n->cfg.lockstep) {
+        n->cfg.status_every = 1u;
+    }
+    n->cfg.motion.dt = (fx_t)div_round(65536, (int64_t)c->rate_hz);
+    int rc = motion_init(&n->motion, &n->cfg.motion);
+    if (rc != FW_OK) {
+        return rc;
+    }
+    for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
+        const e2e_cfg_t ec = {.data_id = RX_DESC[i].data_id,
+                              .dlc = RX_DESC[i].dlc,
+                              .max_delta = E2E_MAX_DELTA_DEFAULT,
+                              .resync_ms = c->e2e_resync_ms};
+        rc = e2e_rx_init(&n->rx[i], &ec);
+        if (rc != FW_OK) {
+            return rc;
+        }
+    }
+    for (int i = 0; i < (int)NODE_TX_COUNT; i++) {
+        rc = e2e_tx_init(&n->tx[i], TX_DESC[i].data_id, TX_DESC[i].dlc);
+        if (rc != FW_OK) {
+            return rc;
+        }
+    }
+    n->enabled = true;
+    n->state = NODE_BOOT;
+    n->resume = NODE_PRE_OPERATIONAL;
+    send_heartbeat(n, now_ms); /* boot-up: nmt_state 0 */
+    n->last_diag_ms = now_ms;
+    if (c->autostart) {
+        enter_operational(n);
+    } else {
+        n->state = NODE_PRE_OPERATIONAL;
+    }
+    return FW_OK;
+}
+
+/* ---- receive ------------------------------------------------------------------------ */
+
+static void reject(node_t *n, node_rej_t why)
+{
+    n->rej[why] = sat_inc(n->rej[why]);
+}
+
+/* E2E check of one slot; counts a rejection. Returns the status. */
+static e2e_status_t check(node_t *n, node_rx_slot_t slot, const uint8_t *data, uint8_t dlc, uint32_t now_ms)
+{
+    e2e_rx_t *rx = &n->rx[slot];
+    uint32_t lost_before = rx->n_lost;
+    e2e_status_t st = e2e_rx_check(rx, data, dlc, now_ms);
+    switch (st) {
+    case E2E_ERR_DLC:
+        reject(n, NODE_REJ_DLC);
+        break;
+    case E2E_ERR_CRC:
+        reject(n, NODE_REJ_CRC);
+        break;
+    case E2E_ERR_REPEATED:
+        reject(n, NODE_REJ_REPEAT);
+        break;
+    case E2E_ERR_JUMP:
+        reject(n, NODE_REJ_JUMP);
+        break;
+    case E2E_OK_LOST:
+        n->lost_frames = sat_add(n->lost_frames, rx->n_lost - lost_before);
+        break;
+    case E2E_OK:
+    case E2E_OK_INITIAL:
+    default:
+        break;
+    }
+    return st;
+}
+
+static void latch_setpoint(node_t *n, uint32_t now_ms)
+{
+    node_latch_t *l = &n->sp_latch;
+    if (!(l->have_pos && l->have_head && l->pos_id == l->head_id)) {
+        return;
+    }
+    l->have_pos = false;
+    l->have_head = false;
+    n->sp.x = l->x;
+    n->sp.y = l->y;
+    n->sp.theta = l->theta;
+    n->sp_valid = true;
+    n->last_cmd_ms = now_ms;
+    if (n->stopping) {
+        n->stopping = false;
+        n->faults &= (uint8_t)~NODE_FAULT_CMD_TIMEOUT;
+    }
+}
+
+static void latch_pose(node_t *n)
+{
+    node_latch_t *l = &n->fb_latch;
+    if (!(l->have_pos && l->have_head && l->pos_id == l->head_id)) {
+        return;
+    }
+    l->have_pos = false;
+    l->have_head = false;
+    n->pose.x = l->x;
+    n->pose.y = l->y;
+    n->pose.theta = l->theta;
+    n->pose_valid = true;
+    n->pose_age = 0u;
+}
+
+static void handle_nmt(node_t *n, const uint8_t *data, uint32_t now_ms)
+{
+    struct owmr_nmt_t m;
+    if (owmr_nmt_unpack(&m, data, OWMR_NMT_LENGTH) != 0) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    if (m.node_id != 0u && m.node_id != n->cfg.node_id) {
+        return; /* addressed to another node */
+    }
+    bool latched = n->state == NODE_FAULT || n->state == NODE_ESTOP;
+    switch (m.command) {
+    case NMT_START:
+        if (latched) {
+            reject(n, NODE_REJ_INVALID);
+        } else {
+            set_state(n, NODE_OPERATIONAL);
+        }
+        break;
+    case NMT_STOP:
+        if (latched) {
+            reject(n, NODE_REJ_INVALID);
+        } else {
+            set_state(n, NODE_STOPPED);
+        }
+        break;
+    case NMT_PREOP:
+        if (latched) {
+            reject(n, NODE_REJ_INVALID);
+        } else {
+            set_state(n, NODE_PRE_OPERATIONAL);
+        }
+        break;
+    case NMT_RESET_NODE: {
+        /* The application restarts: counters, latches and the setpoint go. */
+        node_config_t cfg = n->cfg;
+        if (node_init(n, &cfg, now_ms) != FW_OK) {
+            n->faults |= NODE_FAULT_INTERNAL;
+        }
+        break;
+    }
+    case NMT_RESET_COMM:
+        reset_comm(n, now_ms);
+        break;
+    default:
+        reject(n, NODE_REJ_INVALID);
+        break;
+    }
+}
+
+static void handle_mode(node_t *n, const uint8_t *data, e2e_status_t st)
+{
+    struct owmr_mode_cmd_t m;
+    if (owmr_mode_cmd_unpack(&m, data, OWMR_MODE_CMD_LENGTH) != 0) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    if (m.estop != 0u) {
+        /* Fail-safe: honoured with a valid DLC and CRC even if the counter was rejected. */
+        enter_estop(n);
+        return;
+    }
+    if (st < 0) {
+        return;
+    }
+    if (!owmr_mode_cmd_controller_is_in_range(m.controller)) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    if ((motion_ctrl_t)m.controller != n->motion.ctrl) {
+        (void)motion_set_controller(&n->motion, (motion_ctrl_t)m.controller);
+        n->cfg.motion.ctrl = (motion_ctrl_t)m.controller;
+    }
+    n->enabled = m.enable != 0u;
+    if (m.reset != 0u) {
+        clear_latch(n);
+    }
+}
+
+static void handle_config(node_t *n, const uint8_t *data)
+{
+    struct owmr_config_cmd_t m;
+    if (owmr_config_cmd_unpack(&m, data, OWMR_CONFIG_CMD_LENGTH) != 0) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    motion_params_t p = n->cfg.motion;
+    fx_t *ref = param_ref(&p, m.param);
+    if (ref == NULL) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    *ref = (fx_t)m.value;
+    p.ctrl = n->motion.ctrl;
+    motion_t trial;
+    if (motion_init(&trial, &p) != FW_OK) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    /* Accepted: the controllers restart with the new parameters. */
+    n->cfg.motion = p;
+    n->motion = trial;
+}
+
+static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data, bool setpoint)
+{
+    if (pos) {
+        struct owmr_pose_sp_pos_t m; /* PoseSpPos and PoseFbPos share one layout. */
+        if (owmr_pose_sp_pos_unpack(&m, data, OWMR_POSE_SP_POS_LENGTH) != 0 ||
+            (setpoint && !(owmr_pose_sp_pos_x_is_in_range(m.x) && owmr_pose_sp_pos_y_is_in_range(m.y)))) {
+            reject(n, NODE_REJ_INVALID);
+            return;
+        }
+        l->have_pos = true;
+        l->pos_id = m.setpoint_id;
+        l->x = milli_to_fx(m.x);
+        l->y = milli_to_fx(m.y);
+    } else {
+        struct owmr_pose_sp_head_t m; /* PoseSpHead and PoseFbHead share one layout. */
+        if (owmr_pose_sp_head_unpack(&m, data, OWMR_POSE_SP_HEAD_LENGTH) != 0 ||
+            !owmr_pose_sp_head_theta_is_in_range(m.theta)) {
+            reject(n, NODE_REJ_INVALID);
+            return;
+        }
+        l->have_head = true;
+        l->head_id = m.setpoint_id;
+        l->theta = milli_to_fx(m.theta);
+    }
+}
+
+static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
+{
+    struct owmr_vel_ff_t m;
+    if (owmr_vel_ff_unpack(&m, data, OWMR_VEL_FF_LENGTH) != 0 || !owmr_vel_ff_vx_is_in_range(m.vx) ||
+        !owmr_vel_ff_vy_is_in_range(m.vy) || !owmr_vel_ff_omega_is_in_range(m.omega)) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    n->ff.vx = milli_to_fx(m.vx);
+    n->ff.vy = milli_to_fx(m.vy);
+    n->ff.wz = milli_to_fx(m.omega);
+    n->last_cmd_ms = now_ms;
+}
+
+static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
+{
+    struct owmr_wheel_fb1_t m; /* The four channels share one layout. */
+    if (owmr_wheel_fb1_unpack(&m, data, OWMR_WHEEL_FB1_LENGTH) != 0 || !owmr_wheel_fb1_speed_is_in_range(m.speed)) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    n->wheel_fb[i] = wheel_to_fx(m.speed);
+    n->encoder[i] = m.encoder;
+    n->wheel_seen |= (uint8_t)(1u << i);
+    n->wheel_age[i] = 0u;
+}
+
+static void step(node_t *n);
+
+static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
+{
+    if (dlc != OWMR_SYNC_LENGTH) {
+        reject(n, NODE_REJ_DLC);
+        return;
+    }
+    if (data[0] < 1u || data[0] > SYNC_COUNTER_MAX) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
+    if (!n->cfg.lockstep) {
+        return; /* real-time mode: this node is the Sync producer; a foreign Sync is ignored */
+    }
+    n->sync_counter = data[0];
+    step(n);
+}
+
+static int slot_of(const node_t *n, uint16_t id)
+{
+    if (id == HEARTBEAT_BASE + n->cfg.commander_id) {
+        return NODE_RX_HB_CMD;
+    }
+    for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
+        if (RX_DESC[i].id == id && i != NODE_RX_HB_CMD) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t now_ms)
+{
+    if (n == NULL) {
+        return;
+    }
+    if ((data == NULL && dlc != 0u) || dlc > 8u) {
+        reject(n, NODE_REJ_DLC);
+        return;
+    }
+    if (id == OWMR_SYNC_FRAME_ID) {
+        handle_sync(n, dlc, data);
+        return;
+    }
+    int slot = slot_of(n, id);
+    if (slot < 0) {
+        return;
+    }
+    e2e_status_t st = check(n, (node_rx_slot_t)slot, data, dlc, now_ms);
+    if (slot == NODE_RX_MODE && (st >= 0 || st == E2E_ERR_REPEATED || st == E2E_ERR_JUMP)) {
+        handle_mode(n, data, st);
+        return;
+    }
+    if (st < 0) {
+        return;
+    }
+    switch ((node_rx_slot_t)slot) {
+    case NODE_RX_NMT:
+        handle_nmt(n, data, now_ms);
+        break;
+    case NODE_RX_CONFIG:
+        handle_config(n, data);
+        break;
+    case NODE_RX_SP_POS:
+    case NODE_RX_SP_HEAD:
+        handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true);
+        n->last_cmd_ms = now_ms;
+        if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL || n->state == NODE_STOPPED) {
+            latch_setpoint(n, now_ms);
+        } else {
+            n->sp_latch.have_pos = n->sp_latch.have_head = false; /* no setpoint in FAULT/E-STOP */
+        }
+        break;
+    case NODE_RX_VEL_FF:
+        handle_vel_ff(n, data, now_ms);
+        break;
+    case NODE_RX_WHEEL_FB1:
+    case NODE_RX_WHEEL_FB2:
+    case NODE_RX_WHEEL_FB3:
+    case NODE_RX_WHEEL_FB4:
+        handle_wheel_fb(n, slot - NODE_RX_WHEEL_FB1, data);
+        break;
+    case NODE_RX_POSE_POS:
+    case NODE_RX_POSE_HEAD:
+        handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false);
+        latch_pose(n);
+        break;
+    case NODE_RX_HB_CMD:
+        n->last_cmd_ms = now_ms;
+        break;
+    case NODE_RX_MODE:
+    case NODE_RX_COUNT:
+    default:
+        break;
+    }
+}
+
+void node_can_error(node_t *n, uint8_t flags, uint32_t now_ms)
+{
+    (void)now_ms;
+    if (n == NULL || flags == 0u) {
+        return;
+    }
+    n->can_errors = sat_inc(n->can_errors);
+    n->faults |= NODE_FAULT_CAN_ERROR;
+    if ((flags & NODE_CANERR_BUSOFF) != 0u) {
+        send_emcy(n, NODE_EMCY_BUSOFF);
+    } else if ((flags & NODE_CANERR_PASSIVE) != 0u) {
+        send_emcy(n, NODE_EMCY_CAN_PASSIVE);
+    }
+}
+
+/* ---- the control step ------------------------------------------------------------------ */
+
+/* Scales the wheel vector so its largest component drops by stop_decel * dt. */
+static void ramp_down(node_t *n)
+{
+    fx_t peak = 0;
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        peak = fx_max(peak, fx_abs(n->wheels[i]));
+    }
+    fx_t dec = fx_mul(n->cfg.stop_decel, n->cfg.motion.dt);
+    if (dec < FX_EPS) {
+        dec = FX_EPS;
+    }
+    if (peak <= dec) {
+        zero_wheels(n);
+        return;
+    }
+    const int64_t keep = (int64_t)peak - dec;
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        n->wheels[i] = (fx_t)div_round((int64_t)n->wheels[i] * keep, peak);
+    }
+}
+
+static void check_feedback(node_t *n)
+{
+    if (n->state != NODE_OPERATIONAL) {
+        return;
+    }
+    uint8_t bits = 0u;
+    uint16_t code = 0u;
+    if (n->pose_valid && n->pose_age >= n->cfg.fb_timeout_steps) {
+        bits |= NODE_FAULT_POSE_TIMEOUT;
+        code = NODE_EMCY_POSE_TIMEOUT;
+    }
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        if ((n->wheel_seen & (1u << i)) != 0u && n->wheel_age[i] >= n->cfg.fb_timeout_steps) {
+            bits |= NODE_FAULT_WHEEL_TIMEOUT;
+            if (code == 0u) {
+                code = NODE_EMCY_WHEEL_TIMEOUT;
+            }
+        }
+    }
+    if (bits != 0u) {
+        enter_fault(n, bits, code);
+    }
+}
+
+static void step(node_t *n)
+{
+    n->steps = sat_inc(n->steps);
+    check_feedback(n);
+    const bool all_fb = n->pose_valid && n->wheel_seen == (uint8_t)((1u << KIN_NUM_WHEELS) - 1u);
+    const bool drive = n->state == NODE_OPERATIONAL && n->enabled && n->sp_valid && !n->stopping && all_fb;
+    if (drive) {
+        if (!n->driving) {
+            motion_reset(&n->motion); /* start from rest: acceleration limit from 0 */
+        }
+        motion_step(&n->motion, &n->pose, &n->sp, &n->ff, n->wheels, &n->tm);
+        if ((n->tm.flags & MOTION_FLAG_KIN_ERROR) != 0u) {
+            n->faults |= NODE_FAULT_INTERNAL;
+        }
+    } else if (n->state == NODE_FAULT || n->state == NODE_ESTOP || n->state == NODE_BOOT) {
+        zero_wheels(n);
+    } else {
+        ramp_down(n);
+    }
+    n->driving = drive;
+    if (!drive) {
+        n->tm = (motion_telemetry_t){0};
+        n->tm.ctrl = n->motion.ctrl;
+    }
+    send_wheels(n);
+    if (n->steps % n->cfg.status_every == 0u) {
+        send_status(n);
+    }
+    if (n->cfg.telemetry_every != 0u && n->steps % n->cfg.telemetry_every == 0u) {
+        send_telemetry(n);
+    }
+    /* Ages count the periods since each source's last frame. */
+    n->pose_age = sat_inc(n->pose_age);
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        n->wheel_age[i] = sat_inc(n->wheel_age[i]);
+    }
+}
+
+int node_tick(node_t *n, uint32_t now_ms)
+{
+    (void)now_ms;
+    if (n == NULL) {
+        return FW_EFAULT;
+    }
+    if (n->cfg.lockstep) {
+        return FW_EPERM;
+    }
+    n->sync_counter = n->sync_counter >= SYNC_COUNTER_MAX ? 1u : (uint8_t)(n->sync_counter + 1u);
+    out_push(n, OWMR_SYNC_FRAME_ID, OWMR_SYNC_LENGTH, &n->sync_counter);
+    step(n);
+    return FW_OK;
+}
+
+void node_poll(node_t *n, uint32_t now_ms)
+{
+    if (n == NULL) {
+        return;
+    }
+    if ((uint32_t)(now_ms - n->last_hb_ms) >= n->cfg.heartbeat_ms) {
+        send_heartbeat(n, now_ms);
+    }
+    if ((uint32_t)(now_ms - n->last_diag_ms) >= n->cfg.diag_ms) {
+        send_diag(n, now_ms);
+    }
+    /* Consumer heartbeat: a latched setpoint needs the commander alive. */
+    if (n->state == NODE_OPERATIONAL && n->sp_valid && !n->stopping &&
+        (uint32_t)(now_ms - n->last_cmd_ms) >= n->cfg.cmd_timeout_ms) {
+        n->stopping = true;
+        n->faults |= NODE_FAULT_CMD_TIMEOUT;
+        discard_setpoint(n);
+        send_emcy(n, NODE_EMCY_HEARTBEAT);
+    }
+}
+
+void node_overrun(node_t *n, uint32_t missed)
+{
+    if (n == NULL || missed == 0u) {
+        return;
+    }
+    n->overruns = sat_add(n->overruns, missed);
+    n->faults |= NODE_FAULT_OVERRUN;
+}
+
+void node_tx_dropped(node_t *n, uint32_t count)
+{
+    if (n == NULL || count == 0u) {
+        return;
+    }
+    n->tx_drops = sat_add(n->tx_drops, count);
+    n->faults |= NODE_FAULT_TX_DROP;
+}
+
+bool node_tx_pop(node_t *n, node_frame_t *f)
+{
+    if (n == NULL || f == NULL || n->out_len == 0u) {
+        return false;
+    }
+    *f = n->out[n->out_head];
+    n->out_head = (uint8_t)((n->out_head + 1u) % NODE_OUTBOX_LEN);
+    n->out_len--;
+    return true;
+}
+
+uint8_t node_rx_ids(const node_t *n, uint16_t *ids, uint8_t max)
+{
+    if (n == NULL || ids == NULL) {
+        return 0u;
+    }
+    uint8_t k = 0u;
+    if (k < max) {
+        ids[k++] = OWMR_SYNC_FRAME_ID;
+    }
+    for (int i = 0; i < (int)NODE_RX_COUNT && k < max; i++) {
+        ids[k++] = i == NODE_RX_HB_CMD ? (uint16_t)(HEARTBEAT_BASE + n->cfg.commander_id) : RX_DESC[i].id;
+    }
+    return k;
+}
+
+const char *node_state_name(node_state_t s)
+{
+    switch (s) {
+    case NODE_BOOT:
+        return "BOOT";
+    case NODE_PRE_OPERATIONAL:
+        return "PRE-OPERATIONAL";
+    case NODE_OPERATIONAL:
+        return "OPERATIONAL";
+    case NODE_STOPPED:
+        return "STOPPED";
+    case NODE_FAULT:
+        return "FAULT";
+    case NODE_ESTOP:
+        return "E-STOP";
+    default:
+        return "?";
+    }
+}

@@ -1,0 +1,263 @@
+/**
+ * @file node.h
+ * @brief The firmware's CAN node: state machine, watchdogs, frame handling.
+ *
+ * Portable node logic between a CAN driver (a port) and the motion controller
+ * (firmware/core motion.h). It follows the core's rules: no heap, no floating
+ * point, no OS header, one instance struct. Frames are packed and unpacked with
+ * the codec generated from can_protocol/owmr.dbc (build/gen/owmr.h) and
+ * protected with e2e.h. docs/firmware-node.md describes the behaviour; this
+ * header is the interface a port uses:
+ *
+ *   node_init()            once, at boot;
+ *   node_rx()              for every received data frame;
+ *   node_can_error()       for every CAN error frame / controller error;
+ *   node_tick()            real-time mode: once per control period (sends Sync);
+ *   node_poll()            often (at least every 10 ms): wall-clock timers;
+ *   node_overrun()         real-time mode: missed control periods;
+ *   node_tx_pop()          drain the outbox after each of the above;
+ *   node_tx_dropped()      a frame the port could not send.
+ *
+ * Times are a free-running millisecond clock (now_ms, monotonic, wraps).
+ * In lockstep mode a control step runs inside node_rx() for each Sync.
+ */
+#ifndef OWMR_NODE_H
+#define OWMR_NODE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "e2e.h"
+#include "fx.h"
+#include "motion.h"
+
+#define NODE_VERSION_MAJOR 1u
+#define NODE_VERSION_MINOR 0u
+
+#define NODE_ID_DEFAULT 1u
+#define NODE_COMMANDER_ID_DEFAULT 2u
+#define NODE_OUTBOX_LEN 32u
+
+/** Node states (FwStatus.node_state). */
+typedef enum {
+    NODE_BOOT = 0,
+    NODE_PRE_OPERATIONAL = 1,
+    NODE_OPERATIONAL = 2,
+    NODE_STOPPED = 3,
+    NODE_FAULT = 4,
+    NODE_ESTOP = 5
+} node_state_t;
+
+/** FwStatus.faults bits. */
+#define NODE_FAULT_POSE_TIMEOUT 0x01u
+#define NODE_FAULT_WHEEL_TIMEOUT 0x02u
+#define NODE_FAULT_CMD_TIMEOUT 0x04u
+#define NODE_FAULT_ESTOP 0x08u
+#define NODE_FAULT_CAN_ERROR 0x10u
+#define NODE_FAULT_OVERRUN 0x20u
+#define NODE_FAULT_TX_DROP 0x40u
+#define NODE_FAULT_INTERNAL 0x80u
+
+/** node_can_error() flags. */
+#define NODE_CANERR_OTHER 0x01u   /**< Any error frame (bit, stuff, form, ack, ...). */
+#define NODE_CANERR_PASSIVE 0x02u /**< Controller entered error passive. */
+#define NODE_CANERR_BUSOFF 0x04u  /**< Controller went bus-off. */
+#define NODE_CANERR_RESTART 0x08u /**< Controller restarted after bus-off. */
+
+/** EMCY error codes. */
+#define NODE_EMCY_RESET 0x0000u
+#define NODE_EMCY_CAN_PASSIVE 0x8120u
+#define NODE_EMCY_HEARTBEAT 0x8130u
+#define NODE_EMCY_BUSOFF 0x8140u
+#define NODE_EMCY_POSE_TIMEOUT 0xFF10u
+#define NODE_EMCY_WHEEL_TIMEOUT 0xFF11u
+#define NODE_EMCY_ESTOP 0xFF20u
+
+/** ConfigCmd parameter ids (value Q16.16). */
+typedef enum {
+    NODE_PARAM_PID_TRANS_KP = 1,
+    NODE_PARAM_PID_TRANS_KI = 2,
+    NODE_PARAM_PID_TRANS_KD = 3,
+    NODE_PARAM_PID_ROT_KP = 4,
+    NODE_PARAM_PID_ROT_KI = 5,
+    NODE_PARAM_PID_ROT_KD = 6,
+    NODE_PARAM_BLS_TRANS_ALPHA = 16,
+    NODE_PARAM_BLS_TRANS_BETA = 17,
+    NODE_PARAM_BLS_TRANS_OUT_GAIN = 18,
+    NODE_PARAM_BLS_TRANS_ERR_NORM = 19,
+    NODE_PARAM_BLS_ROT_ALPHA = 20,
+    NODE_PARAM_BLS_ROT_BETA = 21,
+    NODE_PARAM_BLS_ROT_OUT_GAIN = 22,
+    NODE_PARAM_BLS_ROT_ERR_NORM = 23,
+    NODE_PARAM_V_MAX = 32,
+    NODE_PARAM_W_MAX = 33,
+    NODE_PARAM_A_MAX = 34,
+    NODE_PARAM_ALPHA_MAX = 35,
+    NODE_PARAM_WHEEL_MAX = 36
+} node_param_t;
+
+/** Rejection reasons, indexes of node_t.rej. */
+typedef enum {
+    NODE_REJ_CRC = 0,
+    NODE_REJ_REPEAT,
+    NODE_REJ_JUMP,
+    NODE_REJ_DLC,
+    NODE_REJ_INVALID,
+    NODE_REJ_COUNT
+} node_rej_t;
+
+/** Receive slots, one E2E receiver each. */
+typedef enum {
+    NODE_RX_NMT = 0,
+    NODE_RX_MODE,
+    NODE_RX_CONFIG,
+    NODE_RX_SP_POS,
+    NODE_RX_SP_HEAD,
+    NODE_RX_VEL_FF,
+    NODE_RX_WHEEL_FB1,
+    NODE_RX_WHEEL_FB2,
+    NODE_RX_WHEEL_FB3,
+    NODE_RX_WHEEL_FB4,
+    NODE_RX_POSE_POS,
+    NODE_RX_POSE_HEAD,
+    NODE_RX_HB_CMD,
+    NODE_RX_COUNT
+} node_rx_slot_t;
+
+/** Transmit slots, one E2E sender each. */
+typedef enum {
+    NODE_TX_WHEEL1 = 0,
+    NODE_TX_WHEEL2,
+    NODE_TX_WHEEL3,
+    NODE_TX_WHEEL4,
+    NODE_TX_STATUS,
+    NODE_TX_DIAG,
+    NODE_TX_TELEM_ERR,
+    NODE_TX_TELEM_V,
+    NODE_TX_TELEM_W,
+    NODE_TX_HB,
+    NODE_TX_EMCY,
+    NODE_TX_COUNT
+} node_tx_slot_t;
+
+/** One classic CAN data frame. */
+typedef struct {
+    uint16_t id;     /**< 11-bit identifier. */
+    uint8_t dlc;     /**< 0..8. */
+    uint8_t data[8]; /**< Payload. */
+} node_frame_t;
+
+/** Configuration; node_default_config() fills the documented defaults. */
+typedef struct {
+    uint8_t node_id;            /**< CANopen node id, 1..127 (heartbeat 0x700+id, EMCY 0x080+id). */
+    uint8_t commander_id;       /**< Node id whose heartbeat is consumed, 1..127. */
+    bool lockstep;              /**< true: one step per received Sync; false: node_tick(). */
+    bool autostart;             /**< Enter OPERATIONAL after boot without an NMT start. */
+    uint16_t rate_hz;           /**< Control rate, 1..1000; dt = 1 / rate_hz. */
+    uint32_t cmd_timeout_ms;    /**< T_cmd, wall clock, >= 1. */
+    uint16_t fb_timeout_steps;  /**< T_fb in control periods, >= 1. */
+    uint32_t heartbeat_ms;      /**< Producer heartbeat period, >= 1. */
+    uint32_t diag_ms;           /**< FwDiag period, >= 1. */
+    uint32_t e2e_resync_ms;     /**< E2E resynchronisation after silence, 0 = never. */
+    uint16_t status_every;      /**< FwStatus every N steps (lockstep: forced to 1), >= 1. */
+    uint16_t telemetry_every;   /**< Telemetry every N steps, 0 = never. */
+    fx_t stop_decel;            /**< Controlled-stop ramp of the largest wheel speed [rad/s^2], > 0. */
+    motion_params_t motion;     /**< Controller parameters (dt is set from rate_hz). */
+} node_config_t;
+
+/** Latch of a value sent in two halves tied by an id. */
+typedef struct {
+    bool have_pos;   /**< Position half pending. */
+    bool have_head;  /**< Heading half pending. */
+    uint8_t pos_id;  /**< Its id. */
+    uint8_t head_id; /**< Its id. */
+    fx_t x;          /**< Pending x [m]. */
+    fx_t y;          /**< Pending y [m]. */
+    fx_t theta;      /**< Pending theta [rad]. */
+} node_latch_t;
+
+/** The node. */
+typedef struct {
+    node_config_t cfg;                 /**< Copy of the configuration. */
+    motion_t motion;                   /**< Motion controller. */
+    node_state_t state;                /**< Current state. */
+    node_state_t resume;               /**< State a reset of FAULT/E-STOP returns to. */
+    e2e_rx_t rx[NODE_RX_COUNT];        /**< E2E receivers. */
+    e2e_tx_t tx[NODE_TX_COUNT];        /**< E2E senders. */
+    node_latch_t sp_latch;             /**< Setpoint halves. */
+    node_latch_t fb_latch;             /**< Pose feedback halves. */
+    bool sp_valid;                     /**< A setpoint is latched. */
+    motion_pose_t sp;                  /**< Latched setpoint. */
+    motion_twist_t ff;                 /**< Latched feed-forward. */
+    bool pose_valid;                   /**< A pose sample arrived since entering OPERATIONAL. */
+    motion_pose_t pose;                /**< Latest pose sample. */
+    uint8_t wheel_seen;                /**< Bit i: wheel i feedback arrived since entering OPERATIONAL. */
+    fx_t wheel_fb[KIN_NUM_WHEELS];     /**< Latest measured wheel speeds [rad/s]. */
+    uint16_t encoder[KIN_NUM_WHEELS];  /**< Latest encoder counts. */
+    uint32_t pose_age;                 /**< Control periods since the last pose sample. */
+    uint32_t wheel_age[KIN_NUM_WHEELS]; /**< Control periods since each wheel's feedback. */
+    bool enabled;                      /**< Drive enabled (ModeCmd.enable). */
+    bool stopping;                     /**< Controlled stop after a commander timeout. */
+    bool driving;                      /**< The controller ran in the last step. */
+    uint32_t last_cmd_ms;              /**< Last valid commander heartbeat or setpoint. */
+    fx_t wheels[KIN_NUM_WHEELS];       /**< Last commanded wheel speeds [rad/s]. */
+    uint8_t sync_counter;              /**< Counter of the last Sync (0: none yet). */
+    uint32_t steps;                    /**< Control steps run. */
+    uint8_t faults;                    /**< NODE_FAULT_* bits. */
+    uint32_t rej[NODE_REJ_COUNT];      /**< Rejected frames per reason, saturating. */
+    uint32_t can_errors;               /**< CAN error frames, saturating. */
+    uint32_t tx_drops;                 /**< Frames dropped (outbox full or port), saturating. */
+    uint32_t overruns;                 /**< Missed control periods, saturating. */
+    uint32_t lost_frames;              /**< Frames lost as seen from E2E counter steps. */
+    uint32_t last_hb_ms;               /**< Time of the last heartbeat sent. */
+    uint32_t last_diag_ms;             /**< Time of the last FwDiag sent. */
+    motion_telemetry_t tm;             /**< Telemetry of the last step. */
+    node_frame_t out[NODE_OUTBOX_LEN]; /**< Outbox ring. */
+    uint8_t out_head;                  /**< Index of the oldest frame. */
+    uint8_t out_len;                   /**< Frames in the outbox. */
+} node_t;
+
+/** The documented defaults (docs/firmware-node.md). */
+void node_default_config(node_config_t *c);
+
+/**
+ * Checks c and boots the node: BOOT, boot-up heartbeat, then PRE-OPERATIONAL,
+ * or OPERATIONAL with autostart.
+ * @return FW_OK, FW_EFAULT, FW_EINVAL (bad configuration) or motion_init()'s error.
+ */
+int node_init(node_t *n, const node_config_t *c, uint32_t now_ms);
+
+/** Handles one received data frame (any identifier; foreign ones are ignored). */
+void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t now_ms);
+
+/** Reports a CAN error (NODE_CANERR_* flags). */
+void node_can_error(node_t *n, uint8_t flags, uint32_t now_ms);
+
+/**
+ * Real-time mode: one control period: sends Sync, runs one step.
+ * @return FW_OK, FW_EFAULT, or FW_EPERM in lockstep mode.
+ */
+int node_tick(node_t *n, uint32_t now_ms);
+
+/** Wall-clock housekeeping: heartbeat, FwDiag, commander timeout. */
+void node_poll(node_t *n, uint32_t now_ms);
+
+/** Real-time mode: the port missed `missed` control periods. */
+void node_overrun(node_t *n, uint32_t missed);
+
+/** The port dropped `count` frames (e.g. ENOBUFS after its bounded retries). */
+void node_tx_dropped(node_t *n, uint32_t count);
+
+/** Takes the oldest frame of the outbox. @return true if one was taken. */
+bool node_tx_pop(node_t *n, node_frame_t *f);
+
+/**
+ * The identifiers the node receives, for the port's acceptance filters.
+ * @return the number written (at most max).
+ */
+uint8_t node_rx_ids(const node_t *n, uint16_t *ids, uint8_t max);
+
+/** Name of a state ("OPERATIONAL", ...). */
+const char *node_state_name(node_state_t s);
+
+#endif /* OWMR_NODE_H */

@@ -1,0 +1,37 @@
+# The firmware node as a Linux process (firmware/port/posix) and the node
+# logic's Unity tests. Included by the top Makefile.
+#
+#   build/host/owmr-fw      the core + firmware/node + the SocketCAN port,
+#                           built with HOST_CFLAGS (ASan/UBSan)
+#   make suite-firmware-node   Unity tests of firmware/node without a bus
+#
+# firmware/node uses the codec generated from the DBC (can_protocol.mk).
+
+FW_NODE_DIR    := firmware/node
+FW_POSIX_DIR   := firmware/port/posix
+FW_POSIX_BIN   := $(BUILD)/host/owmr-fw
+FW_NODE_SRC    := $(FW_NODE_DIR)/node.c
+FW_POSIX_SRC   := $(FW_POSIX_DIR)/main.c $(FW_POSIX_DIR)/can_socket.c
+FW_NODE_HDRS   := $(wildcard $(FW_NODE_DIR)/*.h $(FW_CORE_INC)/*.h)
+FW_NODE_TEST   := $(BUILD)/host/tests/node/test_node
+FW_NODE_CFLAGS := -I$(FW_CORE_INC) -I$(FW_NODE_DIR) -I$(CAN_GEN_DIR)
+
+.PHONY: owmr-fw-posix suite-firmware-node
+SUITES += firmware-node
+
+owmr-fw-posix: $(FW_POSIX_BIN)
+
+$(FW_POSIX_BIN): $(FW_POSIX_SRC) $(wildcard $(FW_POSIX_DIR)/*.h) $(FW_NODE_SRC) $(FW_NODE_HDRS) \
+                 $(FW_CORE_SRC) $(CAN_GEN_C) $(CAN_GEN_H)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -D_DEFAULT_SOURCE $(FW_NODE_CFLAGS) -I$(FW_POSIX_DIR) -o $@ \
+	  $(FW_POSIX_SRC) $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C)
+
+$(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_SRC) $(FW_NODE_HDRS) $(FW_CORE_SRC) \
+                 $(CAN_GEN_C) $(CAN_GEN_H) | setup-unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(FW_NODE_CFLAGS) $(UNITY_CFLAGS) -o $@ \
+	  $< $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C) $(UNITY_SRC)
+
+suite-firmware-node: $(FW_NODE_TEST)
+	@$(FW_NODE_TEST)

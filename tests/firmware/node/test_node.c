@@ -1,0 +1,822 @@
+/* Unity tests of the firmware node's logic (firmware/node/node.c), without a bus:
+ * frames are built with the generated codec and E2E-protected like a peer's. */
+#include <string.h>
+
+#include "e2e.h"
+#include "fw_err.h"
+#include "node.h"
+#include "owmr.h"
+#include "unity.h"
+
+void setUp(void) {}
+void tearDown(void) {}
+
+#define MAXF 256
+
+/* ---- a peer: one E2E sender per message ------------------------------------------ */
+
+typedef struct {
+    e2e_tx_t nmt, mode, config, sp_pos, sp_head, ff, wfb[4], pfb_pos, pfb_head, hb;
+    uint8_t sync;
+    uint8_t sample;
+} peer_t;
+
+static void peer_init(peer_t *p)
+{
+    memset(p, 0, sizeof *p);
+    (void)e2e_tx_init(&p->nmt, 0x1000, OWMR_NMT_LENGTH);
+    (void)e2e_tx_init(&p->mode, 0x1101, OWMR_MODE_CMD_LENGTH);
+    (void)e2e_tx_init(&p->config, 0x1102, OWMR_CONFIG_CMD_LENGTH);
+    (void)e2e_tx_init(&p->sp_pos, 0x1110, OWMR_POSE_SP_POS_LENGTH);
+    (void)e2e_tx_init(&p->sp_head, 0x1111, OWMR_POSE_SP_HEAD_LENGTH);
+    (void)e2e_tx_init(&p->ff, 0x1112, OWMR_VEL_FF_LENGTH);
+    for (uint16_t i = 0; i < 4; i++) {
+        (void)e2e_tx_init(&p->wfb[i], (uint16_t)(0x1130 + i), OWMR_WHEEL_FB1_LENGTH);
+    }
+    (void)e2e_tx_init(&p->pfb_pos, 0x1138, OWMR_POSE_FB_POS_LENGTH);
+    (void)e2e_tx_init(&p->pfb_head, 0x1139, OWMR_POSE_FB_HEAD_LENGTH);
+    (void)e2e_tx_init(&p->hb, 0x1702, OWMR_HB_CMD_LENGTH);
+}
+
+static node_frame_t out[MAXF];
+static int nout;
+
+static void drain(node_t *n)
+{
+    nout = 0;
+    node_frame_t f;
+    while (node_tx_pop(n, &f)) {
+        TEST_ASSERT_TRUE(nout < MAXF);
+        out[nout++] = f;
+    }
+}
+
+static int count_id(uint16_t id)
+{
+    int c = 0;
+    for (int i = 0; i < nout; i++) {
+        c += out[i].id == id;
+    }
+    return c;
+}
+
+static const node_frame_t *find_id(uint16_t id)
+{
+    for (int i = 0; i < nout; i++) {
+        if (out[i].id == id) {
+            return &out[i];
+        }
+    }
+    return NULL;
+}
+
+static void send(node_t *n, e2e_tx_t *tx, uint16_t id, uint8_t *buf, uint32_t now)
+{
+    (void)e2e_tx_protect(tx, buf);
+    node_rx(n, id, tx->dlc, buf, now);
+}
+
+static void send_nmt(node_t *n, peer_t *p, uint8_t cmd, uint8_t node, uint32_t now)
+{
+    struct owmr_nmt_t m = {.command = cmd, .node_id = node};
+    uint8_t b[8];
+    (void)owmr_nmt_pack(b, &m, sizeof b);
+    send(n, &p->nmt, OWMR_NMT_FRAME_ID, b, now);
+}
+
+static void send_mode(node_t *n, peer_t *p, uint8_t ctrl, uint8_t enable, uint8_t estop, uint8_t reset, uint32_t now)
+{
+    struct owmr_mode_cmd_t m = {.controller = ctrl, .enable = enable, .estop = estop, .reset = reset};
+    uint8_t b[8];
+    (void)owmr_mode_cmd_pack(b, &m, sizeof b);
+    send(n, &p->mode, OWMR_MODE_CMD_FRAME_ID, b, now);
+}
+
+static void send_setpoint(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16_t th_mrad, uint8_t id, uint32_t now)
+{
+    struct owmr_pose_sp_pos_t a = {.x = x_mm, .y = y_mm, .setpoint_id = id};
+    struct owmr_pose_sp_head_t h = {.theta = th_mrad, .setpoint_id = id};
+    uint8_t b[8];
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(n, &p->sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, now);
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(n, &p->sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, b, now);
+}
+
+static void send_hb(node_t *n, peer_t *p, uint32_t now)
+{
+    struct owmr_hb_cmd_t m = {.nmt_state = 5};
+    uint8_t b[8];
+    (void)owmr_hb_cmd_pack(b, &m, sizeof b);
+    send(n, &p->hb, 0x702, b, now);
+}
+
+static void send_wheel_fb(node_t *n, peer_t *p, uint32_t now)
+{
+    for (uint16_t i = 0; i < 4; i++) {
+        struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 100};
+        uint8_t b[8];
+        (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
+        send(n, &p->wfb[i], (uint16_t)(OWMR_WHEEL_FB1_FRAME_ID + i), b, now);
+    }
+}
+
+static void send_pose_fb(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16_t th, uint32_t now)
+{
+    struct owmr_pose_fb_pos_t a = {.x = x_mm, .y = y_mm, .sample_id = p->sample};
+    struct owmr_pose_fb_head_t h = {.theta = th, .sample_id = p->sample};
+    p->sample++;
+    uint8_t b[8];
+    (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
+    send(n, &p->pfb_pos, OWMR_POSE_FB_POS_FRAME_ID, b, now);
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(n, &p->pfb_head, OWMR_POSE_FB_HEAD_FRAME_ID, b, now);
+}
+
+static void send_sync(node_t *n, peer_t *p)
+{
+    p->sync = p->sync >= 240 ? 1 : (uint8_t)(p->sync + 1);
+    node_rx(n, OWMR_SYNC_FRAME_ID, 1, &p->sync, 0);
+}
+
+/* One lockstep period as the plant runs it: feedback, then Sync; the node's
+ * answer is drained into out[]. */
+static void plant_step(node_t *n, peer_t *p, bool pose, bool wheels, uint32_t now)
+{
+    if (wheels) {
+        send_wheel_fb(n, p, now);
+    }
+    if (pose) {
+        send_pose_fb(n, p, 0, 0, 0, now);
+    }
+    send_sync(n, p);
+    drain(n);
+}
+
+/* Decoded wheel commands of the drained outbox (the last set). */
+static int wheel_cmds(int16_t speed[4], uint8_t *sync, uint8_t *state)
+{
+    int found = 0;
+    for (int i = 0; i < nout; i++) {
+        const node_frame_t *f = &out[i];
+        if (f->id >= OWMR_WHEEL_CMD1_FRAME_ID && f->id <= OWMR_WHEEL_CMD4_FRAME_ID) {
+            int ch = f->id - OWMR_WHEEL_CMD1_FRAME_ID;
+            TEST_ASSERT_EQUAL_UINT8(OWMR_WHEEL_CMD1_LENGTH, f->dlc);
+            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc((uint16_t)(0x1120 + ch), f->data, f->dlc), f->data[f->dlc - 1]);
+            struct owmr_wheel_cmd4_t m;
+            TEST_ASSERT_EQUAL_INT(0, owmr_wheel_cmd4_unpack(&m, f->data, f->dlc));
+            speed[ch] = m.speed;
+            *sync = m.sync_counter;
+            *state = m.node_state;
+            found++;
+        }
+    }
+    return found > 0 && found % 4 == 0 ? 4 : found;
+}
+
+static struct owmr_fw_status_t last_status(void)
+{
+    struct owmr_fw_status_t s;
+    memset(&s, 0xFF, sizeof s);
+    for (int i = 0; i < nout; i++) {
+        if (out[i].id == OWMR_FW_STATUS_FRAME_ID) {
+            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(0x1180, out[i].data, 8), out[i].data[7]);
+            TEST_ASSERT_EQUAL_INT(0, owmr_fw_status_unpack(&s, out[i].data, 8));
+        }
+    }
+    return s;
+}
+
+static node_config_t cfg_lockstep(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.lockstep = true;
+    c.autostart = true;
+    return c;
+}
+
+static int peak_abs(const int16_t s[4])
+{
+    int m = 0;
+    for (int i = 0; i < 4; i++) {
+        int a = s[i] < 0 ? -s[i] : s[i];
+        m = a > m ? a : m;
+    }
+    return m;
+}
+
+/* A lockstep node driving towards (1 m, 0, 0) from the origin. */
+static void start_driving(node_t *n, peer_t *p, node_config_t c)
+{
+    peer_init(p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(n, &c, 0));
+    send_setpoint(n, p, 1000, 0, 0, 1, 0);
+    for (int k = 0; k < 20; k++) {
+        plant_step(n, p, true, true, 0);
+    }
+    drain(n);
+}
+
+/* ---- tests ---------------------------------------------------------------------- */
+
+static void test_boot_without_autostart_waits_in_preop(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    node_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    const node_frame_t *hb = find_id(0x701);
+    TEST_ASSERT_NOT_NULL(hb);
+    TEST_ASSERT_EQUAL_UINT8(4, hb->dlc);
+    TEST_ASSERT_EQUAL_HEX8(0x00, hb->data[0]); /* boot-up */
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    peer_t p;
+    peer_init(&p);
+    send_nmt(&n, &p, 0x01, 5, 1); /* another node: ignored */
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    send_nmt(&n, &p, 0x01, 1, 2);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    send_nmt(&n, &p, 0x02, 0, 3); /* broadcast stop */
+    TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+    send_nmt(&n, &p, 0x80, 1, 4);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    node_poll(&n, 100);
+    drain(&n);
+    hb = find_id(0x701);
+    TEST_ASSERT_NOT_NULL(hb);
+    TEST_ASSERT_EQUAL_HEX8(0x7F, hb->data[0]);
+    TEST_ASSERT_EQUAL_UINT8(NODE_PRE_OPERATIONAL, hb->data[1]);
+}
+
+static void test_config_is_checked(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.rate_hz = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    c.rate_hz = 1001;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.node_id = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.commander_id = c.node_id;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.fb_timeout_steps = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.motion.v_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_init(NULL, &c, 0));
+    node_default_config(&c);
+    c.rate_hz = 1000;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT32(FX(0.001), n.cfg.motion.dt);
+}
+
+static void test_lockstep_answers_every_sync_with_four_commands(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.autostart = false;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    for (int k = 1; k <= 250; k++) {
+        send_sync(&n, &p);
+        drain(&n);
+        int16_t s[4] = {1, 1, 1, 1};
+        uint8_t sync = 0, state = 0;
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        TEST_ASSERT_EQUAL_UINT8(p.sync, sync);
+        TEST_ASSERT_EQUAL_UINT8(NODE_PRE_OPERATIONAL, state);
+        TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+        TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_STATUS_FRAME_ID));
+        TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_SYNC_FRAME_ID)); /* lockstep: never a Sync producer */
+        /* Order: the four commands first, channel order. */
+        for (int i = 0; i < 4; i++) {
+            TEST_ASSERT_EQUAL_HEX16(OWMR_WHEEL_CMD1_FRAME_ID + i, out[i].id);
+        }
+    }
+    TEST_ASSERT_EQUAL_INT(FW_EPERM, node_tick(&n, 0));
+}
+
+static void test_drives_towards_setpoint_like_the_motion_controller(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 0);
+    /* Without feedback the robot does not move. */
+    send_sync(&n, &p);
+    drain(&n);
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    /* With feedback: the same first step as the controller itself. */
+    motion_t ref;
+    motion_params_t mp = n.cfg.motion;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&ref, &mp));
+    const motion_pose_t pose = {0, 0, 0}, target = {FX_ONE, 0, 0};
+    fx_t w[4];
+    motion_step(&ref, &pose, &target, NULL, w, NULL);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_UINT8(NODE_OPERATIONAL, state);
+    for (int i = 0; i < 4; i++) {
+        int32_t expect = (int32_t)(((int64_t)w[i] * 500 + (w[i] >= 0 ? 32768 : -32768)) / 65536);
+        TEST_ASSERT_INT32_WITHIN(1, expect, s[i]);
+    }
+    /* A few steps on: +x in the body frame gives wheels 1, 2 < 0 and 3, 4 > 0 (alpha 45..315 deg). */
+    for (int k = 0; k < 30; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_TRUE(s[0] < 0 && s[1] < 0 && s[2] > 0 && s[3] > 0);
+    struct owmr_fw_status_t st = last_status();
+    TEST_ASSERT_EQUAL_UINT8(1, st.setpoint_valid);
+    TEST_ASSERT_EQUAL_UINT8(1, st.lockstep);
+    TEST_ASSERT_EQUAL_UINT8(NODE_VERSION_MAJOR, st.version_major);
+    /* Telemetry: distance error about 1 m (the pose stays at 0 in this test). */
+    const node_frame_t *te = find_id(OWMR_TELEM_ERR_FRAME_ID);
+    TEST_ASSERT_NOT_NULL(te);
+    struct owmr_telem_err_t e;
+    TEST_ASSERT_EQUAL_INT(0, owmr_telem_err_unpack(&e, te->data, te->dlc));
+    TEST_ASSERT_UINT32_WITHIN(1, 1000, e.dist);
+    TEST_ASSERT_EQUAL_UINT8(p.sync, e.sync_counter);
+}
+
+static void test_setpoint_latched_only_when_both_halves_match(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    struct owmr_pose_sp_pos_t a = {.x = 12000, .y = 11000, .setpoint_id = 7};
+    struct owmr_pose_sp_head_t h = {.theta = 2094, .setpoint_id = 8};
+    uint8_t b[8];
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(&n, &p.sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, b, 0);
+    TEST_ASSERT_FALSE(n.sp_valid); /* ids differ */
+    a.setpoint_id = 8;             /* heading first, then the matching position */
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_INT32_WITHIN(1, FX(12.0), n.sp.x);
+    TEST_ASSERT_INT32_WITHIN(1, FX(11.0), n.sp.y);
+    TEST_ASSERT_INT32_WITHIN(1, FX(2.094), n.sp.theta);
+    /* A position half alone does not change the latched setpoint. */
+    a.x = -5000;
+    a.setpoint_id = 9;
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    TEST_ASSERT_INT32_WITHIN(1, FX(12.0), n.sp.x);
+}
+
+static void test_commander_timeout_ramps_wheels_to_zero(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    /* Fast lockstep: many steps with no wall time passing never stop the robot. */
+    for (int k = 0; k < 500; k++) {
+        plant_step(&n, &p, true, true, 0);
+        node_poll(&n, 0);
+    }
+    TEST_ASSERT_FALSE(n.stopping);
+    /* The heartbeat keeps the setpoint alive past T_cmd... */
+    send_hb(&n, &p, 400);
+    node_poll(&n, 899);
+    TEST_ASSERT_FALSE(n.stopping);
+    /* ...and its absence for T_cmd stops the robot, under control. */
+    node_poll(&n, 900);
+    TEST_ASSERT_TRUE(n.stopping);
+    drain(&n);
+    const node_frame_t *em = find_id(0x081);
+    TEST_ASSERT_NOT_NULL(em);
+    struct owmr_emcy_fw_t e;
+    TEST_ASSERT_EQUAL_INT(0, owmr_emcy_fw_unpack(&e, em->data, em->dlc));
+    TEST_ASSERT_EQUAL_HEX16(NODE_EMCY_HEARTBEAT, e.error_code);
+    int16_t s[4];
+    uint8_t sync, state;
+    int prev = -1, steps = 0;
+    const int dec = 100; /* 20 rad/s^2 * 10 ms = 0.2 rad/s = 100 raw */
+    for (;;) {
+        plant_step(&n, &p, true, true, 1000);
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        int pk = peak_abs(s);
+        if (prev >= 0) {
+            TEST_ASSERT_TRUE(pk <= prev);
+            TEST_ASSERT_TRUE(prev - pk <= dec + 1); /* a ramp, not a jump */
+        }
+        prev = pk;
+        steps++;
+        TEST_ASSERT_TRUE(steps < 1000);
+        if (pk == 0) {
+            break;
+        }
+    }
+    TEST_ASSERT_TRUE(steps > 2);
+    struct owmr_fw_status_t st = last_status();
+    TEST_ASSERT_EQUAL_UINT8(NODE_OPERATIONAL, st.node_state);
+    TEST_ASSERT_EQUAL_UINT8(1, st.stopping);
+    TEST_ASSERT_EQUAL_UINT8(0, st.setpoint_valid);
+    TEST_ASSERT_TRUE((st.faults & NODE_FAULT_CMD_TIMEOUT) != 0);
+    /* The heartbeat returning alone does not restart; a new setpoint does. */
+    send_hb(&n, &p, 1100);
+    plant_step(&n, &p, true, true, 1100);
+    (void)wheel_cmds(s, &sync, &state);
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    send_setpoint(&n, &p, 1000, 0, 0, 2, 1200);
+    plant_step(&n, &p, true, true, 1200);
+    plant_step(&n, &p, true, true, 1200);
+    (void)wheel_cmds(s, &sync, &state);
+    TEST_ASSERT_TRUE(peak_abs(s) > 0);
+    TEST_ASSERT_FALSE(n.stopping);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CMD_TIMEOUT) == 0);
+}
+
+static void test_feedback_timeout_faults_with_zero_wheels(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 10;
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    int16_t s[4];
+    uint8_t sync, state;
+    /* The step right after the last pose sample and 9 more still drive... */
+    for (int k = 0; k < 10; k++) {
+        plant_step(&n, &p, k == 0, true, 0);
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        TEST_ASSERT_EQUAL_UINT8(NODE_OPERATIONAL, state);
+        TEST_ASSERT_TRUE(peak_abs(s) > 0);
+    }
+    /* ...the 10th period without a sample is FAULT, with wheels 0 at once. */
+    plant_step(&n, &p, false, true, 0);
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_UINT8(NODE_FAULT, state);
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    const node_frame_t *em = find_id(0x081);
+    TEST_ASSERT_NOT_NULL(em);
+    struct owmr_emcy_fw_t e;
+    TEST_ASSERT_EQUAL_INT(0, owmr_emcy_fw_unpack(&e, em->data, em->dlc));
+    TEST_ASSERT_EQUAL_HEX16(NODE_EMCY_POSE_TIMEOUT, e.error_code);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_POSE_TIMEOUT) != 0);
+    /* FAULT holds with feedback back, until a reset. */
+    for (int k = 0; k < 5; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_POSE_TIMEOUT);
+    TEST_ASSERT_FALSE(n.sp_valid);
+
+    /* A wheel channel going silent faults too. */
+    start_driving(&n, &p, c);
+    for (int k = 0; k < 10; k++) {
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        for (uint16_t i = 0; i < 3; i++) { /* channel 4 silent */
+            struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 1};
+            uint8_t b[8];
+            (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
+            send(&n, &p.wfb[i], (uint16_t)(OWMR_WHEEL_FB1_FRAME_ID + i), b, 0);
+        }
+        send_sync(&n, &p);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_WHEEL_TIMEOUT) != 0);
+}
+
+static void test_estop_zero_at_once_and_latched_until_reset(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true; /* real-time mode */
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 2000, 1000, 500, 1, 0);
+    for (int k = 0; k < 20; k++) {
+        send_wheel_fb(&n, &p, 0);
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        drain(&n);
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 0));
+    }
+    drain(&n);
+    TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_FRAME_ID, out[0].id); /* real time: the node is the Sync producer */
+    TEST_ASSERT_EQUAL_UINT8(1, out[0].dlc);
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_TRUE(peak_abs(s) > 0);
+    TEST_ASSERT_EQUAL_UINT8(20, sync);
+    /* E-stop: four zero commands go out before the next tick. */
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, state);
+    /* Latched: ticks keep zeros, a setpoint and an NMT start do nothing. */
+    send_setpoint(&n, &p, 3000, 0, 0, 2, 0);
+    send_nmt(&n, &p, 0x01, 1, 0);
+    send_mode(&n, &p, 0, 1, 0, 0, 0); /* no reset bit */
+    for (int k = 0; k < 5; k++) {
+        send_wheel_fb(&n, &p, 0);
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        drain(&n);
+        (void)node_tick(&n, 0);
+    }
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]); /* the NMT start */
+    node_poll(&n, 100);
+    drain(&n);
+    TEST_ASSERT_EQUAL_HEX8(0x04, find_id(0x701)->data[0]);
+    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, find_id(0x701)->data[1]);
+    /* Reset: back to OPERATIONAL without a setpoint; a new one drives again. */
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_ESTOP);
+    send_setpoint(&n, &p, 3000, 0, 0, 3, 0);
+    for (int k = 0; k < 5; k++) {
+        send_wheel_fb(&n, &p, 0);
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        drain(&n);
+        (void)node_tick(&n, 0);
+    }
+    drain(&n);
+    (void)wheel_cmds(s, &sync, &state);
+    TEST_ASSERT_TRUE(peak_abs(s) > 0);
+}
+
+static void test_estop_is_fail_safe_on_a_rejected_counter(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    struct owmr_mode_cmd_t m = {.controller = 0, .enable = 1};
+    uint8_t b[8];
+    (void)owmr_mode_cmd_pack(b, &m, sizeof b);
+    send(&n, &p.mode, OWMR_MODE_CMD_FRAME_ID, b, 0);
+    /* An e-stop frame that reuses the counter of the last frame. */
+    p.mode.counter = (uint8_t)((p.mode.counter + 15u) % 16u);
+    m.estop = 1;
+    (void)owmr_mode_cmd_pack(b, &m, sizeof b);
+    send(&n, &p.mode, OWMR_MODE_CMD_FRAME_ID, b, 0);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    /* Lockstep: the zeros go out in the step of the next Sync. */
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_WHEEL_CMD1_FRAME_ID));
+    plant_step(&n, &p, true, true, 0);
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    /* But an e-stop with a bad CRC is not a valid frame. */
+    node_t n2;
+    start_driving(&n2, &p, c);
+    (void)owmr_mode_cmd_pack(b, &m, sizeof b);
+    (void)e2e_tx_protect(&p.mode, b);
+    b[3] ^= 0x01;
+    node_rx(&n2, OWMR_MODE_CMD_FRAME_ID, 4, b, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n2.state);
+    TEST_ASSERT_EQUAL_UINT32(1, n2.rej[NODE_REJ_CRC]);
+}
+
+static void test_rejected_frames_are_counted_and_the_robot_keeps_going(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    uint8_t b[8];
+    struct owmr_pose_sp_pos_t a = {.x = -3000, .y = 0, .setpoint_id = 9};
+    struct owmr_pose_sp_head_t h = {.theta = 0, .setpoint_id = 9};
+    /* Bad CRC. */
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    (void)e2e_tx_protect(&p.sp_pos, b);
+    b[7] ^= 0x80;
+    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 8, b, 0);
+    /* Repeated counter: the same valid frame twice. */
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    (void)e2e_tx_protect(&p.sp_head, b);
+    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
+    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
+    /* Jump: counter advanced by 5. */
+    p.sp_head.counter = (uint8_t)((p.sp_head.counter + 4u) % 16u);
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    (void)e2e_tx_protect(&p.sp_head, b);
+    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
+    /* Wrong DLC (a valid 8-byte frame cut to 7). */
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    (void)e2e_tx_protect(&p.sp_pos, b);
+    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 7, b, 0);
+    /* Out of range: x = 301 m fits the 20 bits but not the DBC's range (counter
+     * right after the last accepted one, so only the value is wrong). */
+    a.x = 301000;
+    p.sp_pos.counter = 1;
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    (void)e2e_tx_protect(&p.sp_pos, b);
+    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 8, b, 0);
+    /* Sync with a wrong DLC and with counter 0. */
+    uint8_t z = 0;
+    node_rx(&n, OWMR_SYNC_FRAME_ID, 0, NULL, 0);
+    node_rx(&n, OWMR_SYNC_FRAME_ID, 1, &z, 0);
+    /* Unknown NMT command and unknown config parameter. */
+    send_nmt(&n, &p, 0x55, 1, 0);
+    struct owmr_config_cmd_t cc = {.param = 99, .value = 1};
+    (void)owmr_config_cmd_pack(b, &cc, sizeof b);
+    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_JUMP]);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_DLC]);
+    TEST_ASSERT_EQUAL_UINT32(4, n.rej[NODE_REJ_INVALID]);
+    /* The setpoint (1 m, 0, 0) is unchanged and the robot keeps going. */
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_INT32_WITHIN(1, FX_ONE, n.sp.x);
+    plant_step(&n, &p, true, true, 0);
+    int16_t s[4];
+    uint8_t sync, state;
+    (void)wheel_cmds(s, &sync, &state);
+    TEST_ASSERT_TRUE(peak_abs(s) > 0);
+    TEST_ASSERT_EQUAL_UINT8(NODE_OPERATIONAL, state);
+    /* FwDiag reports the counters. */
+    node_poll(&n, 100);
+    drain(&n);
+    const node_frame_t *d = find_id(OWMR_FW_DIAG_FRAME_ID);
+    TEST_ASSERT_NOT_NULL(d);
+    TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(0x1181, d->data, 8), d->data[7]);
+    struct owmr_fw_diag_t dg;
+    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, d->data, 8));
+    TEST_ASSERT_EQUAL_UINT8(1, dg.rej_crc);
+    TEST_ASSERT_EQUAL_UINT8(1, dg.rej_repeat);
+    TEST_ASSERT_EQUAL_UINT8(1, dg.rej_jump);
+    TEST_ASSERT_EQUAL_UINT8(2, dg.rej_dlc);
+    TEST_ASSERT_EQUAL_UINT8(4, dg.rej_invalid);
+    /* Saturation at 255 on the bus, exact inside. */
+    for (int k = 0; k < 300; k++) {
+        node_rx(&n, OWMR_SYNC_FRAME_ID, 2, b, 0);
+    }
+    node_poll(&n, 200);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, find_id(OWMR_FW_DIAG_FRAME_ID)->data, 8));
+    TEST_ASSERT_EQUAL_UINT8(255, dg.rej_dlc);
+    TEST_ASSERT_EQUAL_UINT32(302, n.rej[NODE_REJ_DLC]);
+}
+
+static void test_config_and_controller_switch(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    uint8_t b[8];
+    struct owmr_config_cmd_t cc = {.param = NODE_PARAM_V_MAX, .value = FX(0.5)};
+    (void)owmr_config_cmd_pack(b, &cc, sizeof b);
+    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), n.cfg.motion.v_max);
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max);
+    cc.value = -FX_ONE; /* v_max must be > 0: rejected, unchanged */
+    (void)owmr_config_cmd_pack(b, &cc, sizeof b);
+    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    send_mode(&n, &p, 1, 1, 0, 0, 0);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.motion.ctrl);
+    send_mode(&n, &p, 2, 1, 0, 0, 0); /* no controller 2 */
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.motion.ctrl);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_INVALID]);
+    for (int k = 0; k < 5; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_EQUAL_UINT8(MOTION_CTRL_PID, last_status().controller);
+    /* Disable: the wheels ramp to 0 and stay there. */
+    send_mode(&n, &p, 1, 0, 0, 0, 0);
+    for (int k = 0; k < 500; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    int16_t s[4];
+    uint8_t sync, state;
+    (void)wheel_cmds(s, &sync, &state);
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    TEST_ASSERT_EQUAL_UINT8(0, last_status().enabled);
+}
+
+static void test_nmt_reset_node_clears_estop(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    send_nmt(&n, &p, 0x82, 1, 0); /* reset communication keeps the latch */
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    send_nmt(&n, &p, 0x81, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state); /* autostart */
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults);
+    drain(&n);
+    TEST_ASSERT_EQUAL_HEX8(0x00, find_id(0x701)->data[0]); /* boot-up heartbeat */
+}
+
+static void test_realtime_sync_counter_overruns_and_errors(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.node_id = 5;
+    c.commander_id = 9;
+    node_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(1, count_id(0x705));
+    for (int k = 1; k <= 481; k++) {
+        (void)node_tick(&n, 0);
+        drain(&n);
+        TEST_ASSERT_EQUAL_HEX16(0x080, out[0].id);
+        TEST_ASSERT_EQUAL_UINT8((uint8_t)((k - 1) % 240 + 1), out[0].data[0]);
+    }
+    /* A foreign Sync in real-time mode runs no step. */
+    uint8_t s7 = 7;
+    node_rx(&n, 0x080, 1, &s7, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, nout);
+    node_overrun(&n, 3);
+    node_tx_dropped(&n, 2);
+    node_can_error(&n, NODE_CANERR_BUSOFF, 0);
+    (void)node_tick(&n, 0);
+    drain(&n);
+    struct owmr_fw_status_t st = last_status();
+    TEST_ASSERT_EQUAL_UINT16(3, st.overruns);
+    TEST_ASSERT_EQUAL_UINT8(2, st.tx_drops);
+    TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP | NODE_FAULT_CAN_ERROR, st.faults);
+    TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
+    TEST_ASSERT_EQUAL_INT(1, count_id(0x085)); /* EMCY of node 5 */
+    /* The consumed heartbeat moves with --commander-id. */
+    uint16_t ids[32];
+    uint8_t k = node_rx_ids(&n, ids, 32);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1, k);
+    int seen = 0;
+    for (int i = 0; i < k; i++) {
+        seen += ids[i] == 0x709;
+        TEST_ASSERT_NOT_EQUAL(0x702, ids[i]);
+    }
+    TEST_ASSERT_EQUAL_INT(1, seen);
+}
+
+static void test_outbox_overflow_is_counted(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    for (int k = 0; k < 10; k++) { /* 9+ frames per step, never drained */
+        send_sync(&n, &p);
+    }
+    TEST_ASSERT_EQUAL_UINT8(NODE_OUTBOX_LEN, n.out_len);
+    TEST_ASSERT_TRUE(n.tx_drops > 0);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_TX_DROP) != 0);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_boot_without_autostart_waits_in_preop);
+    RUN_TEST(test_config_is_checked);
+    RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
+    RUN_TEST(test_drives_towards_setpoint_like_the_motion_controller);
+    RUN_TEST(test_setpoint_latched_only_when_both_halves_match);
+    RUN_TEST(test_commander_timeout_ramps_wheels_to_zero);
+    RUN_TEST(test_feedback_timeout_faults_with_zero_wheels);
+    RUN_TEST(test_estop_zero_at_once_and_latched_until_reset);
+    RUN_TEST(test_estop_is_fail_safe_on_a_rejected_counter);
+    RUN_TEST(test_rejected_frames_are_counted_and_the_robot_keeps_going);
+    RUN_TEST(test_config_and_controller_switch);
+    RUN_TEST(test_nmt_reset_node_clears_estop);
+    RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
+    RUN_TEST(test_outbox_overflow_is_counted);
+    return UNITY_END();
+}
