@@ -16,9 +16,11 @@
  *
  * Degenerate case (documented and tested): when an extent lies entirely
  * below another one (l_j >= u_i), V(S_i >= S_j) = 0 and objective i gets
- * weight exactly 0, however large its crisp share. With a = 3, b = 9,
- * c = 3, d = 1 (a perfectly consistent matrix), O3 gets weight 0 and is
- * ignored by the selection. Buckley's method has no such failure.
+ * weight exactly 0, however large its crisp share. With a = 1.5, b = 3,
+ * c = 2, d = 0.5 (a perfectly consistent matrix, crisp weights 0.5, 0.33,
+ * 0.17) O3 gets weight 0; with a = 3, b = 9, c = 3, d = 1 both O2 and O3 do,
+ * so the weights are (1, 0, 0) and the selection ignores safety and
+ * rotation. Buckley's method has no such failure.
  *
  * Buckley's method: the fuzzy geometric mean of each row
  *     r_i = ((prod_j l_ij)^(1/n), (prod_j m_ij)^(1/n), (prod_j u_ij)^(1/n)),
