@@ -23,7 +23,7 @@ ARM_ARCH     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
 ARM_OPT      ?= -O2
 ARM_CFLAGS   := -std=c11 $(ARM_OPT) -g $(ARM_ARCH) -ffunction-sections -fdata-sections \
                 -fno-common $(HOST_WARN)
-ARM_LDFLAGS  := $(ARM_ARCH) -nostartfiles -Wl,--gc-sections
+ARM_LDFLAGS  := $(ARM_ARCH) $(ARM_OPT) -nostartfiles -Wl,--gc-sections
 
 FW_PORT_DIR  := firmware/port/cortex-m
 TGT_DIR      := $(BUILD)/target
@@ -33,6 +33,10 @@ FW_CORE_HDRS := $(wildcard $(FW_CORE_INC)/*.h)
 FW_PORT_HDRS := $(wildcard $(FW_PORT_DIR)/*.h)
 TGT_CORE_OBJ := $(patsubst firmware/core/src/%.c,$(TGT_DIR)/core/%.o,$(FW_CORE_SRC))
 TGT_CORE_LIB := $(TGT_DIR)/libowmr_core.a
+TGT_CORE_CI  := $(TGT_CORE_OBJ:.o=.ci)
+# motion.c dispatches to the controllers through a table; the stack depth
+# follows these entries where gcc only records a call through a pointer.
+MOTION_TABLE_FNS := bls_ctrl_step pid_ctrl_step bls_ctrl_reset pid_ctrl_reset
 
 .PHONY: firmware test-target suite-firmware-target suite-firmware-port test-firmware-port \
         bench-firmware softfloat-check
@@ -41,12 +45,12 @@ SUITES += firmware-target firmware-port
 # ---- the core, cross-compiled --------------------------------------------------
 $(TGT_DIR)/core/%.o: firmware/core/src/%.c $(FW_CORE_HDRS)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_CORE_INC) -c -o $@ $<
+	$(ARM_CC) $(ARM_CFLAGS) -fcallgraph-info=su -I$(FW_CORE_INC) -c -o $@ $<
 
 $(TGT_CORE_LIB): $(TGT_CORE_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
-	$(ARM_PREFIX)ar rcs $@ $^
+	$(ARM_PREFIX)gcc-ar rcs $@ $^
 
 # ---- the firmware image ----------------------------------------------------------
 FW_IMAGE_SRC := $(addprefix $(FW_PORT_DIR)/,startup.c main.c bxcan.c clock.c systick.c)
@@ -65,7 +69,8 @@ $(FW_ELF): $(FW_IMAGE_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
 	$(ARM_OBJCOPY) -O binary $@ $(TGT_DIR)/owmr-fw.bin
 
 firmware: $(FW_ELF) | setup-venv
-	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map
+	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map \
+	  --instance motion --callgraph $(TGT_CORE_CI) --indirect $(MOTION_TABLE_FNS)
 	@$(TGT_TOOL) softfloat --nm $(ARM_NM) $(FW_ELF) $(TGT_CORE_OBJ)
 
 # ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
@@ -137,20 +142,29 @@ suite-firmware-port: test-firmware-port
 # lines between the markers around each step are the step's instructions.
 # On the host: the same bench under callgrind (x86-64 instructions).
 BENCH_SRC      := $(FW_PORT_DIR)/bench_steps.c
-BENCH_ELF      := $(TGT_DIR)/bench/bench_steps.elf
+BENCH_STEPS    ?= 1500
+BENCH_ELF      := $(TGT_DIR)/bench/bench_steps-$(BENCH_STEPS).elf
+BENCH_ELF_LTO  := $(TGT_DIR)/bench/bench_steps-lto-$(BENCH_STEPS).elf
 BENCH_HOST     := $(TGT_DIR)/bench/bench_steps.host
-BENCH_STEPS    ?= 200
 
 $(BENCH_ELF): $(BENCH_SRC) $(TGT_CORE_LIB) $(TGT_DIR)/semihost/startup.o $(FW_PORT_DIR)/mps2_an386.ld $(FW_CORE_HDRS)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -DBENCH_STEPS=$(BENCH_STEPS) -I$(FW_CORE_INC) $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld \
 	  -o $@ $< $(TGT_DIR)/semihost/startup.o $(TGT_CORE_LIB)
 
+# The same bench with link-time optimisation over core and bench, so the
+# small fx_* functions are inlined across files.
+$(BENCH_ELF_LTO): $(BENCH_SRC) $(FW_CORE_SRC) $(TGT_DIR)/semihost/startup.o $(FW_PORT_DIR)/mps2_an386.ld $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -flto -DBENCH_STEPS=$(BENCH_STEPS) -I$(FW_CORE_INC) $(ARM_LDFLAGS) -flto \
+	  --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ $< $(FW_CORE_SRC) $(TGT_DIR)/semihost/startup.o
+
 $(BENCH_HOST): $(BENCH_SRC) $(FW_CORE_SRC) $(FW_CORE_HDRS)
 	@mkdir -p $(@D)
 	$(HOST_CC) -std=c11 $(ARM_OPT) -g $(HOST_WARN) -I$(FW_CORE_INC) -o $@ $< $(FW_CORE_SRC)
 
-bench-firmware: $(FW_ELF) $(BENCH_ELF) $(BENCH_HOST) | setup-venv
-	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map
-	@$(TGT_TOOL) bench --qemu "$(QEMU_SEMI)" --elf $(BENCH_ELF) --host $(BENCH_HOST) \
-	  --steps $(BENCH_STEPS) --work $(TGT_DIR)/bench
+bench-firmware: $(FW_ELF) $(BENCH_ELF) $(BENCH_ELF_LTO) $(BENCH_HOST) | setup-venv
+	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map \
+	  --instance motion --callgraph $(TGT_CORE_CI) --indirect $(MOTION_TABLE_FNS)
+	@$(TGT_TOOL) bench --qemu "$(QEMU_SEMI)" --elf $(BENCH_ELF) --elf-lto $(BENCH_ELF_LTO) --host $(BENCH_HOST) \
+	  --steps $(BENCH_STEPS) --work $(TGT_DIR)/bench --opt="$(ARM_OPT)"

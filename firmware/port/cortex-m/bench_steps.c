@@ -43,7 +43,7 @@ MARKER(bench_end, 7u)
 static motion_t motion;
 
 static void plant_step(const kin_t *k, fx_t dt, const fx_t w[KIN_NUM_WHEELS], motion_pose_t *pose) {
-    fx_t vx, vy, wz, sn, cs;
+    fx_t vx = 0, vy = 0, wz = 0, sn = 0, cs = 0;
     (void)kin_forward(k, w, &vx, &vy, &wz);
     fx_sincos(pose->theta, &sn, &cs);
     pose->x = fx_add(pose->x, fx_mul(fx_sub(fx_mul(cs, vx), fx_mul(sn, vy)), dt));

@@ -45,7 +45,7 @@ static uint8_t can_up;
 static void control_step(void) {
     motion_telemetry_t tm;
     motion_step(&motion, &pose, &target, NULL, wheels, &tm);
-    fx_t vx, vy, wz, sn, cs;
+    fx_t vx = 0, vy = 0, wz = 0, sn = 0, cs = 0;
     (void)kin_forward(&motion.kin, wheels, &vx, &vy, &wz);
     fx_sincos(pose.theta, &sn, &cs);
     pose.x = fx_add(pose.x, fx_mul(fx_sub(fx_mul(cs, vx), fx_mul(sn, vy)), motion.p.dt));

@@ -37,8 +37,8 @@ extern void initialise_monitor_handles(void);
  * no C++ constructors or destructors, so both hooks are empty. */
 void _init(void);
 void _fini(void);
-void _init(void) {}
-void _fini(void) {}
+__attribute__((used)) void _init(void) {}
+__attribute__((used)) void _fini(void) {}
 #endif
 
 /* Weak aliases: a port module defines the handler it needs by name. */

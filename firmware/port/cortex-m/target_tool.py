@@ -184,6 +184,73 @@ def map_core_usage(map_path, archive_name):
     return flash, ram, per_obj
 
 
+CI_NODE_RE = re.compile(r'^node: \{ title: "([^"]+)" label: "([^"]*)"')
+CI_EDGE_RE = re.compile(r'^edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+CI_BYTES_RE = re.compile(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)")
+
+
+def worst_stack(ci_files, root, indirect=()):
+    """Deepest stack from root through the call graphs gcc wrote
+    (-fcallgraph-info=su): (bytes, path, functions without a size).
+    gcc records a call through a pointer as __indirect_call; `indirect` names
+    the functions such a call can reach (the dispatch table's entries)."""
+    frame, callees = {}, {}
+    for path in ci_files:
+        if not os.path.exists(path):
+            print(f"  note: no call graph {path} (built without -fcallgraph-info?)")
+            continue
+        with open(path) as f:
+            for line in f:
+                m = CI_NODE_RE.match(line)
+                if m:
+                    b = CI_BYTES_RE.search(m.group(2))
+                    if b:
+                        frame[m.group(1)] = int(b.group(1))
+                    continue
+                m = CI_EDGE_RE.match(line)
+                if m:
+                    callees.setdefault(m.group(1), set()).add(m.group(2))
+    targets = [t for t in frame if t in indirect or t.split(":")[-1] in indirect]
+    if indirect and len(targets) < len(indirect):
+        print(f"  warning: indirect-call targets not all found: {', '.join(indirect)}")
+    if targets:
+        frame["__indirect_call"] = 0
+        for src in callees:
+            callees[src] = set(callees[src])
+        callees["__indirect_call"] = set(targets)
+    unknown = set()
+    best = {}
+
+    def depth(fn, seen):
+        # The core has no recursion (a rule of the project); a cycle would be reported, not followed.
+        if fn in seen:
+            raise SystemExit(f"error: recursion through {fn} in the core's call graph")
+        if fn in best:
+            return best[fn]
+        if fn not in frame:
+            unknown.add(fn.split(":")[-1])
+        own = frame.get(fn, 0)
+        deepest, path = 0, []
+        for c in sorted(callees.get(fn, ())):
+            d, p = depth(c, seen | {fn})
+            if d > deepest:
+                deepest, path = d, p
+        best[fn] = (own + deepest, [fn.split(":")[-1]] + path)
+        return best[fn]
+
+    total, path = depth(root, frozenset())
+    return total, path, sorted(unknown)
+
+
+def symbol_size(nm, elf, name):
+    out = subprocess.run([nm, "-S", elf], check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        fields = line.split()
+        if len(fields) == 4 and fields[3] == name:
+            return int(fields[1], 16)
+    return None
+
+
 FLASH_BUDGET = 16 * 1024
 RAM_BUDGET = 2 * 1024
 
@@ -206,7 +273,18 @@ def cmd_size(args):
         objs = ", ".join(f"{o} {n}" for o, n in sorted(per_obj.items()))
         print(f"core as linked into the image (from {args.map}):")
         print(f"  flash {lflash} B ({lflash / 1024:.1f} KiB; budget 16 KiB: {lflash / FLASH_BUDGET:.0%})  [{objs}]")
-        print(f"  RAM   {lram} B static; instances live in the port's .bss (see below)")
+        print(f"  RAM   {lram} B static (the core has no file-scope state)")
+    if args.instance:
+        inst = symbol_size(args.nm, args.elf, args.instance)
+        stack, path, unknown = (worst_stack(args.callgraph, args.root, tuple(args.indirect or ()))
+                                if args.callgraph else (0, [], []))
+        if inst is not None:
+            total = inst + stack
+            print(f"core RAM at run time: instance '{args.instance}' {inst} B + deepest stack of {args.root} "
+                  f"{stack} B = {total} B (budget 2 KiB: {total / RAM_BUDGET:.0%})")
+            print(f"  deepest call path: {' > '.join(path)}")
+            if unknown:
+                print(f"  frames not in the call graph (libgcc/libc helpers, counted as 0): {', '.join(unknown)}")
     return 0
 
 
@@ -215,43 +293,49 @@ def cmd_size(args):
 TRACE_RE = re.compile(r"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/[0-9a-f]+\] (\S*)")
 
 
-def count_segments(log_path):
-    """{segment: [instructions per occurrence]} between bench_begin_<segment> and bench_end."""
+def count_segments(lines):
+    """{segment: [instructions per occurrence]} between bench_begin_<segment> and bench_end.
+
+    Every log line is one executed instruction (-singlestep); the marker
+    functions' own instructions are not counted.
+    """
     segments = {}
+    per_fn = {}
     current = None
-    in_marker = False
     count = 0
-    with open(log_path, errors="replace") as f:
-        for line in f:
-            m = TRACE_RE.match(line)
-            if not m:
-                continue
-            sym = m.group(2)
-            if sym.startswith("bench_begin_"):
-                current = sym[len("bench_begin_"):]
-                in_marker = True
-                count = 0
-                continue
-            if sym == "bench_end":
-                if current is not None:
-                    segments.setdefault(current, []).append(count)
-                current = None
-                continue
-            if current is not None and not (in_marker and sym.startswith("bench_begin_")):
-                in_marker = False
-                count += 1
-    return segments
+    for line in lines:
+        m = TRACE_RE.match(line)
+        if not m:
+            continue
+        sym = m.group(2)
+        if sym.startswith("bench_begin_"):
+            current = sym[len("bench_begin_"):]
+            count = 0
+        elif sym == "bench_end":
+            if current is not None:
+                segments.setdefault(current, []).append(count)
+            current = None
+        elif current is not None:
+            count += 1
+            fns = per_fn.setdefault(current, {})
+            fns[sym] = fns.get(sym, 0) + 1
+    return segments, per_fn
 
 
-def run_qemu_count(qemu, elf, steps, work):
-    log = os.path.join(work, "qemu-exec.log")
-    cmd = shlex.split(qemu) + ["-kernel", elf, "-singlestep", "-d", "exec,nochain", "-D", log]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
-    if proc.returncode != 0:
-        raise SystemExit(f"error: bench ELF exited {proc.returncode} under qemu:\n{proc.stdout}{proc.stderr}")
-    segs = count_segments(log)
-    os.remove(log)
-    return segs, proc.stdout
+def run_qemu_count(qemu, elf):
+    """Runs the bench ELF with the exec log streamed through a pipe (it is
+    about 100 bytes per executed instruction, too big for a file)."""
+    rfd, wfd = os.pipe()
+    cmd = shlex.split(qemu) + ["-kernel", elf, "-singlestep", "-d", "exec,nochain", "-D", f"/dev/fd/{wfd}"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, pass_fds=(wfd,))
+    os.close(wfd)
+    with os.fdopen(rfd, errors="replace") as log:
+        segs, per_fn = count_segments(log)
+    out = proc.stdout.read()
+    rc = proc.wait()
+    if rc != 0:
+        raise SystemExit(f"error: bench ELF exited {rc} under qemu:\n{out}")
+    return segs, per_fn, out
 
 
 def callgrind_count(host_bin, mode, steps, fn, work):
@@ -285,39 +369,64 @@ SEGMENTS = [
 ]
 
 
-def cmd_bench(args):
-    os.makedirs(args.work, exist_ok=True)
-    print(f"instructions per control step, {args.steps} steps of the closed-loop run "
-          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) per controller")
-    segs, out = run_qemu_count(args.qemu, args.elf, args.steps, args.work)
+def target_block(qemu, elf, label):
+    """Counts one bench ELF; prints its block; returns {segment: median}."""
+    segs, per_fn, out = run_qemu_count(qemu, elf)
     sys.stdout.write("".join("  target run: " + line + "\n" for line in out.splitlines()))
-    empty = segs.get("empty", [0])
+    empty = segs.get("empty", [])
     overhead = statistics.median(empty) if empty else 0
-    print(f"TARGET: Cortex-M4 (arm-none-eabi-gcc {args.opt}, qemu mps2-an386, one instruction per block, "
+    print(f"TARGET: Cortex-M4, {label} (qemu mps2-an386, one instruction per block; "
           f"marker overhead {overhead:.0f} subtracted)")
-    target_median = {}
+    medians = {}
     for name, desc, _, _ in SEGMENTS:
         counts = [c - overhead for c in segs.get(name, [])]
         if not counts:
             print(f"  {name:12s} no samples")
             continue
         med = statistics.median(counts)
-        target_median[name] = med
-        print(f"  {name:12s} median {med:7.0f}  min {min(counts):6.0f}  max {max(counts):6.0f}  "
-              f"(n={len(counts)})  {desc}")
-    print(f"HOST: x86-64 (gcc {args.opt}, valgrind --tool=callgrind, inclusive Ir of the function / calls)")
-    host_median = {}
-    for name, _, mode, fn in SEGMENTS:
-        host_median[name] = callgrind_count(args.host, mode, args.steps, fn, args.work)
-        print(f"  {name:12s} mean   {host_median[name]:7.0f}")
-    if "motion_bls" in target_median:
-        t = target_median["motion_bls"]
-        verdict = "within" if t <= STEP_BUDGET else "over"
-        print(f"budget: one BLS step with kinematics <= {STEP_BUDGET} Cortex-M4 instructions: "
-              f"{t:.0f} ({t / STEP_BUDGET:.0%} of budget, {verdict}; {t - STEP_BUDGET:+.0f})")
+        medians[name] = med
+        print(f"  {name:12s} median {med:7.0f}  mean {statistics.mean(counts):7.0f}  min {min(counts):6.0f}  "
+              f"max {max(counts):6.0f}  (n={len(counts)})  {desc}")
     for name in ("motion_bls", "motion_pid"):
-        if name in target_median and name in host_median and host_median[name]:
-            print(f"ratio target/host {name}: {target_median[name] / host_median[name]:.2f}")
+        fns = per_fn.get(name, {})
+        n = len(segs.get(name, [])) or 1
+        top = sorted(fns.items(), key=lambda kv: -kv[1])[:8]
+        print(f"  {name} by function (own instructions per step): " +
+              ", ".join(f"{fn or '?'} {c / n:.0f}" for fn, c in top))
+    return medians
+
+
+def budget_line(label, medians):
+    if "motion_bls" in medians:
+        t = medians["motion_bls"]
+        verdict = "within" if t <= STEP_BUDGET else "over"
+        print(f"budget ({label}): one BLS step with kinematics <= {STEP_BUDGET} Cortex-M4 instructions: "
+              f"median {t:.0f} = {t / STEP_BUDGET:.0%} of budget ({verdict}, {t - STEP_BUDGET:+.0f})")
+
+
+def cmd_bench(args):
+    os.makedirs(args.work, exist_ok=True)
+    print(f"instructions per control step: {args.steps} steps of the closed-loop run "
+          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) for each controller, then {args.steps} steps of each function alone")
+    target = target_block(args.qemu, args.elf, f"arm-none-eabi-gcc {args.opt}, core linked from its archive")
+    target_lto = {}
+    if args.elf_lto:
+        target_lto = target_block(args.qemu, args.elf_lto, f"arm-none-eabi-gcc {args.opt} -flto (core and bench)")
+    print(f"HOST: x86-64 (gcc {args.opt}, valgrind --tool=callgrind: inclusive instructions of the function "
+          f"/ calls, so a mean)")
+    host = {}
+    for name, _, mode, fn in SEGMENTS:
+        host[name] = callgrind_count(args.host, mode, args.steps, fn, args.work)
+        print(f"  {name:12s} mean   {host[name]:7.0f}")
+    budget_line(args.opt, target)
+    if target_lto:
+        budget_line(f"{args.opt} -flto", target_lto)
+    for name in ("motion_bls", "motion_pid"):
+        if name in target and host.get(name):
+            print(f"ratio {name}: target median / host mean {target[name] / host[name]:.2f}"
+                  + (f"; -flto / plain on target {target_lto[name] / target[name]:.2f}" if name in target_lto else ""))
+    if "motion_bls" in target and "motion_pid" in target:
+        print(f"ratio BLS / PID step on target: {target['motion_bls'] / target['motion_pid']:.2f}")
     return 0
 
 
@@ -338,10 +447,16 @@ def main(argv):
     p.add_argument("--elf", required=True)
     p.add_argument("--core", required=True)
     p.add_argument("--map")
+    p.add_argument("--nm", default="arm-none-eabi-nm")
+    p.add_argument("--instance", help="symbol of the controller instance in the image")
+    p.add_argument("--root", default="motion_step", help="entry point for the stack depth")
+    p.add_argument("--callgraph", nargs="*", help="gcc -fcallgraph-info=su files of the core")
+    p.add_argument("--indirect", nargs="*", help="functions a call through a pointer can reach")
     p.set_defaults(func=cmd_size)
     p = sub.add_parser("bench")
     p.add_argument("--qemu", required=True)
     p.add_argument("--elf", required=True)
+    p.add_argument("--elf-lto")
     p.add_argument("--host", required=True)
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--work", required=True)
