@@ -78,7 +78,10 @@ TGT_TEST_SRC := $(FW_CORE_TESTS)
 TGT_TEST_ELF := $(patsubst tests/firmware/core/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC))
 TGT_SEMI_OBJ := $(TGT_DIR)/semihost/startup.o $(TGT_DIR)/semihost/unity.o
 # Test code may use doubles and libm (reference values); only the core must not.
-TGT_TEST_CFLAGS := $(filter-out -Wconversion,$(ARM_CFLAGS)) -DUNITY_INCLUDE_DOUBLE
+# OWMR_TARGET lets a test shorten an exhaustive sweep on the emulator.
+# Format warnings stay warnings here: int32_t is long on arm-none-eabi, so a
+# "%d" that is exact on both machines would otherwise stop the build.
+TGT_TEST_CFLAGS := $(filter-out -Wconversion,$(ARM_CFLAGS)) -Wno-error=format -DUNITY_INCLUDE_DOUBLE -DOWMR_TARGET=1
 
 $(TGT_DIR)/semihost/startup.o: $(FW_PORT_DIR)/startup.c $(FW_PORT_HDRS)
 	@mkdir -p $(@D)
@@ -101,7 +104,12 @@ QEMU_SEMI := $(QEMU_ARM) -M mps2-an386 -nographic -monitor none -serial none \
 
 CHECKSUM_HOST := $(FW_HOST_DIR)/tests/test_checksum
 
-test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) | setup-venv
+# The firmware image itself on qemu's netduinoplus2 (STM32F405; no RCC or
+# CAN model): it must boot, time out of clock and CAN start-up, and step the
+# control core from SysTick. Read back through QMP.
+QEMU_F405 := $(QEMU_ARM) -M netduinoplus2 -nographic -serial none -monitor none
+
+test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) | setup-venv
 	@mkdir -p $(TGT_DIR)/logs
 	@fail=0; for t in $(TGT_TEST_ELF); do \
 	  echo "--- qemu mps2-an386: $$t"; \
@@ -113,7 +121,9 @@ test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) | setup-venv
 	echo "--- host checksums: $(CHECKSUM_HOST)"; \
 	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || fail=1; \
 	$(TGT_TOOL) checksums $(TGT_DIR)/logs/test_checksum.host.log $(TGT_DIR)/logs/test_checksum.log || fail=1; \
-	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(TGT_CORE_OBJ) || fail=1; \
+	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(FW_ELF) $(TGT_CORE_OBJ) || fail=1; \
+	echo "--- firmware image on qemu netduinoplus2: $(FW_ELF)"; \
+	$(TGT_TOOL) smoke --qemu "$(QEMU_F405)" --nm $(ARM_NM) --elf $(FW_ELF) --work $(TGT_DIR)/smoke || fail=1; \
 	exit $$fail
 
 suite-firmware-target: test-target

@@ -430,6 +430,125 @@ def cmd_bench(args):
     return 0
 
 
+# ---- smoke run of the firmware image on an emulated STM32F405 -------------------------
+
+class Qmp:
+    """Minimal QMP client: reads guest memory through the human monitor."""
+
+    def __init__(self, path, deadline):
+        import json
+        import socket
+        import time
+        self.json = json
+        while True:
+            try:
+                self.sock = socket.socket(socket.AF_UNIX)
+                self.sock.connect(path)
+                break
+            except OSError:
+                self.sock.close()
+                if time.monotonic() > deadline:
+                    raise SystemExit(f"error: no QMP socket at {path}")
+                time.sleep(0.1)
+        self.buf = b""
+        self._read()  # greeting
+        self._call({"execute": "qmp_capabilities"})
+
+    def _read(self):
+        while b"\n" not in self.buf:
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise SystemExit("error: QMP connection closed")
+            self.buf += chunk
+        line, self.buf = self.buf.split(b"\n", 1)
+        return self.json.loads(line)
+
+    def _call(self, msg):
+        self.sock.sendall(self.json.dumps(msg).encode() + b"\n")
+        while True:
+            reply = self._read()
+            if "return" in reply or "error" in reply:
+                return reply
+
+    def word(self, addr, size=4):
+        fmt = {4: "w", 1: "b"}[size]
+        reply = self._call({"execute": "human-monitor-command",
+                            "arguments": {"command-line": f"xp /1{fmt}x {addr:#x}"}})
+        text = reply.get("return", "")
+        m = re.search(r":\s*0x([0-9a-fA-F]+)", text)
+        if not m:
+            raise SystemExit(f"error: cannot read {addr:#x}: {reply}")
+        v = int(m.group(1), 16)
+        return v - (1 << 32) if size == 4 and v >= 1 << 31 else v
+
+    def quit(self):
+        try:
+            self._call({"execute": "quit"})
+        except SystemExit:
+            pass
+        self.sock.close()
+
+
+def cmd_smoke(args):
+    """Boots the firmware image on qemu's netduinoplus2 (an STM32F405 without
+    RCC or CAN models) and checks through the monitor that it runs: the clock
+    and CAN start-up time out instead of hanging, SysTick fires, the control
+    core is stepped once per dt, and the dead-reckoned pose reaches the target."""
+    import time
+    syms = {}
+    out = subprocess.run([args.nm, args.elf], check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        f = line.split()
+        if len(f) == 3:
+            syms[f[2]] = int(f[0], 16)
+    need = ("ticks", "control_steps", "motion_divider", "can_up", "pose")
+    missing = [n for n in need if n not in syms]
+    if missing:
+        return unity_summary([("smoke:symbols", False, "image lacks " + ", ".join(missing))])
+    sock = os.path.join(args.work, "smoke-qmp.sock")
+    os.makedirs(args.work, exist_ok=True)
+    if os.path.exists(sock):
+        os.remove(sock)
+    cmd = shlex.split(args.qemu) + ["-kernel", args.elf, "-qmp", f"unix:{sock},server=on,wait=off"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    results = []
+    try:
+        deadline = time.monotonic() + args.timeout
+        q = Qmp(sock, deadline)
+        first = q.word(syms["control_steps"])
+        steps = first
+        while steps < args.steps and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+            steps = q.word(syms["control_steps"])
+        ticks = q.word(syms["ticks"])
+        steps = q.word(syms["control_steps"])
+        divider = q.word(syms["motion_divider"])
+        can_up = q.word(syms["can_up"], 1)
+        x, y, th = (q.word(syms["pose"] + 4 * i) / 65536.0 for i in range(3))
+        q.quit()
+        results.append(("smoke:control_core_stepped_from_systick", steps >= args.steps,
+                        f"{steps} control steps (wanted {args.steps}) before the time limit"))
+        results.append(("smoke:one_step_per_dt", divider > 0 and abs(ticks // max(divider, 1) - steps) <= 1,
+                        f"ticks {ticks}, divider {divider}, steps {steps}"))
+        results.append(("smoke:can_start_times_out_without_a_bus", can_up == 0,
+                        f"can_up {can_up}: the emulated board has no bxCAN, so start-up must fail"))
+        err = max(abs(x - 12.0), abs(y - 11.0))
+        results.append(("smoke:pose_reaches_target", err < 0.01 and abs(th - 2.0943951) < 0.01,
+                         f"pose ({x:.4f}, {y:.4f}, {th:.4f}) after {steps} steps"))
+        print(f"smoke: {steps} steps, {ticks} ticks, divider {divider}, can_up {can_up}, "
+              f"pose ({x:.4f} m, {y:.4f} m, {th:.4f} rad)")
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        if os.path.exists(sock):
+            os.remove(sock)
+    return 1 if unity_summary(results) else 0
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -462,6 +581,14 @@ def main(argv):
     p.add_argument("--work", required=True)
     p.add_argument("--opt", default="-O2")
     p.set_defaults(func=cmd_bench)
+    p = sub.add_parser("smoke")
+    p.add_argument("--qemu", required=True)
+    p.add_argument("--nm", default="arm-none-eabi-nm")
+    p.add_argument("--elf", required=True)
+    p.add_argument("--work", required=True)
+    p.add_argument("--steps", type=int, default=2000, help="control steps to wait for")
+    p.add_argument("--timeout", type=float, default=120.0, help="wall-clock limit in seconds")
+    p.set_defaults(func=cmd_smoke)
     args = ap.parse_args(argv)
     return args.func(args)
 
