@@ -1,0 +1,159 @@
+"""``owmr vcan -- COMMAND``: runs COMMAND with real SocketCAN buses up.
+
+Natively where the kernel has SocketCAN and the runner may create interfaces
+(vcan_native), otherwise inside a throwaway QEMU guest running Debian's
+kernel (vcan_guest). Either way COMMAND finds the interface names in
+OWMR_CAN_CHANNELS (comma-separated) and OWMR_CAN_CHANNEL (the first), and
+the runner exits with COMMAND's status (128+n after signal n). See docs/vcan.md.
+"""
+
+import argparse
+import os
+import re
+import sys
+
+from . import vcan_guest, vcan_native
+from .errors import OwmrError, UsageError
+
+MAX_BUSES = 16
+# Folders the guest covers with tmpfs; a working directory there is only
+# visible inside when it is in a writable folder.
+GUEST_TMPFS = ("/tmp", "/var/tmp", "/run", "/dev/shm")
+
+EPILOG = """\
+examples:
+  owmr vcan -- candump -n 1 vcan0
+  owmr vcan -- sh -c 'candump -n 1 $OWMR_CAN_CHANNEL & sleep 1; cansend $OWMR_CAN_CHANNEL 123#DEADBEEF; wait'
+  owmr vcan --buses 2 --timeout 600 -- python -m pytest -m bus tests/tools/vcan_guest
+"""
+
+
+def log(message):
+    print(message, file=sys.stderr, flush=True)
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
+    return value
+
+
+def _bus_count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
+    if not 1 <= value <= MAX_BUSES:
+        raise argparse.ArgumentTypeError(f"must be 1..{MAX_BUSES}: {text!r}")
+    return value
+
+
+def _channel_name(text):
+    if not re.fullmatch(r"[A-Za-z0-9_.-]{1,15}", text) or text in (".", "..", "lo"):
+        raise argparse.ArgumentTypeError(f"not a usable interface name: {text!r}")
+    return text
+
+
+def add_subparser(subparsers):
+    parser = subparsers.add_parser(
+        "vcan",
+        help="run a command with virtual SocketCAN buses (natively or in a QEMU guest)",
+        description="Run COMMAND with N virtual SocketCAN interfaces up: natively where the "
+                    "kernel has SocketCAN and we may create interfaces, otherwise in a throwaway "
+                    "QEMU guest running Debian's kernel. COMMAND finds the interface names in "
+                    "$OWMR_CAN_CHANNELS (comma-separated) and $OWMR_CAN_CHANNEL (the first).",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--buses", type=_bus_count, metavar="N",
+                        help="number of CAN interfaces (default 1, or the number of --keep-channel)")
+    parser.add_argument("--keep-channel", action="append", default=[], type=_channel_name, metavar="NAME",
+                        help="use the interface NAME as is (natively: an existing one, left in place); repeatable")
+    parser.add_argument("--timeout", type=_positive_float, metavar="S",
+                        help="kill the command (and the guest) after S seconds, boot included; exit 124")
+    parser.add_argument("--writable", action="append", default=[], metavar="DIR",
+                        help="guest only: folder mounted read-write at its own path "
+                             "(default: the project folder around the working directory); repeatable")
+    parser.add_argument("--mode", choices=("auto", "native", "guest"),
+                        default=os.environ.get("OWMR_VCAN_MODE", "auto"),
+                        help="force a path (default auto, or $OWMR_VCAN_MODE)")
+    parser.add_argument("--prepare", action="store_true",
+                        help="only build the guest's cached kernel and initramfs, then exit")
+    parser.add_argument("command", nargs=argparse.REMAINDER, metavar="-- COMMAND [ARGS...]",
+                        help="the command to run")
+    parser.set_defaults(func=main)
+
+
+def project_folder(cwd):
+    """The enclosing git work tree of CWD, else CWD itself."""
+    d = cwd
+    while True:
+        if os.path.exists(os.path.join(d, ".git")):
+            return d
+        parent = os.path.dirname(d)
+        if parent == d:
+            return cwd
+        d = parent
+
+
+def _inside(path, folder):
+    return path == folder or path.startswith(folder.rstrip("/") + "/")
+
+
+def choose_path(mode, keep, create):
+    """Returns ("native"|"guest", reason), or raises OwmrError when neither works."""
+    native_no = vcan_native.unavailable_reason(keep, create) if mode in ("auto", "native") else None
+    if mode == "native":
+        if native_no:
+            raise OwmrError(f"the native path is not possible: {native_no}")
+        return "native", "forced by --mode native"
+    if mode == "auto" and native_no is None:
+        return "native", "this kernel has SocketCAN and we may create interfaces"
+    guest_no = vcan_guest.unavailable_reason()
+    if guest_no:
+        why = f"{native_no}, and " if native_no else ""
+        raise OwmrError(f"no usable CAN path: {why}{guest_no}. Install the guest's packages as root "
+                        f"with: {vcan_guest.install_hint(vcan_guest.GUEST_PACKAGES)}  (or run `make setup`)")
+    if mode == "guest":
+        return "guest", "forced by --mode guest"
+    return "guest", native_no
+
+
+def main(args):
+    if args.prepare:
+        vmlinuz, image = vcan_guest.prepare(log)
+        print(os.path.dirname(os.path.dirname(vmlinuz)))
+        return 0
+    command = list(args.command)
+    if command and command[0] == "--":
+        command = command[1:]
+    if not command:
+        raise UsageError("missing COMMAND: owmr vcan [OPTIONS] -- COMMAND [ARGS...]")
+    if command[0].startswith("-") and args.command[0] != "--":
+        raise UsageError(f"unknown option {command[0]!r} (put the command after `--`)")
+    keep = list(dict.fromkeys(args.keep_channel))
+    buses = args.buses if args.buses is not None else max(1, len(keep))
+    if buses < len(keep):
+        raise UsageError(f"--buses {buses} is fewer than the {len(keep)} --keep-channel interfaces")
+    create = buses - len(keep)
+    cwd = os.getcwd()
+    path, reason = choose_path(args.mode, keep, create)
+    env = dict(os.environ)
+    env["OWMR_VCAN"] = path
+    if path == "native":
+        log(f"owmr vcan: native SocketCAN ({reason})")
+        return vcan_native.run(command, keep, create, env, cwd, args.timeout, log)
+
+    channels = keep + [n for n in (f"vcan{i}" for i in range(MAX_BUSES + len(keep))) if n not in keep][:create]
+    writable = [os.path.realpath(d) for d in args.writable] or [project_folder(cwd)]
+    if any(_inside(cwd, t) for t in GUEST_TMPFS) and not any(_inside(cwd, w) for w in writable):
+        raise UsageError(f"the working directory {cwd} is under a folder the guest covers with tmpfs; "
+                         f"add --writable {cwd}")
+    env["OWMR_CAN_CHANNELS"] = ",".join(channels)
+    env["OWMR_CAN_CHANNEL"] = channels[0]
+    log(f"owmr vcan: QEMU guest ({reason}); channels {','.join(channels)}")
+    return vcan_guest.run(command, channels, writable, cwd, env, args.timeout, log)

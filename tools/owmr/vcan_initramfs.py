@@ -1,0 +1,170 @@
+"""The guest's initramfs: a static busybox, a few kernel modules and /init.
+
+The archive is written here in the kernel's "newc" cpio format, so building
+it needs neither root (device nodes are just header fields) nor a cpio tool.
+/init is a busybox shell script (INIT_SCRIPT below). It reads what to run
+from the run share that the host fills for each start, so one cached
+initramfs serves every command.
+"""
+
+import os
+import stat
+
+# Kernel modules the guest needs, as top-level names. Their dependencies
+# and load order come from depmod's modules.dep (see vcan_guest).
+GUEST_MODULES = [
+    "virtio_pci",  # the PCI transport for every virtio device below
+    "virtio_console",  # virtio-serial ports: the command's stdout/stderr and signals
+    "virtio_rng",  # entropy, so getrandom() never waits
+    "9pnet_virtio",  # 9p over virtio: the host root and the writable folders
+    "9p",
+    "can_raw",  # SocketCAN: raw sockets, broadcast manager, gateway
+    "can_bcm",
+    "can_gw",
+    "vcan",
+    "vxcan",
+]
+
+# Virtio-serial port numbers; the guest sees them as /dev/vport0pN.
+PORT_STDOUT = 1
+PORT_STDERR = 2
+PORT_CONTROL = 3
+
+# The 9p mount tags.
+TAG_ROOT = "owmr.root"
+TAG_RUN = "owmr.run"
+TAG_WRITABLE = "owmr.rw{}"
+
+# /init. Reads from the run share (mounted at /owmr-run, and at
+# /run/owmr inside the command's root):
+#   channels  interface names, one a line
+#   writable  "TAG PATH" lines, mounted read-write at PATH in that order
+#   cmd.sh    the command as a shell script (environment, cd, exec)
+# and writes there:
+#   status    the command's exit status (128+n after signal n)
+#   error     why the guest stopped before the command could run
+# The kernel console, where this script's own messages go, is a log file on
+# the host; the command's stdout and stderr are virtio ports of their own.
+INIT_SCRIPT = r"""#!/bin/sh
+PATH=/bin
+export PATH
+R=/newroot
+die() {
+    echo "owmr-init: $*" >/dev/console
+    echo "$*" >/owmr-run/error 2>/dev/null
+    sync
+    poweroff -f
+}
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+while read -r m; do
+    insmod "/lib/owmr/$m" || die "insmod $m failed"
+done </lib/owmr/modules
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=mmap owmr.run /owmr-run || die "cannot mount the run share"
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=loose,ro owmr.root $R || die "cannot mount the host root"
+mount -t proc proc $R/proc || die "cannot mount /proc"
+mount -t sysfs sys $R/sys || die "cannot mount /sys"
+mount -t devtmpfs dev $R/dev || die "cannot mount /dev"
+mkdir -p $R/dev/pts $R/dev/shm
+mount -t devpts -o gid=5,mode=620,ptmxmode=666 devpts $R/dev/pts
+mount -t tmpfs -o mode=1777 shm $R/dev/shm
+ln -sf /proc/self/fd $R/dev/fd
+ln -sf /proc/self/fd/0 $R/dev/stdin
+ln -sf /proc/self/fd/1 $R/dev/stdout
+ln -sf /proc/self/fd/2 $R/dev/stderr
+for d in /tmp /var/tmp /run; do
+    mount -t tmpfs -o mode=1777 tmp $R$d || die "cannot mount tmpfs on $d"
+done
+chmod 755 $R/run
+mkdir -p $R/run/owmr $R/run/lock
+mount --bind /owmr-run $R/run/owmr || die "cannot bind the run share"
+while read -r tag dir; do
+    mkdir -p "$R$dir" 2>/dev/null
+    mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=mmap "$tag" "$R$dir" || die "cannot mount $dir read-write"
+done </owmr-run/writable
+hostname owmr-vcan
+ip link set lo up
+ip link set lo multicast on
+ip route add 224.0.0.0/4 dev lo || die "cannot route multicast on lo"
+while read -r ch; do
+    ip link add dev "$ch" type vcan || die "cannot create $ch"
+    ip link set "$ch" up || die "cannot bring $ch up"
+done </owmr-run/channels
+n=0
+while [ ! -e /dev/vport0p3 ] && [ $n -lt 500 ]; do
+    sleep 0.01
+    n=$((n + 1))
+done
+[ -e /dev/vport0p3 ] || die "no virtio-serial ports"
+env -i setsid chroot $R /bin/sh /run/owmr/cmd.sh </dev/null >/dev/vport0p1 2>/dev/vport0p2 &
+pid=$!
+(while read -r sig; do kill -s "$sig" -- "-$pid" 2>/dev/null; done) </dev/vport0p3 &
+wait $pid
+echo $? >/owmr-run/status
+sync
+poweroff -f
+"""
+
+
+class CpioWriter:
+    """Writes a newc cpio archive, the format the kernel unpacks as its initramfs."""
+
+    def __init__(self, f):
+        self._f = f
+        self._ino = 1
+
+    def _entry(self, name, mode, data=b"", rdev=(0, 0)):
+        name_b = name.encode() + b"\0"
+        fields = [
+            self._ino, mode, 0, 0, 1, 0, len(data), 0, 0, rdev[0], rdev[1], len(name_b), 0,
+        ]
+        self._ino += 1
+        header = b"070701" + b"".join(b"%08x" % v for v in fields)
+        self._f.write(header + name_b)
+        self._f.write(b"\0" * (-(len(header) + len(name_b)) % 4))
+        self._f.write(data)
+        self._f.write(b"\0" * (-len(data) % 4))
+
+    def directory(self, name, perm=0o755):
+        self._entry(name, stat.S_IFDIR | perm)
+
+    def file(self, name, data, perm=0o644):
+        self._entry(name, stat.S_IFREG | perm, data)
+
+    def symlink(self, name, target):
+        self._entry(name, stat.S_IFLNK | 0o777, target.encode())
+
+    def char_device(self, name, major, minor, perm=0o600):
+        self._entry(name, stat.S_IFCHR | perm, rdev=(major, minor))
+
+    def close(self):
+        self._entry("TRAILER!!!", 0)
+
+
+def write_initramfs(path, busybox, applets, modules):
+    """Writes the initramfs to PATH.
+
+    busybox: path of a static busybox binary; applets: the applet names to
+    link to it; modules: (file name, path) pairs in load order.
+    """
+    with open(path, "wb") as f:
+        cpio = CpioWriter(f)
+        for d in ("bin", "dev", "proc", "sys", "newroot", "owmr-run", "lib", "lib/owmr"):
+            cpio.directory(d)
+        cpio.char_device("dev/console", 5, 1)
+        with open(busybox, "rb") as b:
+            cpio.file("bin/busybox", b.read(), 0o755)
+        for applet in applets:
+            if applet != "busybox" and "/" not in applet:
+                cpio.symlink(f"bin/{applet}", "busybox")
+        names = []
+        for name, src in modules:
+            with open(src, "rb") as m:
+                cpio.file(f"lib/owmr/{name}", m.read())
+            names.append(name)
+        cpio.file("lib/owmr/modules", "".join(n + "\n" for n in names).encode())
+        cpio.file("init", INIT_SCRIPT.encode(), 0o755)
+        cpio.close()
+        f.flush()
+        os.fsync(f.fileno())
