@@ -53,7 +53,7 @@ static void print_usage(FILE *out, const char *prog)
             "      --heartbeat MS      heartbeat period (default 100)\n"
             "      --e2e-resync MS     E2E resynchronisation after silence, 0 = never (default 1000)\n"
             "      --stop-decel RADS2  controlled-stop ramp of the fastest wheel, rad/s^2 (default 20)\n"
-            "      --telemetry-every N telemetry every N control steps, 0 = off (default 1)\n"
+            "      --telemetry-every N telemetry every N control steps, 0 = off (default rate/100)\n"
             "      --status-every N    FwStatus every N steps in real-time mode (default rate/100)\n"
             "  -v, --verbose           log state changes to stderr\n"
             "  -h, --help              this text\n"
@@ -159,7 +159,7 @@ int main(int argc, char **argv)
     if (channel == NULL || *channel == '\0') {
         channel = "vcan0";
     }
-    long fb_timeout_ms = 100, status_every = -1;
+    long fb_timeout_ms = 100, status_every = -1, telemetry_every = -1;
     int verbose = 0;
 
     enum { OPT_COMMANDER = 256, OPT_CONTROLLER, OPT_CMD_TO, OPT_FB_TO, OPT_HB, OPT_RESYNC, OPT_DECEL, OPT_TELEM,
@@ -250,8 +250,7 @@ int main(int argc, char **argv)
             bad = parse_fx(optarg, &cfg.stop_decel), what = "--stop-decel must be a number in (0, 1000] rad/s^2";
             break;
         case OPT_TELEM:
-            bad = parse_long(optarg, 0, 1000, &v), what = "--telemetry-every must be 0..1000";
-            cfg.telemetry_every = (uint16_t)v;
+            bad = parse_long(optarg, 0, 1000, &telemetry_every), what = "--telemetry-every must be 0..1000";
             break;
         case OPT_STATUS:
             bad = parse_long(optarg, 1, 1000, &status_every), what = "--status-every must be 1..1000";
@@ -285,7 +284,9 @@ int main(int argc, char **argv)
     /* T_fb in control periods, rounded up. */
     long steps = (fb_timeout_ms * cfg.rate_hz + 999) / 1000;
     cfg.fb_timeout_steps = (uint16_t)(steps < 1 ? 1 : (steps > 65535 ? 65535 : steps));
-    cfg.status_every = (uint16_t)(status_every > 0 ? status_every : (cfg.rate_hz > 100 ? cfg.rate_hz / 100 : 1));
+    const long per_100hz = cfg.rate_hz > 100 ? cfg.rate_hz / 100 : 1;
+    cfg.status_every = (uint16_t)(status_every > 0 ? status_every : per_100hz);
+    cfg.telemetry_every = (uint16_t)(telemetry_every >= 0 ? telemetry_every : per_100hz);
 
     static node_t node;
     int rc = node_init(&node, &cfg, now_ms());
