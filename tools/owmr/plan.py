@@ -286,9 +286,11 @@ class GridPlanner:
             self.lib.plan_path_free(C.byref(p))
             del keep
 
-    def time_plan(self, blocked, start, goal, method="astar", repeat=5):
-        """Median time_ms of `repeat` searches (the library's own clock) and the cost."""
+    def time_plan(self, blocked, start, goal, method="astar", repeat=5, scale=1):
+        """Median wall time (ms, perf_counter around the C call), cost and expanded
+        nodes of `repeat` searches; scale > 1 goes through plan_downscaled."""
         import statistics
+        import time
 
         C = self.C
         g, keep = self._grid(blocked)
@@ -298,10 +300,15 @@ class GridPlanner:
         times = []
         try:
             for _ in range(repeat):
-                rc = fn(C.byref(g), s, t, self.ws, C.byref(p))
+                t0 = time.perf_counter()
+                if scale == 1:
+                    rc = fn(C.byref(g), s, t, self.ws, C.byref(p))
+                else:
+                    rc = self.lib.plan_downscaled(C.byref(g), scale, self.search[method], s, t,
+                                                  self.ws, C.byref(p))
+                times.append((time.perf_counter() - t0) * 1e3)
                 if rc != 0:
                     raise PlanError(rc)
-                times.append(p.time_ms)
             return statistics.median(times), p.cost, int(p.expanded)
         finally:
             self.lib.plan_path_free(C.byref(p))

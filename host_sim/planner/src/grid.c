@@ -192,8 +192,17 @@ int grid_downscale(grid_t *dst, const grid_t *src, int32_t k)
     for (int32_t y = 0; y < src->height; y++) {
         const uint8_t *row = src->cells + (size_t)y * src->width;
         uint8_t *crow = dst->cells + (size_t)(y / k) * cw;
-        for (int32_t x = 0; x < src->width; x++) {
-            crow[x / k] |= row[x];
+        for (int32_t cx = 0, x0 = 0; cx < cw; cx++, x0 += k) {
+            if (crow[cx]) {
+                continue; /* already blocked by an earlier row */
+            }
+            const int32_t x1 = x0 + k < src->width ? x0 + k : src->width;
+            for (int32_t x = x0; x < x1; x++) {
+                if (row[x]) {
+                    crow[cx] = 1;
+                    break;
+                }
+            }
         }
     }
     return PLAN_OK;
