@@ -119,7 +119,7 @@ test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) | setup-
 	  if [ $$rc -ne 0 ]; then echo "$$t: emulator exited $$rc"; fail=1; fi; \
 	done; \
 	echo "--- host checksums: $(CHECKSUM_HOST)"; \
-	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || fail=1; \
+	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || { cat $(TGT_DIR)/logs/test_checksum.host.log; fail=1; }; \
 	$(TGT_TOOL) checksums $(TGT_DIR)/logs/test_checksum.host.log $(TGT_DIR)/logs/test_checksum.log || fail=1; \
 	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(FW_ELF) $(TGT_CORE_OBJ) || fail=1; \
 	echo "--- firmware image on qemu netduinoplus2: $(FW_ELF)"; \
