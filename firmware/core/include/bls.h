@@ -43,7 +43,9 @@
  * |SI| error <= BLS_SI_ERR_BOUND, |u| error <= BLS_OUT_ERR_BOUND
  * (tests/firmware/core/test_control_reference.py).
  *
- * Per step: one sine or one sigmoid, at most one 64-bit division; no loop.
+ * Per step: one sine or one sigmoid and a normalised Newton reciprocal for
+ * 1/(SI I) (no division instruction); about 200 Cortex-M4 instructions plus
+ * the sine or sigmoid (make bench-firmware).
  */
 #ifndef OWMR_BLS_H
 #define OWMR_BLS_H

@@ -27,7 +27,8 @@
  * acceleration limit keeps the command continuous across the switch.
  *
  * Scaling and overflow: every ratio (direction, limit and wheel scaling) is
- * one 64-bit multiply-divide with one rounding; all sums saturate. Poses are
+ * one 64-bit division to a Q32 factor (rounded down, so a scaled value never
+ * exceeds its limit) and products rounded once; all sums saturate. Poses are
  * metres and radians (|x|, |y| < 16384 m keep the differences exact);
  * angles may be unwrapped (|theta| < 16384 rad).
  *
@@ -159,6 +160,6 @@ int motion_set_controller(motion_t *m, motion_ctrl_t c);
  * wheels receives KIN_NUM_WHEELS wheel speeds [rad/s], |w_i| <= wheel_max.
  */
 void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *target,
-                                  const motion_twist_t *ff, fx_t wheels[KIN_NUM_WHEELS], motion_telemetry_t *tm);
+                 const motion_twist_t *ff, fx_t wheels[KIN_NUM_WHEELS], motion_telemetry_t *tm);
 
 #endif /* OWMR_MOTION_H */

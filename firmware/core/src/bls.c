@@ -38,19 +38,12 @@ void bls_default_params(bls_params_t *p, bls_channel_t ch)
 }
 
 /* round(a * b * c / 2^32) for a, b in [0, 1] (Q16.16) and |c| < 2^28
- * (4096.0): a * b <= 2^32, so the triple product stays below 2^60. */
+ * (4096.0): a * b <= 2^32, so the triple product stays below 2^60 and the
+ * result below 2^28. */
 static fx_t mul3_unit(fx_t a, fx_t b, fx_t c)
 {
-    int64_t ab = (int64_t)a * (int64_t)b;
-    int64_t p = ab * (int64_t)c;
-    int64_t r = p >= 0 ? (p + ((int64_t)1 << 31)) >> 32 : -((-p + ((int64_t)1 << 31)) >> 32);
-    if (r > FX_MAX) {
-        return FX_MAX;
-    }
-    if (r < -FX_MAX) {
-        return -FX_MAX;
-    }
-    return (fx_t)r;
+    int64_t ab = (int64_t)((uint32_t)a * (uint64_t)(uint32_t)b); /* <= 2^32 */
+    return (fx_t)((ab * c + ((int64_t)1 << 31)) >> 32);           /* |.| < 2^28 */
 }
 
 static fx_t sig_curve(fx_t rho)
@@ -144,26 +137,58 @@ void bls_reset(bls_t *s)
     s->u = 0;
 }
 
-/* Eq. 11/12 with the guard of bls.h: 1/(SI I) is only formed when it is
- * below rew_max, i.e. when SI I > 1/rew_max. SI and I are Q16.16, so
- * SI * I is Q32 and 2^48 / (SI * I) is 1/(SI I) in Q16.16. */
+/* 1/D in Q2.30 for D = d / 2^32 in [0.5, 1): the linear seed
+ * 48/17 - 32/17 D (relative error <= 1/17) and three Newton steps
+ * R <- R (2 - D R), relative error below 2^-28. 32-bit multiplies only. */
+static uint32_t recip_q30(uint32_t d)
+{
+    uint32_t r = 3031741621u - (uint32_t)(((uint64_t)2021161080u * d) >> 32);
+    for (int i = 0; i < 3; i++) {
+        uint32_t dr = (uint32_t)(((uint64_t)d * r) >> 32); /* D R in Q30 */
+        r = (uint32_t)(((uint64_t)r * (2147483648u - dr)) >> 30);
+    }
+    return r;
+}
+
+/* Eq. 11/12 with the guard of bls.h: 1/(SI I) is only used when it is
+ * below rew_max - SI, so SI I > 1/rew_max; otherwise Rew = rew_max. SI and I
+ * are Q16.16, so q = SI * I is Q32 and 1/(SI I) in Q16.16 is 2^48 / q, formed
+ * as a normalised reciprocal (no division): q = D 2^(64 - sh) with D in
+ * [0.5, 1), so 2^48 / q = (1/D) 2^(sh - 16). Error < 1 LSB for any result
+ * below 2^26 (BLS_PARAM_MAX). */
 static fx_t reward(const bls_t *s, fx_t si)
 {
     if (si <= 0) {
         return s->p.rew_zero;
     }
-    int64_t q = (int64_t)si * (int64_t)s->mo_int;
-    fx_t room = s->p.rew_max - si; /* rew_max - 1 <= room < rew_max. */
-    if (q <= 0 || room <= 0) {
+    uint64_t q = (uint64_t)(uint32_t)si * (uint32_t)s->mo_int; /* <= 2^16 * 2^31 */
+    fx_t room = s->p.rew_max - si; /* rew_max - 1 <= room < rew_max */
+    if (q == 0 || room <= 0) {
         return s->p.rew_max;
     }
-    /* q <= 2^16 * 2^31, so recip <= 2^48 fits; it is compared with room
-   * before it is narrowed. */
-    int64_t recip = (((int64_t)1 << 48) + q / 2) / q;
-    if (recip >= (int64_t)room) {
+    int sh = __builtin_clzll(q); /* >= 17 */
+    if (sh >= 46) {
+        return s->p.rew_max; /* q < 2^18: 1/(SI I) > 2^30 > room */
+    }
+    uint32_t d = (uint32_t)((q << sh) >> 32);
+    uint32_t r = recip_q30(d); /* 2^30 / D, in (2^30, 2^31] */
+    int down = 46 - sh;        /* 1..29 */
+    uint32_t recip = (r + (1u << (down - 1))) >> down;
+    if (recip >= (uint32_t)room) {
         return s->p.rew_max;
     }
-    return si + (fx_t)recip; /* < si + room = rew_max. */
+    return si + (fx_t)recip; /* < si + room = rew_max */
+}
+
+/* Rounded Q16.16 product for operands whose product is known to fit. */
+static inline fx_t qmul(fx_t a, fx_t b)
+{
+    return (fx_t)(((int64_t)a * b + 0x8000) >> 16);
+}
+
+static inline fx_t clamp64(int64_t v, fx_t lo, fx_t hi)
+{
+    return v < lo ? lo : (v > hi ? hi : (fx_t)v);
 }
 
 fx_t bls_step(bls_t *s, fx_t err)
@@ -172,28 +197,35 @@ fx_t bls_step(bls_t *s, fx_t err)
         return 0;
     }
     const bls_params_t *p = &s->p;
-    fx_t mag = fx_abs(err);
-    fx_t rho = fx_mul(mag, s->inv_norm);
-    fx_t si = bls_si(rho, s->rho_c);
+    /* rho = |err| / err_norm, clamped to 1 before it can overflow. */
+    uint32_t mag = err < 0 ? 0u - (uint32_t)err : (uint32_t)err;
+    uint64_t rho64 = ((uint64_t)mag * (uint32_t)s->inv_norm + 0x8000u) >> 16;
+    fx_t rho = rho64 > (uint64_t)FX_ONE ? FX_ONE : (fx_t)rho64;
+    fx_t si = 0;
+    if (rho > 0) {
+        si = fx_clamp(rho <= s->rho_c ? sin_curve(rho) : sig_curve(rho), 0, FX_ONE);
+    }
 
-    fx_t a = fx_mul(s->g_a, si);
-    fx_t ofc = fx_mul(s->g_ofc, si);
-    fx_t mo = fx_sub(a, ofc);
+    /* |G| <= BLS_PARAM_MAX and SI <= 1: the products and their difference
+     * fit easily; so do the sums below (|delta G| <= 3 BLS_PARAM_MAX). */
+    fx_t a = qmul(s->g_a, si);
+    fx_t ofc = qmul(s->g_ofc, si);
+    fx_t mo = a - ofc;
     fx_t rew = reward(s, si);
 
-    /* Eq. 7: monotonic amygdala learning. alpha <= 1, si <= 1 and the
-   * differences are bounded by 3 * BLS_PARAM_MAX, as mul3_unit requires. */
+    /* Eq. 7: monotonic amygdala learning (alpha, SI <= 1, |Rew - A| <= 2 BLS_PARAM_MAX). */
     fx_t da = rew - a;
     if (da > 0) {
-        s->g_a = fx_min(fx_add(s->g_a, mul3_unit(p->alpha, si, da)), p->g_a_max);
+        fx_t g = s->g_a + mul3_unit(p->alpha, si, da);
+        s->g_a = g < p->g_a_max ? g : p->g_a_max;
     }
-    /* Eq. 8: inhibitory OFC learning. */
-    fx_t dofc = mo - rew;
-    s->g_ofc = fx_clamp(fx_add(s->g_ofc, mul3_unit(p->beta, si, dofc)), -p->g_ofc_max, p->g_ofc_max);
+    /* Eq. 8: inhibitory OFC learning (|MO - Rew| <= 3 BLS_PARAM_MAX). */
+    fx_t go = s->g_ofc + mul3_unit(p->beta, si, mo - rew);
+    s->g_ofc = go < -p->g_ofc_max ? -p->g_ofc_max : (go > p->g_ofc_max ? p->g_ofc_max : go);
 
-    s->mo_int = fx_clamp(fx_add(s->mo_int, fx_mul(mo, p->dt)), 0, p->int_max);
+    s->mo_int = clamp64((int64_t)s->mo_int + qmul(mo, p->dt), 0, p->int_max);
 
-    fx_t u = fx_clamp(fx_mul(p->out_gain, mo), -p->out_max, p->out_max);
+    fx_t u = clamp64(((int64_t)p->out_gain * mo + 0x8000) >> 16, -p->out_max, p->out_max);
     if (err < 0) {
         u = -u;
     }

@@ -11,14 +11,78 @@
 typedef struct {
     fx_t dist;    /* d [m] */
     fx_t heading; /* e_theta [rad] */
-    fx_t dy_trans; /* displacement towards the target since the last step [m] */
-    fx_t dy_rot;   /* heading change since the last step [rad] */
+    fx_t dx;      /* target - pose, x [m] */
+    fx_t dy;      /* target - pose, y [m] */
+    fx_t mx;      /* pose - previous pose, x [m], clamped to +-MOVE_LIMIT */
+    fx_t my;      /* pose - previous pose, y [m], clamped to +-MOVE_LIMIT */
+    fx_t dth;     /* heading change since the last step [rad] */
 } ctrl_in_t;
 
 typedef struct {
     void (*reset)(motion_t *m);
     void (*step)(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT], motion_telemetry_t *tm);
 } ctrl_ops_t;
+
+/* round(n / d) for d > 0, saturated to [-FX_MAX, FX_MAX]. */
+static fx_t div_sat(int64_t n, int64_t d)
+{
+    int64_t q = n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
+    if (q > FX_MAX) {
+        return FX_MAX;
+    }
+    if (q < -FX_MAX) {
+        return -FX_MAX;
+    }
+    return (fx_t)q;
+}
+
+/* Saturating add and subtract, inlined for the step (fx_add/fx_sub semantics). */
+static inline fx_t sadd(fx_t a, fx_t b)
+{
+    int64_t v = (int64_t)a + b;
+    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
+}
+
+static inline fx_t ssub(fx_t a, fx_t b)
+{
+    int64_t v = (int64_t)a - b;
+    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
+}
+
+static inline fx_t clampv(fx_t v, fx_t lo, fx_t hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* a * c + b * d for |c|, |d| <= 1 (sine and cosine), rounded once, saturated. */
+static inline fx_t dot_unit(fx_t a, fx_t c, fx_t b, fx_t d)
+{
+    int64_t v = ((int64_t)a * c + (int64_t)b * d + 0x8000) >> 16;
+    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
+}
+
+static inline uint64_t sq(fx_t a)
+{
+    uint64_t u = a < 0 ? 0u - (uint64_t)(int64_t)a : (uint64_t)a;
+    return u * u; /* <= 2^62 */
+}
+
+static inline uint64_t norm2(fx_t a, fx_t b)
+{
+    return sq(a) + sq(b); /* <= 2^63 */
+}
+
+/* The ratio num / den in Q32 for 0 <= num < den: in [0, 2^32). */
+static uint32_t ratio_q32(fx_t num, fx_t den)
+{
+    return (uint32_t)(((uint64_t)(uint32_t)num << 32) / (uint32_t)den);
+}
+
+/* round(a * k / 2^32) for k < 2^32: |result| <= |a|, no overflow. */
+static inline fx_t scale_q32(fx_t a, uint32_t k)
+{
+    return (fx_t)(((int64_t)a * (int64_t)k + ((int64_t)1 << 31)) >> 32);
+}
 
 static void bls_ctrl_reset(motion_t *m)
 {
@@ -27,7 +91,8 @@ static void bls_ctrl_reset(motion_t *m)
 }
 
 static void bls_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT],
-                                                    motion_telemetry_t *tm) {
+                          motion_telemetry_t *tm)
+{
     out[MOTION_CH_TRANS] = bls_step(&m->bls[MOTION_CH_TRANS], in->dist);
     out[MOTION_CH_ROT] = bls_step(&m->bls[MOTION_CH_ROT], in->heading);
     for (int c = 0; c < MOTION_CH_COUNT; c++) {
@@ -44,9 +109,17 @@ static void pid_ctrl_reset(motion_t *m)
 }
 
 static void pid_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT],
-                                                    motion_telemetry_t *tm) {
-    out[MOTION_CH_TRANS] = pidc_step(&m->pid[MOTION_CH_TRANS], in->dist, in->dy_trans);
-    out[MOTION_CH_ROT] = pidc_step(&m->pid[MOTION_CH_ROT], in->heading, in->dy_rot);
+                          motion_telemetry_t *tm)
+{
+    /* The measurement change for translation: the displacement projected on
+     * the direction to the target, (m . d) / |d|. |m| <= 2^30 and |d| < 2^31,
+     * so the dot product stays within 2^62. */
+    fx_t progress = 0;
+    if (in->dist > 0) {
+        progress = div_sat((int64_t)in->mx * in->dx + (int64_t)in->my * in->dy, in->dist);
+    }
+    out[MOTION_CH_TRANS] = pidc_step(&m->pid[MOTION_CH_TRANS], in->dist, progress);
+    out[MOTION_CH_ROT] = pidc_step(&m->pid[MOTION_CH_ROT], in->heading, in->dth);
     for (int c = 0; c < MOTION_CH_COUNT; c++) {
         tm->si[c] = 0;
         tm->rew[c] = 0;
@@ -59,22 +132,6 @@ static const ctrl_ops_t ctrl_table[MOTION_CTRL_COUNT] = {
         [MOTION_CTRL_BLS] = {bls_ctrl_reset, bls_ctrl_step},
         [MOTION_CTRL_PID] = {pid_ctrl_reset, pid_ctrl_step},
 };
-
-/* round(n / d) for d > 0, saturated to [-FX_MAX, FX_MAX]. */
-static fx_t div_sat(int64_t n, int64_t d)
-{
-    int64_t q = n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
-    if (q > FX_MAX) {
-        return FX_MAX;
-    }
-    if (q < -FX_MAX) {
-        return -FX_MAX;
-    }
-    return (fx_t)q;
-}
-
-/* round(a * b / c), c > 0, one rounding. */
-static fx_t muldiv(fx_t a, fx_t b, fx_t c) { return div_sat((int64_t)a * (int64_t)b, (int64_t)c); }
 
 void motion_default_params(motion_params_t *p)
 {
@@ -166,7 +223,8 @@ int motion_set_controller(motion_t *m, motion_ctrl_t c)
 }
 
 void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *target,
-                                  const motion_twist_t *ff, fx_t wheels[KIN_NUM_WHEELS], motion_telemetry_t *tm) {
+                 const motion_twist_t *ff, fx_t wheels[KIN_NUM_WHEELS], motion_telemetry_t *tm)
+{
     if (wheels == NULL) {
         return;
     }
@@ -183,76 +241,84 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     uint32_t flags = 0;
 
     /* 1. Errors. */
-    fx_t dx = fx_sub(target->x, pose->x);
-    fx_t dy = fx_sub(target->y, pose->y);
+    fx_t dx = ssub(target->x, pose->x);
+    fx_t dy = ssub(target->y, pose->y);
     ctrl_in_t in;
     in.dist = fx_hypot(dx, dy);
-    in.heading = fx_wrap_angle(fx_sub(target->theta, pose->theta));
-    in.dy_trans = 0;
-    in.dy_rot = 0;
+    in.heading = fx_wrap_angle(ssub(target->theta, pose->theta));
+    in.dx = dx;
+    in.dy = dy;
+    in.mx = 0;
+    in.my = 0;
+    in.dth = 0;
     if (m->have_prev) {
-        /* Displacements are clamped to +-16384 m so the dot product below
-     * stays within 2^62. */
-        fx_t mx = fx_clamp(fx_sub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
-        fx_t my = fx_clamp(fx_sub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
-        if (in.dist > 0) {
-            in.dy_trans = div_sat((int64_t)mx * dx + (int64_t)my * dy, in.dist);
-        }
-        in.dy_rot = fx_wrap_angle(fx_sub(pose->theta, m->prev_pose.theta));
+        in.mx = clampv(ssub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
+        in.my = clampv(ssub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
+        in.dth = fx_wrap_angle(ssub(pose->theta, m->prev_pose.theta));
     }
 
     /* 2. Controller. */
     fx_t out[MOTION_CH_COUNT];
     ctrl_table[m->ctrl].step(m, &in, out, tm);
-    fx_t s = fx_max(out[MOTION_CH_TRANS], 0);
+    fx_t s = out[MOTION_CH_TRANS] > 0 ? out[MOTION_CH_TRANS] : 0;
     fx_t w = out[MOTION_CH_ROT];
 
     /* 3. Along the direction to the target, plus feed-forward. */
     fx_t vx = 0;
     fx_t vy = 0;
-    if (in.dist > 0) {
-        vx = muldiv(s, dx, in.dist);
-        vy = muldiv(s, dy, in.dist);
+    if (in.dist > 0 && s > 0) {
+        /* k = s / d in Q32 (one division); |dx| <= d, so |dx k| <= s 2^32 < 2^63. */
+        int64_t k = (int64_t)(((uint64_t)(uint32_t)s << 32) / (uint32_t)in.dist);
+        vx = (fx_t)(((int64_t)dx * k + ((int64_t)1 << 31)) >> 32);
+        vy = (fx_t)(((int64_t)dy * k + ((int64_t)1 << 31)) >> 32);
     }
     if (ff != NULL) {
-        vx = fx_add(vx, ff->vx);
-        vy = fx_add(vy, ff->vy);
-        w = fx_add(w, ff->wz);
+        vx = sadd(vx, ff->vx);
+        vy = sadd(vy, ff->vy);
+        w = sadd(w, ff->wz);
     }
 
     /* 4. Velocity limits. */
-    fx_t n = fx_hypot(vx, vy);
-    if (n > m->p.v_max) {
-        vx = muldiv(vx, m->p.v_max, n);
-        vy = muldiv(vy, m->p.v_max, n);
+    /* Squared norms in 64 bits: the square root only when a limit acts. */
+    if (norm2(vx, vy) > sq(m->p.v_max)) {
+        fx_t n = fx_hypot(vx, vy); /* >= v_max; ratio_q32 needs it above */
+        if (n > m->p.v_max) {
+            uint32_t k = ratio_q32(m->p.v_max, n);
+            vx = scale_q32(vx, k);
+            vy = scale_q32(vy, k);
+        }
         flags |= MOTION_FLAG_VEL_LIMIT;
     }
     if (w > m->p.w_max || w < -m->p.w_max) {
-        w = fx_clamp(w, -m->p.w_max, m->p.w_max);
+        w = clampv(w, -m->p.w_max, m->p.w_max);
         flags |= MOTION_FLAG_VEL_LIMIT;
     }
 
     /* 5. Acceleration limits. */
-    fx_t ddx = fx_sub(vx, m->prev_cmd.vx);
-    fx_t ddy = fx_sub(vy, m->prev_cmd.vy);
-    n = fx_hypot(ddx, ddy);
-    if (n > m->dv_max) {
-        vx = fx_add(m->prev_cmd.vx, muldiv(ddx, m->dv_max, n));
-        vy = fx_add(m->prev_cmd.vy, muldiv(ddy, m->dv_max, n));
+    fx_t ddx = ssub(vx, m->prev_cmd.vx);
+    fx_t ddy = ssub(vy, m->prev_cmd.vy);
+    if (norm2(ddx, ddy) > sq(m->dv_max)) {
+        fx_t n = fx_hypot(ddx, ddy);
+        if (n > m->dv_max) {
+            uint32_t k = ratio_q32(m->dv_max, n);
+            vx = sadd(m->prev_cmd.vx, scale_q32(ddx, k));
+            vy = sadd(m->prev_cmd.vy, scale_q32(ddy, k));
+        }
         flags |= MOTION_FLAG_ACC_LIMIT;
     }
-    fx_t wlo = fx_sub(m->prev_cmd.wz, m->dw_max);
-    fx_t whi = fx_add(m->prev_cmd.wz, m->dw_max);
+    fx_t wlo = ssub(m->prev_cmd.wz, m->dw_max);
+    fx_t whi = sadd(m->prev_cmd.wz, m->dw_max);
     if (w > whi || w < wlo) {
-        w = fx_clamp(w, wlo, whi);
+        w = clampv(w, wlo, whi);
         flags |= MOTION_FLAG_ACC_LIMIT;
     }
 
     /* 6. World -> body frame: rotation by -theta. */
-    fx_t c = fx_cos(pose->theta);
-    fx_t sn = fx_sin(pose->theta);
-    fx_t bx = fx_add(fx_mul(c, vx), fx_mul(sn, vy));
-    fx_t by = fx_sub(fx_mul(c, vy), fx_mul(sn, vx));
+    fx_t sn;
+    fx_t c;
+    fx_sincos(pose->theta, &sn, &c);
+    fx_t bx = dot_unit(vx, c, vy, sn);
+    fx_t by = dot_unit(vy, c, vx, -sn);
 
     /* 7. Inverse kinematics. */
     if (kin_inverse(&m->kin, bx, by, w, wheels) != FW_OK) {
@@ -270,17 +336,19 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     /* 8. Wheel saturation, all four together. */
     fx_t wmax = 0;
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
-        wmax = fx_max(wmax, fx_abs(wheels[i]));
+        fx_t a = wheels[i] < 0 ? (wheels[i] == FX_MIN ? FX_MAX : -wheels[i]) : wheels[i];
+        wmax = a > wmax ? a : wmax;
     }
     if (wmax > m->p.wheel_max) {
+        uint32_t k = ratio_q32(m->p.wheel_max, wmax);
         for (int i = 0; i < KIN_NUM_WHEELS; i++) {
-            wheels[i] = muldiv(wheels[i], m->p.wheel_max, wmax);
+            wheels[i] = scale_q32(wheels[i], k);
         }
-        vx = muldiv(vx, m->p.wheel_max, wmax);
-        vy = muldiv(vy, m->p.wheel_max, wmax);
-        w = muldiv(w, m->p.wheel_max, wmax);
-        bx = muldiv(bx, m->p.wheel_max, wmax);
-        by = muldiv(by, m->p.wheel_max, wmax);
+        vx = scale_q32(vx, k);
+        vy = scale_q32(vy, k);
+        w = scale_q32(w, k);
+        bx = scale_q32(bx, k);
+        by = scale_q32(by, k);
         flags |= MOTION_FLAG_WHEEL_SCALE;
     }
 

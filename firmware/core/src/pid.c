@@ -66,9 +66,18 @@ void pidc_reset(pidc_t *c)
 /* ki * ie / 2^32, rounded; |ki * ie| <= i_max * 2^32 <= 2^58. */
 static fx_t i_of(const pidc_t *c)
 {
-    int64_t prod = (int64_t)c->p.ki * c->ie;
-    int64_t r = prod >= 0 ? (prod + ((int64_t)1 << 31)) >> 32 : -((-prod + ((int64_t)1 << 31)) >> 32);
-    return (fx_t)r;
+    return (fx_t)(((int64_t)c->p.ki * c->ie + ((int64_t)1 << 31)) >> 32);
+}
+
+static inline fx_t sat32(int64_t v)
+{
+    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
+}
+
+/* round(a * b / 2^16) in 64 bits: |a|, |b| <= 2^31, so |result| <= 2^46. */
+static inline int64_t mul64(fx_t a, fx_t b)
+{
+    return ((int64_t)a * b + 0x8000) >> 16;
 }
 
 fx_t pidc_step(pidc_t *c, fx_t e, fx_t dy)
@@ -77,13 +86,15 @@ fx_t pidc_step(pidc_t *c, fx_t e, fx_t dy)
         return 0;
     }
     const pidc_params_t *p = &c->p;
-    fx_t pt = fx_mul(p->kp, e);
-    fx_t d_raw = fx_neg(fx_mul(c->kd_over_dt, dy));
-    fx_t dterm = fx_add(c->d_term, fx_mul(c->d_alpha, fx_sub(d_raw, c->d_term)));
+    /* P, D and their sums are formed in 64 bits (no intermediate
+     * saturation); only the stored terms and the output are narrowed. */
+    int64_t pt = mul64(p->kp, e);
+    fx_t d_raw = sat32(-mul64(c->kd_over_dt, dy));
+    fx_t dterm = sat32(c->d_term + mul64(c->d_alpha, sat32((int64_t)d_raw - c->d_term)));
 
     /* Conditional integration: hold the integral while the output is past a
-   * limit and the error would push it further. */
-    fx_t pre = fx_add(fx_add(pt, c->i_term), dterm);
+     * limit and the error would push it further. */
+    int64_t pre = pt + c->i_term + dterm;
     int hold = (pre > p->out_max && e > 0) || (pre < p->out_min && e < 0);
     if (!hold && p->ki > 0) {
         int64_t ie = c->ie + (int64_t)e * (int64_t)p->dt;
@@ -95,8 +106,9 @@ fx_t pidc_step(pidc_t *c, fx_t e, fx_t dy)
         c->ie = ie;
     }
     fx_t it = i_of(c);
-    fx_t u = fx_clamp(fx_add(fx_add(pt, it), dterm), p->out_min, p->out_max);
-    c->p_term = pt;
+    int64_t sum = pt + it + dterm;
+    fx_t u = sum < p->out_min ? p->out_min : (sum > p->out_max ? p->out_max : (fx_t)sum);
+    c->p_term = sat32(pt);
     c->i_term = it;
     c->d_term = dterm;
     c->u = u;
