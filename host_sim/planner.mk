@@ -88,6 +88,8 @@ $(PLANNER_BENCH_STAMP): requirements-bench.txt | setup-venv
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
 	@touch $@
 
+# The hybrid's replanning times (host_sim/fahp.mk) close the report.
 bench-planner: $(PLANNER_BENCH_STAMP) $(PLANNER_SO) $(PLANNER_TOOL) $(PLANNER_BIGMAPS)
 	$(PY) $(PLANNER_DIR)/bench/bench_planner.py --lib $(PLANNER_SO) \
 	  --maps $(PLANNER_MAPS)/warehouse.yaml $(PLANNER_BIGMAPS)
+	@$(MAKE) --no-print-directory bench-hybrid
