@@ -58,3 +58,36 @@ SUITES += plant
 test-plant: $(PLANT_TEST_BINS)
 	@fail=0; for t in $(PLANT_TEST_BINS); do echo "--- $$t"; $$t || fail=1; done; exit $$fail
 suite-plant: test-plant
+
+# ---- the plant program ---------------------------------------------------------
+# Links the C codec generated from the DBC (can_protocol.mk: CAN_GEN_C/H in
+# build/gen/), the firmware core's e2e module, the generated LCM types and
+# liblcm from the venv (rpath, so no LD_LIBRARY_PATH is needed).
+PLANT_SRC      := $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_DIR)/can_io.c $(PLANT_DIR)/main.c
+PLANT_HDR      := $(PLANT_MODEL_H) $(PLANT_DIR)/proto.h $(PLANT_DIR)/can_io.h
+PLANT_E2E      := firmware/core/src/e2e.c
+# LCM's headers and lcm-gen's output are not -Wconversion clean: they are
+# included as system headers, and the generated .c compiled without -Wconversion.
+PLANT_INC      := -I$(PLANT_DIR) -I$(FW_CORE_INC) -I$(CAN_GEN_DIR)
+PLANT_LCM_INC   = -isystem $(LCM_SITE)/include -isystem $(LCM_C_DIR)
+PLANT_LCM_LIB   = -L$(LCM_SITE)/lib -Wl,-rpath,$(LCM_SITE)/lib -llcm
+PLANT_LCM_OBJ  := $(PLANT_BUILD)/lcm_types.o
+
+$(PLANT_LCM_OBJ): $(LCM_C_STAMP)
+	@mkdir -p $(@D)
+	cat $(LCM_C_SRC) > $(PLANT_BUILD)/lcm_types.c
+	$(HOST_CC) $(filter-out -Wconversion,$(HOST_CFLAGS)) $(PLANT_LCM_INC) -c -o $@ $(PLANT_BUILD)/lcm_types.c
+
+$(PLANT_BIN): $(PLANT_SRC) $(PLANT_HDR) $(PLANT_E2E) $(FW_CORE_INC)/e2e.h $(CAN_GEN_C) $(CAN_GEN_H) $(PLANT_LCM_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(PLANT_DEFS) $(PLANT_INC) $(PLANT_LCM_INC) -o $@ $(PLANT_SRC) $(PLANT_E2E) \
+	  $(CAN_GEN_C) $(PLANT_LCM_OBJ) $(PLANT_LCM_LIB) -lm
+
+plant: $(PLANT_BIN)
+PYTEST_DEPS += $(PLANT_BIN)
+
+# ---- the plant on a virtual CAN bus, against a scripted SYNC peer --------------
+.PHONY: suite-plant-bus
+SUITES += plant-bus
+suite-plant-bus: $(PLANT_BIN) $(LCM_PY_STAMP) | setup-venv
+	@$(VENV)/bin/owmr vcan --timeout 600 -- $(PY) -m pytest -q -m bus tests/host_sim/plant $(PYTEST_ARGS)

@@ -155,7 +155,7 @@ void plant_default_params(plant_params_t *p)
 {
     memset(p, 0, sizeof(*p));
     p->motor.tau = 0.02;
-    p->motor.omega_max = 100.0;
+    p->motor.omega_max = 60.0;
     p->motor.cpr = 4096;
     for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
         p->kin.alpha[i] = (45.0 + 90.0 * i) * M_PI / 180.0;

@@ -21,12 +21,14 @@ _SCALARS = [
     ("dt", "dt", np.float64),
     ("setpoint_valid", "setpoint_valid", bool),
     ("fw_state", "fw_state", np.int8),
+    ("fw_nmt_state", "fw_nmt_state", np.int8),
     ("fw_controller", "fw_controller", np.int8),
     ("fw_faults", "fw_faults", np.int32),
     ("fw_rejected", "fw_rejected", np.int32),
     ("sync_counter", "sync_counter", np.int32),
     ("cmd_missing", "cmd_missing", np.int32),
     ("rx_rejected", "rx_rejected", np.int32),
+    ("overruns", "overruns", np.int32),
 ]
 # 3-vectors split into one key per component.
 _TRIPLES = [
@@ -114,8 +116,8 @@ def read_states(path, channel=STATE_CHANNEL):
     target_x, target_y, target_theta, target_vx, target_vy, target_wz (latest
     setpoint seen on the bus; setpoint_valid says whether one was), wheel_cmd,
     wheel_actual, wheel_meas (N x 4, rad/s), encoder (N x 4), fw_state,
-    fw_controller, fw_faults, fw_rejected, sync_counter, cmd_missing,
-    rx_rejected, and utime (the events' wall-clock timestamps, microseconds).
+    fw_nmt_state, fw_controller, fw_faults, fw_rejected, sync_counter, cmd_missing,
+    rx_rejected, overruns, and utime (the events' wall-clock timestamps, microseconds).
     A log without state messages gives arrays of length 0.
     """
     events = read_messages(path, channel, plant_state_t)

@@ -1,0 +1,819 @@
+/*
+ * owmr-plant: the kinematic plant on a SocketCAN bus. It plays the four motor
+ * channels and the localisation of the robot for the firmware node, and
+ * publishes its full state on LCM every step.
+ *
+ * Lockstep mode: the plant is the SYNC master. Each step it sends the wheel
+ * and pose feedback, then SYNC, waits for the four wheel commands answering
+ * that SYNC, publishes the state and integrates dt; a run goes as fast as the
+ * processes allow. Real-time mode: the same step on a wall-clock timer, with
+ * the latest wheel commands; the firmware is the SYNC producer.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "can_io.h"
+#include "owmr_plant_state_t.h"
+#include "plant.h"
+#include "proto.h"
+
+#define EXIT_USAGE 2
+#define EXIT_TIMEOUT 3
+#define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
+#define STATE_CHANNEL "OWMR_PLANT_STATE"
+#define HEARTBEAT_PERIOD 0.1 /* s */
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+typedef enum { MODE_LOCKSTEP, MODE_REALTIME } mode_t_;
+typedef enum { WAIT_NONE, WAIT_FW, WAIT_OPERATIONAL, WAIT_SETPOINT } wait_t;
+
+typedef struct {
+    const char *channel;
+    mode_t_ mode;
+    int64_t steps;        /* 0: until a signal */
+    double duration;      /* used when steps < 0 */
+    const char *lcm_url;  /* "none": no live publishing */
+    const char *log_path; /* NULL: no log */
+    int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
+    int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
+    wait_t wait;
+    double wait_timeout;  /* s */
+    bool quiet;
+    plant_params_t plant;
+} options_t;
+
+static void usage(FILE *out, const char *prog)
+{
+    fprintf(out,
+            "Usage: %s [options]\n"
+            "\n"
+            "The owmr kinematic plant: four motor channels and the robot on a CAN bus,\n"
+            "its state published on LCM every step.\n"
+            "\n"
+            "Bus and stepping:\n"
+            "  --channel IF         CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)\n"
+            "  --mode MODE          lockstep (plant sends SYNC, default) or realtime (wall clock)\n"
+            "  --dt S               step, s (default 0.01)\n"
+            "  --duration S         simulated seconds to run (default 30)\n"
+            "  --steps N            steps to run instead; 0 = until SIGINT/SIGTERM\n"
+            "  --timeout MS         lockstep: wait for a step's wheel commands (default 1000)\n"
+            "  --max-missing N      lockstep: steps that may miss commands (held) before exit 3 (default 0)\n"
+            "  --wait WHAT          before stepping, wait for: none, fw (firmware heartbeat,\n"
+            "                       default), operational (firmware OPERATIONAL), setpoint\n"
+            "                       (OPERATIONAL and a pose setpoint seen)\n"
+            "  --wait-timeout S     give up waiting after S seconds, exit 3 (default 10)\n"
+            "Model:\n"
+            "  --seed N             noise seed (default 1)\n"
+            "  --noise F            localisation uncertainty: sd = F x displacement from start,\n"
+            "                       per axis (default 0.03, i.e. 3%%)\n"
+            "  --noise-xy M         constant sd floor of x and y, m (default 0)\n"
+            "  --noise-theta RAD    constant sd floor of theta, rad (default 0)\n"
+            "  --tau S              motor time constant, s (default 0.02; 0 = no lag)\n"
+            "  --omega-max RAD/S    wheel speed saturation (default 60; 0 = none)\n"
+            "  --cpr N              encoder counts per wheel revolution (default 4096; 0 = exact)\n"
+            "  --wheel-radius M     r (default %.3f)\n"
+            "  --mount-radius M     R (default %.3f)\n"
+            "  --alpha A1,A2,A3,A4  wheel angles, degrees (default 45,135,225,315)\n"
+            "  --start X,Y,THETA    start pose, m and rad (default 0,0,0)\n"
+            "Output:\n"
+            "  --lcm-url URL        live LCM (default " DEFAULT_LCM_URL "; none = off)\n"
+            "  --log FILE           write the run's LCM event log to FILE\n"
+            "  -q, --quiet          no summary on stderr\n"
+            "  -h, --help           this text\n"
+            "\n"
+            "LCM channel " STATE_CHANNEL ", type owmr.plant_state_t. Exit status: 0 done,\n"
+            "1 run-time error, 2 bad argument, 3 firmware or wheel commands timed out.\n"
+            "\n"
+            "Examples:\n"
+            "  %s --channel vcan0 --duration 20 --log out/run.lcmlog\n"
+            "  %s --mode realtime --dt 0.001 --noise 0 --lcm-url none\n",
+            prog, PLANT_DEFAULT_WHEEL_RADIUS, PLANT_DEFAULT_MOUNT_RADIUS, prog, prog);
+}
+
+/* ---- argument parsing --------------------------------------------------- */
+
+static bool parse_double(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    const double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno != 0 || !isfinite(v)) {
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+static bool parse_i64(const char *s, int64_t lo, int64_t hi, int64_t *out)
+{
+    char *end;
+    errno = 0;
+    const long long v = strtoll(s, &end, 10);
+    if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi) {
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+static bool parse_list(const char *s, double *out, int n)
+{
+    char buf[256];
+    if (strlen(s) >= sizeof(buf)) {
+        return false;
+    }
+    snprintf(buf, sizeof(buf), "%s", s);
+    char *save = NULL;
+    char *tok = strtok_r(buf, ",", &save);
+    for (int i = 0; i < n; i++) {
+        if (tok == NULL || !parse_double(tok, &out[i])) {
+            return false;
+        }
+        tok = strtok_r(NULL, ",", &save);
+    }
+    return tok == NULL;
+}
+
+static char g_env_channel[IFNAMSIZ + 1];
+
+static const char *default_channel(void)
+{
+    const char *env = getenv("OWMR_CAN_CHANNEL");
+    if (env == NULL || env[0] == '\0') {
+        return "vcan0";
+    }
+    size_t n = strcspn(env, ", ");
+    if (n > IFNAMSIZ) {
+        n = IFNAMSIZ;
+    }
+    memcpy(g_env_channel, env, n);
+    g_env_channel[n] = '\0';
+    return g_env_channel;
+}
+
+static int bad_arg(const char *prog, const char *opt, const char *val)
+{
+    fprintf(stderr, "%s: invalid value for --%s: '%s'\n", prog, opt, val);
+    usage(stderr, prog);
+    return EXIT_USAGE;
+}
+
+/* Returns -1 to go on, else the exit status. */
+static int parse_args(int argc, char **argv, options_t *o)
+{
+    const char *prog = argv[0];
+    memset(o, 0, sizeof(*o));
+    o->channel = default_channel();
+    o->mode = MODE_LOCKSTEP;
+    o->steps = -1;
+    o->duration = 30.0;
+    o->lcm_url = DEFAULT_LCM_URL;
+    o->timeout_ms = 1000;
+    o->wait = WAIT_FW;
+    o->wait_timeout = 10.0;
+    plant_default_params(&o->plant);
+
+    enum {
+        O_CHANNEL = 256, O_MODE, O_DT, O_DURATION, O_STEPS, O_TIMEOUT, O_MAX_MISSING, O_WAIT,
+        O_WAIT_TIMEOUT, O_SEED, O_NOISE, O_NOISE_XY, O_NOISE_THETA, O_TAU, O_OMEGA_MAX, O_CPR,
+        O_WHEEL_RADIUS, O_MOUNT_RADIUS, O_ALPHA, O_START, O_LCM_URL, O_LOG,
+    };
+    static const struct option longopts[] = {
+        {"channel", required_argument, NULL, O_CHANNEL},
+        {"mode", required_argument, NULL, O_MODE},
+        {"dt", required_argument, NULL, O_DT},
+        {"duration", required_argument, NULL, O_DURATION},
+        {"steps", required_argument, NULL, O_STEPS},
+        {"timeout", required_argument, NULL, O_TIMEOUT},
+        {"max-missing", required_argument, NULL, O_MAX_MISSING},
+        {"wait", required_argument, NULL, O_WAIT},
+        {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
+        {"seed", required_argument, NULL, O_SEED},
+        {"noise", required_argument, NULL, O_NOISE},
+        {"noise-xy", required_argument, NULL, O_NOISE_XY},
+        {"noise-theta", required_argument, NULL, O_NOISE_THETA},
+        {"tau", required_argument, NULL, O_TAU},
+        {"omega-max", required_argument, NULL, O_OMEGA_MAX},
+        {"cpr", required_argument, NULL, O_CPR},
+        {"wheel-radius", required_argument, NULL, O_WHEEL_RADIUS},
+        {"mount-radius", required_argument, NULL, O_MOUNT_RADIUS},
+        {"alpha", required_argument, NULL, O_ALPHA},
+        {"start", required_argument, NULL, O_START},
+        {"lcm-url", required_argument, NULL, O_LCM_URL},
+        {"log", required_argument, NULL, O_LOG},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    plant_params_t *p = &o->plant;
+    int c;
+    int64_t i64;
+    double d, v[4];
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
+        switch (c) {
+        case O_CHANNEL:
+            if (optarg[0] == '\0' || strlen(optarg) >= IFNAMSIZ) {
+                return bad_arg(prog, "channel", optarg);
+            }
+            o->channel = optarg;
+            break;
+        case O_MODE:
+            if (strcmp(optarg, "lockstep") == 0) {
+                o->mode = MODE_LOCKSTEP;
+            } else if (strcmp(optarg, "realtime") == 0) {
+                o->mode = MODE_REALTIME;
+            } else {
+                return bad_arg(prog, "mode", optarg);
+            }
+            break;
+        case O_DT:
+            if (!parse_double(optarg, &d) || d < 1e-5 || d > 1.0) {
+                return bad_arg(prog, "dt", optarg);
+            }
+            p->dt = d;
+            break;
+        case O_DURATION:
+            if (!parse_double(optarg, &d) || d <= 0.0 || d > 1e7) {
+                return bad_arg(prog, "duration", optarg);
+            }
+            o->duration = d;
+            o->steps = -1;
+            break;
+        case O_STEPS:
+            if (!parse_i64(optarg, 0, INT64_C(1) << 40, &i64)) {
+                return bad_arg(prog, "steps", optarg);
+            }
+            o->steps = i64;
+            break;
+        case O_TIMEOUT:
+            if (!parse_i64(optarg, 1, 3600000, &i64)) {
+                return bad_arg(prog, "timeout", optarg);
+            }
+            o->timeout_ms = (int)i64;
+            break;
+        case O_MAX_MISSING:
+            if (!parse_i64(optarg, 0, INT32_MAX, &i64)) {
+                return bad_arg(prog, "max-missing", optarg);
+            }
+            o->max_missing = (int)i64;
+            break;
+        case O_WAIT:
+            if (strcmp(optarg, "none") == 0) {
+                o->wait = WAIT_NONE;
+            } else if (strcmp(optarg, "fw") == 0) {
+                o->wait = WAIT_FW;
+            } else if (strcmp(optarg, "operational") == 0) {
+                o->wait = WAIT_OPERATIONAL;
+            } else if (strcmp(optarg, "setpoint") == 0) {
+                o->wait = WAIT_SETPOINT;
+            } else {
+                return bad_arg(prog, "wait", optarg);
+            }
+            break;
+        case O_WAIT_TIMEOUT:
+            if (!parse_double(optarg, &d) || d <= 0.0 || d > 3600.0) {
+                return bad_arg(prog, "wait-timeout", optarg);
+            }
+            o->wait_timeout = d;
+            break;
+        case O_SEED:
+            if (!parse_i64(optarg, 0, INT64_MAX, &i64)) {
+                return bad_arg(prog, "seed", optarg);
+            }
+            p->seed = (uint64_t)i64;
+            break;
+        case O_NOISE:
+            if (!parse_double(optarg, &d) || d < 0.0 || d > 1.0) {
+                return bad_arg(prog, "noise", optarg);
+            }
+            p->noise.rel = d;
+            break;
+        case O_NOISE_XY:
+            if (!parse_double(optarg, &d) || d < 0.0 || d > 100.0) {
+                return bad_arg(prog, "noise-xy", optarg);
+            }
+            p->noise.abs_xy = d;
+            break;
+        case O_NOISE_THETA:
+            if (!parse_double(optarg, &d) || d < 0.0 || d > 10.0) {
+                return bad_arg(prog, "noise-theta", optarg);
+            }
+            p->noise.abs_theta = d;
+            break;
+        case O_TAU:
+            if (!parse_double(optarg, &d) || d < 0.0 || d > 100.0) {
+                return bad_arg(prog, "tau", optarg);
+            }
+            p->motor.tau = d;
+            break;
+        case O_OMEGA_MAX:
+            if (!parse_double(optarg, &d) || d < 0.0) {
+                return bad_arg(prog, "omega-max", optarg);
+            }
+            p->motor.omega_max = d;
+            break;
+        case O_CPR:
+            if (!parse_i64(optarg, 0, 1 << 24, &i64)) {
+                return bad_arg(prog, "cpr", optarg);
+            }
+            p->motor.cpr = (int32_t)i64;
+            break;
+        case O_WHEEL_RADIUS:
+            if (!parse_double(optarg, &d) || d <= 0.0 || d > 10.0) {
+                return bad_arg(prog, "wheel-radius", optarg);
+            }
+            p->kin.wheel_radius = d;
+            break;
+        case O_MOUNT_RADIUS:
+            if (!parse_double(optarg, &d) || d <= 0.0 || d > 100.0) {
+                return bad_arg(prog, "mount-radius", optarg);
+            }
+            p->kin.mount_radius = d;
+            break;
+        case O_ALPHA:
+            if (!parse_list(optarg, v, 4)) {
+                return bad_arg(prog, "alpha", optarg);
+            }
+            for (int i = 0; i < 4; i++) {
+                p->kin.alpha[i] = v[i] * M_PI / 180.0;
+            }
+            break;
+        case O_START:
+            if (!parse_list(optarg, v, 3)) {
+                return bad_arg(prog, "start", optarg);
+            }
+            memcpy(p->pose0, v, sizeof(p->pose0));
+            break;
+        case O_LCM_URL:
+            o->lcm_url = optarg;
+            break;
+        case O_LOG:
+            if (optarg[0] == '\0') {
+                return bad_arg(prog, "log", optarg);
+            }
+            o->log_path = optarg;
+            break;
+        case 'q':
+            o->quiet = true;
+            break;
+        case 'h':
+            usage(stdout, prog);
+            return 0;
+        case ':':
+            fprintf(stderr, "%s: option '%s' needs a value\n", prog, argv[optind - 1]);
+            usage(stderr, prog);
+            return EXIT_USAGE;
+        default:
+            fprintf(stderr, "%s: unknown option '%s'\n", prog, argv[optind - 1]);
+            usage(stderr, prog);
+            return EXIT_USAGE;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        usage(stderr, prog);
+        return EXIT_USAGE;
+    }
+    if (o->steps < 0) {
+        o->steps = (int64_t)llround(o->duration / p->dt);
+        if (o->steps < 1) {
+            o->steps = 1;
+        }
+    }
+    return -1;
+}
+
+/* ---- run-time state ------------------------------------------------------- */
+
+typedef struct {
+    options_t *o;
+    plant_t plant;
+    proto_t proto;
+    canio_t can;
+    lcm_t *lcm_live;
+    lcm_t *lcm_log;
+    uint8_t sync_counter;     /* last SYNC sent, 1..240 */
+    uint8_t sample_id;
+    int32_t cmd_missing;
+    int32_t overruns;
+    int64_t hb_every;         /* steps between plant heartbeats */
+    double wheel_meas[PLANT_NUM_WHEELS];
+    int32_t encoder[PLANT_NUM_WHEELS];
+    double wheel_actual[PLANT_NUM_WHEELS];
+    uint32_t tx_errors;
+} run_t;
+
+static double mono_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static int send_frame(run_t *r, const proto_frame_t *f)
+{
+    const int rc = canio_send(&r->can, f->id, f->data, f->dlc);
+    if (rc < 0 && rc != -ENOBUFS) {
+        fprintf(stderr, "owmr-plant: write to CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
+        return rc;
+    }
+    if (rc == -ENOBUFS) {
+        r->tx_errors++;
+    }
+    return 0;
+}
+
+/* Reads and decodes one frame, waiting at most timeout_ms. Returns 1 with the
+ * kind in *kind (wheel index in *wheel), 0 if no frame came, -1 on an I/O error. */
+static int receive(run_t *r, int timeout_ms, int *kind, int *wheel)
+{
+    struct can_frame cf;
+    const int rc = canio_recv(&r->can, &cf, timeout_ms);
+    if (rc < 0) {
+        fprintf(stderr, "owmr-plant: read from CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
+        return -1;
+    }
+    if (rc == 0) {
+        return 0;
+    }
+    *kind = PROTO_RX_IGNORED;
+    if (cf.can_id & (CAN_ERR_FLAG | CAN_EFF_FLAG | CAN_RTR_FLAG)) {
+        return 1;
+    }
+    proto_frame_t f = {.id = cf.can_id & CAN_SFF_MASK, .dlc = cf.can_dlc};
+    memcpy(f.data, cf.data, sizeof(f.data));
+    *kind = (int)proto_decode(&r->proto, &f, (uint32_t)(uint64_t)(mono_now() * 1e3), wheel);
+    return 1;
+}
+
+static int send_heartbeat(run_t *r)
+{
+    proto_frame_t f;
+    proto_pack_hb_plant(&r->proto, PROTO_NMT_OPERATIONAL, &f);
+    return send_frame(r, &f);
+}
+
+/* Measures and sends the four wheel feedback frames and the pose feedback. */
+static int send_feedback(run_t *r)
+{
+    plant_t *s = &r->plant;
+    plant_measure(s);
+    for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
+        r->wheel_meas[i] = s->motor[i].omega_meas;
+        r->wheel_actual[i] = s->motor[i].omega;
+        r->encoder[i] = (int32_t)(uint32_t)((uint64_t)s->motor[i].count & 0xFFFFFFFFu);
+        proto_frame_t f;
+        proto_pack_wheel_fb(&r->proto, i, s->motor[i].omega_meas, s->motor[i].count, &f);
+        if (send_frame(r, &f) < 0) {
+            return -1;
+        }
+    }
+    proto_frame_t pos, head;
+    proto_pack_pose_fb(&r->proto, s->pose_meas, r->sample_id++, &pos, &head);
+    if (send_frame(r, &pos) < 0 || send_frame(r, &head) < 0) {
+        return -1;
+    }
+    return 0;
+}
+
+static int publish_state(run_t *r, const double cmd[PLANT_NUM_WHEELS])
+{
+    const plant_t *s = &r->plant;
+    const proto_bus_state_t *b = &r->proto.bus;
+    owmr_plant_state_t m;
+    memset(&m, 0, sizeof(m));
+    m.step = s->step;
+    m.t = s->t;
+    m.dt = s->p.dt;
+    for (int a = 0; a < 3; a++) {
+        m.pose[a] = s->pose[a];
+        m.pose_meas[a] = s->pose_meas[a];
+        m.vel_body[a] = s->vel_body[a];
+        m.setpoint[a] = b->setpoint[a];
+        m.setpoint_vel[a] = b->setpoint_vel[a];
+    }
+    for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
+        m.wheel_cmd[i] = cmd[i];
+        m.wheel_actual[i] = r->wheel_actual[i];
+        m.wheel_meas[i] = r->wheel_meas[i];
+        m.encoder[i] = r->encoder[i];
+    }
+    m.setpoint_valid = b->setpoint_valid ? 1 : 0;
+    m.fw_state = b->fw_state;
+    m.fw_nmt_state = b->fw_nmt_state;
+    m.fw_controller = b->fw_controller;
+    m.fw_faults = b->fw_faults;
+    m.fw_rejected = b->fw_rejected;
+    m.sync_counter = r->o->mode == MODE_LOCKSTEP ? r->sync_counter : b->sync_counter;
+    m.cmd_missing = r->cmd_missing;
+    m.rx_rejected = (int32_t)(b->rejected_dlc + b->rejected_crc + b->rejected_counter);
+    m.overruns = r->overruns;
+    if (r->lcm_live != NULL && owmr_plant_state_t_publish(r->lcm_live, STATE_CHANNEL, &m) != 0) {
+        fprintf(stderr, "owmr-plant: LCM publish to %s failed\n", r->o->lcm_url);
+        return -1;
+    }
+    if (r->lcm_log != NULL && owmr_plant_state_t_publish(r->lcm_log, STATE_CHANNEL, &m) != 0) {
+        fprintf(stderr, "owmr-plant: writing the LCM log %s failed\n", r->o->log_path);
+        return -1;
+    }
+    return 0;
+}
+
+/* Waits for the firmware as --wait asks; heartbeats meanwhile. */
+static int wait_for_firmware(run_t *r)
+{
+    const options_t *o = r->o;
+    if (o->wait == WAIT_NONE) {
+        return 0;
+    }
+    const double t0 = mono_now();
+    double next_hb = t0;
+    bool seen = false;
+    for (;;) {
+        const proto_bus_state_t *b = &r->proto.bus;
+        const bool operational = b->hb_node_state == PROTO_FW_OPERATIONAL;
+        if ((o->wait == WAIT_FW && seen) || (o->wait == WAIT_OPERATIONAL && operational) ||
+            (o->wait == WAIT_SETPOINT && operational && b->setpoint_valid)) {
+            return 0;
+        }
+        if (g_stop) {
+            return 1;
+        }
+        const double now = mono_now();
+        if (now - t0 > o->wait_timeout) {
+            static const char *what[] = {"", "a firmware heartbeat", "the firmware in OPERATIONAL",
+                                         "OPERATIONAL firmware and a pose setpoint"};
+            fprintf(stderr, "owmr-plant: no %s on '%s' within %.1f s (firmware state %d%s)\n", what[o->wait],
+                    o->channel, o->wait_timeout, b->hb_node_state, b->setpoint_valid ? ", setpoint seen" : "");
+            return EXIT_TIMEOUT;
+        }
+        if (now >= next_hb) {
+            if (send_heartbeat(r) < 0) {
+                return 1;
+            }
+            next_hb += HEARTBEAT_PERIOD;
+        }
+        int wheel, kind = PROTO_RX_IGNORED;
+        const int got = receive(r, 10, &kind, &wheel);
+        if (got < 0) {
+            return 1;
+        }
+        if (got > 0 && kind == PROTO_RX_HB_FW) {
+            seen = true;
+        }
+    }
+}
+
+static int run_lockstep(run_t *r)
+{
+    const options_t *o = r->o;
+    plant_t *s = &r->plant;
+    double cmd[PLANT_NUM_WHEELS] = {0};
+    for (int64_t k = 0; (o->steps == 0 || k < o->steps) && !g_stop; k++) {
+        if (k % r->hb_every == 0 && send_heartbeat(r) < 0) {
+            return 1;
+        }
+        if (send_feedback(r) < 0) {
+            return 1;
+        }
+        r->sync_counter = (uint8_t)(r->sync_counter >= 240 ? 1 : r->sync_counter + 1);
+        proto_frame_t sync;
+        proto_pack_sync(r->sync_counter, &sync);
+        if (send_frame(r, &sync) < 0) {
+            return 1;
+        }
+        /* Collect the four commands answering this SYNC. */
+        unsigned have = 0;
+        const double deadline = mono_now() + o->timeout_ms * 1e-3;
+        while (have != 0xFu && !g_stop) {
+            const double left = deadline - mono_now();
+            if (left <= 0.0) {
+                break;
+            }
+            int wheel = 0, kind = PROTO_RX_IGNORED;
+            const int got = receive(r, (int)ceil(left * 1e3), &kind, &wheel);
+            if (got < 0) {
+                return 1;
+            }
+            if (got > 0 && kind == PROTO_RX_WHEEL_CMD && r->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
+                have |= 1u << wheel;
+                cmd[wheel] = r->proto.bus.wheel_cmd[wheel];
+            }
+        }
+        if (g_stop) {
+            break;
+        }
+        if (have != 0xFu) {
+            r->cmd_missing++;
+            if (r->cmd_missing > o->max_missing) {
+                char missing[16] = "";
+                for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
+                    if (!(have & (1u << i))) {
+                        char w[4];
+                        snprintf(w, sizeof(w), "%s%d", missing[0] ? "," : "", i + 1);
+                        strncat(missing, w, sizeof(missing) - strlen(missing) - 1);
+                    }
+                }
+                fprintf(stderr,
+                        "owmr-plant: step %lld: no wheel command for SYNC %u from motor channel(s) %s "
+                        "within %d ms on '%s' (is the firmware running in lockstep mode?)\n",
+                        (long long)k, r->sync_counter, missing, o->timeout_ms, o->channel);
+                return EXIT_TIMEOUT;
+            }
+            /* held: the missing channels keep their last command */
+        }
+        if (publish_state(r, cmd) < 0) {
+            return 1;
+        }
+        plant_step(s, cmd);
+    }
+    return 0;
+}
+
+static int run_realtime(run_t *r)
+{
+    const options_t *o = r->o;
+    plant_t *s = &r->plant;
+    const int tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+    if (tfd < 0) {
+        perror("owmr-plant: timerfd_create");
+        return 1;
+    }
+    const long long period_ns = llround(s->p.dt * 1e9);
+    struct itimerspec its = {
+        .it_interval = {.tv_sec = (time_t)(period_ns / 1000000000LL), .tv_nsec = (long)(period_ns % 1000000000LL)},
+        .it_value = {.tv_sec = 0, .tv_nsec = 1},
+    };
+    if (timerfd_settime(tfd, 0, &its, NULL) < 0) {
+        perror("owmr-plant: timerfd_settime");
+        close(tfd);
+        return 1;
+    }
+    int status = 0;
+    double cmd[PLANT_NUM_WHEELS] = {0};
+    int64_t k = 0;
+    while ((o->steps == 0 || k < o->steps) && !g_stop) {
+        struct pollfd pf[2] = {{.fd = tfd, .events = POLLIN}, {.fd = r->can.fd, .events = POLLIN}};
+        const int n = poll(pf, 2, -1);
+        if (n < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            perror("owmr-plant: poll");
+            status = 1;
+            break;
+        }
+        if (pf[1].revents & POLLIN) {
+            int wheel = 0, kind = PROTO_RX_IGNORED, got;
+            while ((got = receive(r, 0, &kind, &wheel)) != 0) {
+                if (got < 0) {
+                    status = 1;
+                    goto done;
+                }
+                if (kind == PROTO_RX_WHEEL_CMD) {
+                    cmd[wheel] = r->proto.bus.wheel_cmd[wheel];
+                }
+            }
+        }
+        if (pf[0].revents & POLLIN) {
+            uint64_t expirations = 0;
+            if (read(tfd, &expirations, sizeof(expirations)) != (ssize_t)sizeof(expirations)) {
+                continue;
+            }
+            if (expirations > 1) {
+                r->overruns += (int32_t)(expirations - 1);
+            }
+            if (k % r->hb_every == 0 && send_heartbeat(r) < 0) {
+                status = 1;
+                break;
+            }
+            if (send_feedback(r) < 0 || publish_state(r, cmd) < 0) {
+                status = 1;
+                break;
+            }
+            plant_step(s, cmd);
+            k++;
+        }
+    }
+done:
+    close(tfd);
+    return status;
+}
+
+static lcm_t *open_lcm(const char *url, const char *what)
+{
+    lcm_t *l = lcm_create(url);
+    if (l == NULL) {
+        fprintf(stderr, "owmr-plant: cannot open LCM %s '%s'%s\n", what, url,
+                strncmp(url, "udpm://", 7) == 0 ? " (multicast on loopback needs a route: "
+                                                  "ip route add 224.0.0.0/4 dev lo; or --lcm-url none)"
+                                                : "");
+    }
+    return l;
+}
+
+int main(int argc, char **argv)
+{
+    options_t o;
+    const int prc = parse_args(argc, argv, &o);
+    if (prc >= 0) {
+        return prc;
+    }
+    run_t r;
+    memset(&r, 0, sizeof(r));
+    r.o = &o;
+    if (plant_init(&r.plant, &o.plant) != 0) {
+        fprintf(stderr, "owmr-plant: the wheel layout or model parameters are invalid "
+                        "(rank-deficient wheel angles?)\n");
+        usage(stderr, argv[0]);
+        return EXIT_USAGE;
+    }
+    if (proto_init(&r.proto) != 0) {
+        fprintf(stderr, "owmr-plant: E2E set-up failed\n");
+        return 1;
+    }
+    r.hb_every = llround(HEARTBEAT_PERIOD / o.plant.dt);
+    if (r.hb_every < 1) {
+        r.hb_every = 1;
+    }
+
+    uint32_t ids[32];
+    const size_t n_ids = proto_rx_ids(ids, 32);
+    char msg[256];
+    if (canio_open(&r.can, o.channel, ids, n_ids, msg, sizeof(msg)) != 0) {
+        fprintf(stderr, "owmr-plant: %s\n", msg);
+        return 1;
+    }
+    int status = 1;
+    if (strcmp(o.lcm_url, "none") != 0 && (r.lcm_live = open_lcm(o.lcm_url, "URL")) == NULL) {
+        goto out;
+    }
+    if (o.log_path != NULL) {
+        char url[4096];
+        if (snprintf(url, sizeof(url), "file://%s?mode=w", o.log_path) >= (int)sizeof(url)) {
+            fprintf(stderr, "owmr-plant: log path too long\n");
+            goto out;
+        }
+        if ((r.lcm_log = open_lcm(url, "log")) == NULL) {
+            goto out;
+        }
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    status = wait_for_firmware(&r);
+    if (status == 0) {
+        const double w0 = mono_now();
+        status = o.mode == MODE_LOCKSTEP ? run_lockstep(&r) : run_realtime(&r);
+        const double wall = mono_now() - w0;
+        if (!o.quiet) {
+            const plant_t *s = &r.plant;
+            const proto_bus_state_t *b = &r.proto.bus;
+            fprintf(stderr,
+                    "owmr-plant: %s, %lld steps, %.3f s simulated in %.3f s wall (%.1fx real time)%s\n"
+                    "owmr-plant: final pose x %.4f m, y %.4f m, theta %.4f rad; steps missing commands %d, "
+                    "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
+                    o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
+                    wall > 0 ? s->t / wall : 0.0, g_stop ? ", stopped by signal" : "", s->pose[0], s->pose[1],
+                    s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
+                    b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_dropped, r.overruns);
+        }
+    } else if (status == 1 && g_stop) {
+        status = 0;
+    }
+out:
+    if (r.lcm_log != NULL) {
+        lcm_destroy(r.lcm_log);
+    }
+    if (r.lcm_live != NULL) {
+        lcm_destroy(r.lcm_live);
+    }
+    canio_close(&r.can);
+    return status;
+}

@@ -1,0 +1,127 @@
+/**
+ * @file proto.h
+ * @brief The plant's side of the owmr CAN protocol (can_protocol/owmr.dbc):
+ * packs the frames the plant sends and checks and decodes the frames it
+ * reads, with the E2E protection. Bit layouts come from the C codec cantools
+ * generates from the DBC; physical scaling is done here in double precision.
+ *
+ * E2E (docs/can-protocol.md): crc = CRC-8/SAE-J1850 over the message's
+ * 16-bit data ID (0x1000 | frame ID, low byte first) and every payload byte
+ * but the last, which holds the CRC; a 4-bit alive counter in the low nibble
+ * of the byte before it. Sync carries no E2E. Senders and receivers use the
+ * firmware core's e2e module, so the plant accepts exactly what the firmware
+ * accepts.
+ */
+#ifndef OWMR_PLANT_PROTO_H
+#define OWMR_PLANT_PROTO_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "e2e.h"
+
+#define PROTO_NUM_WHEELS 4
+
+/* Frame IDs, from the DBC. */
+#define PROTO_ID_NMT 0x000u
+#define PROTO_ID_SYNC 0x080u
+#define PROTO_ID_EMCY_FW 0x081u
+#define PROTO_ID_POSE_SP_POS 0x110u
+#define PROTO_ID_POSE_SP_HEAD 0x111u
+#define PROTO_ID_VEL_FF 0x112u
+#define PROTO_ID_WHEEL_CMD1 0x120u /**< ..0x123 */
+#define PROTO_ID_WHEEL_FB1 0x130u  /**< ..0x133 */
+#define PROTO_ID_POSE_FB_POS 0x138u
+#define PROTO_ID_POSE_FB_HEAD 0x139u
+#define PROTO_ID_FW_STATUS 0x180u
+#define PROTO_ID_FW_DIAG 0x181u
+#define PROTO_ID_HB_FW 0x701u
+#define PROTO_ID_HB_PLANT 0x703u
+
+#define PROTO_E2E_DATA_ID(frame_id) ((uint16_t)(0x1000u | (frame_id)))
+
+/** CANopen NMT states carried in heartbeats. */
+#define PROTO_NMT_BOOT 0
+#define PROTO_NMT_STOPPED 4
+#define PROTO_NMT_OPERATIONAL 5
+#define PROTO_NMT_PRE_OPERATIONAL 127
+
+/** Firmware node state (FwStatus.node_state). */
+#define PROTO_FW_OPERATIONAL 2
+
+/** One frame: ID, length, payload. */
+typedef struct {
+    uint32_t id;
+    uint8_t dlc;
+    uint8_t data[8];
+} proto_frame_t;
+
+typedef enum {
+    PROTO_RX_IGNORED = 0,   /**< not a frame the plant reads. */
+    PROTO_RX_REJECTED,      /**< failed DLC, CRC or counter check. */
+    PROTO_RX_WHEEL_CMD,
+    PROTO_RX_POSE_SP,       /**< both halves of a pose setpoint: setpoint valid. */
+    PROTO_RX_POSE_SP_HALF,  /**< one half, waiting for the other. */
+    PROTO_RX_VEL_FF,
+    PROTO_RX_FW_STATUS,
+    PROTO_RX_FW_DIAG,
+    PROTO_RX_HB_FW,
+    PROTO_RX_EMCY_FW,
+    PROTO_RX_SYNC,          /**< a Sync from another producer (real-time mode). */
+} proto_rx_kind_t;
+
+/** What the plant knows from the bus. */
+typedef struct {
+    double wheel_cmd[PROTO_NUM_WHEELS];      /**< latest wheel commands, rad/s. */
+    uint8_t wheel_cmd_sync[PROTO_NUM_WHEELS]; /**< their sync_counter. */
+    bool setpoint_valid;
+    double setpoint[3];     /**< x, y, theta. */
+    double setpoint_vel[3]; /**< vx, vy, wz. */
+    int8_t fw_state;        /**< node_state of the last WheelCmd/FwStatus/EmcyFw, -1 before any. */
+    int8_t hb_node_state;   /**< HbFw.node_state (wall-clock heartbeat), -1 before any. */
+    int8_t fw_controller;   /**< FwStatus.controller, -1 before any. */
+    int8_t fw_nmt_state;    /**< HbFw.nmt_state, -1 before any. */
+    int32_t fw_faults;      /**< FwStatus.faults. */
+    int32_t fw_rejected;    /**< sum of FwDiag's rejection counters. */
+    uint8_t sync_counter;   /**< counter of the last Sync received. */
+    uint32_t rejected_dlc;  /**< frames the plant rejected, per reason. */
+    uint32_t rejected_crc;
+    uint32_t rejected_counter;
+} proto_bus_state_t;
+
+#define PROTO_NUM_TX 7
+#define PROTO_NUM_RX 11
+
+typedef struct {
+    e2e_tx_t tx[PROTO_NUM_TX]; /**< senders: WheelFb1..4, PoseFbPos, PoseFbHead, HbPlant. */
+    e2e_rx_t rx[PROTO_NUM_RX]; /**< receivers, see proto.c. */
+    uint8_t sp_id_pos, sp_id_head; /**< setpoint_id of the pending halves. */
+    bool sp_have_pos, sp_have_head;
+    double sp_pending[3];
+    proto_bus_state_t bus;
+} proto_t;
+
+/** Returns 0, or a negative error if the E2E set-up fails (it cannot with the DBC's DLCs). */
+int proto_init(proto_t *p);
+
+/** sizeof(proto_t), for tests that load the plant through ctypes. */
+size_t proto_sizeof(void);
+
+/** Frames the plant sends. Values are rounded and clamped to the signal ranges. */
+void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, proto_frame_t *f);
+void proto_pack_pose_fb(proto_t *p, const double pose[3], uint8_t sample_id, proto_frame_t *pos, proto_frame_t *head);
+void proto_pack_sync(uint8_t counter, proto_frame_t *f);
+void proto_pack_hb_plant(proto_t *p, uint8_t nmt_state, proto_frame_t *f);
+
+/**
+ * Checks (DLC, CRC, alive counter at now_ms on a monotonic ms clock) and
+ * decodes a received frame into p->bus. Returns its kind; for a wheel
+ * command, *wheel is its channel index 0..3.
+ */
+proto_rx_kind_t proto_decode(proto_t *p, const proto_frame_t *f, uint32_t now_ms, int *wheel);
+
+/** The IDs the plant reads, for the kernel filters. Returns how many (<= max). */
+size_t proto_rx_ids(uint32_t *ids, size_t max);
+
+#endif
