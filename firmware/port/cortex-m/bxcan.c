@@ -359,19 +359,23 @@ int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *fi
     }
     volatile bxcan_regs_t *r = dev->regs;
     uint32_t rfr = r->RFR[fifo];
-    if (rfr & BXCAN_RFR_FOVR) {
+    uint32_t clear_ovr = rfr & BXCAN_RFR_FOVR;
+    if (clear_ovr) {
         dev->rx_overruns++;
-        r->RFR[fifo] = BXCAN_RFR_FOVR;
     }
     if ((rfr & BXCAN_RFR_FMP_MASK) == 0u) {
+        if (clear_ovr) {
+            r->RFR[fifo] = BXCAN_RFR_FOVR;
+        }
         return FW_EAGAIN;
     }
     uint32_t rir = r->rx[fifo].RIR;
     uint32_t rdtr = r->rx[fifo].RDTR;
     uint32_t lo = r->rx[fifo].RDLR;
     uint32_t hi = r->rx[fifo].RDHR;
-    /* Release the output mailbox; only RFOM is written (FULL/FOVR clear on 1). */
-    r->RFR[fifo] = BXCAN_RFR_RFOM;
+    /* Release the output mailbox and clear a seen overrun in one write; FULL
+     * is written 0 so it is left alone (it clears on a written 1). */
+    r->RFR[fifo] = BXCAN_RFR_RFOM | clear_ovr;
 
     uint8_t flags = 0;
     if (rir & BXCAN_ID_IDE) {

@@ -427,6 +427,11 @@ static void test_recv_empty_fifo(void) {
     hal_can_frame_t f;
     TEST_ASSERT_EQUAL_INT(FW_EAGAIN, hal_can_recv(&dev, 0, &f, NULL));
     TEST_ASSERT_EQUAL_HEX32(0u, sim.regs.RFR[0]); /* nothing released */
+    /* An overrun flag left on an empty FIFO is counted and cleared alone. */
+    sim.regs.RFR[1] = BXCAN_RFR_FOVR;
+    TEST_ASSERT_EQUAL_INT(FW_EAGAIN, hal_can_recv(&dev, 1, &f, NULL));
+    TEST_ASSERT_EQUAL_HEX32(BXCAN_RFR_FOVR, sim.regs.RFR[1]);
+    TEST_ASSERT_EQUAL_UINT32(1, dev.rx_overruns);
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, hal_can_recv(&dev, 2, &f, NULL));
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, hal_can_recv(&dev, 0, NULL, NULL));
 }
@@ -447,7 +452,8 @@ static void test_recv_extended_rtr_long_dlc_and_overrun(void) {
     TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_status(&dev, &st));
     TEST_ASSERT_EQUAL_UINT32(1, st.rx_overruns);
     TEST_ASSERT_EQUAL_UINT32(1, st.rx_frames);
-    TEST_ASSERT_EQUAL_HEX32(BXCAN_RFR_RFOM, sim.regs.RFR[0]);
+    /* One write: release and clear the overrun, FULL not written. */
+    TEST_ASSERT_EQUAL_HEX32(BXCAN_RFR_RFOM | BXCAN_RFR_FOVR, sim.regs.RFR[0]);
 }
 
 /* ---- error counters ---- */
@@ -485,6 +491,216 @@ static void test_status_passive_and_bus_off(void) {
     TEST_ASSERT_EQUAL_INT(HAL_CAN_LEC_STUFF, st.lec);
 }
 
+/* ---- end to end in loopback, against a model of the controller ---- */
+
+/* A model of the bxCAN data path in loopback mode (BTR.LBKM), written from
+ * RM0090 32.7: a requested mailbox is "sent" and fed back to the receiver,
+ * the active 32-bit filter banks decide acceptance (list banks before mask
+ * banks, then the lowest bank), the frame is queued in its 3-deep FIFO with
+ * the filter match index counted the hardware's way, a full FIFO overwrites
+ * its newest entry and flags an overrun (RFLM = 0). hw_step() runs after each
+ * driver call: register values that differ from what the model published are
+ * the driver's writes. */
+typedef struct {
+    uint32_t rir, rdtr, rdlr, rdhr;
+} hw_frame_t;
+
+typedef struct {
+    hw_frame_t q[2][3];
+    uint8_t count[2];
+    bool fovr[2];
+    uint32_t tx_status; /* RQCP/TXOK bits of finished mailboxes */
+    uint32_t pub_rfr[2];
+    uint32_t pub_tsr;
+    uint32_t dropped; /* frames no filter accepted */
+} hw_t;
+
+static hw_t hw;
+
+static bool hw_bank_match(uint32_t bank, uint32_t rir) {
+    return bank_accepts(&sim, bank, rir);
+}
+
+/* Filter match index: numbers of every bank assigned to the FIFO before this
+ * one (active or not), plus the entry within the bank. */
+static uint32_t hw_fmi(uint32_t bank, uint32_t fifo, uint32_t entry) {
+    uint32_t n = 0;
+    for (uint32_t b = 0; b < bank; b++) {
+        if (((sim.regs.FFA1R >> b) & 1u) != fifo) {
+            continue;
+        }
+        uint32_t k = ((sim.regs.FS1R >> b) & 1u) ? 1u : 2u;
+        n += ((sim.regs.FM1R >> b) & 1u) ? 2u * k : k;
+    }
+    return n + entry;
+}
+
+static void hw_publish(void) {
+    for (uint32_t f = 0; f < 2; f++) {
+        uint32_t v = hw.count[f] | (hw.count[f] == 3 ? BXCAN_RFR_FULL : 0u) | (hw.fovr[f] ? BXCAN_RFR_FOVR : 0u);
+        sim.regs.RFR[f] = v;
+        hw.pub_rfr[f] = v;
+        hw_frame_t head = hw.count[f] ? hw.q[f][0] : (hw_frame_t){0};
+        sim.regs.rx[f].RIR = head.rir;
+        sim.regs.rx[f].RDTR = head.rdtr;
+        sim.regs.rx[f].RDLR = head.rdlr;
+        sim.regs.rx[f].RDHR = head.rdhr;
+    }
+    uint32_t tsr = hw.tx_status;
+    for (uint32_t m = 0; m < 3; m++) {
+        if (!(sim.regs.tx[m].TIR & BXCAN_ID_TXRQ)) {
+            tsr |= BXCAN_TSR_TME(m);
+        }
+    }
+    sim.regs.TSR = tsr;
+    hw.pub_tsr = tsr;
+}
+
+static void hw_deliver(uint32_t m) {
+    uint32_t rir = sim.regs.tx[m].TIR & ~BXCAN_ID_TXRQ;
+    int best = -1;
+    for (int pass = 0; pass < 2 && best < 0; pass++) { /* list banks first */
+        for (uint32_t b = 0; b < BXCAN_FILTER_BANKS; b++) {
+            bool list = (sim.regs.FM1R >> b) & 1u;
+            if (list == (pass == 0) && hw_bank_match(b, rir)) {
+                best = (int)b;
+                break;
+            }
+        }
+    }
+    if (best < 0) {
+        hw.dropped++;
+        return;
+    }
+    uint32_t b = (uint32_t)best;
+    uint32_t fifo = (sim.regs.FFA1R >> b) & 1u;
+    uint32_t entry = 0;
+    if ((sim.regs.FM1R >> b) & 1u) {
+        entry = (rir & ~1u) == (sim.regs.filter[b].FR1 & ~1u) ? 0u : 1u;
+    }
+    hw_frame_t fr = {
+        .rir = rir,
+        .rdtr = (sim.regs.tx[m].TDTR & 0xFu) | (hw_fmi(b, fifo, entry) << 8),
+        .rdlr = sim.regs.tx[m].TDLR,
+        .rdhr = sim.regs.tx[m].TDHR,
+    };
+    if (hw.count[fifo] == 3) {
+        hw.q[fifo][2] = fr; /* RFLM = 0: the newest entry is overwritten */
+        hw.fovr[fifo] = true;
+    } else {
+        hw.q[fifo][hw.count[fifo]++] = fr;
+    }
+}
+
+static void hw_step(void) {
+    for (uint32_t f = 0; f < 2; f++) {
+        uint32_t w = sim.regs.RFR[f];
+        if (w != hw.pub_rfr[f]) {
+            if ((w & BXCAN_RFR_RFOM) && hw.count[f] > 0) {
+                memmove(&hw.q[f][0], &hw.q[f][1], 2 * sizeof(hw_frame_t));
+                hw.count[f]--;
+            }
+            if (w & BXCAN_RFR_FOVR) {
+                hw.fovr[f] = false;
+            }
+        }
+    }
+    uint32_t w = sim.regs.TSR;
+    if (w != hw.pub_tsr) {
+        for (uint32_t m = 0; m < 3; m++) {
+            if (w & BXCAN_TSR_RQCP(m)) {
+                hw.tx_status &= ~(BXCAN_TSR_RQCP(m) | BXCAN_TSR_TXOK(m));
+            }
+        }
+    }
+    for (uint32_t m = 0; m < 3; m++) {
+        if (sim.regs.tx[m].TIR & BXCAN_ID_TXRQ) {
+            hw_deliver(m);
+            sim.regs.tx[m].TIR &= ~BXCAN_ID_TXRQ;
+            hw.tx_status |= BXCAN_TSR_RQCP(m) | BXCAN_TSR_TXOK(m);
+        }
+    }
+    hw_publish();
+}
+
+static void loopback_device(void) {
+    memset(&hw, 0, sizeof(hw));
+    bxcan_config_t cfg = config();
+    cfg.loopback = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bxcan_init(&dev, &sim.regs, &cfg));
+    TEST_ASSERT_BITS_HIGH(BXCAN_BTR_LBKM, sim.regs.BTR);
+    /* The DBC's layout: NMT and SYNC, commands to FIFO 0; feedback and an
+     * extended range to FIFO 1. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_filter_list(&dev, 0, 0x000, 0x080, 0, 0));
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_filter_mask(&dev, 1, 0x100, 0x7E0, 0, false, 0));
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_filter_mask(&dev, 2, 0x130, 0x7F0, 0, false, 1));
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_filter_mask(&dev, 5, 0x18FF0000u, 0x1FFF0000u, HAL_CAN_FLAG_EXT, false, 1));
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_start(&dev));
+    hw_publish();
+}
+
+static void send_one(uint32_t id, uint8_t flags, uint8_t tag) {
+    hal_can_frame_t f = {.id = id, .dlc = 3, .flags = flags, .data = {tag, (uint8_t)(tag + 1), (uint8_t)(tag + 2)}};
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_send(&dev, &f, NULL));
+    hw_step();
+}
+
+static void expect_frame(uint8_t fifo, uint32_t id, uint8_t flags, uint8_t tag, uint8_t bank) {
+    hal_can_frame_t f;
+    uint8_t fmi = 0xFF, got_bank = 0xFF, entry = 0xFF;
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_recv(&dev, fifo, &f, &fmi));
+    hw_step();
+    TEST_ASSERT_EQUAL_HEX32(id, f.id);
+    TEST_ASSERT_EQUAL_UINT8(flags, f.flags);
+    TEST_ASSERT_EQUAL_UINT8(3, f.dlc);
+    TEST_ASSERT_EQUAL_UINT8(tag, f.data[0]);
+    TEST_ASSERT_EQUAL_UINT8(tag + 2, f.data[2]);
+    TEST_ASSERT_EQUAL_INT(FW_OK, bxcan_fmi_to_bank(&dev, fifo, fmi, &got_bank, &entry));
+    TEST_ASSERT_EQUAL_UINT8(bank, got_bank);
+}
+
+static void test_loopback_filters_route_frames_to_fifos(void) {
+    loopback_device();
+    send_one(0x080, 0, 10);                  /* SYNC: bank 0, FIFO 0 */
+    send_one(0x105, 0, 20);                  /* command: bank 1, FIFO 0 */
+    send_one(0x135, 0, 30);                  /* feedback: bank 2, FIFO 1 */
+    send_one(0x200, 0, 40);                  /* no filter: dropped */
+    send_one(0x18FF0001u, HAL_CAN_FLAG_EXT, 50); /* bank 5, FIFO 1 */
+    send_one(0x105, HAL_CAN_FLAG_EXT, 60);   /* extended 0x105 is not the command */
+    TEST_ASSERT_EQUAL_UINT32(2, hw.dropped);
+    expect_frame(0, 0x080, 0, 10, 0);
+    expect_frame(0, 0x105, 0, 20, 1);
+    expect_frame(1, 0x135, 0, 30, 2);
+    expect_frame(1, 0x18FF0001u, HAL_CAN_FLAG_EXT, 50, 5);
+    hal_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(FW_EAGAIN, hal_can_recv(&dev, 0, &f, NULL));
+    TEST_ASSERT_EQUAL_INT(FW_EAGAIN, hal_can_recv(&dev, 1, &f, NULL));
+    uint8_t done = 0, failed = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_tx_poll(&dev, &done, &failed));
+    hw_step();
+    TEST_ASSERT_EQUAL_HEX8(0x1, done); /* every frame used mailbox 0, finished at once */
+    TEST_ASSERT_EQUAL_HEX8(0, failed);
+    TEST_ASSERT_EQUAL_HEX32(BXCAN_TSR_TME(0) | BXCAN_TSR_TME(1) | BXCAN_TSR_TME(2), sim.regs.TSR);
+}
+
+static void test_loopback_fifo_overrun(void) {
+    loopback_device();
+    for (uint8_t i = 0; i < 4; i++) {
+        send_one(0x110 + i, 0, (uint8_t)(10 * i));
+    }
+    TEST_ASSERT_BITS_HIGH(BXCAN_RFR_FULL | BXCAN_RFR_FOVR, sim.regs.RFR[0]);
+    expect_frame(0, 0x110, 0, 0, 1);
+    expect_frame(0, 0x111, 0, 10, 1);
+    expect_frame(0, 0x113, 0, 30, 1); /* the fourth overwrote the third */
+    hal_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(FW_EAGAIN, hal_can_recv(&dev, 0, &f, NULL));
+    hal_can_status_t st;
+    TEST_ASSERT_EQUAL_INT(FW_OK, hal_can_status(&dev, &st));
+    TEST_ASSERT_EQUAL_UINT32(1, st.rx_overruns);
+    TEST_ASSERT_EQUAL_UINT32(3, st.rx_frames);
+    TEST_ASSERT_FALSE(hw.fovr[0]); /* the driver cleared the overrun flag */
+}
+
 int main(void) {
     UNITY_BEGIN();
     RUN_TEST(test_bit_timing_500k_at_42mhz);
@@ -508,5 +724,7 @@ int main(void) {
     RUN_TEST(test_recv_extended_rtr_long_dlc_and_overrun);
     RUN_TEST(test_status_error_warning_with_counters);
     RUN_TEST(test_status_passive_and_bus_off);
+    RUN_TEST(test_loopback_filters_route_frames_to_fifos);
+    RUN_TEST(test_loopback_fifo_overrun);
     return UNITY_END();
 }
