@@ -74,20 +74,86 @@ fx_t fx_from_q(int32_t v, int shift);
 /** a to an integer with `shift` fraction bits, rounded half away from zero, saturating; exact. */
 int32_t fx_to_q(fx_t a, int shift);
 
-/* Saturating basic arithmetic (64-bit intermediates). */
-fx_t fx_add(fx_t a, fx_t b); /**< Exact, saturating. */
-fx_t fx_sub(fx_t a, fx_t b); /**< Exact, saturating. */
-fx_t fx_neg(fx_t a);         /**< -FX_MIN gives FX_MAX. */
-fx_t fx_abs(fx_t a);         /**< |FX_MIN| gives FX_MAX. */
-fx_t fx_mul(fx_t a, fx_t b); /**< Rounded to nearest (ties toward +inf), saturating. 0.5 LSB. */
+/*
+ * Saturating basic arithmetic (64-bit intermediates). These are C99 inline
+ * definitions, so optimised callers pay no call; fx.c holds the external
+ * definitions of the same code (for unoptimised builds, ctypes, pointers).
+ * On cores with the DSP extension (Cortex-M4) add and sub are the
+ * single-instruction QADD and QSUB, which saturate identically.
+ */
+
+/** Exact, saturating. */
+inline fx_t fx_add(fx_t a, fx_t b)
+{
+#if defined(__ARM_FEATURE_DSP) && defined(__GNUC__)
+    fx_t r;
+    __asm__("qadd %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+#else
+    int64_t s = (int64_t)a + b;
+    return s > INT32_MAX ? FX_MAX : (s < INT32_MIN ? FX_MIN : (fx_t)s);
+#endif
+}
+
+/** Exact, saturating. */
+inline fx_t fx_sub(fx_t a, fx_t b)
+{
+#if defined(__ARM_FEATURE_DSP) && defined(__GNUC__)
+    fx_t r;
+    __asm__("qsub %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+#else
+    int64_t s = (int64_t)a - b;
+    return s > INT32_MAX ? FX_MAX : (s < INT32_MIN ? FX_MIN : (fx_t)s);
+#endif
+}
+
+/** -FX_MIN gives FX_MAX. */
+inline fx_t fx_neg(fx_t a)
+{
+    return a == FX_MIN ? FX_MAX : -a;
+}
+
+/** |FX_MIN| gives FX_MAX. */
+inline fx_t fx_abs(fx_t a)
+{
+    return a >= 0 ? a : (a == FX_MIN ? FX_MAX : -a);
+}
+
+/** Rounded to nearest (ties toward +inf), saturating. 0.5 LSB. */
+inline fx_t fx_mul(fx_t a, fx_t b)
+{
+    int64_t p = (int64_t)a * b + 0x8000;
+    int32_t hi = (int32_t)(p >> 32);
+    fx_t r = (fx_t)(((uint32_t)p >> 16) | ((uint32_t)hi << 16));
+    if ((hi >> 15) != (r >> 31)) { /* bits 63..47 not all equal: overflow */
+        r = hi < 0 ? FX_MIN : FX_MAX;
+    }
+    return r;
+}
+
 /**
  * Rounded to nearest (ties away from zero), saturating; 0.5 LSB.
  * b == 0 gives FX_MAX, FX_MIN or 0 by the sign of a.
  */
 fx_t fx_div(fx_t a, fx_t b);
-fx_t fx_min(fx_t a, fx_t b);
-fx_t fx_max(fx_t a, fx_t b);
-fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi); /**< max(lo, min(a, hi)): lo wins if lo > hi. */
+
+inline fx_t fx_min(fx_t a, fx_t b)
+{
+    return a < b ? a : b;
+}
+
+inline fx_t fx_max(fx_t a, fx_t b)
+{
+    return a > b ? a : b;
+}
+
+/** max(lo, min(a, hi)): lo wins if lo > hi. */
+inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
+{
+    fx_t m = a < hi ? a : hi;
+    return m > lo ? m : lo;
+}
 
 /* Functions. Table-free except a 12-entry seed table for sqrt. */
 fx_t fx_sqrt(fx_t a);          /**< a <= 0 gives 0. Correctly rounded. */

@@ -135,30 +135,15 @@ int32_t fx_to_q(fx_t a, int shift)
 
 /* ---- basic arithmetic --------------------------------------------------- */
 
-fx_t fx_add(fx_t a, fx_t b)
-{
-    return sat64((int64_t)a + b);
-}
-
-fx_t fx_sub(fx_t a, fx_t b)
-{
-    return sat64((int64_t)a - b);
-}
-
-fx_t fx_neg(fx_t a)
-{
-    return a == FX_MIN ? FX_MAX : -a;
-}
-
-fx_t fx_abs(fx_t a)
-{
-    return a < 0 ? fx_neg(a) : a;
-}
-
-fx_t fx_mul(fx_t a, fx_t b)
-{
-    return sat64(((int64_t)a * b + 0x8000) >> FX_FRAC_BITS);
-}
+/* External definitions of the inline functions of fx.h. */
+extern inline fx_t fx_add(fx_t a, fx_t b);
+extern inline fx_t fx_sub(fx_t a, fx_t b);
+extern inline fx_t fx_neg(fx_t a);
+extern inline fx_t fx_abs(fx_t a);
+extern inline fx_t fx_mul(fx_t a, fx_t b);
+extern inline fx_t fx_min(fx_t a, fx_t b);
+extern inline fx_t fx_max(fx_t a, fx_t b);
+extern inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi);
 
 fx_t fx_div(fx_t a, fx_t b)
 {
@@ -173,21 +158,6 @@ fx_t fx_div(fx_t a, fx_t b)
         return q >= 0x80000000u ? FX_MIN : (fx_t)(-(int64_t)q);
     }
     return q > (uint64_t)INT32_MAX ? FX_MAX : (fx_t)q;
-}
-
-fx_t fx_min(fx_t a, fx_t b)
-{
-    return a < b ? a : b;
-}
-
-fx_t fx_max(fx_t a, fx_t b)
-{
-    return a > b ? a : b;
-}
-
-fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
-{
-    return fx_max(lo, fx_min(a, hi));
 }
 
 /* ---- square root -------------------------------------------------------- */
