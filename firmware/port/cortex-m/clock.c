@@ -32,7 +32,9 @@ int clock_init(clock_info_t *info) {
     }
     /* 168 MHz at 2.7..3.6 V needs 5 wait states (RM0090 table 10). */
     STM32_FLASH->ACR = 5u | FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN;
-    rcc->CFGR = (rcc->CFGR & ~RCC_CFGR_SW_MASK) | RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2 | RCC_CFGR_SW_PLL;
+    /* Bus prescalers first (APB1 <= 42 MHz, APB2 <= 84 MHz), then the switch. */
+    rcc->CFGR |= RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2;
+    rcc->CFGR = (rcc->CFGR & ~RCC_CFGR_SW_MASK) | RCC_CFGR_SW_PLL;
     if (wait_set(&rcc->CFGR, RCC_CFGR_SWS_MASK, RCC_CFGR_SWS_PLL) != FW_OK) {
         return FW_ETIMEDOUT;
     }

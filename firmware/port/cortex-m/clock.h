@@ -3,6 +3,8 @@
  * PLL to 168 MHz, APB1 42 MHz, APB2 84 MHz, five flash wait states. If the
  * crystal or the PLL does not report ready within a bounded number of polls
  * the core stays on the 16 MHz internal oscillator and clock_init() says so.
+ * 168 MHz needs the regulator in scale 1, which is the reset value of
+ * PWR_CR.VOS on the STM32F405/407, so it is not written.
  */
 #ifndef OWMR_CLOCK_H
 #define OWMR_CLOCK_H
