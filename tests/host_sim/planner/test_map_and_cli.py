@@ -241,3 +241,56 @@ def test_owmr_plan_errors_without_traceback(small_map, tmp_path):
                        capture_output=True, text=True, timeout=60,
                        env=dict(os.environ, OWMR_PLAN=str(tmp_path / "none")))
     assert p.returncode != 0 and "make planner" in p.stderr
+
+
+def test_sanitized_tool_on_the_warehouse_png():
+    y = os.path.join(REPO, "host_sim", "maps", "warehouse.yaml")
+    res = {}
+    for method in ("astar", "jps"):
+        for scale in ("1", "15"):
+            p = run_tool([y, "--start", "4,4", "--goal", "76,56", "--method", method,
+                          "--scale", scale, "--robot-radius", "0.3", "--json", "--no-path"])
+            no_sanitizer_report(p)
+            assert p.returncode == 0, p.stderr
+            res[method, scale] = json.loads(p.stdout)["cost_cells"]
+    assert abs(res["astar", "1"] - res["jps", "1"]) < 1e-9
+    assert abs(res["astar", "15"] - res["jps", "15"]) < 1e-9
+    assert res["astar", "15"] >= res["astar", "1"]
+
+
+def test_damaged_map_files_never_crash(tmp_path):
+    """Truncated and bit-flipped PNG/PGM images and garbage YAML: exit 0 or 3,
+    never a signal, a hang or a sanitizer report."""
+    rng = np.random.default_rng(11)
+    png = open(os.path.join(REPO, "host_sim", "maps", "warehouse.png"), "rb").read()
+    b = np.zeros((30, 40), dtype=bool)
+    b[10:12, 5:35] = True
+    write_pgm(tmp_path / "ok.pgm", image_of(b))
+    pgm = (tmp_path / "ok.pgm").read_bytes()
+    cases = []
+    for i in range(8):
+        cut = int(rng.integers(1, len(png)))
+        cases.append((f"t{i}.png", png[:cut]))
+        flipped = bytearray(png)
+        for _ in range(3):
+            flipped[int(rng.integers(8, len(png)))] ^= 1 << int(rng.integers(8))
+        cases.append((f"f{i}.png", bytes(flipped)))
+        cut = int(rng.integers(1, len(pgm)))
+        cases.append((f"t{i}.pgm", pgm[:cut]))
+        hdr = bytearray(pgm)
+        hdr[int(rng.integers(2, 14))] = int(rng.integers(0, 256))
+        cases.append((f"h{i}.pgm", bytes(hdr)))
+    for name, data in cases:
+        (tmp_path / name).write_bytes(data)
+        y = write_yaml(tmp_path / f"{name}.yaml", name, 0.5)
+        p = run_tool([y, "--start", "0.6,0.6", "--goal", "19,14"])
+        no_sanitizer_report(p)
+        assert p.returncode in (0, 3, 4, 5), (name, p.returncode, p.stderr)
+        if p.returncode == 3:
+            assert name in p.stderr, p.stderr
+    for i in range(10):
+        junk = bytes(rng.integers(0, 256, int(rng.integers(1, 300)), dtype=np.uint8))
+        (tmp_path / f"j{i}.yaml").write_bytes(junk)
+        p = run_tool([str(tmp_path / f"j{i}.yaml"), "--start", "0,0", "--goal", "1,1"])
+        no_sanitizer_report(p)
+        assert p.returncode == 3 and "error:" in p.stderr, p.stderr
