@@ -31,7 +31,7 @@ $(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_SRC) $(FW_NODE_HDRS) 
                  $(CAN_GEN_C) $(CAN_GEN_H) | setup-unity
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) $(FW_NODE_CFLAGS) $(UNITY_CFLAGS) -o $@ \
-	  $< $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C) $(UNITY_SRC)
+	  $< $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C) $(UNITY_SRC) -lm
 
 suite-firmware-node: $(FW_NODE_TEST)
 	@$(FW_NODE_TEST)

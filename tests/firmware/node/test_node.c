@@ -1,5 +1,7 @@
 /* Unity tests of the firmware node's logic (firmware/node/node.c), without a bus:
  * frames are built with the generated codec and E2E-protected like a peer's. */
+#include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "e2e.h"
@@ -801,6 +803,69 @@ static void test_outbox_overflow_is_counted(void)
     TEST_ASSERT_TRUE((n.faults & NODE_FAULT_TX_DROP) != 0);
 }
 
+/* The whole path, frames in and out, against a double-precision kinematic
+ * plant written here: (0,0,0) -> (12 m, 11 m, 2 pi / 3), as in the paper. */
+static void closed_loop(motion_ctrl_t ctrl, double *pos_err, double *head_err)
+{
+    node_config_t c = cfg_lockstep();
+    c.motion.ctrl = ctrl;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    const double r = n.cfg.motion.kin.wheel_radius_m / 65536.0, R = n.cfg.motion.kin.mount_radius_m / 65536.0;
+    double al[4];
+    for (int i = 0; i < 4; i++) {
+        al[i] = n.cfg.motion.kin.alpha[i] / 65536.0;
+    }
+    send_setpoint(&n, &p, 12000, 11000, 2094, 1, 0);
+    double x = 0, y = 0, th = 0;
+    const double dt = 0.01;
+    for (int k = 0; k < 4000; k++) {
+        send_wheel_fb(&n, &p, 0);
+        send_pose_fb(&n, &p, (int32_t)lround(x * 1000), (int32_t)lround(y * 1000),
+                     (int16_t)lround(atan2(sin(th), cos(th)) * 1000), 0);
+        send_sync(&n, &p);
+        drain(&n);
+        int16_t s[4];
+        uint8_t sync, state;
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        TEST_ASSERT_EQUAL_UINT8(p.sync, sync);
+        double vxb = 0, vyb = 0, wz = 0;
+        for (int i = 0; i < 4; i++) {
+            double w = s[i] * 0.002;
+            vxb += -sin(al[i]) * w * r / 2;
+            vyb += cos(al[i]) * w * r / 2;
+            wz += w * r / (4 * R);
+        }
+        x += (cos(th) * vxb - sin(th) * vyb) * dt;
+        y += (sin(th) * vxb + cos(th) * vyb) * dt;
+        th += wz * dt;
+    }
+    printf("closed loop %s: final (%.4f, %.4f, %.4f)\n", ctrl == MOTION_CTRL_BLS ? "bls" : "pid", x, y, th);
+    *pos_err = hypot(12.0 - x, 11.0 - y);
+    *head_err = fabs(atan2(sin(2.0943951 - th), cos(2.0943951 - th)));
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_CRC] + n.rej[NODE_REJ_REPEAT] + n.rej[NODE_REJ_JUMP] +
+                                    n.rej[NODE_REJ_DLC] + n.rej[NODE_REJ_INVALID]);
+}
+
+static void test_closed_loop_reaches_the_paper_goal_bls(void)
+{
+    double e, h;
+    closed_loop(MOTION_CTRL_BLS, &e, &h);
+    TEST_ASSERT_TRUE_MESSAGE(e < 0.02, "BLS: position error >= 2 cm");
+    TEST_ASSERT_TRUE_MESSAGE(h < 0.01745, "BLS: heading error >= 1 degree");
+}
+
+static void test_closed_loop_reaches_the_paper_goal_pid(void)
+{
+    double e, h;
+    closed_loop(MOTION_CTRL_PID, &e, &h);
+    TEST_ASSERT_TRUE_MESSAGE(e < 0.02, "PID: position error >= 2 cm");
+    TEST_ASSERT_TRUE_MESSAGE(h < 0.01745, "PID: heading error >= 1 degree");
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -818,5 +883,7 @@ int main(void)
     RUN_TEST(test_nmt_reset_node_clears_estop);
     RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
     RUN_TEST(test_outbox_overflow_is_counted);
+    RUN_TEST(test_closed_loop_reaches_the_paper_goal_bls);
+    RUN_TEST(test_closed_loop_reaches_the_paper_goal_pid);
     return UNITY_END();
 }
