@@ -52,7 +52,10 @@ static fx_t sig_curve(fx_t rho)
     return fx_sigmoid((fx_t)(SIG_SLOPE * (rho - FX_HALF)));
 }
 
-static fx_t sin_curve(fx_t rho) { return fx_sin(fx_mul(FX_HALF_PI, rho)); }
+static fx_t sin_curve(fx_t rho)
+{
+    return fx_sin(fx_mul(FX_HALF_PI, rho));
+}
 
 fx_t bls_rho_c(void)
 {

@@ -6,6 +6,7 @@
 #include "fw_err.h"
 
 #define MOVE_LIMIT ((fx_t)0x40000000) /* 16384 m */
+#define HALF_RANGE ((fx_t)0x40000000) /* 16384 m/s */
 
 /* Errors and measurement changes handed to a controller. */
 typedef struct {
@@ -278,8 +279,12 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
         w = sadd(w, ff->wz);
     }
 
-    /* 4. Velocity limits. */
-    /* Squared norms in 64 bits: the square root only when a limit acts. */
+    /* 4. Velocity limits. The components are first kept within +-2^30
+     * (16384 m/s, only an absurd feed-forward gets there) so that the norm
+     * below cannot saturate. Squared norms in 64 bits: the square root only
+     * when a limit acts. */
+    vx = clampv(vx, -HALF_RANGE, HALF_RANGE);
+    vy = clampv(vy, -HALF_RANGE, HALF_RANGE);
     if (norm2(vx, vy) > sq(m->p.v_max)) {
         fx_t n = fx_hypot(vx, vy); /* >= v_max; ratio_q32 needs it above */
         if (n > m->p.v_max) {

@@ -29,7 +29,10 @@ void pidc_default_params(pidc_params_t *p, pidc_channel_t ch)
     }
 }
 
-static int in_range(fx_t v, fx_t lo, fx_t hi) { return v >= lo && v <= hi; }
+static int in_range(fx_t v, fx_t lo, fx_t hi)
+{
+    return v >= lo && v <= hi;
+}
 
 int pidc_init(pidc_t *c, const pidc_params_t *p)
 {

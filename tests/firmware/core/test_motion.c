@@ -119,6 +119,14 @@ static void test_velocity_and_acceleration_limits(void)
     TEST_ASSERT_TRUE((tm.flags & MOTION_FLAG_VEL_LIMIT) != 0);
     TEST_ASSERT_INT32_WITHIN(4, m.p.v_max, fx_hypot(tm.body.vx, tm.body.vy));
     TEST_ASSERT_EQUAL_INT32(-m.p.w_max, tm.body.wz);
+
+    /* An absurd feed-forward saturates nothing past the limit. */
+    motion_twist_t huge = {FX_MAX, FX_MAX, FX_MIN};
+    for (int i = 0; i < 500; i++) {
+        motion_step(&m, &at, &tgt, &huge, w, &tm);
+        TEST_ASSERT_TRUE(fx_hypot(tm.body.vx, tm.body.vy) <= m.p.v_max + 2);
+        TEST_ASSERT_TRUE(fx_abs(tm.body.wz) <= m.p.w_max);
+    }
 }
 
 /* Wheel saturation scales all four together: the ratios between wheels, and
