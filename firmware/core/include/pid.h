@@ -22,7 +22,9 @@
  *
  * Scaling and overflow: integral(e dt) is kept exactly, as the sum of the
  * Q32 products e * dt in 64 bits, bounded to i_max / ki; I is formed from it
- * with one rounding (0.5 LSB). P and D are saturating Q16.16 products.
+ * with one rounding (0.5 LSB). P, D and the sum P + I + D are formed in 64
+ * bits without intermediate saturation (each product rounded once); the
+ * stored D is saturated to Q16.16 and the output clamped.
  * Any input, FX_MIN included, gives an output in [out_min, out_max].
  *
  * Error against the double-precision model (tests/reference/pid.py) over
