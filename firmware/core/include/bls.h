@@ -31,10 +31,10 @@
  * Bounds (every one enforced, none can overflow):
  * - SI in [0, 1];  G_A in [g_a_init, g_a_max], never decreasing;
  *   G_OFC in [-g_ofc_max, g_ofc_max];  I in [0, int_max];
- *   Rew in [0, rew_max]: the term 1 / (SI I) is replaced by rew_max whenever
- *   SI I <= 1 / rew_max, which covers SI -> 0 and I -> 0 (the I = 0 of the
- *   first step) without dividing; |MO| <= g_a_max + g_ofc_max;
- *   |u| <= out_max.
+ *   Rew = min(SI + 1 / (SI I), rew_max) in [0, rew_max]: the reciprocal is
+ *   only formed when it is below rew_max - SI (so SI I > 1 / rew_max), which
+ *   covers SI -> 0 and I -> 0 (the I = 0 of the first step) without an
+ *   epsilon; |MO| <= g_a_max + g_ofc_max; |u| <= out_max.
  * - The learning products alpha SI (Rew - A) and beta SI (A - OFC - Rew)
  *   are formed in 64 bits and rounded once (error <= 0.5 LSB per step).
  *
