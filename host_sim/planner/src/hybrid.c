@@ -177,6 +177,9 @@ hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, d
     if (map == NULL || p == NULL || !params_ok(p)) {
         return NULL;
     }
+    if (p->r_s < map->resolution) {
+        return NULL; /* the circle would fall between the path's cells */
+    }
     hyb_planner_t *h = calloc(1, sizeof(*h));
     if (h == NULL) {
         *err = PLAN_ENOMEM;
@@ -623,7 +626,7 @@ static hyb_next_t next_hybrid(hyb_planner_t *h, double x, double y, double t, co
     h->dirty = false;
     double dist;
     size_t j = nearest_on_path(h, x, y, &dist);
-    if (dist > h->p.r_s) {
+    if (dist > h->p.r_s + h->map.resolution) {
         if (replan(h, x, y, t, HYB_WHY_DEVIATION) != PLAN_OK) {
             return HYB_NEXT_NOPATH;
         }
@@ -662,7 +665,7 @@ static hyb_next_t next_astar(hyb_planner_t *h, double x, double y, double t, dou
     h->dirty = false;
     double dist;
     size_t j = nearest_on_path(h, x, y, &dist);
-    if (dist > h->p.r_s) {
+    if (dist > h->p.r_s + h->map.resolution) {
         if (replan(h, x, y, t, HYB_WHY_DEVIATION) != PLAN_OK) {
             return HYB_NEXT_NOPATH;
         }

@@ -128,7 +128,7 @@ static int parse_sensor(scn_ctx_t *c, yaml_node_t *m, scenario_t *s, int *has_li
         } else if (strcmp(key, "lidar_rays") == 0) {
             double r;
             TRY(get_number(c, v, "sensor.lidar_rays", &r));
-            TRY(check_range(c, v, "sensor.lidar_rays", r, 8.0, 100000.0, 0));
+            TRY(check_range(c, v, "sensor.lidar_rays", r, 8.0, 10000.0, 0));
             if (r != floor(r)) {
                 return fail(c, v, "'sensor.lidar_rays' must be an integer");
             }
@@ -481,6 +481,11 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
         snprintf(err, SCN_ERR_LEN, "start (%g, %g) is outside the map", s->start[0], s->start[1]);
         return PLAN_ESTART_OUTSIDE;
     }
+    if (s->planner.r_s < map->resolution) {
+        snprintf(err, SCN_ERR_LEN, "sensor.range %g m is smaller than the map resolution %g m",
+                 s->planner.r_s, map->resolution);
+        return PLAN_EINVAL;
+    }
     int st;
     hyb_planner_t *h = hyb_create(map, &s->planner, s->goal[0], s->goal[1], &st);
     if (h == NULL) {
@@ -514,11 +519,17 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
     int stalls = 0;
     const double rescan = s->planner.r_s / 4.0;
     st = PLAN_OK;
+    /* Work limits, so that no parameter set can make a run hang: each is far
+     * above what max_time allows for sensible parameters. */
+    const double max_ray_casts = 1e8, max_steps = 5e6;
+    double steps = 0.0;
     for (;;) {
-        if (t > s->max_time) {
+        if (t > s->max_time || steps > max_steps ||
+            (double)r->scans * (double)s->lidar_rays > max_ray_casts) {
             r->outcome = RUN_TIMEOUT;
             break;
         }
+        steps += 1.0;
         w.t = t;
         lidar_scan(&w, x, y, s->lidar_range, s->lidar_rays, ranges);
         r->scans++;
@@ -555,7 +566,8 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
         double ux = (gx - x) / len, uy = (gy - y) / len;
         double ds = s->speed * s->time_step;
         double done = 0.0, since_scan = 0.0;
-        while (done < len) {
+        while (done < len && steps <= max_steps) {
+            steps += 1.0;
             double step = fmin(ds, len - done);
             x += ux * step;
             y += uy * step;

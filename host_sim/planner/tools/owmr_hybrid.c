@@ -243,7 +243,7 @@ int main(int argc, char **argv)
     int status = 0;
     if (rc != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: %s: %s\n", path, err);
-        status = (rc == PLAN_ENOMEM || rc == PLAN_EINVAL) ? EXIT_INTERNAL : EXIT_ENDPOINT;
+        status = rc == PLAN_ENOMEM ? EXIT_INTERNAL : (rc == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT);
     } else {
         if (json) {
             print_json(path, &s, &r);

@@ -294,6 +294,12 @@ def test_bad_scenarios(tmp_path, text, needle):
     assert "Sanitizer" not in p.stderr and "runtime error" not in p.stderr
 
 
+def test_sensor_range_below_map_resolution(tmp_path):
+    p = run(bad(tmp_path, good_text().replace("range: 1.5", "range: 0.05")), tool=SANTOOL)
+    assert p.returncode == EXIT_INPUT
+    assert "sensor.range 0.05 m is smaller than the map resolution 0.1 m" in p.stderr
+
+
 def test_missing_scenario_and_map(tmp_path):
     p = run(tmp_path / "nope.yaml", tool=SANTOOL)
     assert p.returncode == EXIT_INPUT and "cannot open scenario" in p.stderr

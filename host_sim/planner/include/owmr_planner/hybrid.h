@@ -18,8 +18,8 @@
  *     radius r_s around the robot (the first crossing after the path point
  *     nearest the robot, searched within 2 r_s of path length ahead of the
  *     progress made so far). When the circle no longer meets the path (the
- *     robot is more than r_s from it), A* replans from the robot's position
- *     (reason HYB_WHY_DEVIATION).
+ *     robot is more than r_s plus one cell from its nearest point), A*
+ *     replans from the robot's position (reason HYB_WHY_DEVIATION).
  *  3. FAHP places the candidates on the half-circle centred on the
  *     direction of the reference point and picks the best (candidates.h),
  *     with O1 the distance to the reference point.
@@ -135,7 +135,8 @@ const char *hyb_why_name(hyb_why_t w);
 /**
  * Creates a planner for the static map @p map (copied; not inflated) and
  * the goal (gx, gy).
- * @return the instance, or NULL with *err set: PLAN_EINVAL (bad parameter),
+ * @return the instance, or NULL with *err set: PLAN_EINVAL (bad parameter,
+ *         or r_s smaller than the map resolution),
  *         PLAN_ENOMEM, PLAN_EGOAL_OUTSIDE, PLAN_EGOAL_BLOCKED (goal in the
  *         inflated static map).
  */

@@ -115,7 +115,9 @@ const char *run_outcome_name(run_outcome_t o);
  * Runs scenario s on the static map @p map with an ideal kinematic robot:
  * scan, choose a sub-goal, drive to it at `speed` in steps of `time_step`
  * (re-scanning every quarter of r_s and stopping short when the rest of the
- * move is no longer clear), until the goal, a stop, or max_time.
+ * move is no longer clear), until the goal, a stop, or max_time. A run also
+ * ends as RUN_TIMEOUT after 5e6 integration steps or 1e8 LiDAR rays, so no
+ * parameter set makes it hang.
  * @return PLAN_OK (the outcome is in the report), or PLAN_ESTART_OUTSIDE,
  *         PLAN_ESTART_BLOCKED, PLAN_EGOAL_OUTSIDE, PLAN_EGOAL_BLOCKED,
  *         PLAN_EINVAL, PLAN_ENOMEM with a message in err.
