@@ -40,6 +40,7 @@ help:
 	@echo "  make bench-vcan     CAN runner start-up and AF_CAN throughput"
 	@echo "  make bench-loop     closed-loop speed, latency and bus load"
 	@echo "  make bench-planner  A* against peers, the paper's Table 2"
+	@echo "  make bench-hybrid   hybrid replanning time against full-resolution A*"
 	@echo "  make clean          remove build/ and out/"
 
 # ---- setup ---------------------------------------------------------------
