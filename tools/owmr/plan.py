@@ -68,13 +68,13 @@ def add_subparser(subparsers):
         "unsmoothed; jps returns a path of the same optimal cost, faster.",
     )
     p.add_argument("map", metavar="MAP.yaml", help="map_server YAML file")
-    p.add_argument("--start", required=True, type=str, help="start X,Y in metres (map frame)")
-    p.add_argument("--goal", required=True, type=str, help="goal X,Y in metres (map frame)")
+    p.add_argument("--start", required=True, metavar="X,Y", help="start X,Y in metres (map frame)")
+    p.add_argument("--goal", required=True, metavar="X,Y", help="goal X,Y in metres (map frame)")
     p.add_argument("--method", choices=METHODS, default="astar", help="planning method (default astar)")
-    p.add_argument("--scale", type=str, default="1", help="downscaling factor K >= 1 (default 1)")
-    p.add_argument("--robot-radius", type=str, default=None,
+    p.add_argument("--scale", default="1", metavar="K", help="downscaling factor K >= 1 (default 1)")
+    p.add_argument("--robot-radius", default=None, metavar="R",
                    help="inflate obstacles by R metres (default: the scenario's, else 0)")
-    p.add_argument("--scenario", default=None, help="scenario YAML (fahp, hybrid; robot radius)")
+    p.add_argument("--scenario", default=None, metavar="FILE", help="scenario YAML (fahp, hybrid; robot radius)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", metavar="FILE", default=None, help="draw the map and the path into FILE")
     p.add_argument("--tool", default=None, help=argparse.SUPPRESS)

@@ -260,7 +260,7 @@ def main(argv=None):
     print("\n## Summary: median ms (ratio peer / owmr JPS)")
     names = ["owmr A* (C)", "owmr JPS (C)", "tcod AStar (libtcod C)", "pyastar2d (C++)",
              "scipy csgraph dijkstra"]
-    print(f"{'map':28s} " + " ".join(f"{n.split(' (')[0]:>20s}" for n in names))
+    print(f"{'map':36s} " + " ".join(f"{n.split(' (')[0]:>20s}" for n in names))
     for mapname, w, h, rows in out:
         by = {r[0]: r for r in rows}
         tj = by["owmr JPS (C)"][1]
@@ -268,7 +268,7 @@ def main(argv=None):
         for n in names:
             t = by.get(n, (None, None))[1]
             cells.append(f"{'-':>20s}" if t is None else f"{t:10.2f} ({t / tj:5.1f}x)".rjust(20))
-        print(f"{f'{mapname} {w}x{h}':28s} " + " ".join(cells))
+        print(f"{f'{mapname} {w}x{h}':36s} " + " ".join(cells))
     gp.close()
     return 0
 
