@@ -35,3 +35,6 @@ $(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_SRC) $(FW_NODE_HDRS) 
 
 suite-firmware-node: $(FW_NODE_TEST)
 	@$(FW_NODE_TEST)
+
+# tests/firmware/port/posix/test_fw_cli.py runs the binary.
+PYTEST_DEPS += $(FW_POSIX_BIN)
