@@ -294,3 +294,15 @@ def test_damaged_map_files_never_crash(tmp_path):
         p = run_tool([str(tmp_path / f"j{i}.yaml"), "--start", "0,0", "--goal", "1,1"])
         no_sanitizer_report(p)
         assert p.returncode == 3 and "error:" in p.stderr, p.stderr
+
+
+def test_committed_warehouse_is_what_the_generator_makes(tmp_path):
+    gen = os.path.join(REPO, "host_sim", "maps", "make_maps.py")
+    p = subprocess.run([sys.executable, gen, "--out", str(tmp_path)], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    made = np.array(Image.open(tmp_path / "warehouse.png"))
+    shipped = np.array(Image.open(os.path.join(REPO, "host_sim", "maps", "warehouse.png")))
+    assert made.shape == (600, 800) and np.array_equal(made, shipped)
+    assert (tmp_path / "warehouse.yaml").read_text() == open(
+        os.path.join(REPO, "host_sim", "maps", "warehouse.yaml")).read()
