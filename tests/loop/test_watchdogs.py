@@ -18,7 +18,7 @@ CMD_TIMEOUT_MS = 300
 
 def start_loop(procs, channel, commander=True):
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
-                                         "--cmd-timeout-ms", str(CMD_TIMEOUT_MS)))
+                                         "--cmd-timeout", str(CMD_TIMEOUT_MS)))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
                                    "--noise", "0", "--wait", "fw"))
     if commander:

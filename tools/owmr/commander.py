@@ -19,8 +19,9 @@ from . import protocol as p
 
 
 class Commander:
-    def __init__(self, bus, proto=None, fw_node=p.NODE_FW):
+    def __init__(self, bus, proto=None, fw_node=p.NODE_FW, on_frame=None):
         self.bus = bus
+        self.on_frame = on_frame  # called with every received frame
         self.proto = proto or p.Protocol()
         self.fw_node = fw_node
         self.tx = {}
@@ -70,12 +71,14 @@ class Commander:
     def reset(self):
         self.mode(reset=True)
 
-    def goto(self, x, y, theta):
-        """Sends both setpoint halves under a new setpoint id; returns the id."""
+    def goto(self, x, y, theta, setpoint_id=None):
+        """Sends both setpoint halves under a new setpoint id (or the one given); returns the id."""
         theta = math.atan2(math.sin(theta), math.cos(theta))
         theta = max(-3.142, min(3.142, theta))
-        self._setpoint_id = self._setpoint_id % 255 + 1
-        sid = self._setpoint_id
+        if setpoint_id is None:
+            self._setpoint_id = self._setpoint_id % 255 + 1
+            setpoint_id = self._setpoint_id
+        sid = setpoint_id
         self._send_twice(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
         self._send_twice(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
         return sid
@@ -124,6 +127,8 @@ class Commander:
                 return
 
     def _feed(self, msg):
+        if self.on_frame is not None:
+            self.on_frame(msg)
         fid = msg.arbitration_id
         name = p.HB_FW if fid == p.heartbeat_id(self.fw_node) else None
         if fid not in (self.proto.frame_id(p.FW_STATUS), self.proto.frame_id(p.TELEM_ERR),

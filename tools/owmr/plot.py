@@ -93,6 +93,11 @@ def draw_wheels(ax, runs):
 
 def plot_runs(runs, output, title=None, split=False):
     """Draws runs, a list of (label, states), into output (a .png path). Returns the files."""
+    if "MPLCONFIGDIR" not in os.environ:
+        # Matplotlib's cache, in a folder that is writable also inside `owmr vcan`'s guest.
+        from .paths import build_dir
+
+        os.environ["MPLCONFIGDIR"] = os.path.join(build_dir(), "matplotlib")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,9 +1,9 @@
 """``owmr run SCENARIO.yaml``: one closed-loop run on a CAN bus.
 
-Starts the firmware node, the plant and a commander (``owmr send goto``, the
-real tool, as its own process) on one bus, runs the scenario, keeps the
-run's LCM log, and stops everything on completion, on failure or on Ctrl-C.
-Every child dies with this process, so nothing is left behind.
+Starts the firmware node and the plant on one bus, acts as the commander
+(the code of ``owmr send goto``), runs the scenario, keeps the run's LCM log,
+and stops everything on completion, on failure or on Ctrl-C. Every child
+dies with this process, so nothing is left behind.
 
 A point-to-point scenario is YAML::
 
@@ -18,7 +18,6 @@ A point-to-point scenario is YAML::
     localisation_noise: 0.03        # the paper's 3 %
 """
 
-import math
 import os
 import signal
 import sys
@@ -29,6 +28,7 @@ import yaml
 from . import paths
 from . import protocol as p
 from .bus import add_bus_arguments, bus_config, open_bus
+from .commander import Commander
 from .errors import OwmrError, UsageError
 from .procs import ProcessGroup
 
@@ -99,98 +99,116 @@ def load_scenario(path, **overrides):
 
 
 def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
-    """Runs one scenario on ``channel``; returns the LCM log's path."""
+    """Runs one scenario on ``channel``; returns the LCM log's path.
+
+    The firmware and the plant run as their own processes; this process is
+    the commander (owmr.commander, the code behind ``owmr send``): it waits
+    for the firmware's heartbeat, starts it, selects the controller, sends
+    the setpoint and heartbeats until the plant has run the scenario.
+    """
     os.makedirs(out_dir, exist_ok=True)
     log = os.path.join(out_dir, "run.lcmlog")
     if os.path.exists(log):
         os.remove(log)
     dt = float(sc["dt_s"])
     fw = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"],
-          "--controller", sc["controller"], "--rate", f"{1.0 / dt:g}"] + list(sc.get("firmware_args", []))
+          "--controller", sc["controller"], "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"] + list(sc.get("firmware_args", []))
     plant = [paths.plant_bin(), "--channel", channel, "--mode", sc["mode"], "--dt", f"{dt:g}",
              "--duration", f"{float(sc['duration_s']):g}", "--seed", str(int(sc["seed"])),
              "--noise", f"{float(sc['localisation_noise']):g}",
              "--start", ",".join(f"{v:g}" for v in sc["start"]),
-             "--wait", "setpoint", "--wait-timeout", "20", "--lcm-url", "none", "--log", log,
+             "--wait", "setpoint", "--wait-timeout", "60", "--lcm-url", "none", "--log", log,
              "-q"] + list(sc.get("plant_args", []))
-    x, y, th = sc["goal"]
-    commander = [sys.executable, "-m", "owmr.cli", "send", "goto", f"{x:.6f}", f"{y:.6f}", f"{th:.6f}",
-                 "--controller", sc["controller"], "--keep", "--quiet", "--timeout", "1e9",
-                 "--channel", channel]
     for b in (paths.firmware_bin(), paths.plant_bin()):
         if not os.access(b, os.X_OK):
-            raise OwmrError(f"{b} is not built: run `make` targets first (make demo builds them)")
+            raise OwmrError(f"{b} is not built: run `make demo` or `make test`, which build it")
     steps = int(round(float(sc["duration_s"]) / dt))
-    with ProcessGroup(out_dir) as group:
-        group.start("firmware", fw)
-        group.start("plant", plant)
-        group.start("commander", commander)
-        watcher = _Watcher(bus_args, channel) if not quiet else None
-        try:
+    progress = _Progress(steps, quiet)
+    proto = p.Protocol()
+    status_id = proto.frame_id(p.FW_STATUS)
+
+    plant_hb = p.heartbeat_id(p.NODE_PLANT)
+    seen = {"plant": False}
+
+    def on_frame(msg):
+        # In lockstep the firmware sends one FwStatus per control step.
+        if msg.arbitration_id == status_id:
+            progress.syncs += 1
+        elif msg.arbitration_id == plant_hb:
+            seen["plant"] = True
+
+    bus = open_bus(bus_args) if bus_args is not None else _socketcan(channel)
+    try:
+        # Only what the commander reads reaches this process (kernel filters):
+        # the control traffic itself stays between firmware and plant.
+        bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in
+                         (status_id, proto.frame_id(p.TELEM_ERR), p.heartbeat_id(p.NODE_FW), plant_hb)])
+        with ProcessGroup(out_dir) as group, Commander(bus, proto, on_frame=on_frame) as cmd:
+            group.start("firmware", fw)
+            group.start("plant", plant)
+            cmd.heartbeat(0.1)
+            # Both nodes must be listening before the setpoint goes out: the
+            # plant logs the setpoint it sees and starts stepping once the
+            # firmware has latched it.
+            if not cmd.wait_for(lambda c: c.hb_fw is not None and seen["plant"], 60.0):
+                group.check_alive("firmware", "plant")
+                raise OwmrError(f"no heartbeat from the firmware and the plant on {channel} within 60 s")
+            cmd.start_node()
+            cmd.mode(controller=p.CONTROLLERS[sc["controller"]])
+            x, y, th = sc["goal"]
+            sid = cmd.goto(float(x), float(y), float(th))
             start = time.monotonic()
+            last_send = start
             while True:
-                status = group.wait("plant", 0.2 if watcher is None else 0.0)
+                if progress.syncs == 0 and time.monotonic() - last_send > 1.0:
+                    cmd.goto(float(x), float(y), float(th), setpoint_id=sid)  # not latched yet: again
+                    last_send = time.monotonic()
+                status = group.wait("plant", 0.0)
                 if status is not None:
                     break
-                group.check_alive("firmware", "commander")
-                if watcher is not None:
-                    watcher.poll(0.2)
-                    watcher.show(steps, time.monotonic() - start)
-        finally:
-            if watcher is not None:
-                watcher.close()
-        if status != 0:
-            raise OwmrError(f"plant exited with status {status}:\n{group.tail('plant')}\n"
-                            f"firmware log:\n{group.tail('firmware')}")
+                group.check_alive("firmware")
+                cmd.poll(0.2)
+                progress.show(cmd.telem, time.monotonic() - start)
+            progress.close()
+            if status != 0:
+                raise OwmrError(f"plant exited with status {status}:\n{group.tail('plant')}\n"
+                                f"firmware log:\n{group.tail('firmware')}")
+    finally:
+        bus.shutdown()
     return log
 
 
-class _Watcher:
-    """Progress from the bus: steps (Sync frames) and the firmware's distance error."""
+def _socketcan(channel):
+    import can
 
-    def __init__(self, bus_args, channel):
-        self.bus = open_bus(bus_args) if bus_args is not None else None
-        self.proto = p.Protocol()
+    try:
+        return can.Bus(interface="socketcan", channel=channel)
+    except (OSError, can.CanError) as exc:
+        raise OwmrError(f"cannot open CAN interface {channel}: {exc}") from exc
+
+
+class _Progress:
+    """One progress line: steps done (Sync frames seen) and the distance to the target."""
+
+    def __init__(self, steps, quiet):
+        self.steps, self.quiet = steps, quiet
         self.syncs = 0
-        self.dist = None
         self.tty = sys.stderr.isatty()
-        self.last = 0.0
-        self.sync_id = self.proto.frame_id(p.SYNC)
-        self.telem_id = self.proto.frame_id(p.TELEM_ERR)
+        self.last = -1.0
 
-    def poll(self, timeout):
-        if self.bus is None:
-            time.sleep(timeout)
-            return
-        deadline = time.monotonic() + timeout
-        while True:
-            msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
-            if msg is not None:
-                if msg.arbitration_id == self.sync_id:
-                    self.syncs += 1
-                elif msg.arbitration_id == self.telem_id:
-                    try:
-                        self.dist = self.proto.decode(msg.arbitration_id, msg.data)[1]["dist"]
-                    except OwmrError:
-                        pass
-            if time.monotonic() >= deadline:
-                return
-
-    def show(self, steps, elapsed):
-        if elapsed - self.last < 0.5:
+    def show(self, telem, elapsed):
+        if self.quiet or elapsed - self.last < (0.5 if self.tty else 5.0):
             return
         self.last = elapsed
-        pct = 100.0 * min(self.syncs, steps) / max(steps, 1)
-        dist = "" if self.dist is None else f", distance to target {self.dist:.3f} m"
-        line = f"  step {self.syncs}/{steps} ({pct:.0f} %){dist}, {elapsed:.1f} s"
+        pct = 100.0 * min(self.syncs, self.steps) / max(self.steps, 1)
+        dist = "" if telem is None else f", distance to target {telem['dist']:.3f} m"
+        line = f"  step {self.syncs}/{self.steps} ({pct:.0f} %){dist}, {elapsed:.1f} s"
         print(("\r" + line + "\033[K") if self.tty else line, end="" if self.tty else "\n",
               file=sys.stderr, flush=True)
 
     def close(self):
-        if self.tty:
+        if self.tty and not self.quiet and self.last >= 0:
             print(file=sys.stderr)
-        if self.bus is not None:
-            self.bus.shutdown()
 
 
 def cmd_run(args):
