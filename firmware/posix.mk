@@ -3,6 +3,8 @@
 #
 #   build/host/owmr-fw      the core + firmware/node + the SocketCAN port,
 #                           built with HOST_CFLAGS (ASan/UBSan)
+#   build/host/owmr-fw-release  the same, -O2 without sanitizers, for timing
+#                           (make owmr-fw-release)
 #   make suite-firmware-node   Unity tests of firmware/node without a bus
 #
 # firmware/node uses the codec generated from the DBC (can_protocol.mk).
@@ -16,7 +18,9 @@ FW_NODE_HDRS   := $(wildcard $(FW_NODE_DIR)/*.h $(FW_CORE_INC)/*.h)
 FW_NODE_TEST   := $(BUILD)/host/tests/node/test_node
 FW_NODE_CFLAGS := -I$(FW_CORE_INC) -I$(FW_NODE_DIR) -I$(CAN_GEN_DIR)
 
-.PHONY: owmr-fw-posix suite-firmware-node
+FW_POSIX_REL_BIN := $(BUILD)/host/owmr-fw-release
+
+.PHONY: owmr-fw-posix owmr-fw-release suite-firmware-node
 SUITES += firmware-node
 
 owmr-fw-posix: $(FW_POSIX_BIN)
@@ -25,6 +29,14 @@ $(FW_POSIX_BIN): $(FW_POSIX_SRC) $(wildcard $(FW_POSIX_DIR)/*.h) $(FW_NODE_SRC) 
                  $(FW_CORE_SRC) $(CAN_GEN_C) $(CAN_GEN_H)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) -D_DEFAULT_SOURCE $(FW_NODE_CFLAGS) -I$(FW_POSIX_DIR) -o $@ \
+	  $(FW_POSIX_SRC) $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C)
+
+owmr-fw-release: $(FW_POSIX_REL_BIN)
+
+$(FW_POSIX_REL_BIN): $(FW_POSIX_SRC) $(wildcard $(FW_POSIX_DIR)/*.h) $(FW_NODE_SRC) $(FW_NODE_HDRS) \
+                     $(FW_CORE_SRC) $(CAN_GEN_C) $(CAN_GEN_H)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) -D_DEFAULT_SOURCE $(FW_NODE_CFLAGS) -I$(FW_POSIX_DIR) -o $@ \
 	  $(FW_POSIX_SRC) $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_GEN_C)
 
 $(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_SRC) $(FW_NODE_HDRS) $(FW_CORE_SRC) \
