@@ -615,6 +615,8 @@ static void handle_mode(node_t *n, const uint8_t *data, e2e_status_t st)
     }
     n->enabled = m.enable != 0u;
     if (m.reset != 0u) {
+        /* Sticky report bits clear in any state; a latched FAULT/E-STOP is left. */
+        n->faults &= (uint8_t)~(NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP);
         clear_latch(n);
     }
 }

@@ -776,6 +776,12 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP | NODE_FAULT_CAN_ERROR, st.faults);
     TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
     TEST_ASSERT_EQUAL_INT(1, count_id(0x085)); /* EMCY of node 5 */
+    /* A reset clears the sticky report bits (the counters stay). */
+    peer_t p;
+    peer_init(&p);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults);
+    TEST_ASSERT_EQUAL_UINT32(3, n.overruns);
     /* The consumed heartbeat moves with --commander-id. */
     uint16_t ids[32];
     uint8_t k = node_rx_ids(&n, ids, 32);
