@@ -155,7 +155,7 @@ inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
     return m > lo ? m : lo;
 }
 
-/* Functions. Table-free except a 12-entry seed table for sqrt. */
+/* Functions. Table-free except a 24-entry const seed table for sqrt. */
 fx_t fx_sqrt(fx_t a);          /**< a <= 0 gives 0. Correctly rounded. */
 fx_t fx_hypot(fx_t a, fx_t b); /**< sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX. */
 fx_t fx_sin(fx_t a);           /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */

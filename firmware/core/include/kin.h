@@ -20,9 +20,9 @@
  *
  * Number formats. Inputs and outputs are Q16.16 (fx_t). J and J+ are stored
  * as int32_t with their own number of fraction bits (j_frac, jp_frac): the
- * largest, up to KIN_FRAC_MAX = 40, that keeps every entry below 2^30 in
+ * largest, up to KIN_FRAC_MAX = 31, that keeps every entry below 2^30 in
  * magnitude. For the default layout J has 26 fraction bits (entries up to
- * 14.1 = sin 45 deg / r) and J+ 33 (entries 0.0177 and 0.0625). kin_init computes
+ * 14.1 = sin 45 deg / r) and J+ 31 (entries 0.0177 and 0.0625). kin_init computes
  * both from sin/cos in Q30 with 64-bit cofactors and a 128-bit
  * multiply-divide into Q40 before rounding to those formats. kin_inverse and
  * kin_forward accumulate the products in 64 bits (no overflow: |entry| <
@@ -52,7 +52,7 @@
 #include "fx.h"
 
 #define KIN_NUM_WHEELS 4
-#define KIN_FRAC_MAX 40 /**< Upper limit of kin_t.j_frac and kin_t.jp_frac. */
+#define KIN_FRAC_MAX 31 /**< Upper limit of kin_t.j_frac and kin_t.jp_frac (32-bit output shifts). */
 
 /** Accepted wheel radius r [m], inclusive, in Q16.16. */
 #define KIN_WHEEL_RADIUS_MIN FX(0.005)

@@ -145,6 +145,39 @@ extern inline fx_t fx_min(fx_t a, fx_t b);
 extern inline fx_t fx_max(fx_t a, fx_t b);
 extern inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi);
 
+/*
+ * floor((u1 * 2^32 + u0) / v) for u1 < v (the quotient fits 32 bits), with
+ * two 32-bit divisions of 16-bit digits (Knuth's algorithm D as in Hacker's
+ * Delight, divlu): each digit estimate is at most two too large.
+ */
+static uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v)
+{
+    const uint32_t b = 65536u;
+    int s = clz32(v);
+    v <<= s;
+    uint32_t vn1 = v >> 16;
+    uint32_t vn0 = v & 0xFFFFu;
+    uint32_t un32 = s == 0 ? u1 : (u1 << s) | (u0 >> (32 - s));
+    uint32_t un10 = u0 << s;
+    uint32_t un1 = un10 >> 16;
+    uint32_t un0 = un10 & 0xFFFFu;
+
+    uint32_t q1 = un32 / vn1;
+    uint32_t rhat = un32 - q1 * vn1;
+    for (int i = 0; i < 2 && rhat < b && (q1 >= b || q1 * vn0 > b * rhat + un1); i++) {
+        q1--;
+        rhat += vn1;
+    }
+    uint32_t un21 = un32 * b + un1 - q1 * v; /* exact modulo 2^32, and < v */
+    uint32_t q0 = un21 / vn1;
+    rhat = un21 - q0 * vn1;
+    for (int i = 0; i < 2 && rhat < b && (q0 >= b || q0 * vn0 > b * rhat + un0); i++) {
+        q0--;
+        rhat += vn1;
+    }
+    return q1 * b + q0;
+}
+
 fx_t fx_div(fx_t a, fx_t b)
 {
     if (b == 0) {
@@ -152,31 +185,43 @@ fx_t fx_div(fx_t a, fx_t b)
     }
     uint32_t ua = mag32(a);
     uint32_t ub = mag32(b);
-    /* floor(2|a|/|b| * 2^16), then halve with rounding: half away from zero. */
-    uint64_t q = ((((uint64_t)ua << (FX_FRAC_BITS + 1)) / ub) + 1u) >> 1;
-    if ((a < 0) != (b < 0)) {
-        return q >= 0x80000000u ? FX_MIN : (fx_t)(-(int64_t)q);
+    bool neg = (a < 0) != (b < 0);
+    /* |a/b| >= 2^15: the result saturates (-2^15 itself is FX_MIN). */
+    if ((ua >> 15) >= ub) {
+        return neg ? FX_MIN : FX_MAX;
     }
-    return q > (uint64_t)INT32_MAX ? FX_MAX : (fx_t)q;
+    /* floor(2^17 |a| / |b|) < 2^32, then halve with rounding: half away from zero. */
+    uint32_t q2 = divlu(ua >> 15, ua << 17, ub);
+    uint32_t q = (uint32_t)(((uint64_t)q2 + 1u) >> 1);
+    if (neg) {
+        return q >= 0x80000000u ? FX_MIN : -(fx_t)q;
+    }
+    return q > (uint32_t)INT32_MAX ? FX_MAX : (fx_t)q;
 }
 
 /* ---- square root -------------------------------------------------------- */
 
 /*
- * 1/sqrt(M) in Q1.31 for the midpoints (geometric mean rule) of the twelve
- * intervals M in [i/4, (i+1)/4), i = 4..15, which cover M in [1, 4).
- * Relative error of a seed: at most 5.6 %.
+ * Seeds of 1/sqrt(M) in Q1.31 for the 24 intervals M in [i/8, (i+1)/8),
+ * i = 8..31, which cover M in [1, 4): 2 / (sqrt(lo) + sqrt(hi)), relative
+ * error at most 2.9 %, so that after three Newton steps only the
+ * fixed-point rounding (about 2^-30) remains.
  */
-static const uint32_t rsqrt_seed[12] = {
-    2027808486u, 1833279004u, 1685874034u, 1569173291u, 1473799776u, 1393954487u,
-    1325831753u, 1266816279u, 1215043330u, 1169142594u, 1128081402u, 1091064748u,
+static const uint32_t rsqrt_seed[24] = {
+    2084267632u, 1971349340u, 1875009246u, 1791548762u, 1718330757u, 1653417312u,
+    1595348018u, 1542998564u, 1495487386u, 1452112166u, 1412305532u, 1375603442u,
+    1341622182u, 1310041324u, 1280590906u, 1253041652u, 1227197411u, 1202889249u,
+    1179970774u, 1158314413u, 1137808411u, 1118354393u, 1099865375u, 1082264121u,
 };
 
 /*
  * round(sqrt(n)) for n <= 2^63, exactly rounded. Normalises n, takes
  * 1/sqrt of the top 32 bits by three Newton steps (x <- x (3 - M x^2) / 2,
- * multiplications only), multiplies back, then fixes the last unit with
- * exact 64-bit checks: round(sqrt(n)) = r iff r^2 - r < n <= r^2 + r.
+ * multiplications only), multiplies back, then fixes the last units with
+ * exact 64-bit checks: round(sqrt(n)) = r iff r^2 - r < n <= r^2 + r. The
+ * estimate is within 3 units of the result over the whole range (bit-exact
+ * model of this code over 500 000 values, most of them above 2^62, where
+ * the units are largest); the loops allow 6.
  */
 static uint32_t isqrt64_round(uint64_t n)
 {
@@ -185,23 +230,23 @@ static uint32_t isqrt64_round(uint64_t n)
     }
     int s = clz64(n) & ~1;
     uint32_t m = (uint32_t)((n << s) >> 32); /* M = m / 2^30 in [1, 4) */
-    uint32_t x = rsqrt_seed[(m >> 28) - 4u];
+    uint32_t x = rsqrt_seed[(m >> 27) - 8u];
     for (int i = 0; i < 3; i++) {
         uint32_t x2 = (uint32_t)(((uint64_t)x * x) >> 31); /* Q.31 */
         uint32_t t = (uint32_t)(((uint64_t)m * x2) >> 31); /* Q.30, M x^2 */
         uint32_t u = 3221225472u - t;                      /* Q.30, 3 - M x^2 */
         x = (uint32_t)(((uint64_t)x * u) >> 31);
     }
-    uint64_t sm = (uint64_t)m * x; /* sqrt(M) in Q.61 */
-    int sh = 30 + s / 2;
-    uint64_t r = (sm + ((uint64_t)1 << (sh - 1))) >> sh;
-    for (int i = 0; i < 4 && r * r + r < n; i++) {
+    /* sqrt(M) in Q.61 is below 2^62: its top 32 bits, shifted by s/2, are
+     * floor(sqrt(n)) to within a few units, and the exact checks settle it. */
+    uint32_t r = (uint32_t)(((uint64_t)m * x) >> 30) >> (s / 2);
+    for (int i = 0; i < 6 && (uint64_t)r * r + r < n; i++) {
         r++;
     }
-    for (int i = 0; i < 4 && r * r - r >= n; i++) {
+    for (int i = 0; i < 6 && (uint64_t)r * r - r >= n; i++) {
         r--;
     }
-    return (uint32_t)r;
+    return r;
 }
 
 fx_t fx_sqrt(fx_t a)

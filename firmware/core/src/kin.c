@@ -83,8 +83,9 @@ static int64_t rshr(int64_t v, int s)
     return (v + ((int64_t)1 << (s - 1))) >> s;
 }
 
-/* The largest fraction-bit count f <= KIN_FRAC_MAX with every entry of x
- * (Q40) rounded to f bits below 2^30 in magnitude. */
+/* The largest fraction-bit count f <= KIN_FRAC_MAX (31, so the output
+ * shifts stay 32-bit) with every entry of x (Q40) rounded to f bits below
+ * 2^30 in magnitude. */
 static int pick_frac(const int64_t *x, int n)
 {
     uint64_t m = 0;
@@ -231,19 +232,21 @@ int kin_init(kin_t *k, const kin_params_t *p)
     return FW_OK;
 }
 
-/* round(acc / 2^f) saturated to fx_t; sets *sat when it saturates. */
-static fx_t out_round(int64_t acc, int f, bool *sat)
+/*
+ * round(acc / 2^f), half up, saturated to fx_t, for f in 1..31, with 32-bit
+ * shifts only; counts saturations in *sat.
+ */
+static fx_t out_round(int64_t acc, int f, unsigned *sat)
 {
-    int64_t v = rshr(acc, f);
-    if (v > INT32_MAX) {
-        *sat = true;
-        return FX_MAX;
+    acc += (int64_t)1 << (f - 1);
+    uint32_t lo = (uint32_t)acc;
+    int32_t hi = (int32_t)(acc >> 32);
+    fx_t r = (fx_t)((lo >> f) | ((uint32_t)hi << (32 - f)));
+    if ((hi >> f) != (r >> 31)) { /* bits 63..31+f not all equal: overflow */
+        *sat += 1u;
+        r = hi < 0 ? FX_MIN : FX_MAX;
     }
-    if (v < INT32_MIN) {
-        *sat = true;
-        return FX_MIN;
-    }
-    return (fx_t)v;
+    return r;
 }
 
 int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS])
@@ -251,15 +254,16 @@ int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS
     if (k == 0 || w == 0) {
         return FW_EFAULT;
     }
-    if (k->j_frac <= 0) {
+    int f = k->j_frac;
+    if (f <= 0) {
         return FW_EINVAL; /* not initialised, or kin_init failed */
     }
-    bool sat = false;
+    unsigned sat = 0;
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
         int64_t acc = (int64_t)k->j[i][0] * vx + (int64_t)k->j[i][1] * vy + (int64_t)k->j[i][2] * wz;
-        w[i] = out_round(acc, k->j_frac, &sat);
+        w[i] = out_round(acc, f, &sat);
     }
-    return sat ? FW_ERANGE : FW_OK;
+    return sat != 0u ? FW_ERANGE : FW_OK;
 }
 
 int kin_forward(const kin_t *k, const fx_t w[KIN_NUM_WHEELS], fx_t *vx, fx_t *vy, fx_t *wz)
@@ -267,20 +271,21 @@ int kin_forward(const kin_t *k, const fx_t w[KIN_NUM_WHEELS], fx_t *vx, fx_t *vy
     if (k == 0 || w == 0 || vx == 0 || vy == 0 || wz == 0) {
         return FW_EFAULT;
     }
-    if (k->jp_frac <= 0) {
+    int f = k->jp_frac;
+    if (f <= 0) {
         return FW_EINVAL;
     }
-    bool sat = false;
+    unsigned sat = 0;
     fx_t out[3];
     for (int u = 0; u < 3; u++) {
         int64_t acc = 0;
         for (int i = 0; i < KIN_NUM_WHEELS; i++) {
             acc += (int64_t)k->jp[u][i] * w[i];
         }
-        out[u] = out_round(acc, k->jp_frac, &sat);
+        out[u] = out_round(acc, f, &sat);
     }
     *vx = out[0];
     *vy = out[1];
     *wz = out[2];
-    return sat ? FW_ERANGE : FW_OK;
+    return sat != 0u ? FW_ERANGE : FW_OK;
 }

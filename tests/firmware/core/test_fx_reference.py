@@ -127,6 +127,23 @@ def test_mul_and_div_correctly_rounded(lib):
     assert B["MUL_MLSB"] == 500 and B["DIV_MLSB"] == 500
 
 
+def test_div_exact_on_digit_boundaries(lib):
+    """Divisors whose 16-bit digits stress the quotient-digit corrections."""
+    rng = np.random.default_rng(31)
+    divisors = [1, 2, 3, 0x7FFF, 0x8000, 0x8001, 0xFFFF, 0x10000, 0x10001, 0x1FFFF,
+                0x7FFF0000, 0x7FFFFFFF, 0x80000001, 0xFFFF0001, 0x80008000]
+    divisors += [int(x) for x in rng.integers(1, 2**32, 40)]
+    divisors += [1 << k for k in range(32)] + [(1 << k) - 1 for k in range(2, 33)]
+    for ub in divisors:
+        for b in (ub - 2**32 if ub >= 2**31 else ub, -ub if ub <= 2**31 else None):
+            if b is None or not FX_MIN <= b <= FX_MAX or b == 0:
+                continue
+            for a in [FX_MIN, FX_MAX, 1, -1, 0x7FFF, 0x8000, 0xFFFF0000]  + \
+                     [int(x) for x in rng.integers(FX_MIN, FX_MAX, 30)]:
+                a = max(FX_MIN, min(FX_MAX, a))
+                assert lib.fx_div(a, b) == sat(round_half_away(Fraction(a * 65536, b))), (a, b)
+
+
 def isqrt_round(n):
     r = math.isqrt(n)
     return r + 1 if n - r * r > r else r
@@ -137,6 +154,14 @@ def test_sqrt_and_hypot_correctly_rounded(lib):
         assert lib.fx_sqrt(a) == (isqrt_round(a << 16) if a > 0 else 0)
     for a, b in pairs(20000, 5):
         assert lib.fx_hypot(a, b) == sat(isqrt_round(a * a + b * b))
+    # Sums of squares near 2^62..2^63, where the square-root estimate is
+    # furthest off in units and the exact corrections do the most work.
+    rng = np.random.default_rng(55)
+    big = rng.integers(2**29, 2**31, (20000, 2)) * rng.choice([-1, 1], (20000, 2))
+    for a, b in big:
+        a, b = max(FX_MIN, int(a)), max(FX_MIN, int(b))
+        assert lib.fx_hypot(a, b) == sat(isqrt_round(a * a + b * b))
+        assert lib.fx_hypot(a, b & 0xFFFF) == sat(isqrt_round(a * a + (b & 0xFFFF) ** 2))
     assert B["SQRT_MLSB"] == 500 and B["HYPOT_MLSB"] == 500
 
 

@@ -186,7 +186,7 @@ static void test_default_layout_matches_eq3(void)
     TEST_ASSERT_EQUAL_INT32(FX(0.05), p.wheel_radius_m);
     TEST_ASSERT_EQUAL_INT(FW_OK, kin_init(&k, &p));
     TEST_ASSERT_EQUAL_INT(26, k.j_frac);
-    TEST_ASSERT_EQUAL_INT(33, k.jp_frac);
+    TEST_ASSERT_EQUAL_INT(31, k.jp_frac);
     TEST_ASSERT_DOUBLE_WITHIN(1e-6, 16.0, ldexp((double)k.det_q30, -30));
     /* Eq. 3: J+ = r/2 [-sin a; cos a; 1/(2R)] for this symmetric layout. */
     double r = d(p.wheel_radius_m);
