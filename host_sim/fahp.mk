@@ -37,3 +37,28 @@ PYTEST_DEPS += $(FAHP_TOOLS) $(FAHP_SANTOOLS)
 bench-hybrid: $(FAHP_TOOLS)
 	$(PY) host_sim/planner/bench/bench_hybrid.py --tool $(FAHP_BUILD)/owmr-hybrid \
 	  host_sim/scenarios/warehouse_static.yaml host_sim/scenarios/warehouse_dynamic.yaml
+
+# ---- owmr-planner: the planner as the commander node on a CAN bus -------------
+# Reuses the plant's SocketCAN port (host_sim/plant/can_io.c), the firmware
+# core's E2E module, the C codec generated from the DBC and the LCM types, all
+# built by their own fragments (included after this one, hence the paths).
+FAHP_PLANNER_BIN := $(FAHP_BUILD)/owmr-planner
+FAHP_PLANNER_DEP := host_sim/planner/tools/owmr_planner.c host_sim/plant/can_io.c host_sim/plant/can_io.h \
+                    firmware/core/src/e2e.c $(BUILD)/gen/owmr.c $(BUILD)/host_sim/lcm_types.o \
+                    $(FAHP_SAN_A) $(FAHP_HDR)
+
+$(FAHP_PLANNER_BIN): $(FAHP_PLANNER_DEP)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -D_GNU_SOURCE -I$(FAHP_INC) -Ihost_sim/plant -Ifirmware/core/include \
+	  -I$(BUILD)/gen $(PLANT_LCM_INC) -o $@ host_sim/planner/tools/owmr_planner.c \
+	  host_sim/plant/can_io.c firmware/core/src/e2e.c $(BUILD)/gen/owmr.c $(BUILD)/host_sim/lcm_types.o \
+	  $(FAHP_SAN_A) $(PLANT_LCM_LIB) $(FAHP_LIBS)
+
+fahp: $(FAHP_PLANNER_BIN)
+
+# The planner in the loop: firmware, plant and owmr-planner on a virtual CAN bus.
+.PHONY: suite-planner-bus
+SUITES += planner-bus
+suite-planner-bus: $(FAHP_PLANNER_BIN) $(BUILD)/host/owmr-fw $(BUILD)/host_sim/owmr-plant \
+                   $(BUILD)/gen/lcm_py/.stamp | setup-venv
+	@$(VENV)/bin/owmr vcan --timeout 900 -- $(PY) -m pytest -q -m bus tests/host_sim/planner $(PYTEST_ARGS)

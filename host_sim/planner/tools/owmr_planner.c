@@ -1,0 +1,525 @@
+/* owmr-planner: the A*-FAHP planner as the commander node on the CAN bus.
+ *
+ * It waits for the firmware's heartbeat, starts it (NMT) and enables the
+ * controller (ModeCmd), keeps the commander heartbeat (HbCmd) going, reads
+ * the plant's pose feedback (PoseFbPos + PoseFbHead, E2E-checked), and
+ * whenever the robot has reached its sub-goal it scans the scenario's true
+ * world with the simulated LiDAR from the fed-back pose, lets the planner
+ * choose the next sub-goal and sends it as a pose setpoint (PoseSpPos +
+ * PoseSpHead under a new setpoint id, with correct E2E fields). The current
+ * setpoint is repeated at --rate. Every plan and every sub-goal is published
+ * on LCM (OWMR_PLAN: owmr.plan_t, OWMR_SUBGOAL: owmr.subgoal_t).
+ *
+ * Lockstep (--lockstep): decisions are taken only on the plant's Sync, with
+ * the feedback of that step, and the simulated time is the number of Syncs
+ * times --dt; otherwise on every feedback, with wall-clock time.
+ *
+ * Exit status: 0 goal reached, 1 run-time error, 2 bad argument, 3 bad
+ * scenario or map, 4 start/goal invalid, 5 unreachable, 7 stopped (every
+ * candidate blocked), 8 timed out (--timeout, or no firmware heartbeat),
+ * 130 interrupted. */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "can_io.h"
+#include "e2e.h"
+#include "owmr.h"
+#include "owmr_plan_t.h"
+#include "owmr_planner/map.h"
+#include "owmr_planner/scenario.h"
+#include "owmr_subgoal_t.h"
+
+enum { EXIT_RUNTIME = 1, EXIT_USAGE = 2, EXIT_INPUT = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
+       EXIT_BLOCKED = 7, EXIT_TIMEOUT = 8, EXIT_INTR = 130 };
+
+#define NODE_FW 0x01u
+#define NMT_START 1u
+#define NMT_STATE_OPERATIONAL 5u
+
+static volatile sig_atomic_t running = 1;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    running = 0;
+}
+
+static void print_usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: owmr-planner --scenario FILE [options]\n"
+            "The A*-FAHP planner as the commander node on a CAN bus: sends pose setpoints\n"
+            "(sub-goals) to the firmware from the plant's pose feedback.\n\n"
+            "Options:\n"
+            "  --channel IF       CAN interface (default: $OWMR_CAN_CHANNEL, else vcan0)\n"
+            "  --scenario FILE    scenario YAML (map, start, goal, planner, obstacles)\n"
+            "  --controller C     bls (default) or pid\n"
+            "  --lockstep         decide on the plant's Sync; simulated time = Syncs x --dt\n"
+            "  --dt S             lockstep step, s (default 0.01)\n"
+            "  --rate HZ          setpoint repeat and heartbeat rate (default 10)\n"
+            "  --reach M          distance at which a sub-goal counts as reached (default r_s / 3)\n"
+            "  --timeout S        give up after S seconds of wall time (default 600)\n"
+            "  --lcm-url URL      LCM URL for plans and sub-goals (default LCM's; none = off)\n"
+            "  -q, --quiet        no summary on stderr\n"
+            "  -h, --help         this text\n\n"
+            "Exit status: 0 reached, 1 run-time error, 2 usage, 3 bad scenario/map,\n"
+            "4 bad start/goal, 5 unreachable, 7 stopped (all candidates blocked),\n"
+            "8 timed out, 130 interrupted.\n\n"
+            "Examples:\n"
+            "  owmr-planner --channel vcan0 --scenario host_sim/scenarios/warehouse_dynamic.yaml\n"
+            "  owmr-planner --lockstep --dt 0.01 --scenario s.yaml --lcm-url file://run.lcmlog?mode=w\n");
+}
+
+static uint32_t now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static int32_t to_raw(double phys, double scale, int32_t lo, int32_t hi)
+{
+    double r = phys / scale;
+    if (!(r > (double)lo)) {
+        return lo;
+    }
+    if (r >= (double)hi) {
+        return hi;
+    }
+    return (int32_t)lround(r);
+}
+
+static double wrap(double a)
+{
+    return atan2(sin(a), cos(a));
+}
+
+/* The commander's senders, one E2E state per message. */
+typedef struct {
+    canio_t *can;
+    e2e_tx_t nmt, mode, sp_pos, sp_head, hb;
+    uint8_t setpoint_id;
+    double sp[3];
+    int have_sp;
+} cmd_t;
+
+static void tx_init(cmd_t *c, canio_t *can)
+{
+    memset(c, 0, sizeof(*c));
+    c->can = can;
+    (void)e2e_tx_init(&c->nmt, (uint16_t)(0x1000u | OWMR_NMT_FRAME_ID), OWMR_NMT_LENGTH);
+    (void)e2e_tx_init(&c->mode, (uint16_t)(0x1000u | OWMR_MODE_CMD_FRAME_ID), OWMR_MODE_CMD_LENGTH);
+    (void)e2e_tx_init(&c->sp_pos, (uint16_t)(0x1000u | OWMR_POSE_SP_POS_FRAME_ID), OWMR_POSE_SP_POS_LENGTH);
+    (void)e2e_tx_init(&c->sp_head, (uint16_t)(0x1000u | OWMR_POSE_SP_HEAD_FRAME_ID), OWMR_POSE_SP_HEAD_LENGTH);
+    (void)e2e_tx_init(&c->hb, (uint16_t)(0x1000u | OWMR_HB_CMD_FRAME_ID), OWMR_HB_CMD_LENGTH);
+    /* A fresh id, so a firmware that saw an earlier run's id latches ours. */
+    c->setpoint_id = (uint8_t)(now_ms() % 255u + 1u);
+}
+
+static void tx_send(cmd_t *c, e2e_tx_t *tx, uint32_t id, uint8_t *data, uint8_t dlc)
+{
+    (void)e2e_tx_protect(tx, data);
+    (void)canio_send(c->can, id, data, dlc);
+}
+
+/* Event messages go out twice with consecutive counters: a receiver that
+ * remembers an earlier sender's counter accepts at least one of them. */
+static void send_nmt_start(cmd_t *c)
+{
+    for (int k = 0; k < 2; k++) {
+        uint8_t d[8] = {0};
+        struct owmr_nmt_t m = {.command = NMT_START, .node_id = NODE_FW};
+        (void)owmr_nmt_pack(d, &m, sizeof(d));
+        tx_send(c, &c->nmt, OWMR_NMT_FRAME_ID, d, OWMR_NMT_LENGTH);
+    }
+}
+
+static void send_mode(cmd_t *c, uint8_t controller)
+{
+    for (int k = 0; k < 2; k++) {
+        uint8_t d[8] = {0};
+        struct owmr_mode_cmd_t m = {.controller = controller, .enable = 1};
+        (void)owmr_mode_cmd_pack(d, &m, sizeof(d));
+        tx_send(c, &c->mode, OWMR_MODE_CMD_FRAME_ID, d, OWMR_MODE_CMD_LENGTH);
+    }
+}
+
+static void send_hb(cmd_t *c)
+{
+    uint8_t d[8] = {0};
+    struct owmr_hb_cmd_t m = {.nmt_state = NMT_STATE_OPERATIONAL, .node_state = 0};
+    (void)owmr_hb_cmd_pack(d, &m, sizeof(d));
+    tx_send(c, &c->hb, OWMR_HB_CMD_FRAME_ID, d, OWMR_HB_CMD_LENGTH);
+}
+
+/* Both halves of the current setpoint, under its id. */
+static void send_setpoint(cmd_t *c)
+{
+    uint8_t d[8] = {0};
+    struct owmr_pose_sp_pos_t mp = {
+        .x = to_raw(c->sp[0], 0.001, -300000, 300000),
+        .y = to_raw(c->sp[1], 0.001, -300000, 300000),
+        .setpoint_id = c->setpoint_id,
+    };
+    (void)owmr_pose_sp_pos_pack(d, &mp, sizeof(d));
+    tx_send(c, &c->sp_pos, OWMR_POSE_SP_POS_FRAME_ID, d, OWMR_POSE_SP_POS_LENGTH);
+    uint8_t h[8] = {0};
+    struct owmr_pose_sp_head_t mh = {
+        .theta = (int16_t)to_raw(wrap(c->sp[2]), 0.001, -3142, 3142),
+        .setpoint_id = c->setpoint_id,
+    };
+    (void)owmr_pose_sp_head_pack(h, &mh, sizeof(h));
+    tx_send(c, &c->sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, h, OWMR_POSE_SP_HEAD_LENGTH);
+}
+
+static void new_setpoint(cmd_t *c, double x, double y, double theta)
+{
+    c->setpoint_id = (uint8_t)(c->setpoint_id % 255u + 1u);
+    c->sp[0] = x;
+    c->sp[1] = y;
+    c->sp[2] = theta;
+    c->have_sp = 1;
+    send_setpoint(c);
+    send_setpoint(c);
+}
+
+static void publish_plan(lcm_t *lcm, const hyb_planner_t *h, const hyb_plan_t *p, int64_t seq,
+                         const double goal[3])
+{
+    if (lcm == NULL) {
+        return;
+    }
+    const plan_path_t *path = hyb_path(h);
+    size_t n = (p->status == PLAN_OK && path != NULL) ? path->n : 0;
+    size_t step = n > 2000 ? (n + 1999) / 2000 : 1;
+    size_t m = n == 0 ? 0 : (n - 1) / step + 1 + ((n - 1) % step != 0);
+    owmr_subgoal_t *sg = calloc(m ? m : 1, sizeof(*sg));
+    if (sg == NULL) {
+        return;
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < n && k < m; i += step) {
+        sg[k++] = (owmr_subgoal_t){path->xy[2 * i], path->xy[2 * i + 1], goal[2], 0.0, 0.0};
+    }
+    if (n > 0 && k < m) {
+        sg[k++] = (owmr_subgoal_t){path->xy[2 * (n - 1)], path->xy[2 * (n - 1) + 1], goal[2], 0.0, 0.0};
+    }
+    owmr_plan_t msg = {
+        .seq = seq, .t = p->t, .start = {p->x, p->y, 0.0}, .goal = {goal[0], goal[1], goal[2]},
+        .status = (int8_t)(p->status == PLAN_OK ? 0 : (p->status == PLAN_ENOPATH ? 1 : 2)),
+        .cost = p->length_m, .n = (int32_t)k, .subgoals = sg,
+    };
+    (void)owmr_plan_t_publish(lcm, "OWMR_PLAN", &msg);
+    free(sg);
+}
+
+static void publish_subgoal(lcm_t *lcm, double x, double y, double theta, double tol)
+{
+    if (lcm != NULL) {
+        owmr_subgoal_t m = {x, y, theta, tol, 0.0};
+        (void)owmr_subgoal_t_publish(lcm, "OWMR_SUBGOAL", &m);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"channel", required_argument, NULL, 'c'}, {"scenario", required_argument, NULL, 's'},
+        {"controller", required_argument, NULL, 'C'}, {"lockstep", no_argument, NULL, 'L'},
+        {"dt", required_argument, NULL, 'd'},      {"rate", required_argument, NULL, 'r'},
+        {"reach", required_argument, NULL, 'R'},   {"timeout", required_argument, NULL, 'T'},
+        {"lcm-url", required_argument, NULL, 'u'}, {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0},
+    };
+    const char *channel = getenv("OWMR_CAN_CHANNEL"), *scenario_path = NULL, *lcm_url = NULL;
+    double dt = 0.01, rate = 10.0, reach = -1.0, timeout = 600.0;
+    int lockstep = 0, quiet = 0, c;
+    uint8_t controller = 0;
+    char *end;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "qh", opts, NULL)) != -1) {
+        double *num = NULL;
+        const char *name = NULL;
+        switch (c) {
+        case 'c': channel = optarg; break;
+        case 's': scenario_path = optarg; break;
+        case 'u': lcm_url = optarg; break;
+        case 'L': lockstep = 1; break;
+        case 'q': quiet = 1; break;
+        case 'C':
+            if (strcmp(optarg, "bls") == 0) {
+                controller = 0;
+            } else if (strcmp(optarg, "pid") == 0) {
+                controller = 1;
+            } else {
+                fprintf(stderr, "owmr-planner: error: --controller must be bls or pid, not '%s'\n", optarg);
+                return EXIT_USAGE;
+            }
+            break;
+        case 'd': num = &dt; name = "--dt"; break;
+        case 'r': num = &rate; name = "--rate"; break;
+        case 'R': num = &reach; name = "--reach"; break;
+        case 'T': num = &timeout; name = "--timeout"; break;
+        case 'h': print_usage(stdout); return 0;
+        default:
+            print_usage(stderr);
+            fprintf(stderr, "owmr-planner: error: unknown or incomplete option '%s'\n", argv[optind - 1]);
+            return EXIT_USAGE;
+        }
+        if (num != NULL) {
+            errno = 0;
+            *num = strtod(optarg, &end);
+            if (errno || end == optarg || *end || !isfinite(*num) || *num <= 0.0) {
+                fprintf(stderr, "owmr-planner: error: %s must be a number > 0, not '%s'\n", name, optarg);
+                return EXIT_USAGE;
+            }
+        }
+    }
+    if (optind != argc || scenario_path == NULL) {
+        print_usage(stderr);
+        fprintf(stderr, "owmr-planner: error: %s\n", scenario_path == NULL ? "no --scenario given" : "unexpected argument");
+        return EXIT_USAGE;
+    }
+    if (channel == NULL || channel[0] == '\0') {
+        channel = "vcan0";
+    }
+    char chan[IFNAMSIZ + 1];
+    snprintf(chan, sizeof(chan), "%.*s", (int)strcspn(channel, " ,"), channel);
+
+    scenario_t s;
+    char err[SCN_ERR_LEN];
+    if (scenario_load(scenario_path, &s, err) != 0) {
+        fprintf(stderr, "owmr-planner: error: %s\n", err);
+        return EXIT_INPUT;
+    }
+    if (reach <= 0.0) {
+        reach = s.planner.r_s / 3.0;
+    }
+    grid_t map;
+    char merr[MAP_ERR_LEN];
+    if (map_load(s.map_path, &map, merr) != PLAN_OK) {
+        fprintf(stderr, "owmr-planner: error: %s: map: %s\n", scenario_path, merr);
+        scenario_free(&s);
+        return EXIT_INPUT;
+    }
+    int status = 0, st;
+    hyb_planner_t *h = hyb_create(&map, &s.planner, s.goal[0], s.goal[1], &st);
+    if (h == NULL) {
+        fprintf(stderr, "owmr-planner: error: %s: goal (%g, %g): %s\n", scenario_path, s.goal[0], s.goal[1],
+                plan_strerror(st));
+        grid_free(&map);
+        scenario_free(&s);
+        return st == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT;
+    }
+    const uint32_t ids[] = {OWMR_SYNC_FRAME_ID, OWMR_POSE_FB_POS_FRAME_ID, OWMR_POSE_FB_HEAD_FRAME_ID,
+                            OWMR_HB_FW_FRAME_ID};
+    canio_t can;
+    char cmsg[256];
+    if (canio_open(&can, chan, ids, sizeof(ids) / sizeof(ids[0]), cmsg, sizeof(cmsg)) != 0) {
+        fprintf(stderr, "owmr-planner: error: %s\n", cmsg);
+        hyb_destroy(h);
+        grid_free(&map);
+        scenario_free(&s);
+        return EXIT_RUNTIME;
+    }
+    lcm_t *lcm = NULL;
+    if (lcm_url == NULL || strcmp(lcm_url, "none") != 0) {
+        lcm = lcm_create(lcm_url);
+        if (lcm == NULL) {
+            fprintf(stderr, "owmr-planner: error: cannot open LCM '%s'\n", lcm_url ? lcm_url : "(default)");
+            canio_close(&can);
+            hyb_destroy(h);
+            grid_free(&map);
+            scenario_free(&s);
+            return EXIT_RUNTIME;
+        }
+    }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+
+    e2e_rx_t rx_pos, rx_head, rx_hb;
+    e2e_cfg_t cfg = {(uint16_t)(0x1000u | OWMR_POSE_FB_POS_FRAME_ID), OWMR_POSE_FB_POS_LENGTH,
+                     E2E_MAX_DELTA_DEFAULT, E2E_RESYNC_MS_DEFAULT};
+    (void)e2e_rx_init(&rx_pos, &cfg);
+    cfg.data_id = (uint16_t)(0x1000u | OWMR_POSE_FB_HEAD_FRAME_ID);
+    cfg.dlc = OWMR_POSE_FB_HEAD_LENGTH;
+    (void)e2e_rx_init(&rx_head, &cfg);
+    cfg.data_id = (uint16_t)(0x1000u | OWMR_HB_FW_FRAME_ID);
+    cfg.dlc = OWMR_HB_FW_LENGTH;
+    (void)e2e_rx_init(&rx_hb, &cfg);
+
+    cmd_t cmd;
+    tx_init(&cmd, &can);
+    double *ranges = malloc(s.lidar_rays * sizeof(*ranges));
+    if (ranges == NULL) {
+        status = EXIT_RUNTIME;
+        running = 0;
+    }
+    world_t w = {&map, s.obs, s.n_obs, 0.0};
+    int fw_seen = 0, pose_valid = 0, pos_id = -1, head_id = -2, done = 0;
+    double pose[3] = {0, 0, 0}, pend_xy[2] = {0, 0}, pend_th = 0.0;
+    uint32_t syncs = 0, rejected = 0;
+    size_t plans_published = 0, n_subgoals = 0;
+    double t0 = now_s(), next_hb = t0, next_rep = t0;
+    const double period = 1.0 / rate;
+    size_t n_plans;
+    while (running && !done) {
+        double now = now_s();
+        if (now - t0 > timeout) {
+            fprintf(stderr, "owmr-planner: error: %s after %.0f s (%s)\n", fw_seen ? "goal not reached" : "no firmware heartbeat",
+                    timeout, chan);
+            status = EXIT_TIMEOUT;
+            break;
+        }
+        if (now >= next_hb) {
+            send_hb(&cmd);
+            next_hb = now + 0.1;
+        }
+        if (cmd.have_sp && now >= next_rep) {
+            send_setpoint(&cmd);
+            next_rep = now + period;
+        }
+        struct can_frame f;
+        int rc = canio_recv(&can, &f, 20);
+        if (rc < 0) {
+            fprintf(stderr, "owmr-planner: error: %s: %s\n", chan, strerror(-rc));
+            status = EXIT_RUNTIME;
+            break;
+        }
+        if (rc == 0 || (f.can_id & CAN_ERR_FLAG)) {
+            continue;
+        }
+        uint32_t id = f.can_id & CAN_SFF_MASK;
+        int decide = 0;
+        if (id == OWMR_HB_FW_FRAME_ID) {
+            if (e2e_rx_check(&rx_hb, f.data, f.can_dlc, now_ms()) < 0) {
+                rejected++;
+                continue;
+            }
+            if (!fw_seen) {
+                fw_seen = 1;
+                send_nmt_start(&cmd);
+                send_mode(&cmd, controller);
+                /* The first sub-goal from the scenario's start: the plant
+                 * waits for a setpoint before its first step. */
+                pose[0] = s.start[0];
+                pose[1] = s.start[1];
+                pose[2] = s.start[2];
+                pose_valid = 1;
+                decide = 1;
+            }
+        } else if (id == OWMR_POSE_FB_POS_FRAME_ID) {
+            if (e2e_rx_check(&rx_pos, f.data, f.can_dlc, now_ms()) < 0) {
+                rejected++;
+                continue;
+            }
+            struct owmr_pose_fb_pos_t m;
+            (void)owmr_pose_fb_pos_unpack(&m, f.data, f.can_dlc);
+            pend_xy[0] = m.x * 0.001;
+            pend_xy[1] = m.y * 0.001;
+            pos_id = m.sample_id;
+        } else if (id == OWMR_POSE_FB_HEAD_FRAME_ID) {
+            if (e2e_rx_check(&rx_head, f.data, f.can_dlc, now_ms()) < 0) {
+                rejected++;
+                continue;
+            }
+            struct owmr_pose_fb_head_t m;
+            (void)owmr_pose_fb_head_unpack(&m, f.data, f.can_dlc);
+            pend_th = m.theta * 0.001;
+            head_id = m.sample_id;
+        } else if (id == OWMR_SYNC_FRAME_ID) {
+            syncs++;
+            decide = lockstep;
+        }
+        if (pos_id == head_id) {
+            /* Both halves of one sample: the pose is latched. */
+            pose[0] = pend_xy[0];
+            pose[1] = pend_xy[1];
+            pose[2] = pend_th;
+            pose_valid = 1;
+            pos_id = -1;
+            head_id = -2;
+            decide = decide || !lockstep;
+        }
+        if (!decide || !pose_valid || !fw_seen) {
+            continue;
+        }
+        if (cmd.have_sp && hypot(cmd.sp[0] - pose[0], cmd.sp[1] - pose[1]) > reach &&
+            !(cmd.sp[0] == s.goal[0] && cmd.sp[1] == s.goal[1])) {
+            continue; /* still on the way to the current sub-goal */
+        }
+        double t = lockstep ? syncs * dt : now - t0;
+        w.t = t;
+        lidar_scan(&w, pose[0], pose[1], s.lidar_range, s.lidar_rays, ranges);
+        hyb_observe(h, pose[0], pose[1], ranges, s.lidar_rays, s.lidar_range);
+        double gx, gy;
+        hyb_next_t nx = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &gx, &gy);
+        const hyb_plan_t *plans = hyb_plans(h, &n_plans);
+        for (; plans_published < n_plans; plans_published++) {
+            publish_plan(lcm, h, &plans[plans_published], (int64_t)plans_published, s.goal);
+        }
+        switch (nx) {
+        case HYB_NEXT_AT_GOAL:
+            done = 1;
+            break;
+        case HYB_NEXT_OK:
+            if (cmd.have_sp && cmd.sp[0] == gx && cmd.sp[1] == gy) {
+                break; /* the goal itself, already sent */
+            }
+            new_setpoint(&cmd, gx, gy, s.goal[2]);
+            next_rep = now + period;
+            publish_subgoal(lcm, gx, gy, s.goal[2], reach);
+            n_subgoals++;
+            break;
+        case HYB_NEXT_BLOCKED:
+            fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0], pose[1]);
+            status = EXIT_BLOCKED;
+            done = 1;
+            break;
+        default:
+            fprintf(stderr, "owmr-planner: error: goal (%g, %g) is unreachable from (%g, %g) on the map as known\n",
+                    s.goal[0], s.goal[1], pose[0], pose[1]);
+            status = EXIT_NOPATH;
+            done = 1;
+            break;
+        }
+        if (lcm != NULL) {
+            lcm_handle_timeout(lcm, 0);
+        }
+    }
+    if (!running && status == 0 && !done) {
+        status = EXIT_INTR;
+    }
+    if (!quiet) {
+        (void)hyb_plans(h, &n_plans);
+        fprintf(stderr, "owmr-planner: %s at (%.3f, %.3f) after %u syncs, %zu sub-goals, %zu plans, %u rejected frames\n",
+                status == 0 ? "goal reached" : "stopped", pose[0], pose[1], syncs, n_subgoals, n_plans, rejected);
+    }
+    free(ranges);
+    if (lcm != NULL) {
+        lcm_destroy(lcm);
+    }
+    canio_close(&can);
+    hyb_destroy(h);
+    grid_free(&map);
+    scenario_free(&s);
+    return status;
+}
