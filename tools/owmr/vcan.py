@@ -58,23 +58,30 @@ def _channel_name(text):
     return text
 
 
+DESCRIPTION = ("Run COMMAND with N virtual SocketCAN interfaces up: natively where the "
+                    "kernel has SocketCAN and we may create interfaces, otherwise in a throwaway "
+                    "QEMU guest running Debian's kernel. COMMAND finds the interface names in "
+                    "$OWMR_CAN_CHANNELS (comma-separated) and $OWMR_CAN_CHANNEL (the first).")
+
+
 def add_subparser(subparsers):
     parser = subparsers.add_parser(
         "vcan",
         help="run a command with virtual SocketCAN buses (natively or in a QEMU guest)",
-        description="Run COMMAND with N virtual SocketCAN interfaces up: natively where the "
-                    "kernel has SocketCAN and we may create interfaces, otherwise in a throwaway "
-                    "QEMU guest running Debian's kernel. COMMAND finds the interface names in "
-                    "$OWMR_CAN_CHANNELS (comma-separated) and $OWMR_CAN_CHANNEL (the first).",
+        description=DESCRIPTION,
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    _add_arguments(parser)
+
+
+def _add_arguments(parser):
     parser.add_argument("--buses", type=_bus_count, metavar="N",
                         help="number of CAN interfaces (default 1, or the number of --keep-channel)")
     parser.add_argument("--keep-channel", action="append", default=[], type=_channel_name, metavar="NAME",
                         help="use the interface NAME as is (natively: an existing one, left in place); repeatable")
     parser.add_argument("--timeout", type=_positive_float, metavar="S",
-                        help="kill the command (and the guest) after S seconds, boot included; exit 124")
+                        help="kill the command (and the guest) S seconds after it started; exit 124")
     parser.add_argument("--writable", action="append", default=[], metavar="DIR",
                         help="guest only: folder mounted read-write at its own path "
                              "(default: the project folder around the working directory); repeatable")
@@ -125,6 +132,9 @@ def choose_path(mode, keep, create):
 
 def main(args):
     if args.prepare:
+        if args.mode == "auto" and vcan_native.unavailable_reason([], 1) is None:
+            log("owmr vcan: the native path works here; the guest needs no cache")
+            return 0
         vmlinuz, image = vcan_guest.prepare(log)
         print(os.path.dirname(os.path.dirname(vmlinuz)))
         return 0
@@ -150,6 +160,9 @@ def main(args):
 
     channels = keep + [n for n in (f"vcan{i}" for i in range(MAX_BUSES + len(keep))) if n not in keep][:create]
     writable = [os.path.realpath(d) for d in args.writable] or [project_folder(cwd)]
+    for d in writable:
+        if not os.path.isdir(d):
+            raise UsageError(f"--writable {d}: no such directory")
     if any(_inside(cwd, t) for t in GUEST_TMPFS) and not any(_inside(cwd, w) for w in writable):
         raise UsageError(f"the working directory {cwd} is under a folder the guest covers with tmpfs; "
                          f"add --writable {cwd}")
@@ -157,3 +170,26 @@ def main(args):
     env["OWMR_CAN_CHANNEL"] = channels[0]
     log(f"owmr vcan: QEMU guest ({reason}); channels {','.join(channels)}")
     return vcan_guest.run(command, channels, writable, cwd, env, args.timeout, log)
+
+
+def standalone(argv=None):
+    """``python -m owmr.vcan``: the same command without importing the other
+    subcommands (which matters inside the emulated guest)."""
+    parser = argparse.ArgumentParser(prog="owmr vcan", description=DESCRIPTION, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    _add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        return 130
+    except OwmrError as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(standalone())

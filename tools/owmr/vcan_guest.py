@@ -57,6 +57,10 @@ KERNEL_ARGS = [
 # How long a started command may take to stop after a forwarded signal
 # before the guest is killed.
 SIGNAL_GRACE_S = 10.0
+# How long the guest may take to flush and power off after its command was killed.
+FLUSH_GRACE_S = 15.0
+# A guest that has not started the command after this long is stuck.
+BOOT_LIMIT_S = float(os.environ.get("OWMR_VCAN_BOOT_LIMIT", "300"))
 
 
 def install_hint(packages):
@@ -314,7 +318,7 @@ def _sh_quote(b):
 
 def command_script(argv, env, cwd):
     """The shell script the guest runs: the environment, the directory, exec."""
-    lines = [b"# the command of one `owmr vcan` run"]
+    lines = [b"# the command of one `owmr vcan` run", b"echo $$ >/run/owmr/pid"]
     for key, value in sorted(env.items()):
         kb = os.fsencode(key)
         if re.fullmatch(rb"[A-Za-z_][A-Za-z0-9_]*", kb):
@@ -355,10 +359,10 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
     qemu = shutil.which(QEMU)
     if qemu is None:
         raise OwmrError(f"{QEMU} is not installed; run: {install_hint(GUEST_PACKAGES)}")
-    vmlinuz, image = prepare(log)
     for d in writable:
         if not os.path.isdir(d):
             raise OwmrError(f"--writable {d}: no such directory")
+    vmlinuz, image = prepare(log)
     rundir = tempfile.mkdtemp(prefix="owmr-vcan-")
     fds = []
     try:
@@ -404,7 +408,7 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
                                     pass_fds=(out_w, err_w), preexec_fn=_set_pdeathsig)
         os.close(out_w)
         os.close(err_w)
-        outcome = _relay(proc, {out_r: stdout_fd, err_r: stderr_fd}, ctl + ".in", timeout)
+        outcome = _relay(proc, {out_r: stdout_fd, err_r: stderr_fd}, ctl, timeout)
         return _result(proc, outcome, rundir, timeout)
     finally:
         for fd in fds:
@@ -413,10 +417,13 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         shutil.rmtree(rundir, ignore_errors=True)
 
 
-def _relay(proc, streams, ctl_path, timeout):
-    """Copies the guest's output until QEMU exits; forwards signals; enforces
-    the timeout. Returns None, ("timeout",) or ("signal", n)."""
-    start = time.monotonic()
+def _relay(proc, streams, ctl, timeout):
+    """Copies the guest's output until QEMU exits, forwards signals and
+    enforces the limits. Returns None, ("timeout",), ("boot",),
+    ("forwarded", n) (the command got signal n and ended on its own) or
+    ("signal", n) (it was killed after signal n)."""
+    boot_deadline = time.monotonic() + BOOT_LIMIT_S
+    deadline = None  # the command's, once it runs
     sel = selectors.DefaultSelector()
     for fd in streams:
         sel.register(fd, selectors.EVENT_READ)
@@ -424,22 +431,40 @@ def _relay(proc, streams, ctl_path, timeout):
     os.set_blocking(wake_w, False)
     os.set_blocking(wake_r, False)
     sel.register(wake_r, selectors.EVENT_READ)
+    # QEMU holds both FIFOs open read-write; so do we, so no open blocks.
+    ctl_in = os.open(ctl + ".in", os.O_RDWR | os.O_NONBLOCK)
+    ctl_out = os.open(ctl + ".out", os.O_RDWR | os.O_NONBLOCK)
+    sel.register(ctl_out, selectors.EVENT_READ)
     caught = []
     old_wakeup = signal.set_wakeup_fd(wake_w)
     forwarded = {signal.SIGINT: "INT", signal.SIGTERM: "TERM", signal.SIGHUP: "HUP"}
     old_handlers = {s: signal.signal(s, lambda n, _f: caught.append(n)) for s in forwarded}
-    ctl_fd = os.open(ctl_path, os.O_RDWR | os.O_NONBLOCK)
     outcome = None
-    kill_at = None
+    started = False
+    # Stopping a running command: 1 = signal forwarded, 2 = SIGKILL sent to
+    # its process group (the guest then flushes the writable folders and
+    # powers off), 3 = QEMU killed. next_stage_at escalates when nothing
+    # happens in time.
+    stage = 0
+    next_stage_at = None
+
+    def escalate(now):
+        nonlocal stage, next_stage_at
+        if stage < 2 and started:
+            with contextlib.suppress(OSError):
+                os.write(ctl_in, b"KILL\n")
+            stage, next_stage_at = 2, now + FLUSH_GRACE_S
+        else:
+            stage, next_stage_at = 3, None
+            proc.kill()
+
     try:
         open_streams = dict(streams)
         while open_streams or proc.poll() is None:
             now = time.monotonic()
-            limits = [1.0]
-            if timeout is not None:
-                limits.append(start + timeout - now)
-            if kill_at is not None:
-                limits.append(kill_at - now)
+            limits = [1.0, (deadline or boot_deadline) - now]
+            if next_stage_at is not None:
+                limits.append(next_stage_at - now)
             if not open_streams:
                 # QEMU still running with its ports closed: only while it exits.
                 limits.append(0.05)
@@ -449,6 +474,12 @@ def _relay(proc, streams, ctl_path, timeout):
                     with contextlib.suppress(BlockingIOError):
                         os.read(wake_r, 512)
                     continue
+                if fd == ctl_out:
+                    with contextlib.suppress(BlockingIOError):
+                        if b"started" in os.read(ctl_out, 512) and not started:
+                            started = True
+                            deadline = time.monotonic() + timeout if timeout is not None else float("inf")
+                    continue
                 data = os.read(fd, 65536)
                 if not data:
                     sel.unregister(fd)
@@ -456,30 +487,36 @@ def _relay(proc, streams, ctl_path, timeout):
                     continue
                 if not _write_all(open_streams[fd], data):
                     open_streams[fd] = os.open(os.devnull, os.O_WRONLY)
+            now = time.monotonic()
             while caught:
                 n = caught.pop(0)
-                if outcome is None and proc.poll() is None:
+                if proc.poll() is not None:
+                    continue
+                if outcome is None or outcome[0] == "forwarded":
+                    outcome = ("forwarded", n) if started and stage == 0 else ("signal", n)
+                if started and stage == 0:
                     # First signal: to the command, like a terminal's Ctrl-C.
                     with contextlib.suppress(OSError):
-                        os.write(ctl_fd, (forwarded[n] + "\n").encode())
-                    outcome = ("forwarded", n)
-                    kill_at = time.monotonic() + SIGNAL_GRACE_S
-                elif proc.poll() is None:
-                    outcome = ("signal", n)
-                    proc.kill()
-            now = time.monotonic()
+                        os.write(ctl_in, (forwarded[n] + "\n").encode())
+                    stage, next_stage_at = 1, now + SIGNAL_GRACE_S
+                else:
+                    escalate(now)
             if proc.poll() is None:
-                if timeout is not None and now >= start + timeout:
+                if not started and now >= boot_deadline:
+                    outcome = ("boot",)
+                    escalate(now)
+                elif deadline is not None and now >= deadline and stage < 2:
                     outcome = ("timeout",)
-                    proc.kill()
-                elif kill_at is not None and now >= kill_at:
-                    outcome = ("signal", outcome[1])
-                    proc.kill()
+                    escalate(now)
+                elif next_stage_at is not None and now >= next_stage_at:
+                    if outcome and outcome[0] == "forwarded":
+                        outcome = ("signal", outcome[1])
+                    escalate(now)
     finally:
         signal.set_wakeup_fd(old_wakeup)
         for s, h in old_handlers.items():
             signal.signal(s, h)
-        for fd in (wake_r, wake_w, ctl_fd):
+        for fd in (wake_r, wake_w, ctl_in, ctl_out):
             os.close(fd)
         sel.close()
     proc.wait()
@@ -489,9 +526,13 @@ def _relay(proc, streams, ctl_path, timeout):
 def _result(proc, outcome, rundir, timeout):
     if outcome and outcome[0] == "timeout":
         raise CommandTimeout(f"timeout: the command did not finish within {timeout:g} s; killed the guest")
+    if outcome and outcome[0] == "boot":
+        console = _tail(os.path.join(rundir, "console.log"))
+        raise OwmrError(f"the guest did not start the command within {BOOT_LIMIT_S:g} s; killed it"
+                        + (f"\n--- last kernel messages:\n{console}" if console else ""))
     if outcome and outcome[0] == "signal":
         n = outcome[1]
-        print(f"owmr vcan: killed the guest after signal {signal.Signals(n).name}", file=sys.stderr)
+        print(f"owmr vcan: killed the command after signal {signal.Signals(n).name}", file=sys.stderr)
         return 128 + n
     status_file = os.path.join(rundir, "status")
     with contextlib.suppress(OSError, ValueError), open(status_file) as f:

@@ -41,8 +41,11 @@ TAG_WRITABLE = "owmr.rw{}"
 #   writable  "TAG PATH" lines, mounted read-write at PATH in that order
 #   cmd.sh    the command as a shell script (environment, cd, exec)
 # and writes there:
+#   pid       the command's pid, which is also its process group and session
 #   status    the command's exit status (128+n after signal n)
 #   error     why the guest stopped before the command could run
+# On the control port it says "started" once the command runs, and it reads
+# signal names to send to the command's process group.
 # The kernel console, where this script's own messages go, is a log file on
 # the host; the command's stdout and stderr are virtio ports of their own.
 INIT_SCRIPT = r"""#!/bin/sh
@@ -58,6 +61,10 @@ die() {
 mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev
+# The writable folders are cached in the guest; write back within a second,
+# so little is lost even if the guest is killed.
+echo 100 >/proc/sys/vm/dirty_expire_centisecs
+echo 100 >/proc/sys/vm/dirty_writeback_centisecs
 while read -r m; do
     insmod "/lib/owmr/$m" || die "insmod $m failed"
 done </lib/owmr/modules
@@ -81,7 +88,7 @@ mkdir -p $R/run/owmr $R/run/lock
 mount --bind /owmr-run $R/run/owmr || die "cannot bind the run share"
 while read -r tag dir; do
     mkdir -p "$R$dir" 2>/dev/null
-    mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=mmap "$tag" "$R$dir" || die "cannot mount $dir read-write"
+    mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=loose "$tag" "$R$dir" || die "cannot mount $dir read-write"
 done </owmr-run/writable
 hostname owmr-vcan
 ip link set lo up
@@ -97,10 +104,14 @@ while [ ! -e /dev/vport0p3 ] && [ $n -lt 500 ]; do
     n=$((n + 1))
 done
 [ -e /dev/vport0p3 ] || die "no virtio-serial ports"
-env -i setsid chroot $R /bin/sh /run/owmr/cmd.sh </dev/null >/dev/vport0p1 2>/dev/vport0p2 &
-pid=$!
-(while read -r sig; do kill -s "$sig" -- "-$pid" 2>/dev/null; done) </dev/vport0p3 &
-wait $pid
+exec 3<>/dev/vport0p3
+(while read -r sig; do
+    [ -s /owmr-run/pid ] && kill -s "$sig" "-$(cat /owmr-run/pid)" 2>/dev/null
+done) <&3 &
+echo started >&3
+# In the foreground, so the command starts with default signal handlers
+# (a shell's background job would start with SIGINT ignored).
+env -i setsid chroot $R /bin/sh /run/owmr/cmd.sh </dev/null >/dev/vport0p1 2>/dev/vport0p2 3>&-
 echo $? >/owmr-run/status
 sync
 poweroff -f

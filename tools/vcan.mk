@@ -1,0 +1,24 @@
+# `owmr vcan`: the CAN bus runner (docs/vcan.md). Its own tests, and the
+# start-up and AF_CAN figures of `make bench-vcan`.
+
+VCAN_RUN := $(VENV)/bin/owmr vcan
+
+.PHONY: vcan-cache suite-vcan bench-vcan
+SUITES += vcan
+
+# The guest's kernel and initramfs, built once into the user's cache (a no-op
+# where they are cached, or where the native path needs none).
+vcan-cache: | setup-venv
+	@$(PY) -m owmr.vcan --prepare >/dev/null
+
+# From outside: exit codes, streams, files, timeout (several guests at once).
+# Inside one guest with two buses: frames, can-utils, isolation, LCM, and the
+# native path (the guest's kernel has SocketCAN).
+suite-vcan: vcan-cache | setup-venv
+	@s=0; \
+	$(PY) -m pytest -q -m bus tests/tools/test_vcan.py $(PYTEST_ARGS) || s=1; \
+	$(VCAN_RUN) --buses 2 --timeout 900 -- $(PY) -m pytest -q -m bus tests/tools/vcan_guest $(PYTEST_ARGS) || s=1; \
+	exit $$s
+
+bench-vcan: vcan-cache | setup-venv
+	@$(PY) tools/bench_vcan.py
