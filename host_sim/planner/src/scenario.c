@@ -295,6 +295,19 @@ static int resolve_map(scn_ctx_t *c, yaml_node_t *v, const char *rel, scenario_t
     return 0;
 }
 
+/* Keys of the closed-loop run (`owmr run`) that a planner scenario may share. */
+static int is_run_key(const char *key)
+{
+    static const char *const keys[] = {"name", "controller", "duration_s", "dt_s", "mode", "seed",
+                                       "localisation_noise", "plant_args", "firmware_args"};
+    for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
+        if (strcmp(key, keys[i]) == 0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
 {
     int has_map = 0, has_start = 0, has_goal = 0, has_lidar_range = 0;
@@ -355,6 +368,8 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
                 TRY(parse_obstacle(c, node(c, v->data.sequence.items.start[i]), &s->obs[i]));
                 s->n_obs++;
             }
+        } else if (is_run_key(key)) {
+            continue; /* read by `owmr run` (firmware, plant), not by the planner */
         } else {
             return fail(c, k, "unknown key '%s' (map, start, goal, robot_radius, sensor, fahp, "
                               "planner, speed, time_step, max_time, obstacles)", key);

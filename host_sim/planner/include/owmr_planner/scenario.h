@@ -30,6 +30,10 @@
  *       - {shape: circle, center: [40, 12], radius: 0.8, appear: 5,
  *          velocity: [0.0, 0.3], vanish: 60}
  *
+ * The keys of a closed-loop run (`owmr run`: name, controller, duration_s,
+ * dt_s, mode, seed, localisation_noise, plant_args, firmware_args) are
+ * accepted and left to it, so one file can describe both.
+ *
  * Required: map, start, goal. Defaults: robot_radius 0, sensor range 2,
  * resolution 10 degrees, FAHP a=2 b=3 c=2 d=1 chang, hybrid, scale 1,
  * jps, margin 0.05, tolerance 0.1, speed 1, step 0.05, max_time 3600.
