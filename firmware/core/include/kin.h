@@ -39,8 +39,8 @@
  *  - kin_forward:    |v_j - (J+ w)_j| <= 0.5 LSB + E_J+ sum|w_i|
  * Measured (tests/firmware/core/test_kin_reference.py, 386 random accepted
  * layouts with R in [0.02, 3] m, r in [0.01, 0.5] m, 10 inputs each): worst
- * error / bound 0.71 (J), 0.29 (J+), 0.995 (inverse), 0.99 (forward). For the
- * default layout: 0.508 LSB (inverse, |v| <= 3) and 0.502 LSB (forward,
+ * error / bound 0.71 (J), 0.71 (J+), 0.995 (inverse), 0.985 (forward). For the
+ * default layout: 0.508 LSB (inverse, |v| <= 3) and 0.504 LSB (forward,
  * |w_i| <= 200 rad/s), and kin_forward(kin_inverse(v)) returned v exactly in
  * 3000 of 3000 trials. tests/firmware/core/test_kin.c asserts the same bounds.
  */

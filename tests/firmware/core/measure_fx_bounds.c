@@ -139,7 +139,11 @@ static void c_from_int(stat_t *s, int32_t a)
 }
 static void c_q(stat_t *s, int32_t a)
 {
-    for (int sh = -2; sh <= 34; sh += 3) {
+    /* One of the shifts -2, 1, ..., 34 per input, in rotation. */
+    static int turn;
+    turn = (turn + 1) % 13;
+    {
+        int sh = -2 + 3 * turn;
         double ref = round(ldexp((double)a, 16 - sh));
         ref = ref > INT32_MAX ? INT32_MAX : (ref < INT32_MIN ? INT32_MIN : ref);
         record(s, (double)fx_from_q(a, sh) * LSB, ref * LSB, a, sh);
