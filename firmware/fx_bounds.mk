@@ -14,3 +14,19 @@ $(FX_BOUNDS_BIN): tests/firmware/core/measure_fx_bounds.c $(FW_CORE_SRC) $(wildc
 
 measure-fx-bounds: $(FX_BOUNDS_BIN)
 	$(FX_BOUNDS_BIN) $(FX_BOUNDS_STRIDE)
+
+# Instructions per call of the fx and kin functions on the Cortex-M4 (qemu,
+# one instruction per block, exec log between marks). Uses the target
+# toolchain settings and the semihosting start-up of firmware/target.mk.
+FX_COST_ELF := $(BUILD)/target/fx_cost/measure_fx_cost.elf
+
+.PHONY: measure-fx-cost
+
+$(FX_COST_ELF): tests/firmware/core/measure_fx_cost.c $(FW_CORE_SRC) $(wildcard $(FW_CORE_INC)/*.h) \
+                $(BUILD)/target/semihost/startup.o firmware/port/cortex-m/mps2_an386.ld
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_CORE_INC) $(ARM_LDFLAGS) --specs=rdimon.specs \
+	  -Tfirmware/port/cortex-m/mps2_an386.ld -o $@ $< $(BUILD)/target/semihost/startup.o $(FW_CORE_SRC)
+
+measure-fx-cost: $(FX_COST_ELF) | setup-venv
+	@$(PY) tests/firmware/core/measure_fx_cost.py --elf $(FX_COST_ELF) --nm $(ARM_NM) --qemu "$(QEMU_SEMI)"
