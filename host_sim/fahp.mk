@@ -30,7 +30,7 @@ $(FAHP_SANDIR)/owmr-%: host_sim/planner/tools/owmr_%.c $(FAHP_SAN_A) $(FAHP_HDR)
 
 # The pytest suite runs the sanitized tools for bad input and the release
 # ones for the scenario runs.
-PYTEST_DEPS += $(FAHP_TOOLS) $(FAHP_SANTOOLS)
+PYTEST_DEPS += $(FAHP_TOOLS) $(FAHP_SANTOOLS) $(FAHP_BUILD)/owmr-planner
 
 # Replanning times on the shipped scenarios: the hybrid (downscaled A*)
 # against the A* follower at full resolution, in the same run.

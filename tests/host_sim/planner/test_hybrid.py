@@ -344,3 +344,32 @@ def test_bad_command_line(args, needle):
 def test_bad_method_override():
     p = run(os.path.join(SCENARIOS, "warehouse_static.yaml"), "--method", "bug2", tool=SANTOOL)
     assert p.returncode == EXIT_USAGE and "unknown --method 'bug2'" in p.stderr
+
+
+# ---- owmr-planner: bad input before any bus is touched ----------------------------------------
+
+PLANNER = os.path.join(ROOT, "build", "host_sim", "owmr-planner")
+
+
+@pytest.mark.parametrize("args,code,needle", [
+    ([], EXIT_USAGE, "no --scenario given"),
+    (["--scenario", "x.yaml", "extra"], EXIT_USAGE, "unexpected argument"),
+    (["--rate", "0", "--scenario", "x.yaml"], EXIT_USAGE, "--rate must be a number > 0"),
+    (["--controller", "lqr", "--scenario", "x.yaml"], EXIT_USAGE, "--controller must be bls or pid"),
+    (["--bogus"], EXIT_USAGE, "unknown or incomplete option"),
+    (["--scenario", "/nonexistent/x.yaml"], EXIT_INPUT, "cannot open scenario"),
+])
+def test_planner_process_bad_arguments(args, code, needle):
+    p = run(*args, tool=PLANNER)
+    assert p.returncode == code, p.stderr
+    assert needle in p.stderr
+
+
+def test_planner_process_bad_scenario_and_bus(tmp_path):
+    p = run("--scenario", bad(tmp_path, good_text(gx=20.0, gy=5.5)), tool=PLANNER)
+    assert p.returncode == EXIT_ENDPOINT and "goal (20, 5.5)" in p.stderr
+    # A bus that does not exist (or a kernel without SocketCAN): a clear error, exit 1.
+    p = run("--scenario", bad(tmp_path, good_text()), "--channel", "nocan7", "--lcm-url", "none",
+            tool=PLANNER)
+    assert p.returncode == 1 and "nocan7" in p.stderr
+    assert "Sanitizer" not in p.stderr
