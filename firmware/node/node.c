@@ -436,6 +436,7 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
         n->cfg.status_every = 1u;
     }
     n->cfg.motion.dt = (fx_t)div_round(65536, (int64_t)c->rate_hz);
+    n->cmd_timeout_steps = (uint32_t)(((uint64_t)c->cmd_timeout_ms * c->rate_hz + 999u) / 1000u);
     int rc = motion_init(&n->motion, &n->cfg.motion);
     if (rc != FW_OK) {
         return rc;
@@ -519,6 +520,7 @@ static void latch_setpoint(node_t *n, uint32_t now_ms)
     n->sp.theta = l->theta;
     n->sp_valid = true;
     n->last_cmd_ms = now_ms;
+    n->last_cmd_step = n->steps;
     if (n->stopping) {
         n->stopping = false;
         n->faults &= (uint8_t)~NODE_FAULT_CMD_TIMEOUT;
@@ -684,6 +686,7 @@ static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
     n->ff.vy = milli_to_fx(m.vy);
     n->ff.wz = milli_to_fx(m.omega);
     n->last_cmd_ms = now_ms;
+    n->last_cmd_step = n->steps;
 }
 
 static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
@@ -767,6 +770,7 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
     case NODE_RX_SP_HEAD:
         handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true);
         n->last_cmd_ms = now_ms;
+        n->last_cmd_step = n->steps;
         if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL || n->state == NODE_STOPPED) {
             latch_setpoint(n, now_ms);
         } else {
@@ -789,6 +793,7 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         break;
     case NODE_RX_HB_CMD:
         n->last_cmd_ms = now_ms;
+        n->last_cmd_step = n->steps;
         break;
     case NODE_RX_MODE:
     case NODE_RX_COUNT:
@@ -880,8 +885,13 @@ static void step(node_t *n)
     }
     n->driving = drive;
     if (!drive) {
+        /* Not driving: no controller outputs, but the errors to a latched setpoint. */
         n->tm = (motion_telemetry_t){0};
         n->tm.ctrl = n->motion.ctrl;
+        if (n->sp_valid && n->pose_valid) {
+            n->tm.dist_err = fx_hypot(fx_sub(n->sp.x, n->pose.x), fx_sub(n->sp.y, n->pose.y));
+            n->tm.heading_err = fx_wrap_angle(fx_sub(n->sp.theta, n->pose.theta));
+        }
     }
     send_wheels(n);
     if (n->steps % n->cfg.status_every == 0u) {
@@ -923,9 +933,12 @@ void node_poll(node_t *n, uint32_t now_ms)
     if ((uint32_t)(now_ms - n->last_diag_ms) >= n->cfg.diag_ms) {
         send_diag(n, now_ms);
     }
-    /* Consumer heartbeat: a latched setpoint needs the commander alive. */
+    /* Consumer heartbeat: a latched setpoint needs the commander alive. In
+     * lockstep T_cmd must also have passed in simulated time, so a run starved
+     * together with its commander does not stop spuriously. */
     if (n->state == NODE_OPERATIONAL && n->sp_valid && !n->stopping &&
-        (uint32_t)(now_ms - n->last_cmd_ms) >= n->cfg.cmd_timeout_ms) {
+        (uint32_t)(now_ms - n->last_cmd_ms) >= n->cfg.cmd_timeout_ms &&
+        (!n->cfg.lockstep || n->steps - n->last_cmd_step >= n->cmd_timeout_steps)) {
         n->stopping = true;
         n->faults |= NODE_FAULT_CMD_TIMEOUT;
         discard_setpoint(n);

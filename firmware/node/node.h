@@ -200,6 +200,8 @@ typedef struct {
     bool stopping;                     /**< Controlled stop after a commander timeout. */
     bool driving;                      /**< The controller ran in the last step. */
     uint32_t last_cmd_ms;              /**< Last valid commander heartbeat or setpoint. */
+    uint32_t last_cmd_step;            /**< steps at that moment (lockstep T_cmd). */
+    uint32_t cmd_timeout_steps;        /**< T_cmd in control periods, ceil(T_cmd * rate). */
     fx_t wheels[KIN_NUM_WHEELS];       /**< Last commanded wheel speeds [rad/s]. */
     uint8_t sync_counter;              /**< Counter of the last Sync (0: none yet). */
     uint32_t steps;                    /**< Control steps run. */

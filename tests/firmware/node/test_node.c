@@ -401,10 +401,22 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     TEST_ASSERT_FALSE(n.stopping);
     /* The heartbeat keeps the setpoint alive past T_cmd... */
     send_hb(&n, &p, 400);
+    for (int k = 0; k < 60; k++) {
+        plant_step(&n, &p, true, true, 400);
+    }
     node_poll(&n, 899);
     TEST_ASSERT_FALSE(n.stopping);
-    /* ...and its absence for T_cmd stops the robot, under control. */
-    node_poll(&n, 900);
+    /* ...its absence for T_cmd in wall time, but less than T_cmd (50 periods)
+     * in simulated time (a starved run), does not stop the robot... */
+    send_hb(&n, &p, 900);
+    for (int k = 0; k < 49; k++) {
+        plant_step(&n, &p, true, true, 900);
+    }
+    node_poll(&n, 2000);
+    TEST_ASSERT_FALSE(n.stopping);
+    /* ...in both clocks it stops the robot, under control. */
+    plant_step(&n, &p, true, true, 2000);
+    node_poll(&n, 2000);
     TEST_ASSERT_TRUE(n.stopping);
     drain(&n);
     const node_frame_t *em = find_id(0x081);
@@ -417,7 +429,7 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     int prev = -1, steps = 0;
     const int dec = 100; /* 20 rad/s^2 * 10 ms = 0.2 rad/s = 100 raw */
     for (;;) {
-        plant_step(&n, &p, true, true, 1000);
+        plant_step(&n, &p, true, true, 2100);
         TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
         int pk = peak_abs(s);
         if (prev >= 0) {
@@ -438,13 +450,13 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     TEST_ASSERT_EQUAL_UINT8(0, st.setpoint_valid);
     TEST_ASSERT_TRUE((st.faults & NODE_FAULT_CMD_TIMEOUT) != 0);
     /* The heartbeat returning alone does not restart; a new setpoint does. */
-    send_hb(&n, &p, 1100);
-    plant_step(&n, &p, true, true, 1100);
+    send_hb(&n, &p, 2200);
+    plant_step(&n, &p, true, true, 2200);
     (void)wheel_cmds(s, &sync, &state);
     TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
-    send_setpoint(&n, &p, 1000, 0, 0, 2, 1200);
-    plant_step(&n, &p, true, true, 1200);
-    plant_step(&n, &p, true, true, 1200);
+    send_setpoint(&n, &p, 1000, 0, 0, 2, 2300);
+    plant_step(&n, &p, true, true, 2300);
+    plant_step(&n, &p, true, true, 2300);
     (void)wheel_cmds(s, &sync, &state);
     TEST_ASSERT_TRUE(peak_abs(s) > 0);
     TEST_ASSERT_FALSE(n.stopping);
@@ -725,6 +737,12 @@ static void test_config_and_controller_switch(void)
     (void)wheel_cmds(s, &sync, &state);
     TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
     TEST_ASSERT_EQUAL_UINT8(0, last_status().enabled);
+    /* Not driving, the telemetry still reports the error to the latched setpoint. */
+    const node_frame_t *te = find_id(OWMR_TELEM_ERR_FRAME_ID);
+    TEST_ASSERT_NOT_NULL(te);
+    struct owmr_telem_err_t e;
+    TEST_ASSERT_EQUAL_INT(0, owmr_telem_err_unpack(&e, te->data, te->dlc));
+    TEST_ASSERT_UINT32_WITHIN(1, 1000, e.dist);
 }
 
 static void test_nmt_reset_node_clears_estop(void)
