@@ -165,6 +165,15 @@ def test_astar_follower_replans_too(tmp_path):
     assert r["outcome"] == "reached" and r["n_replans"] >= 1
 
 
+def test_runs_are_deterministic():
+    sc = os.path.join(SCENARIOS, "warehouse_dynamic.yaml")
+    a, b = report(sc), report(sc)
+    for k in ("subgoals", "travel_m", "min_clearance_m", "outcome"):
+        assert a[k] == b[k]
+    assert [(p["t"], p["why"], p["expanded"], p["cells"]) for p in a["plans"]] == \
+           [(p["t"], p["why"], p["expanded"], p["cells"]) for p in b["plans"]]
+
+
 def test_fahp_alone_has_no_plans(tmp_path):
     r = report(scenario(tmp_path, method="fahp"))
     assert r["outcome"] == "reached" and r["plans"] == []
