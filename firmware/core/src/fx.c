@@ -320,7 +320,7 @@ static int32_t sin_poly(int32_t r)
     p = 8946358 + mul30(p, s);
     p = -178956773 + mul30(p, s);
     p = 1073741819 + mul30(p, s);
-    return mul30(r, p); /* |error| <= 4.6e-9 */
+    return mul30(r, p); /* |error| <= 2.5e-9 */
 }
 
 static int32_t cos_poly(int32_t r)
@@ -422,7 +422,7 @@ static int32_t atan_poly(int32_t t)
     p = 214417832 + mul30(p, s);
     p = -357898596 + mul30(p, s);
     p = 1073741684 + mul30(p, s);
-    return mul30(t, p); /* |error| <= 1.3e-7 */
+    return mul30(t, p); /* |error| <= 9e-8 */
 }
 
 fx_t fx_atan2(fx_t y, fx_t x)
@@ -459,7 +459,7 @@ fx_t fx_atan2(fx_t y, fx_t x)
 /*
  * exp(a) = m * 2^(k - 30) with m = exp(r) in Q30, |r| <= ln2/2 + a hair.
  * Valid for the a the callers pass (|a| < 2^24). Near-minimax degree 6,
- * |error| <= 2e-9 relative.
+ * |error| <= 3e-9 relative.
  */
 static uint32_t exp_parts(fx_t a, int32_t *k_out)
 {
