@@ -13,8 +13,10 @@
  * floating point at run time.
  *
  * Each function's error bound, measured against libm in double precision over
- * its whole input range (tests/firmware/core/test_fx_reference.py, asserted
- * again by tests/firmware/core/test_fx.c), is written next to it.
+ * its whole input range (`make measure-fx-bounds`,
+ * tests/firmware/core/measure_fx_bounds.c) and asserted by
+ * tests/firmware/core/test_fx.c and test_fx_reference.py, is written next to
+ * it, in the FX_ERR_* constants below. Costs: docs/fixed-point.md.
  */
 #ifndef OWMR_FX_H
 #define OWMR_FX_H
