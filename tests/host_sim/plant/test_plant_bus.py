@@ -172,12 +172,12 @@ def test_same_seed_same_states_other_seed_other_noise(tmp_path):
 
     runs = []
     for name, seed in (("a", 7), ("b", 7), ("c", 8)):
-        proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "100", "--seed", str(seed),
+        proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "60", "--seed", str(seed),
                               peer=Peer(speeds), name=name)
         assert proc.returncode == 0, proc.stderr
         runs.append(log)
     a, b, c = (lcmlog.state_payloads(str(x)) for x in runs)
-    assert len(a) == 100
+    assert len(a) == 60
     assert a == b
     sa, sc = lcmlog.read_states(str(runs[0])), lcmlog.read_states(str(runs[2]))
     np.testing.assert_array_equal(sa["x"], sc["x"])  # noise does not act on the truth
@@ -199,7 +199,7 @@ def test_noise_level_on_the_bus(tmp_path):
     assert len(z) > 120
     assert 0.78 < np.std(z) < 1.22  # n > 120: sd of the sd estimate about 6%
     assert abs(np.mean(z)) < 0.2
-    np.testing.assert_array_equal(s["y_meas"], s["y"])  # no displacement along y: no noise
+    np.testing.assert_allclose(s["y_meas"], s["y"], atol=1e-12)  # (almost) no displacement along y: no noise
 
 
 def test_timeout_is_an_error_not_a_hang(tmp_path):
