@@ -46,6 +46,8 @@ _WHEELS = [
     ("encoder", np.int32),
 ]
 
+_SYNC_WORD = b"\xed\xa1\xda\x01"  # starts every event of an LCM log
+
 KEYS = (
     [k for _, k, _ in _SCALARS]
     + [k for _, ks in _TRIPLES for k in ks]
@@ -59,6 +61,10 @@ def _events(path, channel):
 
     if not os.path.isfile(path):
         raise OwmrError(f"no such log file: {path}")
+    with open(path, "rb") as f:
+        head = f.read(4)
+    if head and head != _SYNC_WORD:
+        raise OwmrError(f"{path}: not an LCM event log (no LCM sync word at the start)")
     try:
         log = lcm.EventLog(path, "r")
     except (IOError, OSError, ValueError) as exc:
