@@ -1,5 +1,8 @@
 """``owmr vcan -- COMMAND``: runs COMMAND with real SocketCAN buses up.
 
+(vcan_guest is imported only where the guest is used: inside the emulated
+guest every module a command imports costs noticeable time.)
+
 Natively where the kernel has SocketCAN and the runner may create interfaces
 (vcan_native), otherwise inside a throwaway QEMU guest running Debian's
 kernel (vcan_guest). Either way COMMAND finds the interface names in
@@ -12,7 +15,7 @@ import os
 import re
 import sys
 
-from . import vcan_guest, vcan_native
+from . import vcan_native
 from .errors import OwmrError, UsageError
 
 MAX_BUSES = 16
@@ -113,6 +116,7 @@ def _inside(path, folder):
 
 def choose_path(mode, keep, create):
     """Returns ("native"|"guest", reason), or raises OwmrError when neither works."""
+    from . import vcan_guest
     native_no = vcan_native.unavailable_reason(keep, create) if mode in ("auto", "native") else None
     if mode == "native":
         if native_no:
@@ -135,6 +139,7 @@ def main(args):
         if args.mode == "auto" and vcan_native.unavailable_reason([], 1) is None:
             log("owmr vcan: the native path works here; the guest needs no cache")
             return 0
+        from . import vcan_guest
         vmlinuz, image = vcan_guest.prepare(log)
         print(os.path.dirname(os.path.dirname(vmlinuz)))
         return 0
@@ -169,6 +174,7 @@ def main(args):
     env["OWMR_CAN_CHANNELS"] = ",".join(channels)
     env["OWMR_CAN_CHANNEL"] = channels[0]
     log(f"owmr vcan: QEMU guest ({reason}); channels {','.join(channels)}")
+    from . import vcan_guest
     return vcan_guest.run(command, channels, writable, cwd, env, args.timeout, log)
 
 

@@ -16,10 +16,7 @@ rename, so concurrent runners never see half a cache.
 """
 
 import contextlib
-import ctypes
 import fcntl
-import hashlib
-import lzma
 import os
 import re
 import selectors
@@ -29,7 +26,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import zlib
 
 from . import vcan_initramfs as initramfs
 from .errors import OwmrError
@@ -247,6 +243,8 @@ def _extract_vmlinux(bzimage):
     the firmware's real-mode set-up and the decompression, which under TCG
     take several seconds of every start.
     """
+    import lzma
+    import zlib
     with open(bzimage, "rb") as f:
         data = f.read()
     for magic, decompress in ((b"\xfd7zXZ\x00", lambda d: lzma.LZMADecompressor().decompress(d)),
@@ -262,6 +260,7 @@ def _extract_vmlinux(bzimage):
 
 
 def _initramfs_key(version, busybox):
+    import hashlib
     h = hashlib.sha256()
     st = os.stat(busybox)
     for part in (CACHE_FORMAT, version, initramfs.INIT_SCRIPT, busybox, str(st.st_size), str(int(st.st_mtime))):
@@ -334,6 +333,7 @@ def command_script(argv, env, cwd):
 
 def _set_pdeathsig():
     # The guest must not outlive the runner, even a runner killed by SIGKILL.
+    import ctypes
     with contextlib.suppress(Exception):
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 

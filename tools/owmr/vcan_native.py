@@ -10,7 +10,6 @@ fails or the runner is interrupted. Interfaces the user names with
 import contextlib
 import errno
 import os
-import secrets
 import shutil
 import signal
 import socket
@@ -91,27 +90,36 @@ def _ip():
 
 def unique_name(index):
     """owmr<8 hex>_<index>: 14 characters, within IFNAMSIZ."""
-    name = f"owmr{secrets.token_hex(4)}_{index}"
+    name = f"owmr{os.urandom(4).hex()}_{index}"
     assert len(name) < IFNAMSIZ
     return name
 
 
-def create_interface(name):
-    proc = subprocess.run([_ip(), "link", "add", "dev", name, "type", "vcan"],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if proc.returncode != 0:
-        if "File exists" in proc.stderr:
-            raise FileExistsError(errno.EEXIST, name)
-        raise OwmrError(f"cannot create {name}: {proc.stderr.strip()}")
-    proc = subprocess.run([_ip(), "link", "set", "dev", name, "up"],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if proc.returncode != 0:
-        delete_interface(name)
-        raise OwmrError(f"cannot bring {name} up: {proc.stderr.strip()}")
+def _ip_batch(lines, force=False):
+    """Runs `ip -batch -` on LINES (one process for many changes); returns stderr."""
+    argv = [_ip()] + (["-force"] if force else []) + ["-batch", "-"]
+    proc = subprocess.run(argv, input="".join(l + "\n" for l in lines), stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE, text=True)
+    return proc.returncode, proc.stderr.strip()
 
 
-def delete_interface(name):
-    subprocess.run([_ip(), "link", "delete", "dev", name], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+def create_interfaces(names):
+    """Creates vcan interfaces NAMES and brings them up; on failure removes
+    the ones it made and raises (FileExistsError for a name in use)."""
+    if not names:
+        return
+    lines = [f"link add dev {n} type vcan" for n in names] + [f"link set dev {n} up" for n in names]
+    status, err = _ip_batch(lines)
+    if status != 0:
+        delete_interfaces([n for n in names if interface_exists(n)])
+        if "File exists" in err:
+            raise FileExistsError(errno.EEXIST, err)
+        raise OwmrError(f"cannot create the interfaces {', '.join(names)}: {err}")
+
+
+def delete_interfaces(names):
+    if names:
+        _ip_batch([f"link delete dev {n}" for n in names], force=True)
 
 
 def run(argv, keep, create, env, cwd, timeout, log):
@@ -122,30 +130,24 @@ def run(argv, keep, create, env, cwd, timeout, log):
     blocked = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
     old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
     try:
-        channels = list(keep)
-        for name in keep:
-            if not interface_exists(name):
-                create_interface(name)
-                created.append(name)
-        for i in range(create):
-            for _attempt in range(8):
-                name = unique_name(i)
-                try:
-                    create_interface(name)
-                except FileExistsError:
-                    continue
-                created.append(name)
-                channels.append(name)
-                break
-            else:
-                raise OwmrError("cannot find a free interface name")
+        missing = [n for n in keep if not interface_exists(n)]
+        for _attempt in range(8):
+            fresh = [unique_name(i) for i in range(create)]
+            try:
+                create_interfaces(missing + fresh)
+            except FileExistsError:
+                continue
+            created = missing + fresh
+            break
+        else:
+            raise OwmrError("cannot find free interface names")
+        channels = list(keep) + fresh
         env = dict(env, OWMR_CAN_CHANNELS=",".join(channels), OWMR_CAN_CHANNEL=channels[0])
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
         return _run_child(argv, env, cwd, timeout)
     finally:
         signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
-        for name in created:
-            delete_interface(name)
+        delete_interfaces(created)
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
 
 
@@ -161,7 +163,16 @@ def _run_child(argv, env, cwd, timeout):
         print(f"owmr vcan: {argv[0]}: permission denied", flush=True, file=sys.stderr)
         return 126
 
+    # A terminal's Ctrl-C already reaches the child, which shares our
+    # foreground process group; pass SIGINT on only when it came otherwise.
+    try:
+        tty_interrupts_child = os.tcgetpgrp(0) == os.getpgrp()
+    except OSError:
+        tty_interrupts_child = False
+
     def forward(n, _frame):
+        if n == signal.SIGINT and tty_interrupts_child:
+            return
         with contextlib.suppress(ProcessLookupError):
             child.send_signal(n)
 
