@@ -30,6 +30,8 @@
 #include <string.h>
 #include <time.h>
 
+#include <sys/socket.h>
+
 #include <lcm/lcm.h>
 
 #include "can_io.h"
@@ -340,6 +342,10 @@ int main(int argc, char **argv)
         scenario_free(&s);
         return EXIT_RUNTIME;
     }
+    /* In lockstep the plant and the firmware do not wait for the planner: a
+     * large receive buffer lets it think for a while without losing frames. */
+    int rcvbuf = 4 << 20;
+    (void)setsockopt(can.fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
     lcm_t *lcm = NULL;
     if (lcm_url == NULL || strcmp(lcm_url, "none") != 0) {
         lcm = lcm_create(lcm_url);
@@ -510,8 +516,20 @@ int main(int argc, char **argv)
     }
     if (!quiet) {
         (void)hyb_plans(h, &n_plans);
-        fprintf(stderr, "owmr-planner: %s at (%.3f, %.3f) after %u syncs, %zu sub-goals, %zu plans, %u rejected frames\n",
-                status == 0 ? "goal reached" : "stopped", pose[0], pose[1], syncs, n_subgoals, n_plans, rejected);
+        const e2e_rx_t *rxs[3] = {&rx_pos, &rx_head, &rx_hb};
+        uint32_t n_crc = 0, n_dlc = 0, n_rep = 0, n_jump = 0, n_lost = 0;
+        for (int i = 0; i < 3; i++) {
+            n_crc += rxs[i]->n_crc;
+            n_dlc += rxs[i]->n_dlc;
+            n_rep += rxs[i]->n_repeated;
+            n_jump += rxs[i]->n_jump;
+            n_lost += rxs[i]->n_lost;
+        }
+        fprintf(stderr,
+                "owmr-planner: %s at (%.3f, %.3f) after %u syncs, %zu sub-goals, %zu plans, %u rejected frames "
+                "(crc %u, dlc %u, repeated %u, jump %u), %u lost\n",
+                status == 0 ? "goal reached" : "stopped", pose[0], pose[1], syncs, n_subgoals, n_plans, rejected,
+                n_crc, n_dlc, n_rep, n_jump, n_lost);
     }
     free(ranges);
     if (lcm != NULL) {

@@ -74,7 +74,10 @@ def test_planner_drives_the_loop_to_the_goal(tmp_path, channel):
             except subprocess.TimeoutExpired:
                 proc.kill()
     assert p.returncode == 0, p.stderr
-    assert "goal reached" in p.stderr and "0 rejected frames" in p.stderr
+    assert "goal reached" in p.stderr
+    # Frames may be lost while the planner thinks (lockstep does not wait for
+    # it), which shows as counter jumps; never as a bad CRC or DLC.
+    assert "(crc 0, dlc 0," in p.stderr, p.stderr
     ev = read_log(str(log))
     from owmr.lcm_types import plan_t, subgoal_t
 
