@@ -41,12 +41,15 @@ def bus(channel):
 
 @pytest.fixture
 def procs(tmp_path):
+    """The test's child processes; their logs are printed (shown by pytest on failure)."""
     with ProcessGroup(str(tmp_path / "logs")) as group:
         yield group
+    for name in group.procs:
+        print(f"--- {name} log:\n{group.tail(name, 30)}")
 
 
 def firmware_cmd(channel, *extra):
-    return [paths.firmware_bin(), "--channel", channel, *extra]
+    return [paths.firmware_bin(), "--channel", channel, "--verbose", *extra]
 
 
 def plant_cmd(channel, *extra):

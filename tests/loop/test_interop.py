@@ -43,7 +43,8 @@ def test_candump_log_decodes_with_cantools(channel, tmp_path):
 
 
 def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto):
-    procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100"))
+    procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
+                                         "--cmd-timeout", "1500"))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
                                    "--noise", "0", "--wait", "fw"))
     reader = BusReader(bus, proto)

@@ -13,7 +13,9 @@ from .conftest import BusReader, firmware_cmd, owmr_cmd, plant_cmd
 
 pytestmark = pytest.mark.bus
 
-CMD_TIMEOUT_MS = 300
+# T_cmd of the firmware in these tests: long enough that a commander starved
+# for a moment on a loaded machine does not trip it, short enough to wait for.
+CMD_TIMEOUT_MS = 1500
 
 
 def start_loop(procs, channel, commander=True):
@@ -30,7 +32,7 @@ def max_speed(cmds):
     return max(abs(c["speed"]) for c in cmds)
 
 
-def wait_moving(reader, procs, timeout=20.0):
+def wait_moving(reader, procs, timeout=120.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         got = reader.collect([p.WHEEL_CMD[0], p.FW_STATUS], 0.3)

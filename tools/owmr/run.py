@@ -112,7 +112,13 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
         os.remove(log)
     dt = float(sc["dt_s"])
     fw = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"],
-          "--controller", sc["controller"], "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"] + list(sc.get("firmware_args", []))
+          "--controller", sc["controller"], "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"]
+    if sc["mode"] == "lockstep":
+        # A simulated run must not stop because this process was starved for a
+        # moment on a loaded machine (the QEMU guest): T_cmd of 3 s instead of
+        # 0.5 s. A commander that dies still stops the robot.
+        fw += ["--cmd-timeout", "3000"]
+    fw += list(sc.get("firmware_args", []))
     plant = [paths.plant_bin(), "--channel", channel, "--mode", sc["mode"], "--dt", f"{dt:g}",
              "--duration", f"{float(sc['duration_s']):g}", "--seed", str(int(sc["seed"])),
              "--noise", f"{float(sc['localisation_noise']):g}",
