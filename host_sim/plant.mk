@@ -15,6 +15,9 @@ PLANT_MODEL_H  := $(PLANT_DIR)/plant.h $(PLANT_DIR)/rng.h
 PLANT_TESTS    := $(sort $(wildcard tests/host_sim/plant/test_*.c))
 PLANT_TEST_BINS := $(patsubst tests/host_sim/plant/%.c,$(PLANT_BUILD)/tests/%,$(PLANT_TESTS))
 PLANT_DEFS     := -D_GNU_SOURCE
+# The program's flags: HOST_CFLAGS (sanitizers on) unless overridden, e.g.
+# `make plant PLANT_CFLAGS="-std=c11 -O2 $(HOST_WARN)"` for a faster binary.
+PLANT_CFLAGS   ?= $(HOST_CFLAGS)
 
 # ---- LCM types -------------------------------------------------------------
 LCM_GEN        := $(VENV)/bin/lcm-gen
@@ -76,11 +79,11 @@ PLANT_LCM_OBJ  := $(PLANT_BUILD)/lcm_types.o
 $(PLANT_LCM_OBJ): $(LCM_C_STAMP)
 	@mkdir -p $(@D)
 	cat $(LCM_C_SRC) > $(PLANT_BUILD)/lcm_types.c
-	$(HOST_CC) $(filter-out -Wconversion,$(HOST_CFLAGS)) $(PLANT_LCM_INC) -c -o $@ $(PLANT_BUILD)/lcm_types.c
+	$(HOST_CC) $(filter-out -Wconversion,$(PLANT_CFLAGS)) $(PLANT_LCM_INC) -c -o $@ $(PLANT_BUILD)/lcm_types.c
 
 $(PLANT_BIN): $(PLANT_SRC) $(PLANT_HDR) $(PLANT_E2E) $(FW_CORE_INC)/e2e.h $(CAN_GEN_C) $(CAN_GEN_H) $(PLANT_LCM_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_CFLAGS) $(PLANT_DEFS) $(PLANT_INC) $(PLANT_LCM_INC) -o $@ $(PLANT_SRC) $(PLANT_E2E) \
+	$(HOST_CC) $(PLANT_CFLAGS) $(PLANT_DEFS) $(PLANT_INC) $(PLANT_LCM_INC) -o $@ $(PLANT_SRC) $(PLANT_E2E) \
 	  $(CAN_GEN_C) $(PLANT_LCM_OBJ) $(PLANT_LCM_LIB) -lm
 
 plant: $(PLANT_BIN)

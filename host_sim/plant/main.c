@@ -56,6 +56,7 @@ typedef struct {
     const char *log_path; /* NULL: no log */
     int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
+    int64_t pose_every;   /* pose feedback every N steps */
     wait_t wait;
     double wait_timeout;  /* s */
     bool quiet;
@@ -78,6 +79,7 @@ static void usage(FILE *out, const char *prog)
             "  --steps N            steps to run instead; 0 = until SIGINT/SIGTERM\n"
             "  --timeout MS         lockstep: wait for a step's wheel commands (default 1000)\n"
             "  --max-missing N      lockstep: steps that may miss commands (held) before exit 3 (default 0)\n"
+            "  --pose-every N       send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)\n"
             "  --wait WHAT          before stepping, wait for: none, fw (firmware heartbeat,\n"
             "                       default), operational (firmware OPERATIONAL), setpoint\n"
             "                       (OPERATIONAL and a pose setpoint seen)\n"
@@ -189,6 +191,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->duration = 30.0;
     o->lcm_url = DEFAULT_LCM_URL;
     o->timeout_ms = 1000;
+    o->pose_every = 1;
     o->wait = WAIT_FW;
     o->wait_timeout = 10.0;
     plant_default_params(&o->plant);
@@ -196,7 +199,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     enum {
         O_CHANNEL = 256, O_MODE, O_DT, O_DURATION, O_STEPS, O_TIMEOUT, O_MAX_MISSING, O_WAIT,
         O_WAIT_TIMEOUT, O_SEED, O_NOISE, O_NOISE_XY, O_NOISE_THETA, O_TAU, O_OMEGA_MAX, O_CPR,
-        O_WHEEL_RADIUS, O_MOUNT_RADIUS, O_ALPHA, O_START, O_LCM_URL, O_LOG,
+        O_WHEEL_RADIUS, O_MOUNT_RADIUS, O_ALPHA, O_START, O_LCM_URL, O_LOG, O_POSE_EVERY,
     };
     static const struct option longopts[] = {
         {"channel", required_argument, NULL, O_CHANNEL},
@@ -206,6 +209,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"steps", required_argument, NULL, O_STEPS},
         {"timeout", required_argument, NULL, O_TIMEOUT},
         {"max-missing", required_argument, NULL, O_MAX_MISSING},
+        {"pose-every", required_argument, NULL, O_POSE_EVERY},
         {"wait", required_argument, NULL, O_WAIT},
         {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
         {"seed", required_argument, NULL, O_SEED},
@@ -277,6 +281,12 @@ static int parse_args(int argc, char **argv, options_t *o)
                 return bad_arg(prog, "max-missing", optarg);
             }
             o->max_missing = (int)i64;
+            break;
+        case O_POSE_EVERY:
+            if (!parse_i64(optarg, 1, 1000000, &i64)) {
+                return bad_arg(prog, "pose-every", optarg);
+            }
+            o->pose_every = i64;
             break;
         case O_WAIT:
             if (strcmp(optarg, "none") == 0) {
@@ -474,11 +484,11 @@ static int send_heartbeat(run_t *r)
     return send_frame(r, &f);
 }
 
-/* Measures and sends the four wheel feedback frames and the pose feedback. */
+/* Sends the four wheel feedback frames and, every --pose-every steps, a new
+ * pose measurement. */
 static int send_feedback(run_t *r)
 {
     plant_t *s = &r->plant;
-    plant_measure(s);
     for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
         r->wheel_meas[i] = s->motor[i].omega_meas;
         r->wheel_actual[i] = s->motor[i].omega;
@@ -489,6 +499,10 @@ static int send_feedback(run_t *r)
             return -1;
         }
     }
+    if (s->step % r->o->pose_every != 0) {
+        return 0;
+    }
+    plant_measure(s);
     proto_frame_t pos, head;
     proto_pack_pose_fb(&r->proto, s->pose_meas, r->sample_id++, &pos, &head);
     if (send_frame(r, &pos) < 0 || send_frame(r, &head) < 0) {
