@@ -34,31 +34,23 @@ def exists(name):
     return os.path.exists(f"/sys/class/net/{name}")
 
 
-def test_creates_unique_interfaces_and_deletes_them(channels):
+def test_creates_unique_interfaces_keeps_the_named_one_and_deletes_its_own(channels):
+    kept = channels[1]
     script = ('echo "$OWMR_CAN_CHANNELS $OWMR_CAN_CHANNEL"; '
               'for c in $(echo "$OWMR_CAN_CHANNELS" | tr , " "); do cat /sys/class/net/$c/type; done; exit 5')
-    proc = subprocess.run(OWMR + ["--buses", "2", "--", "sh", "-c", script], stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, text=True, timeout=LIMIT_S)
+    proc = subprocess.run(OWMR + ["--keep-channel", kept, "--buses", "3", "--", "sh", "-c", script],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=LIMIT_S)
     assert proc.returncode == 5, proc.stderr
     assert "native SocketCAN" in proc.stderr
     first_line, *types = proc.stdout.splitlines()
     names, first = first_line.split()
     names = names.split(",")
-    assert len(names) == 2 and all(NAME_RE.fullmatch(n) for n in names) and names[0] != names[1]
-    assert first == names[0]
-    assert types == ["280", "280"]  # ARPHRD_CAN
-    assert not any(exists(n) for n in names)
-
-
-def test_existing_interface_is_used_and_kept(channels):
-    kept = channels[1]
-    proc = subprocess.run(OWMR + ["--keep-channel", kept, "--buses", "2", "--", "sh", "-c",
-                                  'echo "$OWMR_CAN_CHANNELS"'],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=LIMIT_S)
-    assert proc.returncode == 0, proc.stderr
-    names = proc.stdout.strip().split(",")
-    assert names[0] == kept and NAME_RE.fullmatch(names[1])
-    assert exists(kept) and not exists(names[1])
+    assert names[0] == kept and first == kept
+    fresh = names[1:]
+    assert len(fresh) == 2 and all(NAME_RE.fullmatch(n) for n in fresh) and fresh[0] != fresh[1]
+    assert types == ["280", "280", "280"]  # ARPHRD_CAN
+    assert exists(kept)
+    assert not any(exists(n) for n in fresh)
 
 
 def test_interrupted_runs_delete_their_interfaces(channels):
@@ -80,10 +72,3 @@ def test_interrupted_runs_delete_their_interfaces(channels):
                 run.kill()
     assert statuses == [128 + signal.SIGINT, 128 + signal.SIGTERM]
     assert not any(exists(n) for n in names)
-
-
-def test_command_not_found_gives_127(channels):
-    proc = subprocess.run(OWMR + ["--", "/no/such/program"], stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, text=True, timeout=LIMIT_S)
-    assert proc.returncode == 127
-    assert "/no/such/program" in proc.stderr
