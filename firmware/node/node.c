@@ -362,13 +362,13 @@ void node_default_config(node_config_t *c)
     c->autostart = false;
     c->rate_hz = 100u;
     c->cmd_timeout_ms = 500u;
-    c->fb_timeout_steps = 10u;
+    c->fb_timeout_steps = 20u;
     c->heartbeat_ms = 100u;
     c->diag_ms = 100u;
     c->e2e_resync_ms = E2E_RESYNC_MS_DEFAULT;
     c->status_every = 1u;
     c->telemetry_every = 1u;
-    c->stop_decel = FX(20.0);
+    c->stop_decel = FX(40.0);
     motion_default_params(&c->motion);
 }
 

@@ -49,10 +49,10 @@ static void print_usage(FILE *out, const char *prog)
             "  -a, --autostart         enter OPERATIONAL at boot, without an NMT start\n"
             "      --cmd-timeout MS    T_cmd: commander heartbeat/setpoint timeout, wall clock (default 500)\n"
             "      --fb-timeout MS     T_fb: feedback timeout, counted in control periods of\n"
-            "                          1/rate (default 100 ms = 10 periods at 100 Hz)\n"
+            "                          1/rate (default 200 ms = 20 periods at 100 Hz)\n"
             "      --heartbeat MS      heartbeat period (default 100)\n"
             "      --e2e-resync MS     E2E resynchronisation after silence, 0 = never (default 1000)\n"
-            "      --stop-decel RADS2  controlled-stop ramp of the fastest wheel, rad/s^2 (default 20)\n"
+            "      --stop-decel RADS2  controlled-stop ramp of the fastest wheel, rad/s^2 (default 40)\n"
             "      --telemetry-every N telemetry every N control steps, 0 = off (default rate/100)\n"
             "      --status-every N    FwStatus every N steps in real-time mode (default rate/100)\n"
             "  -v, --verbose           log state changes to stderr\n"
@@ -159,7 +159,7 @@ int main(int argc, char **argv)
     if (channel == NULL || *channel == '\0') {
         channel = "vcan0";
     }
-    long fb_timeout_ms = 100, status_every = -1, telemetry_every = -1;
+    long fb_timeout_ms = 200, status_every = -1, telemetry_every = -1;
     int verbose = 0;
 
     enum { OPT_COMMANDER = 256, OPT_CONTROLLER, OPT_CMD_TO, OPT_FB_TO, OPT_HB, OPT_RESYNC, OPT_DECEL, OPT_TELEM,

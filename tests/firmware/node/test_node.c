@@ -427,7 +427,8 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     int16_t s[4];
     uint8_t sync, state;
     int prev = -1, steps = 0;
-    const int dec = 100; /* 20 rad/s^2 * 10 ms = 0.2 rad/s = 100 raw */
+    const int dec = (int)(c.stop_decel / 65536.0 * 0.01 / 0.002 + 0.5); /* per step, raw */
+    TEST_ASSERT_EQUAL_INT(200, dec);                                    /* 40 rad/s^2 default */
     for (;;) {
         plant_step(&n, &p, true, true, 2100);
         TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
