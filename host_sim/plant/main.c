@@ -35,6 +35,7 @@
 #define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
 #define STATE_CHANNEL "OWMR_PLANT_STATE"
 #define HEARTBEAT_PERIOD 0.1 /* s */
+#define MAX_CATCH_UP 1000u   /* real-time mode: missed periods integrated at most per tick */
 
 static volatile sig_atomic_t g_stop;
 
@@ -486,7 +487,7 @@ static int send_heartbeat(run_t *r)
 
 /* Sends the four wheel feedback frames and, every --pose-every steps, a new
  * pose measurement. */
-static int send_feedback(run_t *r)
+static int send_feedback(run_t *r, bool draw)
 {
     plant_t *s = &r->plant;
     for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
@@ -502,7 +503,9 @@ static int send_feedback(run_t *r)
     if (s->step % r->o->pose_every != 0) {
         return 0;
     }
-    plant_measure(s);
+    if (draw) {
+        plant_measure(s);
+    }
     proto_frame_t pos, head;
     proto_pack_pose_fb(&r->proto, s->pose_meas, r->sample_id++, &pos, &head);
     if (send_frame(r, &pos) < 0 || send_frame(r, &head) < 0) {
@@ -562,7 +565,7 @@ static int wait_for_firmware(run_t *r)
         return 0;
     }
     const double t0 = mono_now();
-    double next_hb = t0;
+    double next_hb = t0, next_fb = t0;
     bool seen = false;
     for (;;) {
         const proto_bus_state_t *b = &r->proto.bus;
@@ -588,8 +591,16 @@ static int wait_for_firmware(run_t *r)
             }
             next_hb += HEARTBEAT_PERIOD;
         }
+        /* Real-time firmware watches its feedback from the start: keep it fed
+         * with the start state (no new noise draw) while waiting. */
+        if (o->mode == MODE_REALTIME && now >= next_fb) {
+            if (send_feedback(r, false) < 0) {
+                return 1;
+            }
+            next_fb = now + r->plant.p.dt;
+        }
         int wheel, kind = PROTO_RX_IGNORED;
-        const int got = receive(r, 10, &kind, &wheel);
+        const int got = receive(r, o->mode == MODE_REALTIME ? 1 : 10, &kind, &wheel);
         if (got < 0) {
             return 1;
         }
@@ -608,7 +619,7 @@ static int run_lockstep(run_t *r)
         if (k % r->hb_every == 0 && send_heartbeat(r) < 0) {
             return 1;
         }
-        if (send_feedback(r) < 0) {
+        if (send_feedback(r, true) < 0) {
             return 1;
         }
         r->sync_counter = (uint8_t)(r->sync_counter >= 240 ? 1 : r->sync_counter + 1);
@@ -686,7 +697,7 @@ static int run_realtime(run_t *r)
     }
     int status = 0;
     double cmd[PLANT_NUM_WHEELS] = {0};
-    int64_t k = 0;
+    int64_t k = 0, next_hb = 0;
     while ((o->steps == 0 || k < o->steps) && !g_stop) {
         struct pollfd pf[2] = {{.fd = tfd, .events = POLLIN}, {.fd = r->can.fd, .events = POLLIN}};
         const int n = poll(pf, 2, -1);
@@ -718,11 +729,32 @@ static int run_realtime(run_t *r)
             if (expirations > 1) {
                 r->overruns += (int32_t)(expirations - 1);
             }
-            if (k % r->hb_every == 0 && send_heartbeat(r) < 0) {
-                status = 1;
+            /* The robot moves on while the plant was late: the missed periods are
+             * integrated (and logged) with the same commands, and the feedback
+             * goes out once, for the latest state. */
+            uint64_t catch_up = expirations > 0 ? expirations - 1 : 0;
+            if (catch_up > MAX_CATCH_UP) {
+                catch_up = MAX_CATCH_UP;
+            }
+            for (uint64_t j = 0; j < catch_up && (o->steps == 0 || k < o->steps); j++) {
+                if (publish_state(r, cmd) < 0) {
+                    status = 1;
+                    goto done;
+                }
+                plant_step(s, cmd);
+                k++;
+            }
+            if (o->steps != 0 && k >= o->steps) {
                 break;
             }
-            if (send_feedback(r) < 0 || publish_state(r, cmd) < 0) {
+            if (k >= next_hb) {
+                if (send_heartbeat(r) < 0) {
+                    status = 1;
+                    break;
+                }
+                next_hb = k + r->hb_every;
+            }
+            if (send_feedback(r, true) < 0 || publish_state(r, cmd) < 0) {
                 status = 1;
                 break;
             }
