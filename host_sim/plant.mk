@@ -94,3 +94,11 @@ PYTEST_DEPS += $(PLANT_BIN)
 SUITES += plant-bus
 suite-plant-bus: $(PLANT_BIN) $(LCM_PY_STAMP) | setup-venv
 	@$(VENV)/bin/owmr vcan --timeout 600 -- $(PY) -m pytest -q -m bus tests/host_sim/plant $(PYTEST_ARGS)
+
+# The plant's protocol layer as a shared library, for the vector checks in pytest.
+PLANT_PROTO_LIB := $(PLANT_BUILD)/libowmr_plant_proto.so
+PYTEST_DEPS += $(PLANT_PROTO_LIB)
+$(PLANT_PROTO_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_DIR)/proto.c $(PLANT_DIR)/proto.h $(PLANT_E2E) $(CAN_GEN_C) $(CAN_GEN_H)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared $(PLANT_INC) -o $@ \
+	  $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_E2E) $(CAN_GEN_C) -lm
