@@ -816,6 +816,17 @@ int main(int argc, char **argv)
         goto out;
     }
     if (o.log_path != NULL) {
+        if (strpbrk(o.log_path, "?#") != NULL) {
+            fprintf(stderr, "owmr-plant: the log path '%s' must not contain '?' or '#' (it becomes an LCM URL)\n",
+                    o.log_path);
+            goto out;
+        }
+        FILE *probe = fopen(o.log_path, "wb");
+        if (probe == NULL) {
+            fprintf(stderr, "owmr-plant: cannot write the log '%s': %s\n", o.log_path, strerror(errno));
+            goto out;
+        }
+        fclose(probe);
         char url[4096];
         if (snprintf(url, sizeof(url), "file://%s?mode=w", o.log_path) >= (int)sizeof(url)) {
             fprintf(stderr, "owmr-plant: log path too long\n");

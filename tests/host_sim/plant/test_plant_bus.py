@@ -305,3 +305,11 @@ def test_live_lcm_publishing(tmp_path):
         peer.join(5)
     assert plant.returncode == 0
     assert [m.step for m in got] == list(range(50))
+
+
+def test_unwritable_log_is_a_clear_error(tmp_path):
+    bad = tmp_path / "no" / "such" / "dir" / "run.lcmlog"
+    proc = subprocess.run([PLANT, "--channel", CHANNEL, "--lcm-url", "none", "--log", str(bad), "--wait", "none"],
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 1
+    assert "cannot write the log" in proc.stderr and str(bad) in proc.stderr
