@@ -74,12 +74,14 @@ class BusReader:
         self.bus, self.proto = bus, proto
 
     def collect(self, names, duration):
+        """Frames received from now on for ``duration`` s; older queued ones are skipped."""
         ids = {self.proto.frame_id(n): n for n in names}
         out = {n: [] for n in names}
+        since = time.time()  # socketcan timestamps are the kernel's receive time, epoch seconds
         end = time.monotonic() + duration
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=0.05)
-            if msg is None or msg.arbitration_id not in ids:
+            if msg is None or msg.arbitration_id not in ids or msg.timestamp < since:
                 continue
             try:
                 out[ids[msg.arbitration_id]].append(self.proto.decode(msg.arbitration_id, msg.data)[1])

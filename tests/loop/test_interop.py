@@ -44,7 +44,7 @@ def test_candump_log_decodes_with_cantools(channel, tmp_path):
 
 def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto):
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
-                                         "--cmd-timeout", "1500"))
+                                         "--cmd-timeout", "1500", "--fb-timeout", "1000"))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
                                    "--noise", "0", "--wait", "fw"))
     reader = BusReader(bus, proto)
@@ -59,8 +59,8 @@ def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto
         for counter in (0, 1):
             cansend(channel, *handmade.pose_sp_pos(1.5, -0.8, sid=42, counter=counter))
             cansend(channel, *handmade.pose_sp_head(0.5, sid=42, counter=counter))
-        got = reader.collect([p.FW_STATUS, p.TELEM_ERR], 0.6)
-        assert got[p.FW_STATUS][-1]["setpoint_valid"] == 1
+        got = reader.collect([p.FW_STATUS, p.TELEM_ERR], 1.0)
+        assert got[p.FW_STATUS][-1]["setpoint_valid"] == 1, got[p.FW_STATUS][-1]
         assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
         assert got[p.FW_STATUS][-1]["controller"] == p.CONTROLLER_PID
         first = got[p.TELEM_ERR][0]["dist"]

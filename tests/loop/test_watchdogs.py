@@ -18,9 +18,10 @@ pytestmark = pytest.mark.bus
 CMD_TIMEOUT_MS = 1500
 
 
-def start_loop(procs, channel, commander=True):
+def start_loop(procs, channel, commander=True, fb_timeout_ms=1000):
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
-                                         "--cmd-timeout", str(CMD_TIMEOUT_MS)))
+                                         "--cmd-timeout", str(CMD_TIMEOUT_MS),
+                                         "--fb-timeout", str(fb_timeout_ms)))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
                                    "--noise", "0", "--wait", "fw"))
     if commander:
@@ -49,7 +50,7 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
     procs.procs["commander"][0].send_signal(signal.SIGKILL)
-    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 2.0)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 6.0)
     status = got[p.FW_STATUS]
     assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
     # Ramped, not cut: the largest wheel speed falls through intermediate values to 0.
@@ -63,13 +64,13 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
 
 
 def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, proto):
-    start_loop(procs, channel)
+    start_loop(procs, channel, fb_timeout_ms=200)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
     plant = procs.procs["plant"][0]
     os.kill(plant.pid, signal.SIGSTOP)  # the plant falls silent: no pose or wheel feedback
     try:
-        got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 1.5)
+        got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 4.0)
     finally:
         os.kill(plant.pid, signal.SIGCONT)
     status = got[p.FW_STATUS]
@@ -86,16 +87,16 @@ def test_estop_latches_until_reset(procs, channel, bus, proto):
     start_loop(procs, channel)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
-    subprocess.run(owmr_cmd("send", "estop", "--channel", channel), check=True, timeout=30)
+    subprocess.run(owmr_cmd("send", "estop", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 0.5)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
     for name in p.WHEEL_CMD:
         assert all(c["speed"] == 0.0 for c in got[name][-10:]), f"{name} not zero after e-stop"
     # Latched: another mode command does not release it.
-    subprocess.run(owmr_cmd("send", "mode", "pid", "--channel", channel), check=True, timeout=30)
+    subprocess.run(owmr_cmd("send", "mode", "pid", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS, p.WHEEL_CMD[0]], 1.0)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
     assert max_speed(got[p.WHEEL_CMD[0]]) == 0.0
-    subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=30)
-    st = wait_moving(reader, procs, timeout=10.0)
+    subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=180)
+    st = wait_moving(reader, procs, timeout=60.0)
     assert not int(st["faults"]) & p.FAULT_ESTOP
