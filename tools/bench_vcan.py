@@ -8,7 +8,8 @@
   natively where the kernel allows): round-trip latency p50/p99 with one frame
   in flight, and round trips per second with one and with WINDOW frames in
   flight; once over raw AF_CAN sockets, once through python-can's socketcan
-  bus. The ratio python-can/raw is printed next to them.
+  bus; and again with both processes pinned to one CPU (in the guest a wake-up
+  across virtual CPUs is slow). The ratio to raw is printed next to them.
 
 Usage: bench_vcan.py [--runs N] [--no-cold] [--frames N]
 The same file is the measuring program inside the bus (--inner) and its echo
@@ -83,7 +84,9 @@ class PythonCanEnd:
 ENDS = {"raw": RawEnd, "python-can": PythonCanEnd}
 
 
-def echo(kind, channel):
+def echo(kind, channel, pin):
+    if pin == "pin":
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     end = ENDS[kind](channel, PONG_ID, PING_ID)
     print("ready", flush=True)
     while True:
@@ -94,10 +97,14 @@ def echo(kind, channel):
             return
 
 
-def measure(kind, channel, frames):
-    """Round trips against an echo process; returns the figures as a dict."""
-    peer = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--echo", kind, channel],
-                            stdout=subprocess.PIPE, text=True)
+def measure(kind, channel, frames, pin):
+    """Round trips against an echo process; returns the figures as a dict.
+    PIN puts both processes on one CPU."""
+    peer = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--echo", kind, channel,
+                             "pin" if pin else "free"], stdout=subprocess.PIPE, text=True)
+    mask = os.sched_getaffinity(0)
+    if pin:
+        os.sched_setaffinity(0, {min(mask)})
     try:
         assert peer.stdout.readline().strip() == "ready"
         end = ENDS[kind](channel, PING_ID, PONG_ID)
@@ -127,6 +134,7 @@ def measure(kind, channel, frames):
         end.close()
         peer.wait(timeout=120)
     finally:
+        os.sched_setaffinity(0, mask)
         if peer.poll() is None:
             peer.kill()
     rtts.sort()
@@ -141,7 +149,11 @@ def measure(kind, channel, frames):
 
 def inner(args):
     channel = os.environ["OWMR_CAN_CHANNEL"]
-    result = {kind: measure(kind, channel, args.frames) for kind in ENDS}
+    result = {}
+    for pin in (False, True):
+        for kind in ENDS:
+            result[kind + (", 1 cpu" if pin else "")] = measure(kind, channel, args.frames, pin)
+    result["cpus"] = len(os.sched_getaffinity(0))
     result["path"] = os.environ.get("OWMR_VCAN", "?")
     with open(args.inner, "w") as f:
         json.dump(result, f)
@@ -180,7 +192,7 @@ def main(argv=None):
     parser.add_argument("--no-cold", action="store_true", help="skip the cold start (it downloads the kernel)")
     parser.add_argument("--frames", type=int, default=1000, help="round trips per figure (default 1000)")
     parser.add_argument("--inner", metavar="JSON", help=argparse.SUPPRESS)
-    parser.add_argument("--echo", nargs=2, metavar=("KIND", "CHANNEL"), help=argparse.SUPPRESS)
+    parser.add_argument("--echo", nargs=3, metavar=("KIND", "CHANNEL", "PIN"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.echo:
         return echo(*args.echo)
@@ -215,16 +227,18 @@ def main(argv=None):
     print(f"  {'host `true` (median)':28} {host_true:9.4f} {1:12.0f}")
 
     print(f"\nbus between two processes, {args.frames} round trips each")
-    print(f"  {'path':7} {'end':11} {'p50 us':>9} {'p99 us':>9} {'trips/s':>9} {f'w={WINDOW} /s':>9} {'p50 x raw':>10}")
+    print(f"  {'path':7} {'end':18} {'p50 us':>9} {'p99 us':>9} {'trips/s':>9} {f'w={WINDOW} /s':>9} {'p50 x raw':>10}")
     for mode in (["native"] if native else []) + ["guest"]:
         figures = bus_figures(mode, args.frames)
         if not figures:
             continue
-        raw = figures["raw"]
-        for kind in ENDS:
-            f = figures[kind]
-            print(f"  {mode:7} {kind:11} {f['rtt_p50_us']:9.0f} {f['rtt_p99_us']:9.0f} "
+        for name, f in figures.items():
+            if not isinstance(f, dict):
+                continue
+            raw = figures["raw" + name[len(name.split(",")[0]):]]
+            print(f"  {mode:7} {name:18} {f['rtt_p50_us']:9.0f} {f['rtt_p99_us']:9.0f} "
                   f"{f['pingpong_per_s']:9.0f} {f['window_per_s']:9.0f} {f['rtt_p50_us'] / raw['rtt_p50_us']:10.2f}")
+        print(f"  ({mode}: {figures['cpus']} CPUs; '1 cpu' rows pin both processes to one of them)")
     return 0
 
 

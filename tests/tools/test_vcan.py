@@ -173,7 +173,14 @@ def runs(tmp_path_factory):
                         "sh", "-c", "echo started > started.txt; echo sleeping; exec sleep 3600"],
             cwd=scratch, env=env),
         Run("notfound", ["--", "/no/such/program", "x"], env=env),
+        Run("forward", ["--", "sh", "-c",
+                        'trap "echo got TERM; exit 9" TERM; echo ready; while :; do sleep 0.1; done'], env=env),
     ]
+    # Live output: "ready" arrives while the command still runs; then a
+    # SIGTERM to the runner must reach the command's trap.
+    forward = started[-1]
+    forward.first_line = forward.proc.stdout.readline()
+    forward.proc.send_signal(signal.SIGTERM)
     for run in started:
         run.finish()
     result = {run.name: run for run in started}
@@ -256,6 +263,14 @@ def test_command_not_found_gives_127(runs):
     run = runs["notfound"]
     assert run.returncode == 127
     assert "/no/such/program" in run.stderr
+
+
+@pytest.mark.bus
+def test_output_is_live_and_sigterm_reaches_the_command(runs):
+    run = runs["forward"]
+    assert run.first_line == "ready\n"
+    assert run.returncode == 9, run.stderr
+    assert run.stdout == "got TERM\n"
 
 
 @pytest.mark.bus

@@ -35,8 +35,8 @@ QEMU = "qemu-system-x86_64"
 GUEST_PACKAGES = ["qemu-system-x86", "busybox-static", "kmod"]
 # Bump when the layout of a cached kernel or the initramfs recipe changes.
 CACHE_FORMAT = "2"
-GUEST_MEMORY_MIB = 2048
-GUEST_CPUS = 2
+GUEST_MEMORY_MIB = int(os.environ.get("OWMR_VCAN_MEMORY_MIB", "2048"))
+GUEST_CPUS = int(os.environ.get("OWMR_VCAN_CPUS", "2"))
 KERNEL_ARGS = [
     "console=ttyS0",
     "quiet",
@@ -48,6 +48,11 @@ KERNEL_ARGS = [
     "tsc=reliable",
     "no_timer_check",
     "mitigations=off",
+    # -cpu max offers MWAIT, which TCG runs without watching memory: a
+    # wake-up across vCPUs then waits for the next tick (4 ms). With HLT
+    # idle the kernel sends an IPI, and a CAN round trip between two
+    # processes drops from about 4 ms to 0.4 ms.
+    "idle=halt",
     "rdinit=/init",
 ]
 # How long a started command may take to stop after a forwarded signal
