@@ -73,11 +73,18 @@ class BusReader:
     def __init__(self, bus, proto):
         self.bus, self.proto = bus, proto
 
+    def drain(self, limit=1_000_000):
+        """Drops the frames queued so far (the socket fills while a test waits)."""
+        for _ in range(limit):
+            if self.bus.recv(timeout=0.0) is None:
+                return
+
     def collect(self, names, duration):
         """Frames received from now on for ``duration`` s; older queued ones are skipped."""
         ids = {self.proto.frame_id(n): n for n in names}
         out = {n: [] for n in names}
         since = time.time()  # socketcan timestamps are the kernel's receive time, epoch seconds
+        self.drain()
         end = time.monotonic() + duration
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=0.05)
@@ -95,5 +102,19 @@ def cansend(channel, frame_id, data):
     subprocess.run(["cansend", channel, f"{frame_id:03X}#{bytes(data).hex().upper()}"], check=True)
 
 
-def new_commander(bus, proto):
-    return Commander(bus, proto)
+@pytest.fixture
+def commander(channel, proto):
+    """The commander node in this process (the code behind `owmr send`), on its own socket."""
+    b = can.Bus(interface="socketcan", channel=channel)
+    c = Commander(b, proto)
+    yield c
+    c.stop_heartbeat()
+    b.shutdown()
+
+
+def drive(commander, goal=(12.0, 11.0, 2.0944), controller=p.CONTROLLER_BLS):
+    """Heartbeat on, NMT start, controller, setpoint: what `owmr send goto` does."""
+    commander.heartbeat(0.1)
+    commander.start_node()
+    commander.mode(controller=controller)
+    commander.goto(*goal)

@@ -46,7 +46,7 @@ def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
                                          "--cmd-timeout", "1500", "--fb-timeout", "1000"))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
-                                   "--noise", "0", "--wait", "fw"))
+                                   "--noise", "0", "--wait", "none"))
     reader = BusReader(bus, proto)
     with Commander(bus, proto) as hb:     # only the consumer heartbeat comes from python-can
         hb.heartbeat(0.1)
@@ -63,7 +63,14 @@ def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto
         assert got[p.FW_STATUS][-1]["setpoint_valid"] == 1, got[p.FW_STATUS][-1]
         assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
         assert got[p.FW_STATUS][-1]["controller"] == p.CONTROLLER_PID
-        first = got[p.TELEM_ERR][0]["dist"]
-        assert first == pytest.approx(math.hypot(1.5, 0.8), abs=0.1)
-        got = reader.collect([p.TELEM_ERR], 3.0)
-        assert got[p.TELEM_ERR][-1]["dist"] < 0.5 * first, "the robot did not move to the setpoint"
+        # The robot drives to the hand-made setpoint: the plant's pose feedback ends there.
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:
+            got = reader.collect([p.POSE_FB_POS, p.POSE_FB_HEAD], 1.0)
+            procs.check_alive()
+            if got[p.POSE_FB_POS] and math.hypot(got[p.POSE_FB_POS][-1]["x"] - 1.5,
+                                                 got[p.POSE_FB_POS][-1]["y"] + 0.8) < 0.02:
+                break
+        pos, head = got[p.POSE_FB_POS][-1], got[p.POSE_FB_HEAD][-1]
+        assert pos["x"] == pytest.approx(1.5, abs=0.02) and pos["y"] == pytest.approx(-0.8, abs=0.02), pos
+        assert head["theta"] == pytest.approx(0.5, abs=0.02), head

@@ -20,8 +20,8 @@ def diag(reader):
     return got[p.FW_DIAG][-1]
 
 
-def test_bad_frames_are_rejected_and_counted(procs, channel, bus, proto):
-    start_loop(procs, channel)
+def test_bad_frames_are_rejected_and_counted(procs, channel, bus, proto, commander):
+    start_loop(procs, channel, commander)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
     time.sleep(1.2)  # past the E2E resynchronisation window of the commander's ModeCmd

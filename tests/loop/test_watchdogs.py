@@ -9,7 +9,7 @@ import pytest
 
 from owmr import protocol as p
 
-from .conftest import BusReader, firmware_cmd, owmr_cmd, plant_cmd
+from .conftest import BusReader, drive, firmware_cmd, owmr_cmd, plant_cmd
 
 pytestmark = pytest.mark.bus
 
@@ -18,15 +18,16 @@ pytestmark = pytest.mark.bus
 CMD_TIMEOUT_MS = 1500
 
 
-def start_loop(procs, channel, commander=True, fb_timeout_ms=1000):
+def start_loop(procs, channel, commander=None, fb_timeout_ms=1000):
+    """Firmware and plant in real-time mode; the commander (if given) drives to a far goal."""
+    procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
+                                   "--noise", "0", "--wait", "none"))
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
                                          "--cmd-timeout", str(CMD_TIMEOUT_MS),
                                          "--fb-timeout", str(fb_timeout_ms)))
-    procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
-                                   "--noise", "0", "--wait", "fw"))
-    if commander:
-        procs.start("commander", owmr_cmd("send", "goto", "12", "11", "2.0944", "--keep", "--quiet",
-                                          "--timeout", "1e9", "--channel", channel))
+    if commander is not None:
+        assert commander.wait_for(lambda c: c.hb_fw is not None, 60.0), "no firmware heartbeat"
+        drive(commander)
 
 
 def max_speed(cmds):
@@ -45,11 +46,11 @@ def wait_moving(reader, procs, timeout=120.0):
     pytest.fail(f"the robot did not start moving within {timeout} s")
 
 
-def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, proto):
-    start_loop(procs, channel)
+def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, proto, commander):
+    start_loop(procs, channel, commander)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
-    procs.procs["commander"][0].send_signal(signal.SIGKILL)
+    commander.stop_heartbeat()  # the dead-man's handle is released
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 6.0)
     status = got[p.FW_STATUS]
     assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
@@ -63,8 +64,8 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
     assert all(b <= a + 0.01 for a, b in zip(tail, tail[1:])), "the stop ramp is not monotonic"
 
 
-def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, proto):
-    start_loop(procs, channel, fb_timeout_ms=200)
+def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, proto, commander):
+    start_loop(procs, channel, commander, fb_timeout_ms=200)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
     plant = procs.procs["plant"][0]
@@ -83,8 +84,8 @@ def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, prot
         assert cmds and all(c["speed"] == 0.0 for c in cmds[-20:]), f"{name} not zero in FAULT"
 
 
-def test_estop_latches_until_reset(procs, channel, bus, proto):
-    start_loop(procs, channel)
+def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
+    start_loop(procs, channel, commander)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
     subprocess.run(owmr_cmd("send", "estop", "--channel", channel), check=True, timeout=180)
@@ -98,5 +99,8 @@ def test_estop_latches_until_reset(procs, channel, bus, proto):
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
     assert max_speed(got[p.WHEEL_CMD[0]]) == 0.0
     subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=180)
+    got = reader.collect([p.FW_STATUS], 0.5)
+    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
+    commander.goto(12.0, 11.0, 2.0944)  # a setpoint after the reset drives again
     st = wait_moving(reader, procs, timeout=60.0)
     assert not int(st["faults"]) & p.FAULT_ESTOP
