@@ -48,11 +48,6 @@ KERNEL_ARGS = [
     "tsc=reliable",
     "no_timer_check",
     "mitigations=off",
-    # -cpu max offers MWAIT, which TCG runs without watching memory: a
-    # wake-up across vCPUs then waits for the next tick (4 ms). With HLT
-    # idle the kernel sends an IPI, and a CAN round trip between two
-    # processes drops from about 4 ms to 0.4 ms.
-    "idle=halt",
     "rdinit=/init",
 ]
 # How long a started command may take to stop after a forwarded signal
