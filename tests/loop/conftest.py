@@ -102,6 +102,10 @@ def cansend(channel, frame_id, data):
     subprocess.run(["cansend", channel, f"{frame_id:03X}#{bytes(data).hex().upper()}"], check=True)
 
 
+# A goal the robot cannot reach during a test, so that it is still driving.
+FAR_GOAL = (150.0, 150.0, 0.5)
+
+
 @pytest.fixture
 def commander(channel, proto):
     """The commander node in this process (the code behind `owmr send`), on its own socket."""
@@ -112,7 +116,7 @@ def commander(channel, proto):
     b.shutdown()
 
 
-def drive(commander, goal=(12.0, 11.0, 2.0944), controller=p.CONTROLLER_BLS):
+def drive(commander, goal=FAR_GOAL, controller=p.CONTROLLER_BLS):
     """Heartbeat on, NMT start, controller, setpoint: what `owmr send goto` does."""
     commander.heartbeat(0.1)
     commander.start_node()

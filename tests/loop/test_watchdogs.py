@@ -9,7 +9,7 @@ import pytest
 
 from owmr import protocol as p
 
-from .conftest import BusReader, drive, firmware_cmd, owmr_cmd, plant_cmd
+from .conftest import FAR_GOAL, BusReader, drive, firmware_cmd, owmr_cmd, plant_cmd
 
 pytestmark = pytest.mark.bus
 
@@ -101,6 +101,6 @@ def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
     subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS], 0.5)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
-    commander.goto(12.0, 11.0, 2.0944)  # a setpoint after the reset drives again
+    commander.goto(*FAR_GOAL)  # a setpoint after the reset drives again
     st = wait_moving(reader, procs, timeout=60.0)
     assert not int(st["faults"]) & p.FAULT_ESTOP
