@@ -56,9 +56,7 @@ $(FAHP_PLANNER_BIN): $(FAHP_PLANNER_DEP)
 
 fahp: $(FAHP_PLANNER_BIN)
 
-# The planner in the loop: firmware, plant and owmr-planner on a virtual CAN bus.
-.PHONY: suite-planner-bus
-SUITES += planner-bus
-suite-planner-bus: $(FAHP_PLANNER_BIN) $(BUILD)/host/owmr-fw $(BUILD)/host_sim/owmr-plant \
-                   $(BUILD)/gen/lcm_py/.stamp | setup-venv
-	@$(VENV)/bin/owmr vcan --timeout 900 -- $(PY) -m pytest -q -m bus tests/host_sim/planner $(PYTEST_ARGS)
+# The planner in the loop (firmware, plant and owmr-planner on a virtual CAN
+# bus, through `owmr run`) is tests/loop/test_planner_loop.py, in the loop
+# suite's guest (tools/tools.mk): the planner is one more thing it needs.
+suite-loop: $(FAHP_PLANNER_BIN)

@@ -119,6 +119,7 @@ CASES = {
         {"vx": 0.5, "vy": -0.25, "omega": 0.1},
         {"vx": -32.767, "vy": 32.767, "omega": 0.0},
     ],
+    "CmdAck": [{"sync_counter": 1, "finish": 0}, {"sync_counter": 240, "finish": 1}, {"sync_counter": 97, "finish": 0}],
     "WheelCmd1": [{"speed": 10.0, "sync_counter": 1, "node_state": 2}, {"speed": -65.534, "sync_counter": 240, "node_state": 2}],
     "WheelCmd2": [{"speed": -1.234, "sync_counter": 17, "node_state": 2}, {"speed": 0.0, "sync_counter": 0, "node_state": 5}],
     "WheelCmd3": [{"speed": 65.534, "sync_counter": 200, "node_state": 2}, {"speed": 0.002, "sync_counter": 3, "node_state": 4}],
@@ -163,7 +164,7 @@ CASES = {
 
 GROUPS = {
     "network": ["Nmt", "Sync", "EmcyFw", "HbFw", "HbCmd", "HbPlant"],
-    "commands": ["ModeCmd", "ConfigCmd", "PoseSpPos", "PoseSpHead", "VelFf"],
+    "commands": ["ModeCmd", "ConfigCmd", "PoseSpPos", "PoseSpHead", "VelFf", "CmdAck"],
     "wheels": ["WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4", "WheelFb1", "WheelFb2", "WheelFb3", "WheelFb4"],
     "pose_feedback": ["PoseFbPos", "PoseFbHead"],
     "firmware": ["FwStatus", "FwDiag", "TelemErr", "TelemV", "TelemW"],

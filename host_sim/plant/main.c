@@ -57,6 +57,8 @@ typedef struct {
     const char *log_path; /* NULL: no log */
     int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
+    bool wait_commander;  /* lockstep: also wait for the commander's CmdAck of each Sync */
+    int commander_timeout_ms;
     int64_t pose_every;   /* pose feedback every N steps */
     wait_t wait;
     double wait_timeout;  /* s */
@@ -80,6 +82,9 @@ static void usage(FILE *out, const char *prog)
             "  --steps N            steps to run instead; 0 = until SIGINT/SIGTERM\n"
             "  --timeout MS         lockstep: wait for a step's wheel commands (default 1000)\n"
             "  --max-missing N      lockstep: steps that may miss commands (held) before exit 3 (default 0)\n"
+            "  --wait-commander     lockstep: each step also waits for the commander's CmdAck of its\n"
+            "                       SYNC (a planner in the loop); CmdAck finish = 1 ends the run\n"
+            "  --commander-timeout MS  wait for a CmdAck at most MS ms, then exit 3 (default 5000)\n"
             "  --pose-every N       send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)\n"
             "  --wait WHAT          before stepping, wait for: none, fw (firmware heartbeat,\n"
             "                       default), operational (firmware OPERATIONAL), setpoint\n"
@@ -192,6 +197,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->duration = 30.0;
     o->lcm_url = DEFAULT_LCM_URL;
     o->timeout_ms = 1000;
+    o->commander_timeout_ms = 5000;
     o->pose_every = 1;
     o->wait = WAIT_FW;
     o->wait_timeout = 10.0;
@@ -201,6 +207,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         O_CHANNEL = 256, O_MODE, O_DT, O_DURATION, O_STEPS, O_TIMEOUT, O_MAX_MISSING, O_WAIT,
         O_WAIT_TIMEOUT, O_SEED, O_NOISE, O_NOISE_XY, O_NOISE_THETA, O_TAU, O_OMEGA_MAX, O_CPR,
         O_WHEEL_RADIUS, O_MOUNT_RADIUS, O_ALPHA, O_START, O_LCM_URL, O_LOG, O_POSE_EVERY,
+        O_WAIT_COMMANDER, O_COMMANDER_TIMEOUT,
     };
     static const struct option longopts[] = {
         {"channel", required_argument, NULL, O_CHANNEL},
@@ -211,6 +218,8 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"timeout", required_argument, NULL, O_TIMEOUT},
         {"max-missing", required_argument, NULL, O_MAX_MISSING},
         {"pose-every", required_argument, NULL, O_POSE_EVERY},
+        {"wait-commander", no_argument, NULL, O_WAIT_COMMANDER},
+        {"commander-timeout", required_argument, NULL, O_COMMANDER_TIMEOUT},
         {"wait", required_argument, NULL, O_WAIT},
         {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
         {"seed", required_argument, NULL, O_SEED},
@@ -282,6 +291,15 @@ static int parse_args(int argc, char **argv, options_t *o)
                 return bad_arg(prog, "max-missing", optarg);
             }
             o->max_missing = (int)i64;
+            break;
+        case O_WAIT_COMMANDER:
+            o->wait_commander = true;
+            break;
+        case O_COMMANDER_TIMEOUT:
+            if (!parse_i64(optarg, 1, 3600000, &i64)) {
+                return bad_arg(prog, "commander-timeout", optarg);
+            }
+            o->commander_timeout_ms = (int)i64;
             break;
         case O_POSE_EVERY:
             if (!parse_i64(optarg, 1, 1000000, &i64)) {
@@ -433,6 +451,7 @@ typedef struct {
     int32_t encoder[PLANT_NUM_WHEELS];
     double wheel_actual[PLANT_NUM_WHEELS];
     uint32_t tx_errors;
+    bool finished;            /* the commander's CmdAck asked to end the run */
 } run_t;
 
 static double mono_now(void)
@@ -628,26 +647,44 @@ static int run_lockstep(run_t *r)
         if (send_frame(r, &sync) < 0) {
             return 1;
         }
-        /* Collect the four commands answering this SYNC. */
+        /* Collect the four commands answering this SYNC and, with
+         * --wait-commander, the commander's acknowledgement of it. */
         unsigned have = 0;
-        const double deadline = mono_now() + o->timeout_ms * 1e-3;
-        while (have != 0xFu && !g_stop) {
-            const double left = deadline - mono_now();
-            if (left <= 0.0) {
+        bool acked = !o->wait_commander, finish = false;
+        const double t_sync = mono_now();
+        const double deadline = t_sync + o->timeout_ms * 1e-3;
+        const double deadline_ack = t_sync + o->commander_timeout_ms * 1e-3;
+        while ((have != 0xFu || !acked) && !g_stop) {
+            const double now = mono_now();
+            if ((have != 0xFu && now >= deadline) || (!acked && now >= deadline_ack)) {
                 break;
             }
+            double until = have != 0xFu ? deadline : deadline_ack;
+            if (!acked && deadline_ack < until) {
+                until = deadline_ack;
+            }
             int wheel = 0, kind = PROTO_RX_IGNORED;
-            const int got = receive(r, (int)ceil(left * 1e3), &kind, &wheel);
+            const int got = receive(r, (int)ceil((until - now) * 1e3), &kind, &wheel);
             if (got < 0) {
                 return 1;
             }
             if (got > 0 && kind == PROTO_RX_WHEEL_CMD && r->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
                 have |= 1u << wheel;
                 cmd[wheel] = r->proto.bus.wheel_cmd[wheel];
+            } else if (got > 0 && kind == PROTO_RX_CMD_ACK && r->proto.bus.cmd_ack_sync == r->sync_counter) {
+                acked = true;
+                finish = r->proto.bus.cmd_ack_finish;
             }
         }
         if (g_stop) {
             break;
+        }
+        if (have == 0xFu && !acked) {
+            fprintf(stderr,
+                    "owmr-plant: step %lld: no commander acknowledgement (CmdAck) of SYNC %u within %d ms on '%s' "
+                    "(is the commander running in lockstep with acknowledgements?)\n",
+                    (long long)k, r->sync_counter, o->commander_timeout_ms, o->channel);
+            return EXIT_TIMEOUT;
         }
         if (have != 0xFu) {
             r->cmd_missing++;
@@ -672,6 +709,10 @@ static int run_lockstep(run_t *r)
             return 1;
         }
         plant_step(s, cmd);
+        if (finish) {
+            r->finished = true;
+            break;
+        }
     }
     return 0;
 }
@@ -857,7 +898,8 @@ int main(int argc, char **argv)
                     "owmr-plant: final pose x %.4f m, y %.4f m, theta %.4f rad; steps missing commands %d, "
                     "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
                     o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
-                    wall > 0 ? s->t / wall : 0.0, g_stop ? ", stopped by signal" : "", s->pose[0], s->pose[1],
+                    wall > 0 ? s->t / wall : 0.0,
+                    g_stop ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0], s->pose[1],
                     s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
                     b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_dropped, r.overruns);
         }

@@ -17,6 +17,7 @@ enum {
     RX_FW_DIAG = 8,
     RX_HB_FW = 9,
     RX_EMCY_FW = 10,
+    RX_CMD_ACK = 11,
 };
 
 typedef struct {
@@ -37,7 +38,7 @@ static const msg_def_t k_rx[PROTO_NUM_RX] = {
     {PROTO_ID_POSE_SP_POS, OWMR_POSE_SP_POS_LENGTH},   {PROTO_ID_POSE_SP_HEAD, OWMR_POSE_SP_HEAD_LENGTH},
     {PROTO_ID_VEL_FF, OWMR_VEL_FF_LENGTH},             {PROTO_ID_FW_STATUS, OWMR_FW_STATUS_LENGTH},
     {PROTO_ID_FW_DIAG, OWMR_FW_DIAG_LENGTH},           {PROTO_ID_HB_FW, OWMR_HB_FW_LENGTH},
-    {PROTO_ID_EMCY_FW, OWMR_EMCY_FW_LENGTH},
+    {PROTO_ID_EMCY_FW, OWMR_EMCY_FW_LENGTH},         {PROTO_ID_CMD_ACK, OWMR_CMD_ACK_LENGTH},
 };
 
 int proto_init(proto_t *p)
@@ -281,6 +282,16 @@ proto_rx_kind_t proto_decode(proto_t *p, const proto_frame_t *f, uint32_t now_ms
         p->bus.fw_faults = m.faults;
         return PROTO_RX_EMCY_FW;
     }
+    case PROTO_ID_CMD_ACK: {
+        if (!e2e_check(p, f, RX_CMD_ACK, now_ms)) {
+            return PROTO_RX_REJECTED;
+        }
+        struct owmr_cmd_ack_t m;
+        (void)owmr_cmd_ack_unpack(&m, f->data, f->dlc);
+        p->bus.cmd_ack_sync = m.sync_counter;
+        p->bus.cmd_ack_finish = m.finish != 0;
+        return PROTO_RX_CMD_ACK;
+    }
     case PROTO_ID_SYNC: {
         if (f->dlc != OWMR_SYNC_LENGTH) {
             p->bus.rejected_dlc++;
@@ -300,6 +311,7 @@ size_t proto_rx_ids(uint32_t *ids, size_t max)
         PROTO_ID_WHEEL_CMD1,     PROTO_ID_WHEEL_CMD1 + 1, PROTO_ID_WHEEL_CMD1 + 2, PROTO_ID_WHEEL_CMD1 + 3,
         PROTO_ID_POSE_SP_POS,    PROTO_ID_POSE_SP_HEAD,   PROTO_ID_VEL_FF,         PROTO_ID_FW_STATUS,
         PROTO_ID_FW_DIAG,        PROTO_ID_HB_FW,          PROTO_ID_EMCY_FW,        PROTO_ID_SYNC,
+        PROTO_ID_CMD_ACK,
     };
     size_t n = sizeof(k_ids) / sizeof(k_ids[0]);
     if (n > max) {

@@ -30,6 +30,7 @@
 #define PROTO_ID_POSE_SP_POS 0x110u
 #define PROTO_ID_POSE_SP_HEAD 0x111u
 #define PROTO_ID_VEL_FF 0x112u
+#define PROTO_ID_CMD_ACK 0x118u
 #define PROTO_ID_WHEEL_CMD1 0x120u /**< ..0x123 */
 #define PROTO_ID_WHEEL_FB1 0x130u  /**< ..0x133 */
 #define PROTO_ID_POSE_FB_POS 0x138u
@@ -69,6 +70,7 @@ typedef enum {
     PROTO_RX_HB_FW,
     PROTO_RX_EMCY_FW,
     PROTO_RX_SYNC,          /**< a Sync from another producer (real-time mode). */
+    PROTO_RX_CMD_ACK,       /**< the commander has finished with a Sync (--wait-commander). */
 } proto_rx_kind_t;
 
 /** What the plant knows from the bus. */
@@ -85,13 +87,15 @@ typedef struct {
     int32_t fw_faults;      /**< FwStatus.faults. */
     int32_t fw_rejected;    /**< sum of FwDiag's rejection counters. */
     uint8_t sync_counter;   /**< counter of the last Sync received. */
+    uint8_t cmd_ack_sync;   /**< CmdAck.sync_counter of the last accepted CmdAck, 0 before any. */
+    bool cmd_ack_finish;    /**< its finish bit. */
     uint32_t rejected_dlc;  /**< frames the plant rejected, per reason. */
     uint32_t rejected_crc;
     uint32_t rejected_counter;
 } proto_bus_state_t;
 
 #define PROTO_NUM_TX 7
-#define PROTO_NUM_RX 11
+#define PROTO_NUM_RX 12
 
 typedef struct {
     e2e_tx_t tx[PROTO_NUM_TX]; /**< senders: WheelFb1..4, PoseFbPos, PoseFbHead, HbPlant. */

@@ -25,6 +25,7 @@ def add_subparser(subparsers):
     p.add_argument("--label", action="append", default=None, help="label of each LOG, in order")
     p.add_argument("--split", action="store_true", help="write trajectory/error/wheels as three PNGs")
     p.add_argument("--title", default=None)
+    p.add_argument("--map", default=None, metavar="MAP.yaml", help="draw this map behind the trajectory")
     p.set_defaults(func=run)
 
 
@@ -91,8 +92,28 @@ def draw_wheels(ax, runs):
     ax.set_title("wheel speeds (actual)")
 
 
-def plot_runs(runs, output, title=None, split=False):
-    """Draws runs, a list of (label, states), into output (a .png path). Returns the files."""
+def draw_map(ax, map_yaml):
+    """The occupied cells of a ROS map_server map, in metres, behind what is drawn next."""
+    from .plan import GridPlanner
+
+    blocked, res, (ox, oy) = GridPlanner().load_map(map_yaml)
+    h, w = blocked.shape
+    ax.imshow(blocked, origin="lower", cmap="Greys", vmin=0, vmax=1.5, interpolation="nearest",
+              extent=(ox, ox + w * res, oy, oy + h * res), zorder=0)
+
+
+def zoom_to_runs(ax, runs, margin=3.0):
+    """Limits the axes to the trajectories plus a margin (a map is much larger than a run)."""
+    xs = np.concatenate([s["x"] for _, s in runs] + [s["target_x"][-1:] for _, s in runs])
+    ys = np.concatenate([s["y"] for _, s in runs] + [s["target_y"][-1:] for _, s in runs])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlim(xs.min() - margin, xs.max() + margin)
+    ax.set_ylim(ys.min() - margin, ys.max() + margin)
+
+
+def plot_runs(runs, output, title=None, split=False, map_yaml=None):
+    """Draws runs, a list of (label, states), into output (a .png path), with the map of
+    map_yaml behind the trajectory if given. Returns the files."""
     if "MPLCONFIGDIR" not in os.environ:
         # Matplotlib's cache, in a folder that is writable also inside `owmr vcan`'s guest.
         from .paths import build_dir
@@ -109,7 +130,11 @@ def plot_runs(runs, output, title=None, split=False):
         stem = output[:-4] if output.endswith(".png") else output
         for name, draw in drawers:
             fig, ax = plt.subplots(figsize=(6, 5))
+            if map_yaml and draw is draw_trajectory:
+                draw_map(ax, map_yaml)
             draw(ax, runs)
+            if map_yaml and draw is draw_trajectory:
+                zoom_to_runs(ax, runs)
             if title:
                 fig.suptitle(title)
             fig.tight_layout()
@@ -120,7 +145,11 @@ def plot_runs(runs, output, title=None, split=False):
         return written
     fig, axes = plt.subplots(1, 3, figsize=(17, 5))
     for ax, (_, draw) in zip(axes, drawers):
+        if map_yaml and draw is draw_trajectory:
+            draw_map(ax, map_yaml)
         draw(ax, runs)
+        if map_yaml and draw is draw_trajectory:
+            zoom_to_runs(ax, runs)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
@@ -138,6 +167,6 @@ def run(args):
         label = labels[i] if labels else os.path.splitext(os.path.basename(path))[0]
         runs.append((label, _load(path)))
     output = args.output or os.path.splitext(args.logs[0])[0] + ".png"
-    for path in plot_runs(runs, output, args.title, args.split):
+    for path in plot_runs(runs, output, args.title, args.split, map_yaml=args.map):
         print(path)
     return 0

@@ -219,6 +219,10 @@ class _Progress:
 
 def cmd_run(args):
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    from .run_planner import cmd_run_map, is_map_scenario
+
+    if is_map_scenario(args.scenario):
+        return cmd_run_map(args)  # the planner as the commander (run_planner.py)
     sc = load_scenario(args.scenario, controller=args.controller, seed=args.seed,
                        localisation_noise=args.noise, duration_s=args.duration, mode=args.mode)
     channel = bus_config(args)["channel"]

@@ -12,7 +12,11 @@
  *
  * Lockstep (--lockstep): decisions are taken only on the plant's Sync, with
  * the feedback of that step, and the simulated time is the number of Syncs
- * times --dt; otherwise on every feedback, with wall-clock time.
+ * times --dt; otherwise on every feedback, with wall-clock time. With --ack
+ * (for a plant run with --wait-commander) the planner answers every Sync with
+ * a CmdAck carrying its counter, after the setpoint it decided on, so a
+ * decision taken at step k reaches the firmware before step k + 1, however
+ * long the planner thought; the ack that ends the run has finish = 1.
  *
  * Exit status: 0 goal reached, 1 run-time error, 2 bad argument, 3 bad
  * scenario or map, 4 start/goal invalid, 5 unreachable, 7 stopped (every
@@ -69,6 +73,8 @@ static void print_usage(FILE *f)
             "  --controller C     bls (default) or pid\n"
             "  --lockstep         decide on the plant's Sync; simulated time = Syncs x --dt\n"
             "  --dt S             lockstep step, s (default 0.01)\n"
+            "  --ack              lockstep: acknowledge every Sync (CmdAck) after deciding on it,\n"
+            "                     for a plant run with --wait-commander\n"
             "  --rate HZ          setpoint repeat and heartbeat rate (default 10)\n"
             "  --reach M          distance at which a sub-goal counts as reached (default r_s / 3)\n"
             "  --timeout S        give up after S seconds of wall time (default 600)\n"
@@ -117,7 +123,7 @@ static double wrap(double a)
 /* The commander's senders, one E2E state per message. */
 typedef struct {
     canio_t *can;
-    e2e_tx_t nmt, mode, sp_pos, sp_head, hb;
+    e2e_tx_t nmt, mode, sp_pos, sp_head, hb, ack;
     uint8_t setpoint_id;
     double sp[3];
     int have_sp;
@@ -132,6 +138,7 @@ static void tx_init(cmd_t *c, canio_t *can)
     (void)e2e_tx_init(&c->sp_pos, (uint16_t)(0x1000u | OWMR_POSE_SP_POS_FRAME_ID), OWMR_POSE_SP_POS_LENGTH);
     (void)e2e_tx_init(&c->sp_head, (uint16_t)(0x1000u | OWMR_POSE_SP_HEAD_FRAME_ID), OWMR_POSE_SP_HEAD_LENGTH);
     (void)e2e_tx_init(&c->hb, (uint16_t)(0x1000u | OWMR_HB_CMD_FRAME_ID), OWMR_HB_CMD_LENGTH);
+    (void)e2e_tx_init(&c->ack, (uint16_t)(0x1000u | OWMR_CMD_ACK_FRAME_ID), OWMR_CMD_ACK_LENGTH);
     /* A fresh id, so a firmware that saw an earlier run's id latches ours. */
     c->setpoint_id = (uint8_t)(now_ms() % 255u + 1u);
 }
@@ -170,6 +177,15 @@ static void send_hb(cmd_t *c)
     struct owmr_hb_cmd_t m = {.nmt_state = NMT_STATE_OPERATIONAL, .node_state = 0};
     (void)owmr_hb_cmd_pack(d, &m, sizeof(d));
     tx_send(c, &c->hb, OWMR_HB_CMD_FRAME_ID, d, OWMR_HB_CMD_LENGTH);
+}
+
+/* The commander has finished with the Sync of this counter. */
+static void send_ack(cmd_t *c, uint8_t sync_counter, int finish)
+{
+    uint8_t d[8] = {0};
+    struct owmr_cmd_ack_t m = {.sync_counter = sync_counter, .finish = (uint8_t)(finish ? 1 : 0)};
+    (void)owmr_cmd_ack_pack(d, &m, sizeof(d));
+    tx_send(c, &c->ack, OWMR_CMD_ACK_FRAME_ID, d, OWMR_CMD_ACK_LENGTH);
 }
 
 /* Both halves of the current setpoint, under its id. */
@@ -247,13 +263,14 @@ int main(int argc, char **argv)
         {"channel", required_argument, NULL, 'c'}, {"scenario", required_argument, NULL, 's'},
         {"controller", required_argument, NULL, 'C'}, {"lockstep", no_argument, NULL, 'L'},
         {"dt", required_argument, NULL, 'd'},      {"rate", required_argument, NULL, 'r'},
+        {"ack", no_argument, NULL, 'A'},
         {"reach", required_argument, NULL, 'R'},   {"timeout", required_argument, NULL, 'T'},
         {"lcm-url", required_argument, NULL, 'u'}, {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0},
     };
     const char *channel = getenv("OWMR_CAN_CHANNEL"), *scenario_path = NULL, *lcm_url = NULL;
     double dt = 0.01, rate = 10.0, reach = -1.0, timeout = 600.0;
-    int lockstep = 0, quiet = 0, c;
+    int lockstep = 0, ack = 0, quiet = 0, c;
     uint8_t controller = 0;
     char *end;
     opterr = 0;
@@ -265,6 +282,7 @@ int main(int argc, char **argv)
         case 's': scenario_path = optarg; break;
         case 'u': lcm_url = optarg; break;
         case 'L': lockstep = 1; break;
+        case 'A': ack = 1; break;
         case 'q': quiet = 1; break;
         case 'C':
             if (strcmp(optarg, "bls") == 0) {
@@ -298,6 +316,10 @@ int main(int argc, char **argv)
     if (optind != argc || scenario_path == NULL) {
         print_usage(stderr);
         fprintf(stderr, "owmr-planner: error: %s\n", scenario_path == NULL ? "no --scenario given" : "unexpected argument");
+        return EXIT_USAGE;
+    }
+    if (ack && !lockstep) {
+        fprintf(stderr, "owmr-planner: error: --ack needs --lockstep\n");
         return EXIT_USAGE;
     }
     if (channel == NULL || channel[0] == '\0') {
@@ -342,7 +364,7 @@ int main(int argc, char **argv)
         scenario_free(&s);
         return EXIT_RUNTIME;
     }
-    /* In lockstep the plant and the firmware do not wait for the planner: a
+    /* Without --ack the plant and the firmware do not wait for the planner: a
      * large receive buffer lets it think for a while without losing frames. */
     int rcvbuf = 4 << 20;
     (void)setsockopt(can.fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
@@ -399,7 +421,9 @@ int main(int argc, char **argv)
             send_hb(&cmd);
             next_hb = now + 0.1;
         }
-        if (cmd.have_sp && now >= next_rep) {
+        /* With --ack the setpoint goes out on decisions only (and is repeated
+         * until the plant's first Sync, for a plant that started late). */
+        if (cmd.have_sp && (!ack || syncs == 0) && now >= next_rep) {
             send_setpoint(&cmd);
             next_rep = now + period;
         }
@@ -415,6 +439,7 @@ int main(int argc, char **argv)
         }
         uint32_t id = f.can_id & CAN_SFF_MASK;
         int decide = 0;
+        uint8_t ack_counter = 0;
         if (id == OWMR_HB_FW_FRAME_ID) {
             if (e2e_rx_check(&rx_hb, f.data, f.can_dlc, now_ms()) < 0) {
                 rejected++;
@@ -454,6 +479,9 @@ int main(int argc, char **argv)
         } else if (id == OWMR_SYNC_FRAME_ID) {
             syncs++;
             decide = lockstep;
+            if (ack && f.can_dlc == OWMR_SYNC_LENGTH) {
+                ack_counter = f.data[0];
+            }
         }
         if (pos_id == head_id) {
             /* Both halves of one sample: the pose is latched. */
@@ -465,47 +493,47 @@ int main(int argc, char **argv)
             head_id = -2;
             decide = decide || !lockstep;
         }
-        if (!decide || !pose_valid || !fw_seen) {
-            continue;
-        }
-        if (cmd.have_sp && hypot(cmd.sp[0] - pose[0], cmd.sp[1] - pose[1]) > reach &&
-            !(cmd.sp[0] == s.goal[0] && cmd.sp[1] == s.goal[1])) {
-            continue; /* still on the way to the current sub-goal */
-        }
-        double t = lockstep ? syncs * dt : now - t0;
-        w.t = t;
-        lidar_scan(&w, pose[0], pose[1], s.lidar_range, s.lidar_rays, ranges);
-        hyb_observe(h, pose[0], pose[1], ranges, s.lidar_rays, s.lidar_range);
-        double gx, gy;
-        hyb_next_t nx = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &gx, &gy);
-        const hyb_plan_t *plans = hyb_plans(h, &n_plans);
-        for (; plans_published < n_plans; plans_published++) {
-            publish_plan(lcm, h, &plans[plans_published], (int64_t)plans_published, s.goal);
-        }
-        switch (nx) {
-        case HYB_NEXT_AT_GOAL:
-            done = 1;
-            break;
-        case HYB_NEXT_OK:
-            if (cmd.have_sp && cmd.sp[0] == gx && cmd.sp[1] == gy) {
-                break; /* the goal itself, already sent */
+        if (decide && pose_valid && fw_seen &&
+            !(cmd.have_sp && hypot(cmd.sp[0] - pose[0], cmd.sp[1] - pose[1]) > reach &&
+              !(cmd.sp[0] == s.goal[0] && cmd.sp[1] == s.goal[1]))) { /* else still on the way */
+            double t = lockstep ? syncs * dt : now - t0;
+            w.t = t;
+            lidar_scan(&w, pose[0], pose[1], s.lidar_range, s.lidar_rays, ranges);
+            hyb_observe(h, pose[0], pose[1], ranges, s.lidar_rays, s.lidar_range);
+            double gx, gy;
+            hyb_next_t nx = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &gx, &gy);
+            const hyb_plan_t *plans = hyb_plans(h, &n_plans);
+            for (; plans_published < n_plans; plans_published++) {
+                publish_plan(lcm, h, &plans[plans_published], (int64_t)plans_published, s.goal);
             }
-            new_setpoint(&cmd, gx, gy, s.goal[2]);
-            next_rep = now + period;
-            publish_subgoal(lcm, gx, gy, s.goal[2], reach);
-            n_subgoals++;
-            break;
-        case HYB_NEXT_BLOCKED:
-            fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0], pose[1]);
-            status = EXIT_BLOCKED;
-            done = 1;
-            break;
-        default:
-            fprintf(stderr, "owmr-planner: error: goal (%g, %g) is unreachable from (%g, %g) on the map as known\n",
-                    s.goal[0], s.goal[1], pose[0], pose[1]);
-            status = EXIT_NOPATH;
-            done = 1;
-            break;
+            switch (nx) {
+            case HYB_NEXT_AT_GOAL:
+                done = 1;
+                break;
+            case HYB_NEXT_OK:
+                if (cmd.have_sp && cmd.sp[0] == gx && cmd.sp[1] == gy) {
+                    break; /* the goal itself, already sent */
+                }
+                new_setpoint(&cmd, gx, gy, s.goal[2]);
+                next_rep = now + period;
+                publish_subgoal(lcm, gx, gy, s.goal[2], reach);
+                n_subgoals++;
+                break;
+            case HYB_NEXT_BLOCKED:
+                fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0], pose[1]);
+                status = EXIT_BLOCKED;
+                done = 1;
+                break;
+            default:
+                fprintf(stderr, "owmr-planner: error: goal (%g, %g) is unreachable from (%g, %g) on the map as known\n",
+                        s.goal[0], s.goal[1], pose[0], pose[1]);
+                status = EXIT_NOPATH;
+                done = 1;
+                break;
+            }
+        }
+        if (ack_counter != 0) {
+            send_ack(&cmd, ack_counter, done);
         }
         if (lcm != NULL) {
             lcm_handle_timeout(lcm, 0);

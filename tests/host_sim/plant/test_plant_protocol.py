@@ -24,6 +24,7 @@ NAMES = {
     "POSE_SP_POS": "PoseSpPos",
     "POSE_SP_HEAD": "PoseSpHead",
     "VEL_FF": "VelFf",
+    "CMD_ACK": "CmdAck",
     "WHEEL_CMD1": "WheelCmd1",
     "WHEEL_FB1": "WheelFb1",
     "POSE_FB_POS": "PoseFbPos",
