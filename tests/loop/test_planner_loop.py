@@ -8,10 +8,8 @@ obstacle, and two runs with the same seed give the same states and plans.
 """
 
 import math
-import os
 
 import pytest
-import yaml
 
 from owmr import paths
 from owmr.lcmlog import read_plans, read_states, state_payloads
@@ -65,15 +63,3 @@ def test_planner_replans_reaches_goal_and_is_deterministic(channel, tmp_path):
     with open(a["log"], "rb") as fa, open(b["log"], "rb") as fb:
         assert fa.read() == fb.read(), "the merged logs differ"
 
-
-def test_map_scenario_with_bad_mode_is_refused(tmp_path):
-    bad = tmp_path / "rt.yaml"
-    with open(SCENARIO) as f:
-        data = yaml.safe_load(f)
-    data["map"] = os.path.join(os.path.dirname(SCENARIO), data["map"])
-    data["mode"] = "realtime"
-    bad.write_text(yaml.safe_dump(data))
-    from owmr.errors import UsageError
-
-    with pytest.raises(UsageError, match="lockstep"):
-        load_map_scenario(str(bad))

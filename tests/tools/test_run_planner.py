@@ -1,0 +1,94 @@
+"""owmr run's map-scenario path without a bus: the log merge, the clearance
+figures and the scenario checks (tools/owmr/run_planner.py)."""
+
+import math
+
+import lcm
+import numpy as np
+import pytest
+
+from owmr import paths
+from owmr.errors import UsageError
+from owmr.lcm_types import PLAN_CHANNEL, STATE_CHANNEL, plan_t, plant_state_t, subgoal_t
+from owmr.run_planner import clearance_field, load_map_scenario, merge_logs, obstacle_distance
+
+
+def _state(step, dt):
+    m = plant_state_t()
+    m.step, m.t, m.dt = step, step * dt, dt
+    m.pose = [0.1 * step, 0.0, 0.0]
+    return m.encode()
+
+
+def _plan(seq, t):
+    m = plan_t()
+    m.seq, m.t, m.n = seq, t, 1
+    m.start, m.goal = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]
+    g = subgoal_t()
+    g.x = 1.0
+    m.subgoals = [g]
+    return m.encode()
+
+
+def _write(path, events):
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for utime, channel, data in events:
+        log.write_event(utime, channel, data)
+    log.close()
+
+
+def test_merge_places_plans_after_the_step_they_were_made_on(tmp_path):
+    dt = 0.01
+    # Wall-clock times in the inputs, out of order between the two files.
+    _write(tmp_path / "s.lcmlog", [(10_000_000 + 7 * k, STATE_CHANNEL, _state(k, dt)) for k in range(5)])
+    # Initial plan (t = 0: before state 0), one made on step 2's feedback
+    # (t = 3 dt: before state 3), and one after the last state.
+    _write(tmp_path / "p.lcmlog", [(5, PLAN_CHANNEL, _plan(0, 0.0)), (6, "OWMR_SUBGOAL", b"x"),
+                                   (99, PLAN_CHANNEL, _plan(1, 0.03)), (100, PLAN_CHANNEL, _plan(2, 0.2))])
+    out = tmp_path / "run.lcmlog"
+    merge_logs(str(tmp_path / "s.lcmlog"), str(tmp_path / "p.lcmlog"), str(out), dt)
+    evs = [(ev.timestamp, ev.channel, ev.data) for ev in lcm.EventLog(str(out), "r")]
+    order = [(c, plan_t.decode(d).seq if c == PLAN_CHANNEL else plant_state_t.decode(d).step) for _, c, d in evs]
+    assert order == [(PLAN_CHANNEL, 0), (STATE_CHANNEL, 0), (STATE_CHANNEL, 1), (STATE_CHANNEL, 2),
+                     (PLAN_CHANNEL, 1), (STATE_CHANNEL, 3), (STATE_CHANNEL, 4), (PLAN_CHANNEL, 2)]
+    # Simulated microseconds, not the inputs' wall clock.
+    assert [u for u, _, _ in evs] == [0, 0, 10_000, 20_000, 30_000, 30_000, 40_000, 50_000]
+    # The same inputs give the same bytes.
+    out2 = tmp_path / "run2.lcmlog"
+    merge_logs(str(tmp_path / "s.lcmlog"), str(tmp_path / "p.lcmlog"), str(out2), dt)
+    assert out.read_bytes() == out2.read_bytes()
+
+
+def test_obstacle_distance_shapes_and_times():
+    circle = {"shape": "circle", "center": [0.0, 0.0], "radius": 0.5, "appear": 1.0, "vanish": 3.0,
+              "velocity": [1.0, 0.0]}
+    x, y, t = np.array([2.0, 2.0, 2.0, 2.0]), np.zeros(4), np.array([0.5, 1.0, 2.0, 3.0])
+    d = obstacle_distance(circle, x, y, t)
+    assert math.isinf(d[0]) and math.isinf(d[3])  # not there yet / gone
+    assert d[1] == pytest.approx(1.5) and d[2] == pytest.approx(0.5)  # moved 1 m towards x = 2
+    rect = {"shape": "rect", "center": [0.0, 0.0], "size": [2.0, 1.0]}
+    d = obstacle_distance(rect, np.array([4.0, 0.5, 4.0]), np.array([0.0, 0.0, 4.5]), np.zeros(3))
+    assert d == pytest.approx([3.0, 0.0, 5.0])
+
+
+def test_map_clearance_is_distance_to_cell_edges():
+    sc = load_map_scenario(paths.scenario("warehouse_bus.yaml"))
+    at, blocked, res, origin = clearance_field(sc["map_yaml"])
+    # Next to an occupied cell: less than a cell; at the start: clear by more than the radius.
+    r, c = np.argwhere(blocked)[len(np.argwhere(blocked)) // 2]
+    x, y = origin[0] + (c + 0.5) * res, origin[1] + (r + 0.5) * res
+    assert at(x, y) <= 0.0
+    assert at(sc["start"][0], sc["start"][1]) > float(sc["robot_radius"])
+
+
+def test_map_scenario_refuses_realtime_and_bad_keys(tmp_path):
+    bad = tmp_path / "s.yaml"
+    bad.write_text("map: m.yaml\nstart: [0, 0]\ngoal: [1, 1]\nmode: realtime\n")
+    with pytest.raises(UsageError, match="lockstep"):
+        load_map_scenario(str(bad))
+    bad.write_text("map: m.yaml\nstart: [0, 0]\ngoal: nowhere\n")
+    with pytest.raises(UsageError, match="goal"):
+        load_map_scenario(str(bad))
+    bad.write_text("map: m.yaml\nstart: [0, 0]\ngoal: [1, 1]\ncontroller: lqr\n")
+    with pytest.raises(UsageError, match="controller"):
+        load_map_scenario(str(bad))
