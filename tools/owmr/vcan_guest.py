@@ -383,7 +383,7 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         console = os.path.join(rundir, "console.log")
         qargs = [
             qemu, "-nodefaults", "-no-user-config", "-no-reboot", "-display", "none", "-vga", "none",
-            "-net", "none", "-M", "pc", "-accel", "tcg,thread=multi", "-cpu", "max",
+            "-net", "none", "-M", "pc", "-accel", "tcg,thread=multi", "-cpu", os.environ.get("OWMR_VCAN_QEMU_CPU", "max"),
             "-smp", str(GUEST_CPUS), "-m", str(GUEST_MEMORY_MIB),
             "-kernel", vmlinuz, "-initrd", image, "-append", " ".join(KERNEL_ARGS),
             "-chardev", f"file,id=con,path={_q(console)}", "-serial", "chardev:con",
