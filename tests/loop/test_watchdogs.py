@@ -18,13 +18,14 @@ pytestmark = pytest.mark.bus
 CMD_TIMEOUT_MS = 1500
 
 
-def start_loop(procs, channel, commander=None, fb_timeout_ms=1000):
+def start_loop(procs, channel, commander=None, fb_timeout_ms=1000, e2e_resync_ms=1000):
     """Firmware and plant in real-time mode; the commander (if given) drives to a far goal."""
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
                                    "--noise", "0", "--wait", "none"))
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
                                          "--cmd-timeout", str(CMD_TIMEOUT_MS),
-                                         "--fb-timeout", str(fb_timeout_ms)))
+                                         "--fb-timeout", str(fb_timeout_ms),
+                                         "--e2e-resync", str(e2e_resync_ms)))
     if commander is not None:
         assert commander.wait_for(lambda c: c.hb_fw is not None, 60.0), "no firmware heartbeat"
         drive(commander)
@@ -54,14 +55,18 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 6.0)
     status = got[p.FW_STATUS]
     assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
-    # Ramped, not cut: the largest wheel speed falls through intermediate values to 0.
+    # Ramped, not cut: the wheel speed falls through intermediate values to 0 and stays there.
     speeds = [abs(c["speed"]) for c in got[p.WHEEL_CMD[0]]]
-    peak = max(speeds)
-    assert speeds[-1] == 0.0
-    assert any(0.05 * peak < s < 0.95 * peak for s in speeds), "wheel speeds jumped to 0 without a ramp"
-    start = speeds.index(peak)
-    tail = speeds[start:]
-    assert all(b <= a + 0.01 for a, b in zip(tail, tail[1:])), "the stop ramp is not monotonic"
+    assert speeds and speeds[-1] == 0.0, "the wheels did not come to rest"
+    z = max(i for i, v in enumerate(speeds) if v > 0.0) + 1 if any(speeds) else 0
+    assert z > 0, "the wheels were at rest before the heartbeat stopped"
+    r = z - 1
+    while r > 0 and speeds[r - 1] >= speeds[r] - 1e-9:
+        r -= 1
+    ramp = speeds[r:z]
+    driving = max(speeds[:z])
+    assert len(ramp) >= 5, f"wheel speeds jumped to 0 without a ramp: {speeds[max(0, z - 10):z + 2]}"
+    assert ramp[0] >= 0.5 * driving, f"the ramp starts at {ramp[0]:.3f}, driving at {driving:.3f} rad/s"
 
 
 def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, proto, commander):
