@@ -899,8 +899,8 @@ int main(int argc, char **argv)
                     "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
                     o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
                     wall > 0 ? s->t / wall : 0.0,
-                    g_stop ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0], s->pose[1],
-                    s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
+                    g_stop ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0],
+                    s->pose[1], s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
                     b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_dropped, r.overruns);
         }
     } else if (status == 1 && g_stop) {

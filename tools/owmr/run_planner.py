@@ -41,7 +41,7 @@ RUN_DEFAULTS = {"controller": "bls", "dt_s": 0.01, "duration_s": 300.0, "seed": 
                 "localisation_noise": 0.0, "mode": "lockstep"}
 PLANNER_EXIT = {1: "run-time error", 2: "bad argument", 3: "bad scenario or map",
                 4: "start or goal invalid", 5: "goal unreachable", 7: "stopped: every candidate blocked",
-                8: "timed out", 130: "interrupted"}
+                8: "timed out", 130: "interrupted", "duration": "duration_s reached first"}
 
 
 def is_map_scenario(path):
@@ -109,7 +109,8 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
              "--steps", str(steps), "--seed", str(int(sc["seed"])),
              "--noise", f"{float(sc['localisation_noise']):g}",
              "--start", ",".join(f"{v:g}" for v in sc["start"]),
-             "--wait", "setpoint", "--wait-timeout", "60", "--wait-commander", "--commander-timeout", "30000",
+             "--timeout", "10000", "--wait", "setpoint", "--wait-timeout", "60",
+             "--wait-commander", "--commander-timeout", "30000",
              "--lcm-url", "none", "--log", states_log]
     plant += [str(a) for a in sc.get("plant_args", [])]
     planner = [paths.planner_bin(), "--channel", channel, "--scenario", sc["path"], "--lockstep", "--ack",
@@ -141,6 +142,7 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                     seen.add(msg.arbitration_id)
             group.start("planner", planner)
             planner_status = plant_status = None
+            out_of_time = False
             while planner_status is None or plant_status is None:
                 if planner_status is None:
                     planner_status = group.wait("planner", 0.0)
@@ -150,6 +152,7 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                     # The plant ran out of steps (duration_s) or failed: the planner is done too.
                     group.procs["planner"][0].terminate()
                     planner_status = group.wait("planner", 10.0)
+                    out_of_time = plant_status == 0
                 if planner_status is not None and plant_status is None:
                     plant_status = group.wait("plant", 10.0)  # its finish ack ends the plant
                     if plant_status is None:
@@ -167,7 +170,9 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
             if plant_status != 0:
                 raise OwmrError(f"plant exited with status {plant_status}:\n{group.tail('plant')}\n"
                                 f"planner log:\n{group.tail('planner')}\nfirmware log:\n{group.tail('firmware')}")
-            if planner_status not in (0, 5, 7, -15, 143):
+            if out_of_time:
+                planner_status = "duration"
+            elif planner_status not in (0, 5, 7):
                 raise OwmrError(f"planner exited with status {planner_status} "
                                 f"({PLANNER_EXIT.get(planner_status, 'error')}):\n{group.tail('planner')}")
     finally:

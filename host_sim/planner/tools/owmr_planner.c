@@ -520,7 +520,8 @@ int main(int argc, char **argv)
                 n_subgoals++;
                 break;
             case HYB_NEXT_BLOCKED:
-                fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0], pose[1]);
+                fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0],
+                        pose[1]);
                 status = EXIT_BLOCKED;
                 done = 1;
                 break;
