@@ -169,7 +169,9 @@ def runs(tmp_path_factory):
         Run("exit3", ["--", "sh", "-c",
                       "head -c 1000000 /dev/zero | tr '\\0' x; echo; echo bye >&2; exit 3"], env=env),
         Run("signal", ["--", "sh", "-c", "echo before; kill -TERM $$; echo after"], env=env),
-        Run("timeout", ["--timeout", "2", "--writable", str(scratch), "--",
+        # 15 s from the command's start: ample for two shell builtins even on
+        # a loaded machine, and far from the hour the command would sleep.
+        Run("timeout", ["--timeout", "15", "--writable", str(scratch), "--",
                         "sh", "-c", "echo started > started.txt; echo sleeping; exec sleep 3600"],
             cwd=scratch, env=env),
         Run("notfound", ["--", "/no/such/program", "x"], env=env),
