@@ -28,6 +28,8 @@ def test_settling_time_is_the_last_entry_into_the_band():
     head = np.concatenate([np.linspace(1.0, 0.0, 500), np.zeros(500)])
     # The band is 2 % of 10 m = 0.2 m: the excursion to 0.5 m at step 600..609 resets it.
     assert settling_time(run(dist, head)) == pytest.approx(6.10)
+    # The heading does not count.
+    assert settling_time(run(dist, np.full(1000, 0.5))) == pytest.approx(6.10)
     # Never inside at the end: None.
     assert settling_time(run(np.linspace(10, 1, 100), np.zeros(100))) is None
 

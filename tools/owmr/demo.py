@@ -68,8 +68,8 @@ def cmd_demo(args):
     summary_doc = {
         "scenario": os.path.relpath(args.scenario),
         "rms_definition": "sqrt(mean over all control steps of the squared true distance to the target), m",
-        "settling_definition": "first time after which distance and heading errors stay within 2 % "
-                               "of their initial values",
+        "settling_definition": "first time after which the true distance to the target stays within "
+                               "2 % of the initial distance",
         "results": results,
         "plots": [os.path.basename(x) for x in pngs],
     }

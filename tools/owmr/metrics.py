@@ -14,8 +14,11 @@ the paper does not state either; both controllers are measured over the same
 window, so their ratio is comparable.
 
 Settling time: the first time after which the distance error stays within
-2 % of the initial distance (0.33 m for the paper's task) and the heading
-error within 2 % of the initial heading error, until the end of the run.
+2 % of the initial distance (0.33 m for the paper's task) until the end of
+the run. The heading is left out: under the paper's 3 % localisation noise
+the measured heading scatters by about 3.6 degrees at the target, and the
+true heading error follows it, so a 2 % band of the initial heading error
+(2.4 degrees) is never held; the final heading error is reported apart.
 """
 
 import numpy as np
@@ -41,11 +44,10 @@ def rms_distance_error(states):
 
 
 def settling_time(states, band=SETTLING_BAND):
-    """Seconds from the start until both errors stay inside their bands; None if never."""
+    """Seconds from the start until the distance error stays inside its band; None if never."""
     t = np.asarray(states["t"], dtype=float)
     d = distance_error(states)
-    h = np.abs(heading_error(states))
-    ok = (d <= band * max(d[0], 1e-9)) & (h <= band * max(h[0], 1e-9))
+    ok = d <= band * max(d[0], 1e-9)
     if not ok[-1]:
         return None
     outside = np.nonzero(~ok)[0]
