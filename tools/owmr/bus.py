@@ -53,6 +53,14 @@ def open_bus(args, **kwargs):
         ) from exc
 
 
+def open_socketcan(channel):
+    """A SocketCAN bus on ``channel`` (what the firmware and the plant run on), or OwmrError."""
+    try:
+        return can.Bus(interface="socketcan", channel=channel)
+    except (OSError, can.CanError) as exc:
+        raise OwmrError(f"cannot open CAN interface {channel}: {exc}") from exc
+
+
 def frame_bits(dlc, stuffing=False):
     """Bits a classic CAN frame with an 11-bit ID occupies on the wire.
 

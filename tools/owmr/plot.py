@@ -4,7 +4,6 @@ Reads a run's LCM event log (the plant's state on every step) and draws
 three figures next to each other in one PNG, or three PNGs with ``--split``.
 """
 
-import argparse
 import os
 
 import numpy as np

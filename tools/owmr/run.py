@@ -27,7 +27,7 @@ import yaml
 
 from . import paths
 from . import protocol as p
-from .bus import add_bus_arguments, bus_config, open_bus
+from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
 from .commander import Commander
 from .errors import OwmrError, UsageError
 from .procs import ProcessGroup
@@ -143,7 +143,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
         elif msg.arbitration_id == plant_hb:
             seen["plant"] = True
 
-    bus = open_bus(bus_args) if bus_args is not None else _socketcan(channel)
+    bus = open_bus(bus_args) if bus_args is not None else open_socketcan(channel)
     try:
         # Only what the commander reads reaches this process (kernel filters):
         # the control traffic itself stays between firmware and plant.
@@ -182,15 +182,6 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     finally:
         bus.shutdown()
     return log
-
-
-def _socketcan(channel):
-    import can
-
-    try:
-        return can.Bus(interface="socketcan", channel=channel)
-    except (OSError, can.CanError) as exc:
-        raise OwmrError(f"cannot open CAN interface {channel}: {exc}") from exc
 
 
 class _Progress:

@@ -34,6 +34,7 @@ import yaml
 
 from . import paths
 from . import protocol as p
+from .bus import open_socketcan
 from .errors import OwmrError, UsageError
 from .procs import ProcessGroup
 
@@ -118,7 +119,7 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                "--lcm-url", f"file://{planner_log}?mode=w"]
     if any(c in planner_log for c in "?#"):
         raise OwmrError(f"the output folder {out_dir} must not contain '?' or '#' (it becomes an LCM URL)")
-    bus = _socketcan(channel)
+    bus = open_socketcan(channel)
     proto = p.Protocol()
     pos_id, fb_id = proto.frame_id(p.POSE_SP_POS), proto.frame_id(p.POSE_FB_POS)
     hb_fw, hb_plant = p.heartbeat_id(p.NODE_FW), p.heartbeat_id(p.NODE_PLANT)
@@ -276,15 +277,6 @@ def summarise(run_log, sc):
     else:
         out["min_clearance_m"] = math.nan
     return out
-
-
-def _socketcan(channel):
-    import can
-
-    try:
-        return can.Bus(interface="socketcan", channel=channel)
-    except (OSError, can.CanError) as exc:
-        raise OwmrError(f"cannot open CAN interface {channel}: {exc}") from exc
 
 
 class _Progress:

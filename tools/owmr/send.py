@@ -19,7 +19,7 @@ import time
 from . import protocol as p
 from .bus import add_bus_arguments, open_bus, parse_positive
 from .commander import Commander
-from .errors import OwmrError, UsageError
+from .errors import OwmrError
 
 
 def add_subparser(subparsers):
