@@ -27,7 +27,8 @@ sys.path.insert(0, os.path.join(ROOT, "tools"))
 
 from owmr import paths  # noqa: E402
 from owmr import protocol as p  # noqa: E402
-from owmr.bus import frame_bits  # noqa: E402
+from owmr.bus import frame_bits, open_socketcan  # noqa: E402
+from owmr.commander import Commander  # noqa: E402
 from owmr.procs import ProcessGroup  # noqa: E402
 from owmr.run import DEFAULTS, run_scenario  # noqa: E402
 
@@ -83,13 +84,24 @@ def bench_realtime(channel, rate, seconds, out):
     os.makedirs(out, exist_ok=True)
     dump = os.path.join(out, "realtime.candump")
     dt = 1.0 / rate
-    with ProcessGroup(out) as g:
-        g.start("firmware", [paths.firmware_bin(), "--channel", channel, "--mode", "realtime",
-                             "--rate", f"{rate:g}", "--controller", "bls"])
+    bus = open_socketcan(channel)
+    with ProcessGroup(out) as g, Commander(bus, proto) as cmd:
+        # The plant first (it sends its start state until the firmware runs), pose
+        # feedback decimated to 100 Hz and telemetry to 100 Hz so that the 1 kHz
+        # traffic fits the bus (docs/can-protocol.md, "Bus load").
         g.start("plant", [paths.plant_bin(), "--channel", channel, "--mode", "realtime", "--dt", f"{dt:g}",
-                          "--duration", f"{seconds + 3:g}", "--lcm-url", "none", "-q", "--wait", "setpoint"])
-        g.start("commander", [sys.executable, "-m", "owmr.cli", "send", "goto", "12", "11", "2.0944",
-                              "--keep", "--quiet", "--timeout", "1e9", "--channel", channel])
+                          "--steps", "0", "--lcm-url", "none", "-q", "--wait", "none",
+                          "--pose-every", str(max(1, int(rate // 100)))])
+        g.start("firmware", [paths.firmware_bin(), "--channel", channel, "--mode", "realtime",
+                             "--rate", f"{rate:g}", "--controller", "bls",
+                             "--telemetry-every", str(max(1, int(rate // 100))),
+                             "--fb-timeout", "1000", "--cmd-timeout", "2000"])
+        cmd.heartbeat(0.1)
+        if not cmd.wait_for(lambda c: c.hb_fw is not None, 60.0):
+            raise SystemExit("bench-loop: no firmware heartbeat")
+        cmd.start_node()
+        cmd.mode(controller=p.CONTROLLER_BLS)
+        cmd.goto(150.0, 150.0, 0.5)   # out of reach: the robot drives for the whole window
         time.sleep(2.0)
         g.check_alive()
         with open(dump, "w") as f:
@@ -97,6 +109,8 @@ def bench_realtime(channel, rate, seconds, out):
             time.sleep(seconds)
             cd.terminate()
             cd.wait()
+        cmd.stop_heartbeat()
+    bus.shutdown()
     frames = parse_candump(dump)
     if len(frames) < 2:
         raise SystemExit(f"bench-loop: no traffic captured in {dump}")
