@@ -39,6 +39,6 @@ def test_bad_frames_are_rejected_and_counted(procs, channel, bus, proto, command
     for key in ("rej_repeat", "rej_jump", "rej_crc", "rej_dlc"):
         assert after[key] == before[key] + 1, f"{key}: {before[key]} -> {after[key]}"
     # The robot keeps going.
-    got = reader.collect([p.FW_STATUS, p.WHEEL_CMD[0]], 0.5)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 0.5)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
-    assert max_speed(got[p.WHEEL_CMD[0]]) > 0.5
+    assert max(max_speed(got[name]) for name in p.WHEEL_CMD) > 0.5

@@ -32,17 +32,17 @@ def start_loop(procs, channel, commander=None, fb_timeout_ms=1000, e2e_resync_ms
 
 
 def max_speed(cmds):
-    return max(abs(c["speed"]) for c in cmds)
+    return max((abs(c["speed"]) for c in cmds), default=0.0)
 
 
 def wait_moving(reader, procs, timeout=120.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        got = reader.collect([p.WHEEL_CMD[0], p.FW_STATUS], 0.3)
+        got = reader.collect(list(p.WHEEL_CMD) + [p.FW_STATUS], 0.3)
         procs.check_alive()
         st = got[p.FW_STATUS]
-        if st and st[-1]["node_state"] == p.NodeState.OPERATIONAL and got[p.WHEEL_CMD[0]] \
-                and max_speed(got[p.WHEEL_CMD[0]][-3:]) > 1.0:
+        if st and st[-1]["node_state"] == p.NodeState.OPERATIONAL \
+                and max(max_speed(got[name][-3:]) for name in p.WHEEL_CMD) > 1.0:
             return st[-1]
     pytest.fail(f"the robot did not start moving within {timeout} s")
 
@@ -56,7 +56,9 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
     status = got[p.FW_STATUS]
     assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
     # Ramped, not cut: the wheel speed falls through intermediate values to 0 and stays there.
-    speeds = [abs(c["speed"]) for c in got[p.WHEEL_CMD[0]]]
+    # Look at the fastest wheel (one wheel may stand still for some directions of travel).
+    wheels = [[abs(c["speed"]) for c in got[name]] for name in p.WHEEL_CMD]
+    speeds = max(wheels, key=lambda w: max(w, default=0.0))
     assert speeds and speeds[-1] == 0.0, "the wheels did not come to rest"
     z = max(i for i, v in enumerate(speeds) if v > 0.0) + 1 if any(speeds) else 0
     assert z > 0, "the wheels were at rest before the heartbeat stopped"
@@ -100,9 +102,9 @@ def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
         assert all(c["speed"] == 0.0 for c in got[name][-10:]), f"{name} not zero after e-stop"
     # Latched: another mode command does not release it.
     subprocess.run(owmr_cmd("send", "mode", "pid", "--channel", channel), check=True, timeout=180)
-    got = reader.collect([p.FW_STATUS, p.WHEEL_CMD[0]], 1.0)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 1.0)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
-    assert max_speed(got[p.WHEEL_CMD[0]]) == 0.0
+    assert all(got[name] and max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD)
     subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS], 0.5)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
