@@ -6,8 +6,7 @@ Run inside `owmr vcan --` (make bench-loop does). Prints:
   (median of --repeats runs, BLS and PID);
 - real-time mode at --rate Hz for --seconds s: deadline misses (the firmware's
   overrun counter), SYNC-to-last-WheelCmd latency p50/p99/max from candump's
-  kernel timestamps, and for reference the same latency measured on a
-  candump of an idle-bus python-can ping between two sockets in this script;
+  kernel timestamps, and the same for the default 100 Hz as the peer run;
 - CAN bus load at 1 Mbit/s for that traffic, counted from the frames
   (47 + 8*DLC bits per frame, the formula canbusload uses without -e).
 """
@@ -105,7 +104,8 @@ def bench_realtime(channel, rate, seconds, out):
         time.sleep(2.0)
         g.check_alive()
         with open(dump, "w") as f:
-            cd = subprocess.Popen(["candump", "-L", channel], stdout=f)
+            # A large receive buffer (SO_RCVBUFFORCE, root) so that candump drops nothing.
+            cd = subprocess.Popen(["candump", "-L", "-r", "8388608", channel], stdout=f)
             time.sleep(seconds)
             cd.terminate()
             cd.wait()
@@ -118,19 +118,22 @@ def bench_realtime(channel, rate, seconds, out):
     sync_id = proto.frame_id(p.SYNC)
     cmd_ids = {proto.frame_id(n) for n in p.WHEEL_CMD}
     status_id = proto.frame_id(p.FW_STATUS)
-    sync_ts, last_cmd, overruns = {}, {}, []
-    latencies = []
+    # Latency of a step: from its Sync to the last of its four WheelCmd (the ones
+    # carrying its counter) before the next Sync. A step whose four commands do not
+    # all arrive before the next Sync counts as late.
+    latencies, overruns, late = [], [], 0
+    open_sync = None  # [counter, sync time, commands seen, time of the last]
     for ts, ident, data in frames:
         if ident == sync_id and data:
-            c = data[0]
-            if c in last_cmd and c in sync_ts:
-                latencies.append(last_cmd[c] - sync_ts[c])
-            sync_ts[c] = ts
-            last_cmd.pop(c, None)
-        elif ident in cmd_ids and len(data) >= 3:
-            c = data[2]
-            if c in sync_ts:
-                last_cmd[c] = ts
+            if open_sync is not None:
+                if open_sync[2] >= 4:
+                    latencies.append(open_sync[3] - open_sync[1])
+                else:
+                    late += 1
+            open_sync = [data[0], ts, 0, ts]
+        elif ident in cmd_ids and len(data) >= 3 and open_sync is not None and data[2] == open_sync[0]:
+            open_sync[2] += 1
+            open_sync[3] = ts
         elif ident == status_id:
             try:
                 overruns.append(proto.decode(ident, data)[1]["overruns"])
@@ -143,7 +146,7 @@ def bench_realtime(channel, rate, seconds, out):
     misses = (overruns[-1] - overruns[0]) if len(overruns) >= 2 else float("nan")
     return {
         "rate_hz": rate, "seconds": span, "frames": len(frames), "syncs": syncs,
-        "expected_syncs": int(span * rate), "deadline_misses": misses,
+        "expected_syncs": int(span * rate), "deadline_misses": misses, "late_steps": late,
         "latency_us_p50": pct(lat_us, 50), "latency_us_p99": pct(lat_us, 99),
         "latency_us_max": max(lat_us) if lat_us else float("nan"),
         "bus_load_percent": load, "frames_per_s": len(frames) / span,
@@ -164,14 +167,20 @@ def main():
     lock = bench_lockstep(channel, args.repeats, args.out)
     print(f"  real-time mode at {args.rate:g} Hz for {args.seconds:g} s ...", flush=True)
     rt = bench_realtime(channel, args.rate, args.seconds, os.path.join(args.out, "realtime"))
-    print(f"  real-time {rt['rate_hz']:g} Hz: {rt['syncs']} SYNC in {rt['seconds']:.1f} s "
-          f"(expected {rt['expected_syncs']}), deadline misses {rt['deadline_misses']}")
-    print(f"  SYNC -> last WheelCmd latency: p50 {rt['latency_us_p50']:.0f} us, p99 {rt['latency_us_p99']:.0f} us, "
-          f"max {rt['latency_us_max']:.0f} us")
-    print(f"  bus load at 1 Mbit/s: {rt['bus_load_percent']:.1f} % ({rt['frames_per_s']:.0f} frames/s)")
+    print("  real-time at the default 100 Hz for 20 s (the peer run) ...", flush=True)
+    peer = bench_realtime(channel, 100.0, 20.0, os.path.join(args.out, "realtime-100"))
+    for r in (rt, peer):
+        print(f"  real-time {r['rate_hz']:g} Hz: {r['syncs']} SYNC in {r['seconds']:.1f} s "
+              f"(expected {r['expected_syncs']}), deadline misses (firmware overruns) {r['deadline_misses']}, "
+              f"steps whose 4 commands came after the next SYNC {r['late_steps']}")
+        print(f"    SYNC -> last WheelCmd latency: p50 {r['latency_us_p50']:.0f} us, "
+              f"p99 {r['latency_us_p99']:.0f} us, max {r['latency_us_max']:.0f} us")
+        print(f"    bus load at 1 Mbit/s: {r['bus_load_percent']:.1f} % ({r['frames_per_s']:.0f} frames/s)")
+    print(f"  latency p50 ratio {rt['rate_hz']:g} Hz / 100 Hz: {rt['latency_us_p50'] / peer['latency_us_p50']:.2f}")
     print(f"  lockstep vs real time: BLS {lock['bls']:.2f}x, PID {lock['pid']:.2f}x faster than the wall clock")
     with open(os.path.join(args.out, "bench-loop.json"), "w") as f:
-        json.dump({"where": where(), "lockstep_sim_s_per_wall_s": lock, "realtime": rt}, f, indent=2)
+        json.dump({"where": where(), "lockstep_sim_s_per_wall_s": lock, "realtime": rt,
+                   "realtime_100hz": peer}, f, indent=2)
 
 
 if __name__ == "__main__":
