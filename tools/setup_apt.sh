@@ -27,16 +27,33 @@ except OSError:
     sys.exit(1)
 PY
 }
+need_guest=0
 if ! kernel_has_socketcan && ! { command -v modprobe >/dev/null && modprobe -n -q vcan 2>/dev/null; }; then
+  need_guest=1
   pkgs+=(qemu-system-x86 busybox-static kmod)
 fi
+
+# The guest's kernel is resolved through apt's package lists: make sure they exist.
+ensure_kernel_lists() {
+  [ "$need_guest" = 1 ] || return 0
+  apt-cache depends linux-image-amd64 2>/dev/null | grep -q 'linux-image-[0-9]' && return 0
+  if [ "$(id -u)" -eq 0 ]; then
+    echo "setup: apt-get update (for the guest kernel's package lists)"
+    apt-get update -qq
+  else
+    echo "warning: apt has no package lists; run as root: apt-get update" >&2
+  fi
+}
 
 missing=()
 for p in "${pkgs[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
   [ "$status" = "install ok installed" ] || missing+=("$p")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+if [ ${#missing[@]} -eq 0 ]; then
+  ensure_kernel_lists
+  exit 0
+fi
 
 cmd="apt-get update && apt-get install -y --no-install-recommends ${missing[*]}"
 if [ "$(id -u)" -ne 0 ]; then
@@ -49,3 +66,4 @@ echo "setup: apt-get install ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends "${missing[@]}"
+ensure_kernel_lists
