@@ -68,8 +68,9 @@ def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto
         while time.monotonic() < end:
             got = reader.collect([p.POSE_FB_POS, p.POSE_FB_HEAD], 1.0)
             procs.check_alive()
-            if got[p.POSE_FB_POS] and math.hypot(got[p.POSE_FB_POS][-1]["x"] - 1.5,
-                                                 got[p.POSE_FB_POS][-1]["y"] + 0.8) < 0.02:
+            if got[p.POSE_FB_POS] and got[p.POSE_FB_HEAD] \
+                    and math.hypot(got[p.POSE_FB_POS][-1]["x"] - 1.5, got[p.POSE_FB_POS][-1]["y"] + 0.8) < 0.02 \
+                    and abs(got[p.POSE_FB_HEAD][-1]["theta"] - 0.5) < 0.02:
                 break
         pos, head = got[p.POSE_FB_POS][-1], got[p.POSE_FB_HEAD][-1]
         assert pos["x"] == pytest.approx(1.5, abs=0.02) and pos["y"] == pytest.approx(-0.8, abs=0.02), pos
