@@ -24,12 +24,12 @@ import time
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
-from owmr import paths  # noqa: E402
+from owmr import paths, scenario  # noqa: E402
 from owmr import protocol as p  # noqa: E402
 from owmr.bus import frame_bits, open_socketcan  # noqa: E402
 from owmr.commander import Commander  # noqa: E402
 from owmr.procs import ProcessGroup  # noqa: E402
-from owmr.run import DEFAULTS, run_scenario  # noqa: E402
+from owmr.run import run_scenario  # noqa: E402
 
 
 def where():
@@ -67,11 +67,11 @@ def bench_lockstep(channel, repeats, out):
     rows = {}
     for ctrl in ("bls", "pid"):
         speeds = []
+        sc = scenario.load(paths.scenario("point_to_point.yaml"), kind="point-to-point", controller=ctrl)
         for i in range(repeats):
-            sc = {**DEFAULTS, "goal": [12.0, 11.0, 2 * math.pi / 3], "controller": ctrl, "duration_s": 20.0}
             t0 = time.monotonic()
             run_scenario(sc, channel, os.path.join(out, f"lockstep-{ctrl}-{i}"), quiet=True)
-            speeds.append(20.0 / (time.monotonic() - t0))
+            speeds.append(sc["duration_s"] / (time.monotonic() - t0))
         rows[ctrl] = statistics.median(speeds)
         print(f"  lockstep {ctrl.upper()}: {rows[ctrl]:.2f} simulated s per wall s "
               f"(median of {repeats}; includes process start and the setpoint handshake)", flush=True)

@@ -41,27 +41,46 @@ def test_send_bad_arguments(args):
 
 
 @pytest.mark.parametrize("content, message", [
-    ("goal: [1, 2]\n", "goal must be [x, y, theta]"),
-    ("start: [0, 0, 0]\n", "no goal"),
-    ("goal: [1, 2, 3]\nspeed: 3\n", "unknown key(s) speed"),
-    ("goal: [1, 2, 3]\ncontroller: lqr\n", "controller must be bls or pid"),
-    ("goal: [400, 2, 3]\n", "outside the protocol"),
+    ("goal: [1, 2]\n", "goal: must be [x, y, theta]"),
+    ("start: [0, 0, 0]\n", "goal: is required"),
+    ("goal: [1, 2, 3]\nspeed: 3\n", "speed: unknown key"),
+    ("goal: [1, 2, 3]\ncontroller: lqr\n", "controller: must be bls or pid"),
+    ("goal: [400, 2, 3]\n", "goal: x and y must be within the protocol's"),
     ("goal: [1, 2, 3\n", "not valid YAML"),
     ("- 1\n- 2\n", "expected a mapping"),
-    ("goal: [1, 2, 3]\nduration_s: 0\n", "duration_s must be a positive number"),
+    ("goal: [1, 2, 3]\nduration_s: 0\n", "duration_s: must be a number > 0"),
+    ("goal: [1, 2, 3]\nseed: abc\n", "seed: must be an integer"),
+    ("goal: [1, 2, 3]\ndt_s: .nan\n", "dt_s: must be a number > 0"),
+    ("map: m.yaml\nstart: [0, 0]\ngoal: [1, 1]\nsensor: {range: -1}\n", "sensor.range: must be a number > 0"),
 ])
 def test_run_bad_scenarios(tmp_path, content, message):
     f = tmp_path / "s.yaml"
     f.write_text(content)
     r = owmr("run", str(f), "--channel", "vcan0")
     assert r.returncode == 2, r.stderr
-    assert message in r.stderr
+    assert r.stderr.startswith(f"error: {f}: ") and message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_run_bad_override(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("goal: [1, 2, 3]\n")
+    r = owmr("run", str(f), "--channel", "vcan0", "--noise", "-0.5")
+    assert r.returncode == 2
+    assert "error: command line: localisation_noise: must be a number >= 0" in r.stderr
 
 
 def test_run_missing_scenario(tmp_path):
     r = owmr("run", str(tmp_path / "nope.yaml"), "--channel", "vcan0")
     assert r.returncode == 2
     assert "cannot read scenario" in r.stderr
+
+
+def test_plan_needs_a_map_scenario(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("goal: [1, 2, 3]\n")
+    r = owmr("plan", "m.yaml", "--start", "0,0", "--goal", "1,1", "--scenario", str(f))
+    assert r.returncode == 2
+    assert f"error: {f}: map: is required" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_plot_missing_and_bad_logs(tmp_path):

@@ -12,11 +12,11 @@ import json
 import os
 import shutil
 
-from . import paths
+from . import paths, scenario
 from .bus import add_bus_arguments, bus_config
 from .errors import OwmrError
 from .metrics import summary
-from .run import load_scenario, run_scenario
+from .run import run_scenario
 
 PAPER = {
     "bls": {"rms_error": 5.69, "settling_time_s": 10.83},
@@ -48,7 +48,7 @@ def cmd_demo(args):
     os.makedirs(args.out, exist_ok=True)
     results, runs = {}, []
     for ctrl in ("bls", "pid"):
-        sc = load_scenario(args.scenario, controller=ctrl, seed=args.seed,
+        sc = scenario.load(args.scenario, kind="point-to-point", controller=ctrl, seed=args.seed,
                            localisation_noise=args.noise, duration_s=args.duration)
         print(f"demo: {sc['name']} with {ctrl.upper()} on {channel} "
               f"({sc['duration_s']:g} s simulated, noise {sc['localisation_noise']:g}, seed {sc['seed']})",

@@ -15,3 +15,11 @@ class UsageError(OwmrError):
     """A bad command-line argument or input file."""
 
     exit_code = 2
+
+
+class ScenarioError(UsageError):
+    """A scenario file that cannot be run: ``FILE: KEY: what is wrong``."""
+
+    def __init__(self, source, key, problem):
+        super().__init__(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
+        self.source, self.key, self.problem = source, key, problem

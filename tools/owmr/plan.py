@@ -84,25 +84,6 @@ def add_subparser(subparsers):
     p.set_defaults(func=run)
 
 
-def scenario_radius(path):
-    """robot_radius from a scenario YAML, or None when it has none."""
-    import yaml
-
-    try:
-        with open(path) as f:
-            doc = yaml.safe_load(f)
-    except OSError as exc:
-        raise UsageError(f"cannot read scenario {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise UsageError(f"{path}: malformed YAML: {exc}") from None
-    if not isinstance(doc, dict):
-        raise UsageError(f"{path}: a scenario must be a YAML mapping")
-    r = doc.get("robot_radius")
-    if r is None and isinstance(doc.get("robot"), dict):
-        r = doc["robot"].get("radius")
-    return None if r is None else radius(str(r))
-
-
 def plan(map_yaml, start, goal, method="astar", scale=1, robot_radius=0.0, png=None,
          scenario=None, tool=None, repeat=1, with_path=True):
     """Runs owmr-plan; returns its JSON result as a dict or raises OwmrError."""
@@ -137,7 +118,9 @@ def run(args):
     if args.robot_radius is not None:
         r = radius(args.robot_radius)
     elif args.scenario:
-        r = scenario_radius(args.scenario) or 0.0
+        from .scenario import load
+
+        r = load(args.scenario, kind="map")["robot_radius"]
     else:
         r = 0.0
     res = plan(args.map, start, goal, method=args.method, scale=scale, robot_radius=r,

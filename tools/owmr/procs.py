@@ -1,8 +1,12 @@
-"""Child processes that end with their parent: no orphans, whatever happens.
+"""The processes of a run: how the loop's nodes are started, their logs, their end.
 
-Every child gets PR_SET_PDEATHSIG=SIGTERM, so it is signalled even if the
-parent is killed outright, and ProcessGroup.close() (also on an exception or
-Ctrl-C) sends SIGTERM, waits, then SIGKILL.
+``owmr run`` (both kinds of scenario), ``owmr demo`` and the benchmarks start
+the firmware node and the plant through here, each logging to NAME.log in
+the run's folder. Every child ends with its parent, whatever happens: it gets
+PR_SET_PDEATHSIG=SIGTERM, so it is signalled even if the parent is killed
+outright, and ProcessGroup.close() (also on an exception or Ctrl-C) sends
+SIGTERM, waits, then SIGKILL. A child that fails is reported with the tail
+of its log.
 """
 
 import ctypes
@@ -11,9 +15,44 @@ import signal
 import subprocess
 import time
 
+from . import paths
 from .errors import OwmrError
+from .scenario import steps
 
 _PR_SET_PDEATHSIG = 1
+# A simulated run must not stop because its commander was starved for a
+# moment on a loaded machine (the QEMU guest): T_cmd of 3 s instead of 0.5 s
+# in lockstep. A commander that dies still stops the robot.
+LOCKSTEP_CMD_TIMEOUT_MS = 3000
+
+
+def require_built(*programs, make):
+    """OwmrError naming the first program that is not built and the make target that builds it."""
+    for prog in programs:
+        if not os.access(prog, os.X_OK):
+            raise OwmrError(f"{prog} is not built: run `{make}` or `make test`, which build it")
+
+
+def firmware_command(sc, channel):
+    """The firmware node's command line for a scenario (owmr.scenario) on channel."""
+    dt = float(sc["dt_s"])
+    cmd = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"], "--controller", sc["controller"],
+           "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"]
+    if sc["mode"] == "lockstep":
+        cmd += ["--cmd-timeout", str(LOCKSTEP_CMD_TIMEOUT_MS)]
+    return cmd + list(sc["firmware_args"])
+
+
+def plant_command(sc, channel, log, *extra):
+    """The plant's command line for a scenario on channel: it waits for a setpoint, runs the
+    scenario's steps and writes its states to the LCM log ``log``; extra goes before the
+    scenario's own plant_args."""
+    return [paths.plant_bin(), "--channel", channel, "--mode", sc["mode"], "--dt", f"{float(sc['dt_s']):g}",
+            "--steps", str(steps(sc)), "--seed", str(int(sc["seed"])),
+            "--noise", f"{float(sc['localisation_noise']):g}",
+            "--start", ",".join(f"{v:g}" for v in sc["start"]),
+            "--wait", "setpoint", "--wait-timeout", "60", "--lcm-url", "none", "--log", log,
+            *extra, *sc["plant_args"]]
 
 
 def _die_with_parent():
@@ -57,13 +96,37 @@ class ProcessGroup:
         except OSError:
             return ""
 
+    def failure(self, name, status, *others, why=""):
+        """OwmrError: name exited with status (why), its log tail, then the tails of others."""
+        msg = f"{name} exited with status {status}{f' ({why})' if why else ''}:\n{self.tail(name)}"
+        for other in others:
+            msg += f"\n{other} log:\n{self.tail(other)}"
+        return OwmrError(msg)
+
     def check_alive(self, *names):
         """Raises OwmrError naming a listed process that has exited, with its log tail."""
         for name in names or self.procs:
             proc, _ = self.procs[name]
             status = proc.poll()
             if status is not None:
-                raise OwmrError(f"{name} exited with status {status}:\n{self.tail(name)}")
+                raise self.failure(name, status)
+
+    def wait_until(self, done, poll, timeout, what, alive=()):
+        """Calls poll() until done() is true, while the processes alive (default: all) run;
+        OwmrError saying ``no WHAT within TIMEOUT s`` if it is not in time."""
+        deadline = time.monotonic() + timeout
+        while not done():
+            self.check_alive(*alive)
+            if time.monotonic() > deadline:
+                raise OwmrError(f"no {what} within {timeout:g} s")
+            poll()
+
+    def terminate(self, name, grace=10.0):
+        """SIGTERM to name; its exit status, or None if it is still running after grace s."""
+        proc, _ = self.procs[name]
+        if proc.poll() is None:
+            proc.terminate()
+        return self.wait(name, grace)
 
     def wait(self, name, timeout):
         proc, _ = self.procs[name]

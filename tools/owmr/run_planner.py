@@ -17,82 +17,39 @@ multicast is needed. Event times in run.lcmlog are simulated time (step x dt);
 a plan made on the feedback of step k follows state k. Two runs with the same
 scenario and seed therefore give byte-identical run.lcmlog files.
 
-Keys of the closed-loop run that a map scenario may set beside the planner's
-own: name, controller, dt_s (0.01), duration_s (a cap on simulated time,
-default 300), seed (1), localisation_noise (default 0 here: the planner
-decides on the measured pose), plant_args, firmware_args. mode must be
-lockstep.
+The keys of a map scenario, the run's among them, and their defaults are in
+owmr.scenario (duration_s is a cap on simulated time, default 300 s; mode
+must be lockstep).
 """
 
 import math
 import os
-import sys
 import time
 
 import numpy as np
-import yaml
 
 from . import paths
 from . import protocol as p
+from . import scenario
 from .bus import open_socketcan
-from .errors import OwmrError, UsageError
-from .procs import ProcessGroup
+from .errors import OwmrError
+from .procs import ProcessGroup, firmware_command, plant_command, require_built
+from .progress import Progress
 
-RUN_DEFAULTS = {"controller": "bls", "dt_s": 0.01, "duration_s": 300.0, "seed": 1,
-                "localisation_noise": 0.0, "mode": "lockstep"}
 PLANNER_EXIT = {1: "run-time error", 2: "bad argument", 3: "bad scenario or map",
                 4: "start or goal invalid", 5: "goal unreachable", 7: "stopped: every candidate blocked",
                 8: "timed out", 130: "interrupted", "duration": "duration_s reached first"}
 
 
-def is_map_scenario(path):
-    """True if the scenario at path has a ``map`` key (then run_map_scenario runs it)."""
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except (OSError, yaml.YAMLError):
-        return False  # load_scenario names the problem
-    return isinstance(data, dict) and "map" in data
-
-
 def load_map_scenario(path, **overrides):
-    """The scenario dict (raw keys plus run defaults, map path resolved); UsageError on a problem
-    found here. The planner itself checks the rest of the file and names any error."""
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise UsageError(f"cannot read scenario {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise UsageError(f"scenario {path} is not valid YAML: {exc}") from None
-    sc = {**RUN_DEFAULTS, **data, **{k: v for k, v in overrides.items() if v is not None}}
-    sc.setdefault("name", os.path.splitext(os.path.basename(path))[0])
-    sc["path"] = os.path.abspath(path)
-    sc["map_yaml"] = os.path.normpath(os.path.join(os.path.dirname(sc["path"]), str(sc["map"])))
-    if sc["mode"] != "lockstep":
-        raise UsageError(f"scenario {path}: a map scenario runs in lockstep only, not {sc['mode']!r}")
-    if sc["controller"] not in p.CONTROLLERS:
-        raise UsageError(f"scenario {path}: controller must be bls or pid, not {sc['controller']!r}")
-    for key in ("duration_s", "dt_s"):
-        if not (isinstance(sc[key], (int, float)) and sc[key] > 0):
-            raise UsageError(f"scenario {path}: {key} must be a positive number")
-    if not (isinstance(sc["localisation_noise"], (int, float)) and sc["localisation_noise"] >= 0):
-        raise UsageError(f"scenario {path}: localisation_noise must be >= 0")
-    for key in ("start", "goal"):
-        v = sc.get(key)
-        if not (isinstance(v, list) and len(v) in (2, 3) and all(isinstance(a, (int, float)) for a in v)):
-            raise UsageError(f"scenario {path}: {key} must be [x, y] or [x, y, theta], got {v!r}")
-    sc["start"] = [float(a) for a in sc["start"]] + [0.0] * (3 - len(sc["start"]))
-    sc["goal"] = [float(a) for a in sc["goal"]] + [0.0] * (3 - len(sc["goal"]))
-    return sc
+    """The map scenario in the file at path (owmr.scenario.load), overrides applied."""
+    return scenario.load(path, kind="map", **overrides)
 
 
 def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
     """Runs a map scenario on ``channel``; returns a dict: log, planner_status, reached, steps,
     plans, replans, subgoals, travel_m, min_clearance_m, final_goal_distance_m, wall_s."""
-    for b in (paths.firmware_bin(), paths.plant_bin(), paths.planner_bin()):
-        if not os.access(b, os.X_OK):
-            raise OwmrError(f"{b} is not built: run `make fahp plant` or `make test`, which build it")
+    require_built(paths.firmware_bin(), paths.plant_bin(), paths.planner_bin(), make="make fahp plant")
     out_dir = os.path.abspath(out_dir)
     os.makedirs(out_dir, exist_ok=True)
     states_log = os.path.join(out_dir, "states.lcmlog")
@@ -102,18 +59,9 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
         if os.path.exists(f):
             os.remove(f)
     dt = float(sc["dt_s"])
-    steps = int(round(float(sc["duration_s"]) / dt))
-    fw = [paths.firmware_bin(), "--channel", channel, "--mode", "lockstep", "--controller", sc["controller"],
-          "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10", "--cmd-timeout", "3000"]
-    fw += [str(a) for a in sc.get("firmware_args", [])]
-    plant = [paths.plant_bin(), "--channel", channel, "--mode", "lockstep", "--dt", f"{dt:g}",
-             "--steps", str(steps), "--seed", str(int(sc["seed"])),
-             "--noise", f"{float(sc['localisation_noise']):g}",
-             "--start", ",".join(f"{v:g}" for v in sc["start"]),
-             "--timeout", "10000", "--wait", "setpoint", "--wait-timeout", "60",
-             "--wait-commander", "--commander-timeout", "30000",
-             "--lcm-url", "none", "--log", states_log]
-    plant += [str(a) for a in sc.get("plant_args", [])]
+    fw = firmware_command(sc, channel)
+    plant = plant_command(sc, channel, states_log, "--timeout", "10000", "--wait-commander",
+                          "--commander-timeout", "30000")
     planner = [paths.planner_bin(), "--channel", channel, "--scenario", sc["path"], "--lockstep", "--ack",
                "--dt", f"{dt:g}", "--controller", sc["controller"], "--timeout", f"{wall_timeout:g}",
                "--lcm-url", f"file://{planner_log}?mode=w"]
@@ -123,24 +71,23 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
     proto = p.Protocol()
     pos_id, fb_id = proto.frame_id(p.POSE_SP_POS), proto.frame_id(p.POSE_FB_POS)
     hb_fw, hb_plant = p.heartbeat_id(p.NODE_FW), p.heartbeat_id(p.NODE_PLANT)
-    progress = _Progress(sc["goal"], steps, quiet)
+    feedback = _Feedback(sc["goal"], pos_id, fb_id)
     t0 = time.monotonic()
     try:
         bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False}
                          for i in (pos_id, fb_id, hb_fw, hb_plant)])
-        with ProcessGroup(out_dir) as group:
+        with ProcessGroup(out_dir) as group, Progress(scenario.steps(sc), quiet=quiet) as progress:
             group.start("firmware", fw)
             group.start("plant", plant)
             seen = set()
-            deadline = time.monotonic() + 60.0
-            while seen != {hb_fw, hb_plant}:
-                if time.monotonic() > deadline:
-                    group.check_alive("firmware", "plant")
-                    raise OwmrError(f"no heartbeat from the firmware and the plant on {channel} within 60 s")
-                group.check_alive("firmware", "plant")
+
+            def listen():
                 msg = bus.recv(0.2)
                 if msg is not None and msg.arbitration_id in (hb_fw, hb_plant):
                     seen.add(msg.arbitration_id)
+
+            group.wait_until(lambda: seen == {hb_fw, hb_plant}, listen, 60.0,
+                             f"heartbeat from the firmware and the plant on {channel}")
             group.start("planner", planner)
             planner_status = plant_status = None
             out_of_time = False
@@ -151,8 +98,7 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                     plant_status = group.wait("plant", 0.0)
                 if plant_status is not None and planner_status is None:
                     # The plant ran out of steps (duration_s) or failed: the planner is done too.
-                    group.procs["planner"][0].terminate()
-                    planner_status = group.wait("planner", 10.0)
+                    planner_status = group.terminate("planner")
                     out_of_time = plant_status == 0
                 if planner_status is not None and plant_status is None:
                     plant_status = group.wait("plant", 10.0)  # its finish ack ends the plant
@@ -165,17 +111,15 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                 while time.monotonic() < end:
                     msg = bus.recv(0.05)
                     if msg is not None:
-                        progress.frame(msg, pos_id, fb_id)
-                progress.show(time.monotonic() - t0)
+                        feedback.frame(msg)
+                progress.update(feedback.poses, feedback.text())
             progress.close()
             if plant_status != 0:
-                raise OwmrError(f"plant exited with status {plant_status}:\n{group.tail('plant')}\n"
-                                f"planner log:\n{group.tail('planner')}\nfirmware log:\n{group.tail('firmware')}")
+                raise group.failure("plant", plant_status, "planner", "firmware")
             if out_of_time:
                 planner_status = "duration"
             elif planner_status not in (0, 5, 7):
-                raise OwmrError(f"planner exited with status {planner_status} "
-                                f"({PLANNER_EXIT.get(planner_status, 'error')}):\n{group.tail('planner')}")
+                raise group.failure("planner", planner_status, why=PLANNER_EXIT.get(planner_status, "error"))
     finally:
         bus.shutdown()
     wall = time.monotonic() - t0
@@ -245,8 +189,9 @@ def clearance_field(map_yaml):
 
 def obstacle_distance(obs, x, y, t):
     """Distance from (x, y) at times t to a scenario obstacle (inf while it is not there)."""
-    appear, vanish = float(obs.get("appear", 0.0)), float(obs.get("vanish", math.inf))
-    vx, vy = (obs.get("velocity") or [0.0, 0.0])[:2]
+    obs = {**scenario.OBSTACLE_DEFAULTS, **obs}
+    appear, vanish = float(obs["appear"]), float(obs["vanish"])
+    vx, vy = obs["velocity"][:2]
     cx = obs["center"][0] + vx * np.maximum(t - appear, 0.0)
     cy = obs["center"][1] + vy * np.maximum(t - appear, 0.0)
     if obs.get("shape") == "rect":
@@ -271,7 +216,7 @@ def summarise(run_log, sc):
     if len(x):
         at = clearance_field(sc["map_yaml"])[0]
         d = at(x, y)
-        for obs in sc.get("obstacles") or []:
+        for obs in sc["obstacles"]:
             d = np.minimum(d, obstacle_distance(obs, x, y, t))
         out["min_clearance_m"] = float(np.min(d))
     else:
@@ -279,22 +224,21 @@ def summarise(run_log, sc):
     return out
 
 
-class _Progress:
-    """One progress line: sub-goals sent, distance of the measured pose to the goal."""
+class _Feedback:
+    """What the bus shows of a map run: sub-goals sent, poses fed back, the last one's distance to
+    the goal."""
 
-    def __init__(self, goal, steps, quiet):
-        self.goal, self.steps, self.quiet = goal, steps, quiet
+    def __init__(self, goal, sp_id, fb_id):
+        self.goal, self.sp_id, self.fb_id = goal, sp_id, fb_id
         self.subgoals, self.last_sp, self.dist, self.poses = 0, None, None, 0
-        self.tty = sys.stderr.isatty()
-        self.last = -1.0
 
-    def frame(self, msg, sp_id, fb_id):
+    def frame(self, msg):
         d = bytes(msg.data)
-        if msg.arbitration_id not in (sp_id, fb_id) or len(d) < 6:
+        if msg.arbitration_id not in (self.sp_id, self.fb_id) or len(d) < 6:
             return
         v = int.from_bytes(d[:5], "little")
         x, y = _s20(v & 0xFFFFF) * 0.001, _s20(v >> 20) * 0.001
-        if msg.arbitration_id == sp_id:
+        if msg.arbitration_id == self.sp_id:
             if d[5] != self.last_sp:
                 self.last_sp = d[5]
                 self.subgoals += 1
@@ -302,30 +246,19 @@ class _Progress:
             self.poses += 1
             self.dist = math.hypot(x - self.goal[0], y - self.goal[1])
 
-    def show(self, elapsed):
-        if self.quiet or elapsed - self.last < (0.5 if self.tty else 5.0):
-            return
-        self.last = elapsed
+    def text(self):
         dist = "" if self.dist is None else f", {self.dist:.2f} m to the goal"
-        line = f"  {self.subgoals} sub-goals sent, {self.poses} poses{dist}, {elapsed:.1f} s"
-        print(("\r" + line + "\033[K") if self.tty else line, end="" if self.tty else "\n",
-              file=sys.stderr, flush=True)
-
-    def close(self):
-        if self.tty and not self.quiet and self.last >= 0:
-            print(file=sys.stderr)
+        return f"{self.subgoals} sub-goals sent{dist}"
 
 
 def _s20(v):
     return v - (1 << 20) if v & (1 << 19) else v
 
 
-def cmd_run_map(args):
-    """The ``owmr run`` command for a map scenario (called by run.cmd_run)."""
+def cmd_run_map(args, sc):
+    """The ``owmr run`` command for the map scenario sc (called by run.cmd_run)."""
     from .bus import bus_config
 
-    sc = load_map_scenario(args.scenario, controller=args.controller, seed=args.seed,
-                           localisation_noise=args.noise, duration_s=args.duration, mode=args.mode)
     channel = bus_config(args)["channel"]
     out = args.out or os.path.join("out", "run", f"{sc['name']}-{sc['controller']}")
     r = run_map_scenario(sc, channel, out, quiet=args.quiet)
@@ -333,7 +266,7 @@ def cmd_run_map(args):
         f"goal NOT reached (planner: {PLANNER_EXIT.get(r['planner_status'], r['planner_status'])})"
     print(f"{r['log']}: {status}, {r['steps']} steps ({r['simulated_s']:.2f} s simulated, {r['wall_s']:.1f} s wall), "
           f"travel {r['travel_m']:.2f} m, {r['plans']} plans ({r['replans']} replans), {r['subgoals']} sub-goals, "
-          f"min clearance {r['min_clearance_m']:.3f} m (robot radius {float(sc.get('robot_radius', 0)):.3f} m), "
+          f"min clearance {r['min_clearance_m']:.3f} m (robot radius {float(sc['robot_radius']):.3f} m), "
           f"final distance to goal {r['final_goal_distance_m']:.3f} m")
     if args.plot:
         from .lcmlog import read_states

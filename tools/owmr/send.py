@@ -20,6 +20,7 @@ from . import protocol as p
 from .bus import add_bus_arguments, open_bus, parse_positive
 from .commander import Commander
 from .errors import OwmrError
+from .progress import Progress
 
 
 def add_subparser(subparsers):
@@ -101,49 +102,40 @@ def _faults(bits):
 def cmd_goto(args):
     # SIGTERM (e.g. from `owmr run`) ends the command like Ctrl-C: heartbeat off.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    tty = sys.stderr.isatty()
     tol_head = math.radians(args.tolerance_deg)
-    with open_bus(args) as bus:
-        with Commander(bus) as c:
-            c.heartbeat(args.heartbeat_ms / 1000.0)
-            c.start_node()
-            if args.controller:
-                c.mode(controller=p.CONTROLLERS[args.controller])
-            else:
-                c.wait_for(lambda c: c.status is not None, 0.3)
-                c.mode()
-            sid = c.goto(args.x, args.y, args.theta)
-            start = time.monotonic()
-            last_print = 0.0
-            reached = False
-            while True:
-                now = time.monotonic()
-                if now - start > args.timeout and not reached:
-                    break
-                c.poll(0.05)
-                s, t = c.status, c.telem
-                if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
-                    raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
-                                    f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
-                ok = (s is not None and t is not None and s["setpoint_valid"]
-                      and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head)
-                if not args.quiet and now - last_print >= 0.2:
-                    last_print = now
-                    line = _progress(s, t, now - start)
-                    print(("\r" + line + "\033[K") if tty else line, end="" if tty else "\n",
-                          file=sys.stderr, flush=True)
-                if ok and not reached:
-                    reached = True
-                    if not args.quiet:
-                        print(("\n" if tty else "") + f"reached ({args.x}, {args.y}, {args.theta}) "
-                              f"in {now - start:.2f} s: distance {t['dist'] * 1000:.1f} mm, "
-                              f"heading {math.degrees(t['heading']):.2f} deg", file=sys.stderr)
-                    if not args.keep:
-                        return 0
-            if tty and not args.quiet:
-                print(file=sys.stderr)
-            raise OwmrError(f"target not reached within {args.timeout:g} s "
-                            f"(setpoint id {sid}; {_progress(c.status, c.telem, args.timeout)})")
+    with open_bus(args) as bus, Commander(bus) as c, Progress(quiet=args.quiet) as progress:
+        c.heartbeat(args.heartbeat_ms / 1000.0)
+        c.start_node()
+        if args.controller:
+            c.mode(controller=p.CONTROLLERS[args.controller])
+        else:
+            c.wait_for(lambda c: c.status is not None, 0.3)
+            c.mode()
+        sid = c.goto(args.x, args.y, args.theta)
+        start = time.monotonic()
+        reached = False
+        while True:
+            now = time.monotonic()
+            if now - start > args.timeout and not reached:
+                break
+            c.poll(0.05)
+            s, t = c.status, c.telem
+            if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
+                raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
+                                f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
+            ok = (s is not None and t is not None and s["setpoint_valid"]
+                  and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head)
+            progress.update(text=_progress(s, t, now - start))
+            if ok and not reached:
+                reached = True
+                if not args.quiet:
+                    progress.write(f"reached ({args.x}, {args.y}, {args.theta}) "
+                                   f"in {now - start:.2f} s: distance {t['dist'] * 1000:.1f} mm, "
+                                   f"heading {math.degrees(t['heading']):.2f} deg")
+                if not args.keep:
+                    return 0
+        raise OwmrError(f"target not reached within {args.timeout:g} s "
+                        f"(setpoint id {sid}; {_progress(c.status, c.telem, args.timeout)})")
 
 
 def _progress(s, t, elapsed):

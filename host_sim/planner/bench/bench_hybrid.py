@@ -21,6 +21,12 @@ import statistics
 import subprocess
 import sys
 
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, os.pardir, os.pardir, os.pardir, "tools"))
+
+from owmr import scenario  # noqa: E402
+from owmr.errors import OwmrError  # noqa: E402
+
 PAPER = {
     "warehouse_static": "paper (MATLAB, 800x600): A* 2310.6 s, 87.94 m; FAHP -, 106.36 m; "
                         "A*-FAHP (k=15) 2.8 s, 87.54 m",
@@ -45,6 +51,11 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("scenarios", nargs="+")
     args = ap.parse_args(argv)
+    try:
+        for sc in args.scenarios:
+            scenario.load(sc, kind="map")
+    except OwmrError as exc:
+        sys.exit(f"error: {exc}")
     for sc in args.scenarios:
         name = os.path.splitext(os.path.basename(sc))[0]
         base = run(args.tool, sc, "hybrid", None, "jps")

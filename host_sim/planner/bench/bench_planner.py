@@ -2,12 +2,12 @@
 """`make bench-planner`: our A* and jump point search against the PyPI peers
 on identical maps and costs, and the paper's Table 2 (map downscaling).
 
-Every search plans the same start and goal (4, 4) m -> (76, 56) m across the
-warehouse, on the same blocked cells, with straight steps costing 1 and
-diagonal ones sqrt(2). Each peer's path is re-costed here with those costs,
-and checked for blocked cells and corner cutting (a diagonal step past a
-blocked side cell, which our planner never takes): the tables say where a
-peer's rule differs. Times are medians of wall-clock time around the call
+Every search plans warehouse_static.yaml's start and goal, (4, 4) m ->
+(76, 56) m across the warehouse, on the same blocked cells, with straight
+steps costing 1 and diagonal ones sqrt(2). Each peer's path is re-costed
+here with those costs, and checked for blocked cells and corner cutting (a
+diagonal step past a blocked side cell, which our planner never takes): the
+tables say where a peer's rule differs. Times are medians of wall-clock time around the call
 (perf_counter); our times include copying the map into the search workspace
 on every call, tcod's do not (its AStar object copies the map once, outside
 the timing). Ratios are peer time / our time, measured in the same run.
@@ -25,10 +25,13 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, os.pardir, os.pardir, os.pardir, "tools"))
 
+from owmr import paths, scenario  # noqa: E402
 from owmr.plan import GridPlanner  # noqa: E402
 
 SQRT2 = math.sqrt(2.0)
-START_M, GOAL_M = (4.0, 4.0), (76.0, 56.0)
+# The stationary warehouse run's start and goal.
+_STATIC = scenario.load(paths.scenario("warehouse_static.yaml"), kind="map")
+START_M, GOAL_M = tuple(_STATIC["start"][:2]), tuple(_STATIC["goal"][:2])
 PAPER_TABLE2 = {  # factor: (time s, travel distance px, increase %), MATLAB, the paper's Table 2
     1: (2310.6, 863.01, 0.00), 2: (207.9, 864.18, 0.14), 3: (59.1, 863.6, 0.07),
     5: (17.9, 867.7, 0.54), 6: (12.5, 868.87, 0.68), 10: (5.1, 873.55, 1.22),
