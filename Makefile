@@ -1,8 +1,7 @@
 # owmr: the one entry point. `make help` lists the targets.
 #
-# Each layer adds its own rules in a fragment next to its sources
-# (firmware/firmware.mk, can_protocol/can_protocol.mk, host_sim/host_sim.mk,
-# tools/tools.mk, tests/tests.mk). A fragment that takes part in `make test`
+# Each layer adds its own rules in a fragment next to its sources, listed in
+# LAYERS below in the order they are included. A fragment that takes part in `make test`
 # appends a suite name to SUITES and defines the target `suite-NAME`, which
 # builds what it needs and runs it. tests/run_suites.py runs every suite in
 # order and prints the one closing line "N passed, N failed".
@@ -65,7 +64,13 @@ $(UNITY_STAMP): tools/unity.lock tools/fetch_unity.sh | $(VENV_STAMP)
 	@tools/fetch_unity.sh $(PY) $(BUILD)/unity
 
 # ---- layers ----------------------------------------------------------------
-include $(sort $(wildcard firmware/*.mk can_protocol/*.mk host_sim/*.mk tools/*.mk tests/*.mk))
+# In dependency order: a fragment may use the variables of those before it.
+LAYERS := can_protocol/can_protocol.mk \
+          host_runtime/host_runtime.mk \
+          firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
+          host_sim/plant.mk host_sim/planner.mk host_sim/fahp.mk \
+          tools/tools.mk tools/vcan.mk
+include $(wildcard $(LAYERS))
 
 # ---- tests -----------------------------------------------------------------
 test: setup

@@ -15,10 +15,12 @@ UNITY_CFLAGS  := -I$(UNITY_DIR)/src -DUNITY_INCLUDE_DOUBLE
 .PHONY: test-firmware-host suite-firmware-host
 SUITES += firmware-host
 
-$(FW_HOST_DIR)/tests/%: tests/firmware/core/%.c $(FW_CORE_SRC) $(wildcard $(FW_CORE_INC)/*.h tests/firmware/core/*.h) | setup-unity
+# test_checksum covers the protocol's E2E library too (host against target).
+$(FW_HOST_DIR)/tests/%: tests/firmware/core/%.c $(FW_CORE_SRC) $(CAN_E2E_SRC) $(CAN_E2E_HDR) \
+                        $(wildcard $(FW_CORE_INC)/*.h tests/firmware/core/*.h) | setup-unity
 	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_CORE_INC) -Itests/firmware/core $(UNITY_CFLAGS) \
-	  -o $@ $< $(FW_CORE_SRC) $(UNITY_SRC) -lm
+	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core $(UNITY_CFLAGS) \
+	  -o $@ $< $(FW_CORE_SRC) $(CAN_E2E_SRC) $(UNITY_SRC) -lm
 
 test-firmware-host: $(FW_HOST_BINS)
 	@fail=0; for t in $(FW_HOST_BINS); do echo "--- $$t"; $$t || fail=1; done; exit $$fail

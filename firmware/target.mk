@@ -31,7 +31,9 @@ TGT_TOOL     := $(PY) $(FW_PORT_DIR)/target_tool.py
 
 FW_CORE_HDRS := $(wildcard $(FW_CORE_INC)/*.h)
 FW_PORT_HDRS := $(wildcard $(FW_PORT_DIR)/*.h)
-TGT_CORE_OBJ := $(patsubst firmware/core/src/%.c,$(TGT_DIR)/core/%.o,$(FW_CORE_SRC))
+# The archive holds the core and the protocol's E2E library, which the node links.
+TGT_CORE_OBJ := $(patsubst firmware/core/src/%.c,$(TGT_DIR)/core/%.o,$(FW_CORE_SRC)) \
+                $(patsubst can_protocol/src/%.c,$(TGT_DIR)/proto/%.o,$(CAN_E2E_SRC))
 TGT_CORE_LIB := $(TGT_DIR)/libowmr_core.a
 TGT_CORE_CI  := $(TGT_CORE_OBJ:.o=.ci)
 # motion.c dispatches to the controllers through a table; the stack depth
@@ -47,6 +49,10 @@ $(TGT_DIR)/core/%.o: firmware/core/src/%.c $(FW_CORE_HDRS)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -fcallgraph-info=su -I$(FW_CORE_INC) -c -o $@ $<
 
+$(TGT_DIR)/proto/%.o: can_protocol/src/%.c $(CAN_E2E_HDR) $(FW_CORE_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -fcallgraph-info=su -I$(FW_CORE_INC) -I$(CAN_INC) -c -o $@ $<
+
 $(TGT_CORE_LIB): $(TGT_CORE_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
@@ -57,9 +63,9 @@ FW_IMAGE_SRC := $(addprefix $(FW_PORT_DIR)/,startup.c main.c bxcan.c clock.c sys
 FW_IMAGE_OBJ := $(patsubst $(FW_PORT_DIR)/%.c,$(TGT_DIR)/fw/%.o,$(FW_IMAGE_SRC))
 FW_ELF       := $(TGT_DIR)/owmr-fw.elf
 
-$(TGT_DIR)/fw/%.o: $(FW_PORT_DIR)/%.c $(FW_PORT_HDRS) $(FW_CORE_HDRS)
+$(TGT_DIR)/fw/%.o: $(FW_PORT_DIR)/%.c $(FW_PORT_HDRS) $(FW_CORE_HDRS) $(CAN_PROTO_H)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) -c -o $@ $<
+	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) $(CAN_CFLAGS) -c -o $@ $<
 
 # No heap and no semihosting: newlib-nano only for what the compiler may call
 # (memset/memcpy); nothing provides _sbrk, so a malloc fails the link.
@@ -74,8 +80,8 @@ firmware: $(FW_ELF) | setup-venv
 	@$(TGT_TOOL) softfloat --nm $(ARM_NM) $(FW_ELF) $(TGT_CORE_OBJ)
 
 # ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
-TGT_TEST_SRC := $(FW_CORE_TESTS)
-TGT_TEST_ELF := $(patsubst tests/firmware/core/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC))
+TGT_TEST_SRC := $(FW_CORE_TESTS) tests/can_protocol/test_e2e.c
+TGT_TEST_ELF := $(patsubst %.c,$(TGT_DIR)/tests/%.elf,$(notdir $(TGT_TEST_SRC)))
 TGT_SEMI_OBJ := $(TGT_DIR)/semihost/startup.o $(TGT_DIR)/semihost/unity.o
 # Test code may use doubles and libm (reference values); only the core must not.
 # OWMR_TARGET lets a test shorten an exhaustive sweep on the emulator.
@@ -94,7 +100,13 @@ $(TGT_DIR)/semihost/unity.o: $(UNITY_SRC) | setup-unity
 $(TGT_DIR)/tests/%.elf: tests/firmware/core/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld \
                         $(wildcard tests/firmware/core/*.h) | setup-unity
 	@mkdir -p $(@D)
-	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -Itests/firmware/core -I$(UNITY_DIR)/src \
+	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core -I$(UNITY_DIR)/src \
+	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
+	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
+
+$(TGT_DIR)/tests/%.elf: tests/can_protocol/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld | setup-unity
+	@mkdir -p $(@D)
+	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -I$(UNITY_DIR)/src \
 	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
 	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
 

@@ -64,14 +64,14 @@ suite-plant: test-plant
 
 # ---- the plant program ---------------------------------------------------------
 # Links the C codec generated from the DBC (can_protocol.mk: CAN_GEN_C/H in
-# build/gen/), the firmware core's e2e module, the generated LCM types and
+# build/gen/), the protocol's E2E library, the host runtime (SocketCAN, clock,
+# signals, CLI: host_runtime.mk), the generated LCM types and
 # liblcm from the venv (rpath, so no LD_LIBRARY_PATH is needed).
-PLANT_SRC      := $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_DIR)/can_io.c $(PLANT_DIR)/main.c
-PLANT_HDR      := $(PLANT_MODEL_H) $(PLANT_DIR)/proto.h $(PLANT_DIR)/can_io.h
-PLANT_E2E      := firmware/core/src/e2e.c
+PLANT_SRC      := $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_DIR)/main.c $(HOSTRT_SRC)
+PLANT_HDR      := $(PLANT_MODEL_H) $(PLANT_DIR)/proto.h $(HOSTRT_HDR)
 # LCM's headers and lcm-gen's output are not -Wconversion clean: they are
 # included as system headers, and the generated .c compiled without -Wconversion.
-PLANT_INC      := -I$(PLANT_DIR) -I$(FW_CORE_INC) -I$(CAN_GEN_DIR)
+PLANT_INC      := -I$(PLANT_DIR) -I$(FW_CORE_INC) $(CAN_CFLAGS)
 PLANT_LCM_INC   = -isystem $(LCM_SITE)/include -isystem $(LCM_C_DIR)
 PLANT_LCM_LIB   = -L$(LCM_SITE)/lib -Wl,-rpath,$(LCM_SITE)/lib -llcm
 PLANT_LCM_OBJ  := $(PLANT_BUILD)/lcm_types.o
@@ -81,9 +81,9 @@ $(PLANT_LCM_OBJ): $(LCM_C_STAMP)
 	cat $(LCM_C_SRC) > $(PLANT_BUILD)/lcm_types.c
 	$(HOST_CC) $(filter-out -Wconversion,$(PLANT_CFLAGS)) $(PLANT_LCM_INC) -c -o $@ $(PLANT_BUILD)/lcm_types.c
 
-$(PLANT_BIN): $(PLANT_SRC) $(PLANT_HDR) $(PLANT_E2E) $(FW_CORE_INC)/e2e.h $(CAN_GEN_C) $(CAN_GEN_H) $(PLANT_LCM_OBJ)
+$(PLANT_BIN): $(PLANT_SRC) $(PLANT_HDR) $(CAN_C_DEPS) $(PLANT_LCM_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(PLANT_CFLAGS) $(PLANT_DEFS) $(PLANT_INC) $(PLANT_LCM_INC) -o $@ $(PLANT_SRC) $(PLANT_E2E) \
+	$(HOST_CC) $(PLANT_CFLAGS) $(PLANT_DEFS) $(PLANT_INC) $(HOSTRT_CFLAGS) $(PLANT_LCM_INC) -o $@ $(PLANT_SRC) $(CAN_E2E_SRC) \
 	  $(CAN_GEN_C) $(PLANT_LCM_OBJ) $(PLANT_LCM_LIB) -lm
 
 plant: $(PLANT_BIN)
@@ -98,7 +98,7 @@ suite-plant-bus: $(PLANT_BIN) $(LCM_PY_STAMP) | setup-venv
 # The plant's protocol layer as a shared library, for the vector checks in pytest.
 PLANT_PROTO_LIB := $(PLANT_BUILD)/libowmr_plant_proto.so
 PYTEST_DEPS += $(PLANT_PROTO_LIB)
-$(PLANT_PROTO_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_DIR)/proto.c $(PLANT_DIR)/proto.h $(PLANT_E2E) $(CAN_GEN_C) $(CAN_GEN_H)
+$(PLANT_PROTO_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_DIR)/proto.c $(PLANT_DIR)/proto.h $(CAN_C_DEPS)
 	@mkdir -p $(@D)
 	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared $(PLANT_INC) -o $@ \
-	  $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_E2E) $(CAN_GEN_C) -lm
+	  $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(CAN_E2E_SRC) $(CAN_GEN_C) -lm

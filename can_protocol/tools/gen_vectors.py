@@ -25,10 +25,14 @@ ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 BO_RE = re.compile(r"^BO_ (\d+) (\w+): (\d+) (\w+)")
 SG_RE = re.compile(r"^ SG_ (\w+) : (\d+)\|(\d+)@1([+-]) \(([^,]+),([^)]+)\) \[([^|]+)\|([^\]]+)\]")
 ATTR_RE = re.compile(r'^BA_ "E2EDataID" BO_ (\d+) (\d+);')
+ADDRESSED_RE = re.compile(r'^BA_ "NodeAddressed" BO_ (\d+) 1;')
+BITS_RE = re.compile(r'^BA_ "NodeIdBits" (\d+);')
+# Robots whose identifiers the "nodes" vectors check, besides node 1 (the DBC's).
+OTHER_NODES = (2, 15)
 
 
 def parse_dbc(path):
-    messages, data_ids, current = {}, {}, None
+    messages, data_ids, addressed, bits, current = {}, {}, set(), None, None
     with open(path) as f:
         for line in f:
             m = BO_RE.match(line)
@@ -47,9 +51,27 @@ def parse_dbc(path):
             m = ATTR_RE.match(line)
             if m:
                 data_ids[int(m[1])] = int(m[2])
+            m = ADDRESSED_RE.match(line)
+            if m:
+                addressed.add(int(m[1]))
+            m = BITS_RE.match(line)
+            if m:
+                bits = int(m[1])
     for msg in messages.values():
         msg["data_id"] = data_ids.get(msg["frame_id"])
+        msg["node_bits"] = bits if msg["frame_id"] in addressed else None
     return messages
+
+
+def for_node(msg, node):
+    """The message as robot `node` sends or receives it: the node id replaces
+    node 1's in the low NodeIdBits of the identifier and of the Data ID."""
+    bits = msg["node_bits"]
+    moved = dict(msg)
+    moved["frame_id"] = (msg["frame_id"] >> bits << bits) | node
+    moved["data_id"] = (msg["data_id"] >> bits << bits) | node
+    moved["node"] = node
+    return moved
 
 
 def to_raw(sig, phys):
@@ -186,7 +208,7 @@ def make_vector(msg, phys, index):
     for name, sig in msg["signals"].items():
         if not sig["min"] <= Fraction(str(phys[name])) <= sig["max"]:
             raise ValueError(f"{msg['name']}.{name}: {phys[name]} outside the DBC range")
-    return {
+    vector = {
         "message": msg["name"],
         "frame_id": msg["frame_id"],
         "dlc": msg["dlc"],
@@ -195,6 +217,9 @@ def make_vector(msg, phys, index):
         "raw": raw,
         "data": data.hex().upper(),
     }
+    if msg["node_bits"]:
+        vector["node"] = msg.get("node", 1)  # the DBC lists node 1's identifier
+    return vector
 
 
 def main(argv):
@@ -207,18 +232,26 @@ def main(argv):
     os.makedirs(outdir, exist_ok=True)
     for group, names in GROUPS.items():
         vectors = [make_vector(messages[n], case, i) for n in names for i, case in enumerate(CASES[n])]
-        doc = {
-            "about": "owmr CAN test vectors, written by can_protocol/tools/gen_vectors.py "
-                     "(independent bit packing, crccheck CRC-8/SAE-J1850).",
-            "vectors": vectors,
-        }
-        path = os.path.join(outdir, f"{group}.json")
-        with open(path, "w") as f:
-            json.dump(doc, f, indent=1)
-            f.write("\n")
-        print(f"{path}: {len(vectors)} vectors")
+        write_group(outdir, group, vectors)
+    # Every node-addressed message for other robots: identifier, Data ID, CRC.
+    vectors = [make_vector(for_node(msg, node), CASES[name][0], node)
+               for name, msg in messages.items() if msg["node_bits"] for node in OTHER_NODES]
+    write_group(outdir, "nodes", vectors)
     # Standard check value, as a sanity check of the CRC used.
     assert Crc8SaeJ1850.calc(b"123456789") == 0x4B
+
+
+def write_group(outdir, group, vectors):
+    doc = {
+        "about": "owmr CAN test vectors, written by can_protocol/tools/gen_vectors.py "
+                 "(independent bit packing, crccheck CRC-8/SAE-J1850).",
+        "vectors": vectors,
+    }
+    path = os.path.join(outdir, f"{group}.json")
+    with open(path, "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    print(f"{path}: {len(vectors)} vectors")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,24 @@ def snake(name):
     return re.sub(r"([a-z0-9])([A-Z])", r"\1_\2", name).lower()
 
 
+def frame_id_checks(v, c):
+    """The identifier and Data ID: cantools' for the DBC's own listing, the
+    generated rule (owmr_protocol.h) for every node a vector names."""
+    if "node" not in v:
+        checks = [f"    TEST_ASSERT_EQUAL_UINT32({v['frame_id']}u, OWMR_{c}_FRAME_ID);",
+                  f"    TEST_ASSERT_EQUAL_UINT32({v['frame_id']}u, OWMR_{c}_ID);"]
+        if v["data_id"] is not None:
+            checks.append(f"    TEST_ASSERT_EQUAL_UINT32({v['data_id']}u, OWMR_{c}_DATA_ID);")
+        return checks
+    node = v["node"]
+    checks = [f"    TEST_ASSERT_EQUAL_UINT32({v['frame_id']}u, OWMR_{c}_ID({node}u));"]
+    if node == 1:
+        checks.append(f"    TEST_ASSERT_EQUAL_UINT32({v['frame_id']}u, OWMR_{c}_FRAME_ID);")
+    if v["data_id"] is not None:
+        checks.append(f"    TEST_ASSERT_EQUAL_UINT32({v['data_id']}u, OWMR_{c}_DATA_ID({node}u));")
+    return checks
+
+
 def vector_function(index, v, source):
     msg = snake(v["message"])
     dlc = v["dlc"]
@@ -29,7 +47,7 @@ def vector_function(index, v, source):
         f"static void test_vector_{index}(void)",
         "{",
         f"    static const uint8_t data[{dlc}] = {{{data}}};",
-        f"    TEST_ASSERT_EQUAL_UINT32({v['frame_id']}u, OWMR_{msg.upper()}_FRAME_ID);",
+        *frame_id_checks(v, msg.upper()),
         f"    TEST_ASSERT_EQUAL_UINT32({dlc}u, OWMR_{msg.upper()}_LENGTH);",
         f"    struct owmr_{msg}_t m;",
         f"    TEST_ASSERT_EQUAL_INT(0, owmr_{msg}_init(&m));",

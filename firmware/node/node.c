@@ -6,54 +6,58 @@
 
 #include "fw_err.h"
 #include "owmr.h"
+#include "owmr_protocol.h"
 
-#define SYNC_COUNTER_MAX 240u
-#define NMT_START 0x01u
-#define NMT_STOP 0x02u
-#define NMT_PREOP 0x80u
-#define NMT_RESET_NODE 0x81u
-#define NMT_RESET_COMM 0x82u
-#define HEARTBEAT_BASE 0x700u
-#define EMCY_BASE 0x080u
-#define DATA_ID(id) ((uint16_t)(0x1000u | (id)))
 #define TELEM_STATUS_EVERY_MAX 1000u
 
-/* Static description of the receive slots: identifier (0 = node-relative), DLC, Data ID. */
+/* The identifiers of node n's frames, by the DBC's rule (build/gen/owmr_protocol.h). */
+#define RX_SLOT(msg, node) {msg##_ID(node), msg##_DLC, msg##_DATA_ID(node)}
+#define RX_FIXED(msg) {msg##_ID, msg##_DLC, msg##_DATA_ID}
+
+/* One slot: identifier, DLC, Data ID. */
 typedef struct {
     uint16_t id;
     uint8_t dlc;
     uint16_t data_id;
 } slot_desc_t;
 
-static const slot_desc_t RX_DESC[NODE_RX_COUNT] = {
-    [NODE_RX_NMT] = {OWMR_NMT_FRAME_ID, OWMR_NMT_LENGTH, DATA_ID(OWMR_NMT_FRAME_ID)},
-    [NODE_RX_MODE] = {OWMR_MODE_CMD_FRAME_ID, OWMR_MODE_CMD_LENGTH, DATA_ID(OWMR_MODE_CMD_FRAME_ID)},
-    [NODE_RX_CONFIG] = {OWMR_CONFIG_CMD_FRAME_ID, OWMR_CONFIG_CMD_LENGTH, DATA_ID(OWMR_CONFIG_CMD_FRAME_ID)},
-    [NODE_RX_SP_POS] = {OWMR_POSE_SP_POS_FRAME_ID, OWMR_POSE_SP_POS_LENGTH, DATA_ID(OWMR_POSE_SP_POS_FRAME_ID)},
-    [NODE_RX_SP_HEAD] = {OWMR_POSE_SP_HEAD_FRAME_ID, OWMR_POSE_SP_HEAD_LENGTH, DATA_ID(OWMR_POSE_SP_HEAD_FRAME_ID)},
-    [NODE_RX_VEL_FF] = {OWMR_VEL_FF_FRAME_ID, OWMR_VEL_FF_LENGTH, DATA_ID(OWMR_VEL_FF_FRAME_ID)},
-    [NODE_RX_WHEEL_FB1] = {OWMR_WHEEL_FB1_FRAME_ID, OWMR_WHEEL_FB1_LENGTH, DATA_ID(OWMR_WHEEL_FB1_FRAME_ID)},
-    [NODE_RX_WHEEL_FB2] = {OWMR_WHEEL_FB2_FRAME_ID, OWMR_WHEEL_FB2_LENGTH, DATA_ID(OWMR_WHEEL_FB2_FRAME_ID)},
-    [NODE_RX_WHEEL_FB3] = {OWMR_WHEEL_FB3_FRAME_ID, OWMR_WHEEL_FB3_LENGTH, DATA_ID(OWMR_WHEEL_FB3_FRAME_ID)},
-    [NODE_RX_WHEEL_FB4] = {OWMR_WHEEL_FB4_FRAME_ID, OWMR_WHEEL_FB4_LENGTH, DATA_ID(OWMR_WHEEL_FB4_FRAME_ID)},
-    [NODE_RX_POSE_POS] = {OWMR_POSE_FB_POS_FRAME_ID, OWMR_POSE_FB_POS_LENGTH, DATA_ID(OWMR_POSE_FB_POS_FRAME_ID)},
-    [NODE_RX_POSE_HEAD] = {OWMR_POSE_FB_HEAD_FRAME_ID, OWMR_POSE_FB_HEAD_LENGTH, DATA_ID(OWMR_POSE_FB_HEAD_FRAME_ID)},
-    [NODE_RX_HB_CMD] = {0u, OWMR_HB_CMD_LENGTH, DATA_ID(OWMR_HB_CMD_FRAME_ID)},
-};
+static slot_desc_t rx_desc(node_rx_slot_t slot, uint8_t node)
+{
+    const slot_desc_t d[NODE_RX_COUNT] = {
+        [NODE_RX_NMT] = RX_FIXED(OWMR_NMT),
+        [NODE_RX_MODE] = RX_SLOT(OWMR_MODE_CMD, node),
+        [NODE_RX_CONFIG] = RX_SLOT(OWMR_CONFIG_CMD, node),
+        [NODE_RX_SP_POS] = RX_SLOT(OWMR_POSE_SP_POS, node),
+        [NODE_RX_SP_HEAD] = RX_SLOT(OWMR_POSE_SP_HEAD, node),
+        [NODE_RX_VEL_FF] = RX_SLOT(OWMR_VEL_FF, node),
+        [NODE_RX_WHEEL_FB1] = RX_SLOT(OWMR_WHEEL_FB1, node),
+        [NODE_RX_WHEEL_FB2] = RX_SLOT(OWMR_WHEEL_FB2, node),
+        [NODE_RX_WHEEL_FB3] = RX_SLOT(OWMR_WHEEL_FB3, node),
+        [NODE_RX_WHEEL_FB4] = RX_SLOT(OWMR_WHEEL_FB4, node),
+        [NODE_RX_POSE_POS] = RX_SLOT(OWMR_POSE_FB_POS, node),
+        [NODE_RX_POSE_HEAD] = RX_SLOT(OWMR_POSE_FB_HEAD, node),
+        [NODE_RX_HB_CMD] = RX_SLOT(OWMR_HB_CMD, node),
+    };
+    return d[slot];
+}
 
-static const slot_desc_t TX_DESC[NODE_TX_COUNT] = {
-    [NODE_TX_WHEEL1] = {OWMR_WHEEL_CMD1_FRAME_ID, OWMR_WHEEL_CMD1_LENGTH, DATA_ID(OWMR_WHEEL_CMD1_FRAME_ID)},
-    [NODE_TX_WHEEL2] = {OWMR_WHEEL_CMD2_FRAME_ID, OWMR_WHEEL_CMD2_LENGTH, DATA_ID(OWMR_WHEEL_CMD2_FRAME_ID)},
-    [NODE_TX_WHEEL3] = {OWMR_WHEEL_CMD3_FRAME_ID, OWMR_WHEEL_CMD3_LENGTH, DATA_ID(OWMR_WHEEL_CMD3_FRAME_ID)},
-    [NODE_TX_WHEEL4] = {OWMR_WHEEL_CMD4_FRAME_ID, OWMR_WHEEL_CMD4_LENGTH, DATA_ID(OWMR_WHEEL_CMD4_FRAME_ID)},
-    [NODE_TX_STATUS] = {OWMR_FW_STATUS_FRAME_ID, OWMR_FW_STATUS_LENGTH, DATA_ID(OWMR_FW_STATUS_FRAME_ID)},
-    [NODE_TX_DIAG] = {OWMR_FW_DIAG_FRAME_ID, OWMR_FW_DIAG_LENGTH, DATA_ID(OWMR_FW_DIAG_FRAME_ID)},
-    [NODE_TX_TELEM_ERR] = {OWMR_TELEM_ERR_FRAME_ID, OWMR_TELEM_ERR_LENGTH, DATA_ID(OWMR_TELEM_ERR_FRAME_ID)},
-    [NODE_TX_TELEM_V] = {OWMR_TELEM_V_FRAME_ID, OWMR_TELEM_V_LENGTH, DATA_ID(OWMR_TELEM_V_FRAME_ID)},
-    [NODE_TX_TELEM_W] = {OWMR_TELEM_W_FRAME_ID, OWMR_TELEM_W_LENGTH, DATA_ID(OWMR_TELEM_W_FRAME_ID)},
-    [NODE_TX_HB] = {0u, OWMR_HB_FW_LENGTH, DATA_ID(OWMR_HB_FW_FRAME_ID)},
-    [NODE_TX_EMCY] = {0u, OWMR_EMCY_FW_LENGTH, DATA_ID(OWMR_EMCY_FW_FRAME_ID)},
-};
+static slot_desc_t tx_desc(node_tx_slot_t slot, uint8_t node)
+{
+    const slot_desc_t d[NODE_TX_COUNT] = {
+        [NODE_TX_WHEEL1] = RX_SLOT(OWMR_WHEEL_CMD1, node),
+        [NODE_TX_WHEEL2] = RX_SLOT(OWMR_WHEEL_CMD2, node),
+        [NODE_TX_WHEEL3] = RX_SLOT(OWMR_WHEEL_CMD3, node),
+        [NODE_TX_WHEEL4] = RX_SLOT(OWMR_WHEEL_CMD4, node),
+        [NODE_TX_STATUS] = RX_SLOT(OWMR_FW_STATUS, node),
+        [NODE_TX_DIAG] = RX_SLOT(OWMR_FW_DIAG, node),
+        [NODE_TX_TELEM_ERR] = RX_SLOT(OWMR_TELEM_ERR, node),
+        [NODE_TX_TELEM_V] = RX_SLOT(OWMR_TELEM_V, node),
+        [NODE_TX_TELEM_W] = RX_SLOT(OWMR_TELEM_W, node),
+        [NODE_TX_HB] = RX_SLOT(OWMR_HB_FW, node),
+        [NODE_TX_EMCY] = RX_SLOT(OWMR_EMCY_FW, node),
+    };
+    return d[slot];
+}
 
 /* ---- arithmetic helpers ------------------------------------------------------- */
 
@@ -83,23 +87,18 @@ static int64_t clamp64(int64_t v, int64_t lo, int64_t hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
-/* Raw value with scale 1/1000 (mm, mrad, mm/s) to Q16.16, rounded. */
-static fx_t milli_to_fx(int32_t raw)
+/* A raw signal value of per_unit counts per unit to Q16.16, rounded, saturated. */
+static fx_t raw_to_fx(int32_t raw, int64_t per_unit)
 {
-    return (fx_t)clamp64(div_round((int64_t)raw * 65536, 1000), INT32_MIN, INT32_MAX);
+    return (fx_t)clamp64(div_round((int64_t)raw * 65536, per_unit), INT32_MIN, INT32_MAX);
 }
 
-/* Q16.16 to a raw integer of scale num/den units, rounded, saturated to [lo, hi]. */
+/* Q16.16 to a raw integer of per_unit counts per unit, rounded, saturated to [lo, hi]. */
 static int32_t fx_to_raw(fx_t v, int64_t per_unit, int64_t lo, int64_t hi)
 {
     return (int32_t)clamp64(div_round((int64_t)v * per_unit, 65536), lo, hi);
 }
 
-/* Wheel speed raw (0.002 rad/s) to Q16.16. */
-static fx_t wheel_to_fx(int16_t raw)
-{
-    return (fx_t)div_round((int64_t)raw * 65536, 500);
-}
 
 /* ---- outbox ------------------------------------------------------------------- */
 
@@ -122,28 +121,28 @@ static void out_push(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data)
 /* Protects buf (payload packed) with the slot's E2E sender and queues it. */
 static void out_e2e(node_t *n, node_tx_slot_t slot, uint16_t id, uint8_t *buf, int packed)
 {
-    if (packed != (int)TX_DESC[slot].dlc) {
+    if (packed != (int)n->tx[slot].dlc) {
         n->faults |= NODE_FAULT_INTERNAL;
         return;
     }
     (void)e2e_tx_protect(&n->tx[slot], buf);
-    out_push(n, id, TX_DESC[slot].dlc, buf);
+    out_push(n, id, n->tx[slot].dlc, buf);
 }
 
 static uint8_t nmt_state_of(node_state_t s)
 {
     switch (s) {
     case NODE_BOOT:
-        return 0x00u;
+        return OWMR_NMT_STATE_BOOT_UP;
     case NODE_OPERATIONAL:
-        return 0x05u;
+        return OWMR_NMT_STATE_OPERATIONAL;
     case NODE_STOPPED:
     case NODE_ESTOP:
-        return 0x04u;
+        return OWMR_NMT_STATE_STOPPED;
     case NODE_PRE_OPERATIONAL:
     case NODE_FAULT:
     default:
-        return 0x7Fu;
+        return OWMR_NMT_STATE_PRE_OPERATIONAL;
     }
 }
 
@@ -153,7 +152,7 @@ static void send_heartbeat(node_t *n, uint32_t now_ms)
     uint8_t buf[8] = {0};
     m.nmt_state = nmt_state_of(n->state);
     m.node_state = (uint8_t)n->state;
-    out_e2e(n, NODE_TX_HB, (uint16_t)(HEARTBEAT_BASE + n->cfg.node_id), buf, owmr_hb_fw_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_HB, OWMR_HB_FW_ID(n->cfg.node_id), buf, owmr_hb_fw_pack(buf, &m, sizeof buf));
     n->last_hb_ms = now_ms;
 }
 
@@ -162,10 +161,13 @@ static void send_emcy(node_t *n, uint16_t code)
     struct owmr_emcy_fw_t m = {0};
     uint8_t buf[8] = {0};
     m.error_code = code;
-    m.error_register = code == NODE_EMCY_RESET ? 0u : (uint8_t)(0x01u | ((code & 0xF000u) == 0x8000u ? 0x10u : 0u));
+    /* CANopen: communication errors are the 0x8xxx codes. */
+    m.error_register = code == NODE_EMCY_RESET ? 0u
+                       : (uint8_t)(OWMR_ERROR_REGISTER_BIT_GENERIC |
+                                   ((code & 0xF000u) == 0x8000u ? OWMR_ERROR_REGISTER_BIT_COMMUNICATION : 0u));
     m.faults = n->faults;
     m.node_state = (uint8_t)n->state;
-    out_e2e(n, NODE_TX_EMCY, (uint16_t)(EMCY_BASE + n->cfg.node_id), buf, owmr_emcy_fw_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_EMCY, OWMR_EMCY_FW_ID(n->cfg.node_id), buf, owmr_emcy_fw_pack(buf, &m, sizeof buf));
 }
 
 static void send_status(node_t *n)
@@ -183,7 +185,7 @@ static void send_status(node_t *n)
     m.version_major = NODE_VERSION_MAJOR;
     m.stopping = n->stopping ? 1u : 0u;
     m.lockstep = n->cfg.lockstep ? 1u : 0u;
-    out_e2e(n, NODE_TX_STATUS, OWMR_FW_STATUS_FRAME_ID, buf, owmr_fw_status_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_STATUS, OWMR_FW_STATUS_ID(n->cfg.node_id), buf, owmr_fw_status_pack(buf, &m, sizeof buf));
 }
 
 static void send_diag(node_t *n, uint32_t now_ms)
@@ -196,7 +198,7 @@ static void send_diag(node_t *n, uint32_t now_ms)
     m.rej_dlc = sat_u8(n->rej[NODE_REJ_DLC]);
     m.rej_invalid = sat_u8(n->rej[NODE_REJ_INVALID]);
     m.can_errors = sat_u8(n->can_errors);
-    out_e2e(n, NODE_TX_DIAG, OWMR_FW_DIAG_FRAME_ID, buf, owmr_fw_diag_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_DIAG, OWMR_FW_DIAG_ID(n->cfg.node_id), buf, owmr_fw_diag_pack(buf, &m, sizeof buf));
     n->last_diag_ms = now_ms;
 }
 
@@ -204,22 +206,25 @@ static void send_telemetry(node_t *n)
 {
     uint8_t buf[8] = {0};
     struct owmr_telem_err_t e = {0};
-    e.dist = (uint32_t)fx_to_raw(n->tm.dist_err, 1000, 0, 0xFFFFFF);
-    e.heading = (int16_t)fx_to_raw(n->tm.heading_err, 1000, -3142, 3142);
+    e.dist = (uint32_t)fx_to_raw(n->tm.dist_err, OWMR_TELEM_ERR_DIST_PER_UNIT, OWMR_TELEM_ERR_DIST_RAW_MIN,
+                                 OWMR_TELEM_ERR_DIST_RAW_MAX);
+    e.heading = (int16_t)fx_to_raw(n->tm.heading_err, OWMR_TELEM_ERR_HEADING_PER_UNIT, OWMR_TELEM_ERR_HEADING_RAW_MIN,
+                                   OWMR_TELEM_ERR_HEADING_RAW_MAX);
     e.sync_counter = n->sync_counter;
-    out_e2e(n, NODE_TX_TELEM_ERR, OWMR_TELEM_ERR_FRAME_ID, buf, owmr_telem_err_pack(buf, &e, sizeof buf));
+    out_e2e(n, NODE_TX_TELEM_ERR, OWMR_TELEM_ERR_ID(n->cfg.node_id), buf, owmr_telem_err_pack(buf, &e, sizeof buf));
     for (int ch = 0; ch < (int)MOTION_CH_COUNT; ch++) {
         struct owmr_telem_v_t t = {0};
         uint8_t b[8] = {0};
-        t.si = (uint16_t)fx_to_raw(n->tm.si[ch], 32768, 0, 0xFFFF);
-        t.reward = (int16_t)fx_to_raw(n->tm.rew[ch], 256, INT16_MIN, INT16_MAX);
-        t.mo = (int16_t)fx_to_raw(n->tm.mo[ch], 1000, INT16_MIN, INT16_MAX);
+        t.si = (uint16_t)fx_to_raw(n->tm.si[ch], OWMR_TELEM_V_SI_PER_UNIT, OWMR_TELEM_V_SI_RAW_MIN, OWMR_TELEM_V_SI_RAW_MAX);
+        t.reward = (int16_t)fx_to_raw(n->tm.rew[ch], OWMR_TELEM_V_REWARD_PER_UNIT, OWMR_TELEM_V_REWARD_RAW_MIN,
+                                      OWMR_TELEM_V_REWARD_RAW_MAX);
+        t.mo = (int16_t)fx_to_raw(n->tm.mo[ch], OWMR_TELEM_V_MO_PER_UNIT, OWMR_TELEM_V_MO_RAW_MIN, OWMR_TELEM_V_MO_RAW_MAX);
         /* TelemV and TelemW share one layout. */
         int packed = owmr_telem_v_pack(b, &t, sizeof b);
         if (ch == (int)MOTION_CH_TRANS) {
-            out_e2e(n, NODE_TX_TELEM_V, OWMR_TELEM_V_FRAME_ID, b, packed);
+            out_e2e(n, NODE_TX_TELEM_V, OWMR_TELEM_V_ID(n->cfg.node_id), b, packed);
         } else {
-            out_e2e(n, NODE_TX_TELEM_W, OWMR_TELEM_W_FRAME_ID, b, packed);
+            out_e2e(n, NODE_TX_TELEM_W, OWMR_TELEM_W_ID(n->cfg.node_id), b, packed);
         }
     }
 }
@@ -229,11 +234,12 @@ static void send_wheels(node_t *n)
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
         struct owmr_wheel_cmd1_t m = {0};
         uint8_t buf[8] = {0};
-        m.speed = (int16_t)fx_to_raw(n->wheels[i], 500, -32767, 32767);
+        m.speed = (int16_t)fx_to_raw(n->wheels[i], OWMR_WHEEL_CMD1_SPEED_PER_UNIT, OWMR_WHEEL_CMD1_SPEED_RAW_MIN,
+                                     OWMR_WHEEL_CMD1_SPEED_RAW_MAX);
         m.sync_counter = n->sync_counter;
         m.node_state = (uint8_t)n->state;
         /* The four channels share one layout. */
-        out_e2e(n, (node_tx_slot_t)(NODE_TX_WHEEL1 + i), TX_DESC[NODE_TX_WHEEL1 + i].id, buf,
+        out_e2e(n, (node_tx_slot_t)(NODE_TX_WHEEL1 + i), n->tx_id[NODE_TX_WHEEL1 + i], buf,
                 owmr_wheel_cmd1_pack(buf, &m, sizeof buf));
     }
 }
@@ -356,16 +362,15 @@ void node_default_config(node_config_t *c)
     if (c == NULL) {
         return;
     }
-    c->node_id = NODE_ID_DEFAULT;
-    c->commander_id = NODE_COMMANDER_ID_DEFAULT;
+    c->node_id = OWMR_NODE_ID_FW;
     c->lockstep = false;
     c->autostart = false;
     c->rate_hz = 100u;
     c->cmd_timeout_ms = 500u;
     c->fb_timeout_steps = 20u;
-    c->heartbeat_ms = 100u;
-    c->diag_ms = 100u;
-    c->e2e_resync_ms = E2E_RESYNC_MS_DEFAULT;
+    c->heartbeat_ms = OWMR_HB_FW_CYCLE_MS;
+    c->diag_ms = OWMR_FW_DIAG_CYCLE_MS;
+    c->e2e_resync_ms = OWMR_E2E_RESYNC_MS;
     c->status_every = 1u;
     c->telemetry_every = 1u;
     c->stop_decel = FX(40.0);
@@ -423,8 +428,7 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
     if (n == NULL || c == NULL) {
         return FW_EFAULT;
     }
-    if (c->node_id < 1u || c->node_id > 127u || c->commander_id < 1u || c->commander_id > 127u ||
-        c->commander_id == c->node_id || c->rate_hz < 1u || c->rate_hz > 1000u || c->cmd_timeout_ms < 1u ||
+    if (c->node_id < OWMR_NODE_ID_MIN || c->node_id > OWMR_NODE_ID_MAX || c->rate_hz < 1u || c->rate_hz > 1000u || c->cmd_timeout_ms < 1u ||
         c->fb_timeout_steps < 1u || c->heartbeat_ms < 1u || c->diag_ms < 1u || c->status_every < 1u ||
         c->status_every > TELEM_STATUS_EVERY_MAX || c->telemetry_every > TELEM_STATUS_EVERY_MAX ||
         c->stop_decel <= 0) {
@@ -442,17 +446,19 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
         return rc;
     }
     for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
-        const e2e_cfg_t ec = {.data_id = RX_DESC[i].data_id,
-                              .dlc = RX_DESC[i].dlc,
-                              .max_delta = E2E_MAX_DELTA_DEFAULT,
-                              .resync_ms = c->e2e_resync_ms};
+        const slot_desc_t d = rx_desc((node_rx_slot_t)i, c->node_id);
+        const e2e_cfg_t ec = {
+            .data_id = d.data_id, .dlc = d.dlc, .max_delta = OWMR_E2E_MAX_DELTA, .resync_ms = c->e2e_resync_ms};
+        n->rx_id[i] = d.id;
         rc = e2e_rx_init(&n->rx[i], &ec);
         if (rc != FW_OK) {
             return rc;
         }
     }
     for (int i = 0; i < (int)NODE_TX_COUNT; i++) {
-        rc = e2e_tx_init(&n->tx[i], TX_DESC[i].data_id, TX_DESC[i].dlc);
+        const slot_desc_t d = tx_desc((node_tx_slot_t)i, c->node_id);
+        n->tx_id[i] = d.id;
+        rc = e2e_tx_init(&n->tx[i], d.data_id, d.dlc);
         if (rc != FW_OK) {
             return rc;
         }
@@ -554,28 +560,28 @@ static void handle_nmt(node_t *n, const uint8_t *data, uint32_t now_ms)
     }
     bool latched = n->state == NODE_FAULT || n->state == NODE_ESTOP;
     switch (m.command) {
-    case NMT_START:
+    case OWMR_NMT_COMMAND_START:
         if (latched) {
             reject(n, NODE_REJ_INVALID);
         } else {
             set_state(n, NODE_OPERATIONAL);
         }
         break;
-    case NMT_STOP:
+    case OWMR_NMT_COMMAND_STOP:
         if (latched) {
             reject(n, NODE_REJ_INVALID);
         } else {
             set_state(n, NODE_STOPPED);
         }
         break;
-    case NMT_PREOP:
+    case OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL:
         if (latched) {
             reject(n, NODE_REJ_INVALID);
         } else {
             set_state(n, NODE_PRE_OPERATIONAL);
         }
         break;
-    case NMT_RESET_NODE: {
+    case OWMR_NMT_COMMAND_RESET_NODE: {
         /* The application restarts: counters, latches and the setpoint go. */
         node_config_t cfg = n->cfg;
         if (node_init(n, &cfg, now_ms) != FW_OK) {
@@ -583,7 +589,7 @@ static void handle_nmt(node_t *n, const uint8_t *data, uint32_t now_ms)
         }
         break;
     }
-    case NMT_RESET_COMM:
+    case OWMR_NMT_COMMAND_RESET_COMMUNICATION:
         reset_comm(n, now_ms);
         break;
     default:
@@ -659,8 +665,8 @@ static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
         }
         l->have_pos = true;
         l->pos_id = m.setpoint_id;
-        l->x = milli_to_fx(m.x);
-        l->y = milli_to_fx(m.y);
+        l->x = raw_to_fx(m.x, OWMR_POSE_SP_POS_X_PER_UNIT);
+        l->y = raw_to_fx(m.y, OWMR_POSE_SP_POS_Y_PER_UNIT);
     } else {
         struct owmr_pose_sp_head_t m; /* PoseSpHead and PoseFbHead share one layout. */
         if (owmr_pose_sp_head_unpack(&m, data, OWMR_POSE_SP_HEAD_LENGTH) != 0 ||
@@ -670,7 +676,7 @@ static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
         }
         l->have_head = true;
         l->head_id = m.setpoint_id;
-        l->theta = milli_to_fx(m.theta);
+        l->theta = raw_to_fx(m.theta, OWMR_POSE_SP_HEAD_THETA_PER_UNIT);
     }
 }
 
@@ -682,9 +688,9 @@ static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
         reject(n, NODE_REJ_INVALID);
         return;
     }
-    n->ff.vx = milli_to_fx(m.vx);
-    n->ff.vy = milli_to_fx(m.vy);
-    n->ff.wz = milli_to_fx(m.omega);
+    n->ff.vx = raw_to_fx(m.vx, OWMR_VEL_FF_VX_PER_UNIT);
+    n->ff.vy = raw_to_fx(m.vy, OWMR_VEL_FF_VY_PER_UNIT);
+    n->ff.wz = raw_to_fx(m.omega, OWMR_VEL_FF_OMEGA_PER_UNIT);
     n->last_cmd_ms = now_ms;
     n->last_cmd_step = n->steps;
 }
@@ -696,7 +702,7 @@ static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
         reject(n, NODE_REJ_INVALID);
         return;
     }
-    n->wheel_fb[i] = wheel_to_fx(m.speed);
+    n->wheel_fb[i] = raw_to_fx(m.speed, OWMR_WHEEL_FB1_SPEED_PER_UNIT);
     n->encoder[i] = m.encoder;
     n->wheel_seen |= (uint8_t)(1u << i);
     n->wheel_age[i] = 0u;
@@ -710,7 +716,7 @@ static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
         reject(n, NODE_REJ_DLC);
         return;
     }
-    if (data[0] < 1u || data[0] > SYNC_COUNTER_MAX) {
+    if (data[0] < OWMR_SYNC_COUNTER_RAW_MIN || data[0] > OWMR_SYNC_COUNTER_RAW_MAX) {
         reject(n, NODE_REJ_INVALID);
         return;
     }
@@ -723,11 +729,8 @@ static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
 
 static int slot_of(const node_t *n, uint16_t id)
 {
-    if (id == HEARTBEAT_BASE + n->cfg.commander_id) {
-        return NODE_RX_HB_CMD;
-    }
     for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
-        if (RX_DESC[i].id == id && i != NODE_RX_HB_CMD) {
+        if (n->rx_id[i] == id) {
             return i;
         }
     }
@@ -743,7 +746,7 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         reject(n, NODE_REJ_DLC);
         return;
     }
-    if (id == OWMR_SYNC_FRAME_ID) {
+    if (id == OWMR_SYNC_ID) {
         handle_sync(n, dlc, data);
         return;
     }
@@ -916,8 +919,9 @@ int node_tick(node_t *n, uint32_t now_ms)
     if (n->cfg.lockstep) {
         return FW_EPERM;
     }
-    n->sync_counter = n->sync_counter >= SYNC_COUNTER_MAX ? 1u : (uint8_t)(n->sync_counter + 1u);
-    out_push(n, OWMR_SYNC_FRAME_ID, OWMR_SYNC_LENGTH, &n->sync_counter);
+    n->sync_counter = n->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX ? (uint8_t)OWMR_SYNC_COUNTER_RAW_MIN
+                                                                  : (uint8_t)(n->sync_counter + 1u);
+    out_push(n, OWMR_SYNC_ID, OWMR_SYNC_LENGTH, &n->sync_counter);
     step(n);
     return FW_OK;
 }
@@ -982,10 +986,10 @@ uint8_t node_rx_ids(const node_t *n, uint16_t *ids, uint8_t max)
     }
     uint8_t k = 0u;
     if (k < max) {
-        ids[k++] = OWMR_SYNC_FRAME_ID;
+        ids[k++] = OWMR_SYNC_ID;
     }
     for (int i = 0; i < (int)NODE_RX_COUNT && k < max; i++) {
-        ids[k++] = i == NODE_RX_HB_CMD ? (uint16_t)(HEARTBEAT_BASE + n->cfg.commander_id) : RX_DESC[i].id;
+        ids[k++] = n->rx_id[i];
     }
     return k;
 }

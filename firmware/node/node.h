@@ -30,33 +30,32 @@
 #include "e2e.h"
 #include "fx.h"
 #include "motion.h"
+#include "owmr_protocol.h"
 
 #define NODE_VERSION_MAJOR 1u
 #define NODE_VERSION_MINOR 0u
 
-#define NODE_ID_DEFAULT 1u
-#define NODE_COMMANDER_ID_DEFAULT 2u
 #define NODE_OUTBOX_LEN 32u
 
 /** Node states (FwStatus.node_state). */
 typedef enum {
-    NODE_BOOT = 0,
-    NODE_PRE_OPERATIONAL = 1,
-    NODE_OPERATIONAL = 2,
-    NODE_STOPPED = 3,
-    NODE_FAULT = 4,
-    NODE_ESTOP = 5
+    NODE_BOOT = OWMR_NODE_STATE_BOOT,
+    NODE_PRE_OPERATIONAL = OWMR_NODE_STATE_PRE_OPERATIONAL,
+    NODE_OPERATIONAL = OWMR_NODE_STATE_OPERATIONAL,
+    NODE_STOPPED = OWMR_NODE_STATE_STOPPED,
+    NODE_FAULT = OWMR_NODE_STATE_FAULT,
+    NODE_ESTOP = OWMR_NODE_STATE_ESTOP
 } node_state_t;
 
 /** FwStatus.faults bits. */
-#define NODE_FAULT_POSE_TIMEOUT 0x01u
-#define NODE_FAULT_WHEEL_TIMEOUT 0x02u
-#define NODE_FAULT_CMD_TIMEOUT 0x04u
-#define NODE_FAULT_ESTOP 0x08u
-#define NODE_FAULT_CAN_ERROR 0x10u
-#define NODE_FAULT_OVERRUN 0x20u
-#define NODE_FAULT_TX_DROP 0x40u
-#define NODE_FAULT_INTERNAL 0x80u
+#define NODE_FAULT_POSE_TIMEOUT OWMR_FAULT_BIT_POSE_TIMEOUT
+#define NODE_FAULT_WHEEL_TIMEOUT OWMR_FAULT_BIT_WHEEL_TIMEOUT
+#define NODE_FAULT_CMD_TIMEOUT OWMR_FAULT_BIT_CMD_TIMEOUT
+#define NODE_FAULT_ESTOP OWMR_FAULT_BIT_ESTOP
+#define NODE_FAULT_CAN_ERROR OWMR_FAULT_BIT_CAN_ERROR
+#define NODE_FAULT_OVERRUN OWMR_FAULT_BIT_OVERRUN
+#define NODE_FAULT_TX_DROP OWMR_FAULT_BIT_TX_DROP
+#define NODE_FAULT_INTERNAL OWMR_FAULT_BIT_INTERNAL
 
 /** node_can_error() flags. */
 #define NODE_CANERR_OTHER 0x01u   /**< Any error frame (bit, stuff, form, ack, ...). */
@@ -65,35 +64,35 @@ typedef enum {
 #define NODE_CANERR_RESTART 0x08u /**< Controller restarted after bus-off. */
 
 /** EMCY error codes. */
-#define NODE_EMCY_RESET 0x0000u
-#define NODE_EMCY_CAN_PASSIVE 0x8120u
-#define NODE_EMCY_HEARTBEAT 0x8130u
-#define NODE_EMCY_BUSOFF 0x8140u
-#define NODE_EMCY_POSE_TIMEOUT 0xFF10u
-#define NODE_EMCY_WHEEL_TIMEOUT 0xFF11u
-#define NODE_EMCY_ESTOP 0xFF20u
+#define NODE_EMCY_RESET OWMR_EMCY_CODE_ERROR_RESET
+#define NODE_EMCY_CAN_PASSIVE OWMR_EMCY_CODE_CAN_ERROR_PASSIVE
+#define NODE_EMCY_HEARTBEAT OWMR_EMCY_CODE_HEARTBEAT_LOST
+#define NODE_EMCY_BUSOFF OWMR_EMCY_CODE_BUS_OFF_RECOVERED
+#define NODE_EMCY_POSE_TIMEOUT OWMR_EMCY_CODE_POSE_TIMEOUT
+#define NODE_EMCY_WHEEL_TIMEOUT OWMR_EMCY_CODE_WHEEL_TIMEOUT
+#define NODE_EMCY_ESTOP OWMR_EMCY_CODE_ESTOP
 
 /** ConfigCmd parameter ids (value Q16.16). */
 typedef enum {
-    NODE_PARAM_PID_TRANS_KP = 1,
-    NODE_PARAM_PID_TRANS_KI = 2,
-    NODE_PARAM_PID_TRANS_KD = 3,
-    NODE_PARAM_PID_ROT_KP = 4,
-    NODE_PARAM_PID_ROT_KI = 5,
-    NODE_PARAM_PID_ROT_KD = 6,
-    NODE_PARAM_BLS_TRANS_ALPHA = 16,
-    NODE_PARAM_BLS_TRANS_BETA = 17,
-    NODE_PARAM_BLS_TRANS_OUT_GAIN = 18,
-    NODE_PARAM_BLS_TRANS_ERR_NORM = 19,
-    NODE_PARAM_BLS_ROT_ALPHA = 20,
-    NODE_PARAM_BLS_ROT_BETA = 21,
-    NODE_PARAM_BLS_ROT_OUT_GAIN = 22,
-    NODE_PARAM_BLS_ROT_ERR_NORM = 23,
-    NODE_PARAM_V_MAX = 32,
-    NODE_PARAM_W_MAX = 33,
-    NODE_PARAM_A_MAX = 34,
-    NODE_PARAM_ALPHA_MAX = 35,
-    NODE_PARAM_WHEEL_MAX = 36
+    NODE_PARAM_PID_TRANS_KP = OWMR_CONFIG_PARAM_PID_TRANS_KP,
+    NODE_PARAM_PID_TRANS_KI = OWMR_CONFIG_PARAM_PID_TRANS_KI,
+    NODE_PARAM_PID_TRANS_KD = OWMR_CONFIG_PARAM_PID_TRANS_KD,
+    NODE_PARAM_PID_ROT_KP = OWMR_CONFIG_PARAM_PID_ROT_KP,
+    NODE_PARAM_PID_ROT_KI = OWMR_CONFIG_PARAM_PID_ROT_KI,
+    NODE_PARAM_PID_ROT_KD = OWMR_CONFIG_PARAM_PID_ROT_KD,
+    NODE_PARAM_BLS_TRANS_ALPHA = OWMR_CONFIG_PARAM_BLS_TRANS_ALPHA,
+    NODE_PARAM_BLS_TRANS_BETA = OWMR_CONFIG_PARAM_BLS_TRANS_BETA,
+    NODE_PARAM_BLS_TRANS_OUT_GAIN = OWMR_CONFIG_PARAM_BLS_TRANS_OUT_GAIN,
+    NODE_PARAM_BLS_TRANS_ERR_NORM = OWMR_CONFIG_PARAM_BLS_TRANS_ERR_NORM,
+    NODE_PARAM_BLS_ROT_ALPHA = OWMR_CONFIG_PARAM_BLS_ROT_ALPHA,
+    NODE_PARAM_BLS_ROT_BETA = OWMR_CONFIG_PARAM_BLS_ROT_BETA,
+    NODE_PARAM_BLS_ROT_OUT_GAIN = OWMR_CONFIG_PARAM_BLS_ROT_OUT_GAIN,
+    NODE_PARAM_BLS_ROT_ERR_NORM = OWMR_CONFIG_PARAM_BLS_ROT_ERR_NORM,
+    NODE_PARAM_V_MAX = OWMR_CONFIG_PARAM_V_MAX,
+    NODE_PARAM_W_MAX = OWMR_CONFIG_PARAM_W_MAX,
+    NODE_PARAM_A_MAX = OWMR_CONFIG_PARAM_A_MAX,
+    NODE_PARAM_ALPHA_MAX = OWMR_CONFIG_PARAM_ALPHA_MAX,
+    NODE_PARAM_WHEEL_MAX = OWMR_CONFIG_PARAM_WHEEL_MAX
 } node_param_t;
 
 /** Rejection reasons, indexes of node_t.rej. */
@@ -149,8 +148,7 @@ typedef struct {
 
 /** Configuration; node_default_config() fills the documented defaults. */
 typedef struct {
-    uint8_t node_id;            /**< CANopen node id, 1..127 (heartbeat 0x700+id, EMCY 0x080+id). */
-    uint8_t commander_id;       /**< Node id whose heartbeat is consumed, 1..127. */
+    uint8_t node_id;            /**< Node id = robot, OWMR_NODE_ID_MIN..MAX; every identifier follows it. */
     bool lockstep;              /**< true: one step per received Sync; false: node_tick(). */
     bool autostart;             /**< Enter OPERATIONAL after boot without an NMT start. */
     uint16_t rate_hz;           /**< Control rate, 1..1000; dt = 1 / rate_hz. */
@@ -184,6 +182,8 @@ typedef struct {
     node_state_t resume;               /**< State a reset of FAULT/E-STOP returns to. */
     e2e_rx_t rx[NODE_RX_COUNT];        /**< E2E receivers. */
     e2e_tx_t tx[NODE_TX_COUNT];        /**< E2E senders. */
+    uint16_t rx_id[NODE_RX_COUNT];     /**< Identifier of each receive slot (from node_id). */
+    uint16_t tx_id[NODE_TX_COUNT];     /**< Identifier of each transmit slot (from node_id). */
     node_latch_t sp_latch;             /**< Setpoint halves. */
     node_latch_t fb_latch;             /**< Pose feedback halves. */
     bool sp_valid;                     /**< A setpoint is latched. */

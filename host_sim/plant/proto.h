@@ -6,10 +6,10 @@
  * generates from the DBC; physical scaling is done here in double precision.
  *
  * E2E (docs/can-protocol.md): crc = CRC-8/SAE-J1850 over the message's
- * 16-bit data ID (0x1000 | frame ID, low byte first) and every payload byte
+ * 16-bit data ID (low byte first) and every payload byte
  * but the last, which holds the CRC; a 4-bit alive counter in the low nibble
  * of the byte before it. Sync carries no E2E. Senders and receivers use the
- * firmware core's e2e module, so the plant accepts exactly what the firmware
+ * protocol's e2e library, so the plant accepts exactly what the firmware
  * accepts.
  */
 #ifndef OWMR_PLANT_PROTO_H
@@ -20,36 +20,14 @@
 #include <stdint.h>
 
 #include "e2e.h"
+#include "owmr_protocol.h"
 
 #define PROTO_NUM_WHEELS 4
 
-/* Frame IDs, from the DBC. */
-#define PROTO_ID_NMT 0x000u
-#define PROTO_ID_SYNC 0x080u
-#define PROTO_ID_EMCY_FW 0x081u
-#define PROTO_ID_POSE_SP_POS 0x110u
-#define PROTO_ID_POSE_SP_HEAD 0x111u
-#define PROTO_ID_VEL_FF 0x112u
-#define PROTO_ID_CMD_ACK 0x118u
-#define PROTO_ID_WHEEL_CMD1 0x120u /**< ..0x123 */
-#define PROTO_ID_WHEEL_FB1 0x130u  /**< ..0x133 */
-#define PROTO_ID_POSE_FB_POS 0x138u
-#define PROTO_ID_POSE_FB_HEAD 0x139u
-#define PROTO_ID_FW_STATUS 0x180u
-#define PROTO_ID_FW_DIAG 0x181u
-#define PROTO_ID_HB_FW 0x701u
-#define PROTO_ID_HB_PLANT 0x703u
-
-#define PROTO_E2E_DATA_ID(frame_id) ((uint16_t)(0x1000u | (frame_id)))
-
-/** CANopen NMT states carried in heartbeats. */
-#define PROTO_NMT_BOOT 0
-#define PROTO_NMT_STOPPED 4
-#define PROTO_NMT_OPERATIONAL 5
-#define PROTO_NMT_PRE_OPERATIONAL 127
-
-/** Firmware node state (FwStatus.node_state). */
-#define PROTO_FW_OPERATIONAL 2
+/* Identifiers, Data IDs, scales and value tables come from the DBC through
+ * build/gen/owmr_protocol.h; every frame of a robot carries its node id. */
+#define PROTO_NMT_OPERATIONAL OWMR_NMT_STATE_OPERATIONAL
+#define PROTO_FW_OPERATIONAL OWMR_NODE_STATE_OPERATIONAL
 
 /** One frame: ID, length, payload. */
 typedef struct {
@@ -98,19 +76,29 @@ typedef struct {
 #define PROTO_NUM_RX 12
 
 typedef struct {
+    uint8_t node;              /**< the robot (firmware node id) this plant drives. */
     e2e_tx_t tx[PROTO_NUM_TX]; /**< senders: WheelFb1..4, PoseFbPos, PoseFbHead, HbPlant. */
+    uint16_t tx_id[PROTO_NUM_TX]; /**< their identifiers. */
     e2e_rx_t rx[PROTO_NUM_RX]; /**< receivers, see proto.c. */
+    uint16_t rx_id[PROTO_NUM_RX]; /**< their identifiers. */
     uint8_t sp_id_pos, sp_id_head; /**< setpoint_id of the pending halves. */
     bool sp_have_pos, sp_have_head;
     double sp_pending[3];
     proto_bus_state_t bus;
 } proto_t;
 
-/** Returns 0, or a negative error if the E2E set-up fails (it cannot with the DBC's DLCs). */
-int proto_init(proto_t *p);
+/**
+ * Sets up the plant's side for robot `node` (OWMR_NODE_ID_MIN..MAX).
+ * Returns 0, -EINVAL for a node id out of range, or a negative error if the
+ * E2E set-up fails (it cannot with the DBC's DLCs).
+ */
+int proto_init(proto_t *p, uint8_t node);
 
 /** sizeof(proto_t), for tests that load the plant through ctypes. */
 size_t proto_sizeof(void);
+
+/** The layout of proto_frame_t for ctypes bindings: sizeof, then the offsets of id, dlc, data. */
+void proto_frame_layout(size_t out[4]);
 
 /** Frames the plant sends. Values are rounded and clamped to the signal ranges. */
 void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, proto_frame_t *f);
@@ -126,6 +114,6 @@ void proto_pack_hb_plant(proto_t *p, uint8_t nmt_state, proto_frame_t *f);
 proto_rx_kind_t proto_decode(proto_t *p, const proto_frame_t *f, uint32_t now_ms, int *wheel);
 
 /** The IDs the plant reads, for the kernel filters. Returns how many (<= max). */
-size_t proto_rx_ids(uint32_t *ids, size_t max);
+size_t proto_rx_ids(const proto_t *p, uint32_t *ids, size_t max);
 
 #endif

@@ -1,10 +1,11 @@
 /* The shared vectors (the JSON files in can_protocol/vectors) against the generated C
- * codec and the firmware's E2E check, byte for byte. */
+ * codec, the generated identifier rule and the protocol's E2E check, byte for byte. */
 #include <stdint.h>
 #include <string.h>
 
 #include "e2e.h"
 #include "owmr.h"
+#include "owmr_protocol.h"
 #include "unity.h"
 
 void setUp(void) {}
@@ -14,7 +15,7 @@ void tearDown(void) {}
  * flipped bit in any byte fails the CRC. */
 static void check_e2e_rx(uint16_t data_id, const uint8_t *data, uint8_t dlc)
 {
-    const e2e_cfg_t cfg = {.data_id = data_id, .dlc = dlc, .max_delta = E2E_MAX_DELTA_DEFAULT, .resync_ms = 0};
+    const e2e_cfg_t cfg = {.data_id = data_id, .dlc = dlc, .max_delta = OWMR_E2E_MAX_DELTA, .resync_ms = 0};
     e2e_rx_t rx;
     TEST_ASSERT_EQUAL_INT(0, e2e_rx_init(&rx, &cfg));
     TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, data, dlc, 0));

@@ -40,14 +40,16 @@ def test_vectors_cover_every_message(proto):
 def test_vector_encode_decode(proto, v):
     name = v["message"]
     data = bytes.fromhex(v["data"])
-    assert proto.frame_id(name) == v["frame_id"]
-    assert proto.data_id(name) == v["data_id"]
+    node = v.get("node", p.NODE_FW)
+    assert proto.frame_id(name, node) == v["frame_id"]
+    assert proto.data_id(name, node) == v["data_id"]
+    assert proto.name_of(v["frame_id"]) == name
     phys = dict(v["physical"])
     counter = phys.pop("counter") if proto.is_protected(name) else 0
     if proto.is_protected(name):
         phys.pop("crc")
     # Encode: the E2E fields are filled by the helper.
-    assert proto.encode(name, phys, counter) == data
+    assert proto.encode(name, phys, counter, node) == data
     # Decode: checked, physical values within half a scale step.
     got_name, values = proto.decode(v["frame_id"], data)
     assert got_name == name
@@ -63,7 +65,7 @@ def test_vector_encode_decode(proto, v):
 def test_vector_rejections(proto, v):
     name = v["message"]
     data = bytes.fromhex(v["data"])
-    rx = p.E2ERx(proto, name)
+    rx = p.E2ERx(proto, name, node=v.get("node", p.NODE_FW))
     if not proto.is_protected(name):
         assert rx.check(data, now=0.0) == p.OK
         return
@@ -154,8 +156,14 @@ def test_encode_rejects_bad_input(proto):
 
 def test_receiver_feed_and_heartbeat_of_other_node(proto):
     rx = p.E2EReceiver(proto)
-    msg = proto.can_message(p.HB_CMD, {"nmt_state": 5, "node_state": 0}, counter=3, frame_id=p.heartbeat_id(9))
-    assert rx.feed(msg.arbitration_id, msg.data, 0.0) == (None, None, "unknown")
-    name, values, status = rx.feed(msg.arbitration_id, msg.data, 0.0, name=p.HB_CMD)
+    # Robot 9's commander heartbeat: CANopen node 16 + 9, identifier 0x719.
+    msg = proto.can_message(p.HB_CMD, {"nmt_state": 5, "node_state": 0}, counter=3, node=9)
+    assert msg.arbitration_id == p.heartbeat_id(9 + p.COMMANDER_NODE_OFFSET) == 0x719
+    name, values, status = rx.feed(msg.arbitration_id, msg.data, 0.0)
     assert (name, values["nmt_state"], values["counter"], status) == (p.HB_CMD, 5, 3, p.OK_INITIAL)
+    # Robot 1's receiver rejects robot 9's frame: the Data ID differs.
+    assert rx.feed(proto.frame_id(p.HB_CMD), msg.data, 0.0)[2] == "crc"
+    # Node id 0 and unused function codes are no message.
+    assert rx.feed(0x710, msg.data, 0.0) == (None, None, "unknown")
+    assert rx.feed(0x7F1, msg.data, 0.0) == (None, None, "unknown")
     assert p.next_sync_counter(240) == 1 and p.next_sync_counter(0) == 1 and p.next_sync_counter(7) == 8

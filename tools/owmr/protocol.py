@@ -22,44 +22,76 @@ raises E2EError, ``crc8(data)`` is CRC-8/SAE-J1850.
 """
 
 import enum
+import importlib.util
 import os
+import subprocess
+import sys
 import time
 
 import cantools
+from crccheck.crc import Crc8SaeJ1850
 
 from .errors import OwmrError
 
-# ---- the DBC ----------------------------------------------------------------
+# ---- the DBC and what is generated from it ------------------------------------
 
-DBC_PATH = os.path.normpath(
-    os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "can_protocol", "owmr.dbc")
-)
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+DBC_PATH = os.path.join(ROOT, "can_protocol", "owmr.dbc")
+GEN_TOOL = os.path.join(ROOT, "can_protocol", "tools", "gen_protocol.py")
+GEN_DIR = os.environ.get("OWMR_GEN") or os.path.join(ROOT, "build", "gen")
+
+
+def _generated():
+    """build/gen/owmr_protocol.py, written by the generator when missing or older than the DBC."""
+    path = os.path.join(GEN_DIR, "owmr_protocol.py")
+    try:
+        stale = os.path.getmtime(path) < max(os.path.getmtime(DBC_PATH), os.path.getmtime(GEN_TOOL))
+    except OSError:
+        stale = True
+    if stale:
+        header = os.path.join(GEN_DIR, "owmr_protocol.h")
+        done = subprocess.run([sys.executable, GEN_TOOL, DBC_PATH, header, path], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise OwmrError(f"cannot generate {path}: {done.stderr.strip() or done.stdout.strip()}")
+    spec = importlib.util.spec_from_file_location("owmr_protocol_generated", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.PROTOCOL
+
+
+GEN = _generated()
+NODE_ID_BITS = GEN["node_id_bits"]
+NODE_ID_MASK = (1 << NODE_ID_BITS) - 1
+NODE_ID_MIN, NODE_ID_MAX = 1, NODE_ID_MASK
+BITRATE = GEN["bitrate"]
+_MESSAGES = {m["name"]: m for m in GEN["messages"]}
 
 # ---- node ids (CANopen) ------------------------------------------------------
 
-NODE_FW = 0x01
-NODE_COMMANDER = 0x02
-NODE_PLANT = 0x03
+NODE_FW = GEN["nodes"]["FW"]
+NODE_COMMANDER = GEN["nodes"]["COMMANDER"]
+NODE_PLANT = GEN["nodes"]["PLANT"]
+COMMANDER_NODE_OFFSET = NODE_COMMANDER - NODE_FW
 
-NMT_ID = 0x000
-SYNC_ID = 0x080
-EMCY_BASE = 0x080
-HEARTBEAT_BASE = 0x700
+NMT_ID = _MESSAGES["Nmt"]["frame_id"]
+SYNC_ID = _MESSAGES["Sync"]["frame_id"]
+EMCY_BASE = _MESSAGES["EmcyFw"]["fc"] << NODE_ID_BITS
+HEARTBEAT_BASE = _MESSAGES["HbFw"]["fc"] << NODE_ID_BITS
 
 
 def heartbeat_id(node):
     """CANopen heartbeat identifier of a node: 0x700 + node id."""
-    return HEARTBEAT_BASE + _node(node)
+    return HEARTBEAT_BASE + _node(node, 127)
 
 
 def emcy_id(node):
-    """CANopen EMCY identifier of a node: 0x080 + node id."""
+    """CANopen EMCY identifier of a firmware node: 0x080 + node id."""
     return EMCY_BASE + _node(node)
 
 
-def _node(node):
-    if not 1 <= int(node) <= 127:
-        raise ValueError(f"CANopen node id must be 1..127, not {node}")
+def _node(node, top=NODE_ID_MAX):
+    if not 1 <= int(node) <= top:
+        raise ValueError(f"node id must be 1..{top}, not {node}")
     return int(node)
 
 
@@ -73,6 +105,7 @@ CONFIG_CMD = "ConfigCmd"
 POSE_SP_POS = "PoseSpPos"
 POSE_SP_HEAD = "PoseSpHead"
 VEL_FF = "VelFf"
+CMD_ACK = "CmdAck"
 WHEEL_CMD = ("WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4")
 WHEEL_FB = ("WheelFb1", "WheelFb2", "WheelFb3", "WheelFb4")
 POSE_FB_POS = "PoseFbPos"
@@ -86,89 +119,59 @@ HB_FW = "HbFw"
 HB_CMD = "HbCmd"
 HB_PLANT = "HbPlant"
 
-# ---- enumerations ---------------------------------------------------------------
+# ---- enumerations: the DBC's value tables ------------------------------------------
 
 
-class NodeState(enum.IntEnum):
-    """The firmware's node state (FwStatus.node_state, HbFw.node_state)."""
-
-    BOOT = 0
-    PRE_OPERATIONAL = 1
-    OPERATIONAL = 2
-    STOPPED = 3
-    FAULT = 4
-    ESTOP = 5
+def _enum(name, table):
+    return enum.IntEnum(name, {v.upper(): k for k, v in GEN["tables"][table].items()})
 
 
-class NmtState(enum.IntEnum):
-    """CANopen NMT state in byte 0 of a heartbeat."""
+NodeState = _enum("NodeState", "NodeState")
+NodeState.__doc__ = "The firmware's node state (FwStatus.node_state, HbFw.node_state)."
+NmtState = _enum("NmtState", "NmtState")
+NmtState.__doc__ = "CANopen NMT state in byte 0 of a heartbeat."
+NmtCommand = _enum("NmtCommand", "NmtCommand")
+NmtCommand.__doc__ = "CANopen NMT command specifiers (Nmt.command)."
+EmcyCode = _enum("EmcyCode", "EmcyCode")
+ConfigParam = _enum("ConfigParam", "ConfigParam")
 
-    BOOT_UP = 0x00
-    STOPPED = 0x04
-    OPERATIONAL = 0x05
-    PRE_OPERATIONAL = 0x7F
-
-
-class NmtCommand(enum.IntEnum):
-    """CANopen NMT command specifiers (Nmt.command)."""
-
-    START = 0x01
-    STOP = 0x02
-    ENTER_PRE_OPERATIONAL = 0x80
-    RESET_NODE = 0x81
-    RESET_COMMUNICATION = 0x82
-
-
-CONTROLLER_BLS = 0
-CONTROLLER_PID = 1
-CONTROLLERS = {"bls": CONTROLLER_BLS, "pid": CONTROLLER_PID}
+CONTROLLERS = {v.lower(): k for k, v in GEN["tables"]["Controller"].items()}
+CONTROLLER_BLS = CONTROLLERS["bls"]
+CONTROLLER_PID = CONTROLLERS["pid"]
 
 # FwStatus.faults bits.
-FAULT_POSE_TIMEOUT = 1 << 0
-FAULT_WHEEL_TIMEOUT = 1 << 1
-FAULT_CMD_TIMEOUT = 1 << 2
-FAULT_ESTOP = 1 << 3
-FAULT_CAN_ERROR = 1 << 4
-FAULT_OVERRUN = 1 << 5
-FAULT_TX_DROP = 1 << 6
-FAULT_INTERNAL = 1 << 7
-FAULT_NAMES = {
-    FAULT_POSE_TIMEOUT: "pose-timeout",
-    FAULT_WHEEL_TIMEOUT: "wheel-timeout",
-    FAULT_CMD_TIMEOUT: "cmd-timeout",
-    FAULT_ESTOP: "estop",
-    FAULT_CAN_ERROR: "can-error",
-    FAULT_OVERRUN: "overrun",
-    FAULT_TX_DROP: "tx-drop",
-    FAULT_INTERNAL: "internal",
-}
+FAULT_NAMES = {k: v.replace("_", "-") for k, v in GEN["tables"]["FaultBit"].items()}
+_FAULT = {v.upper(): k for k, v in GEN["tables"]["FaultBit"].items()}
+FAULT_POSE_TIMEOUT = _FAULT["POSE_TIMEOUT"]
+FAULT_WHEEL_TIMEOUT = _FAULT["WHEEL_TIMEOUT"]
+FAULT_CMD_TIMEOUT = _FAULT["CMD_TIMEOUT"]
+FAULT_ESTOP = _FAULT["ESTOP"]
+FAULT_CAN_ERROR = _FAULT["CAN_ERROR"]
+FAULT_OVERRUN = _FAULT["OVERRUN"]
+FAULT_TX_DROP = _FAULT["TX_DROP"]
+FAULT_INTERNAL = _FAULT["INTERNAL"]
 
-SYNC_COUNTER_MAX = 240  # CANopen SYNC counter 1..240, wraps 240 -> 1
+_SYNC_COUNTER = _MESSAGES["Sync"]["signals"][0]
+SYNC_COUNTER_MIN = _SYNC_COUNTER["raw_min"]
+SYNC_COUNTER_MAX = _SYNC_COUNTER["raw_max"]  # CANopen SYNC counter 1..240, wraps 240 -> 1
 
 
 def next_sync_counter(counter):
     """The SYNC counter after ``counter`` (1..240, wrapping; 0 starts at 1)."""
-    return 1 if counter >= SYNC_COUNTER_MAX or counter < 1 else counter + 1
+    return SYNC_COUNTER_MIN if counter >= SYNC_COUNTER_MAX or counter < SYNC_COUNTER_MIN else counter + 1
 
 
 # ---- E2E -------------------------------------------------------------------------
 
-CRC8_POLY = 0x1D
-CRC8_INIT = 0xFF
-CRC8_XOROUT = 0xFF
 COUNTER_MOD = 16
-MAX_DELTA = 2
-RESYNC_S = 1.0
+MAX_DELTA = GEN["e2e_max_delta"]
+RESYNC_S = GEN["e2e_resync_ms"] / 1000.0
 E2E_SIGNALS = ("counter", "crc")
 
 
-def crc8(data, crc=CRC8_INIT, final=True):
+def crc8(data):
     """CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF); check value 0x4B."""
-    for byte in bytes(data):
-        crc ^= byte
-        for _ in range(8):
-            crc = ((crc << 1) ^ CRC8_POLY) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ CRC8_XOROUT if final else crc
+    return Crc8SaeJ1850.calc(bytes(data))
 
 
 def frame_crc(data_id, data):
@@ -198,8 +201,10 @@ class Protocol:
     """The DBC with E2E-aware encode and decode.
 
     ``db`` is the cantools database. Messages are named as in the DBC
-    (the constants above). Heartbeat and EMCY frames of the default node ids
-    decode by their DBC identifiers.
+    (the constants above). The DBC lists node-addressed messages with node 1's
+    identifier; ``frame_id(name, node)`` and ``data_id(name, node)`` apply the
+    generated rule (function code plus node id) for any robot, and ``decode``
+    reads the node from the identifier.
     """
 
     def __init__(self, dbc_path=DBC_PATH):
@@ -209,7 +214,8 @@ class Protocol:
             raise OwmrError(f"cannot load the CAN database {dbc_path}: {exc}") from exc
         self.dbc_path = dbc_path
         self._by_name = {m.name: m for m in self.db.messages}
-        self._by_id = {m.frame_id: m for m in self.db.messages}
+        self._fixed = {m["frame_id"]: m["name"] for m in GEN["messages"] if not m["node_addressed"]}
+        self._by_fc = {m["fc"]: m["name"] for m in GEN["messages"] if m["node_addressed"]}
 
     # -- lookup --
     def message(self, name):
@@ -219,18 +225,35 @@ class Protocol:
         except KeyError:
             raise ProtocolError(f"no message {name!r} in {os.path.basename(self.dbc_path)}") from None
 
-    def frame_id(self, name):
-        return self.message(name).frame_id
+    def is_node_addressed(self, name):
+        self.message(name)
+        return _MESSAGES[name]["node_addressed"]
+
+    def frame_id(self, name, node=NODE_FW):
+        """The identifier of ``name`` for robot ``node`` (ignored for fixed identifiers)."""
+        gen = _MESSAGES[self.message(name).name]
+        if not gen["node_addressed"]:
+            return gen["frame_id"]
+        return (gen["fc"] << NODE_ID_BITS) | _node(node)
+
+    def node_of(self, frame_id):
+        """The robot a frame belongs to, or None for a fixed identifier."""
+        return None if frame_id in self._fixed else frame_id & NODE_ID_MASK
 
     def name_of(self, frame_id):
         """The message name of an identifier, or None."""
-        m = self._by_id.get(frame_id)
-        return m.name if m else None
+        if frame_id in self._fixed:
+            return self._fixed[frame_id]
+        if frame_id & NODE_ID_MASK == 0:
+            return None
+        return self._by_fc.get(frame_id >> NODE_ID_BITS)
 
-    def data_id(self, name):
-        """The implicit E2E Data ID of a message, or None (Sync)."""
-        attr = self.message(name).dbc.attributes.get("E2EDataID")
-        return attr.value if attr is not None and attr.value else None
+    def data_id(self, name, node=NODE_FW):
+        """The implicit E2E Data ID of a message for robot ``node``, or None (Sync)."""
+        gen = _MESSAGES[self.message(name).name]
+        if gen["data_id"] is None:
+            return None
+        return gen["data_id"] - NODE_FW + _node(node) if gen["node_addressed"] else gen["data_id"]
 
     def is_protected(self, name):
         return self.data_id(name) is not None
@@ -241,7 +264,7 @@ class Protocol:
         return [s.name for s in self.message(name).signals if not (protected and s.name in E2E_SIGNALS)]
 
     # -- encode / decode --
-    def encode(self, name, values, counter=0):
+    def encode(self, name, values, counter=0, node=NODE_FW):
         """The payload bytes of ``name`` with physical ``values``.
 
         Every non-E2E signal must be given. For protected messages ``counter``
@@ -267,24 +290,27 @@ class Protocol:
         except (cantools.database.EncodeError, ValueError, KeyError) as exc:
             raise ProtocolError(f"{name}: {exc}") from exc
         if protected:
-            data[-1] = frame_crc(self.data_id(name), data)
+            data[-1] = frame_crc(self.data_id(name, node), data)
         return bytes(data)
 
     def decode(self, frame_id, data, check=True, name=None):
         """(name, physical values) of a frame; the E2E fields are kept in values.
 
-        ``name`` decodes a frame sent on a moved identifier (e.g. a heartbeat
-        of another node id). With ``check`` a wrong DLC or CRC raises E2EError;
-        an unknown identifier raises ProtocolError.
+        ``name`` decodes a frame sent on another identifier (e.g. a heartbeat
+        of another CANopen node id). With ``check`` a wrong DLC or CRC raises
+        E2EError; an unknown identifier raises ProtocolError.
         """
-        m = self.message(name) if name else self._by_id.get(frame_id)
-        if m is None:
+        name = name or self.name_of(frame_id)
+        if name is None:
             raise ProtocolError(f"unknown CAN identifier 0x{frame_id:03X}")
+        m = self.message(name)
+        node = self.node_of(frame_id) if self.is_node_addressed(name) else NODE_FW
+        node = node or NODE_FW
         data = bytes(data)
         if check:
             if len(data) != m.length:
                 raise E2EError(f"{m.name}: DLC {len(data)}, expected {m.length}", "dlc")
-            data_id = self.data_id(m.name)
+            data_id = self.data_id(m.name, node)
             if data_id is not None and frame_crc(data_id, data) != data[-1]:
                 raise E2EError(f"{m.name}: bad CRC 0x{data[-1]:02X}", "crc")
         try:
@@ -293,13 +319,13 @@ class Protocol:
             raise ProtocolError(f"{m.name}: {exc}") from exc
         return m.name, values
 
-    def can_message(self, name, values, counter=0, frame_id=None):
-        """A python-can Message carrying ``encode(name, values, counter)``."""
+    def can_message(self, name, values, counter=0, frame_id=None, node=NODE_FW):
+        """A python-can Message carrying ``encode(name, values, counter, node)``."""
         import can
 
         return can.Message(
-            arbitration_id=self.frame_id(name) if frame_id is None else frame_id,
-            data=self.encode(name, values, counter),
+            arbitration_id=self.frame_id(name, node) if frame_id is None else frame_id,
+            data=self.encode(name, values, counter, node),
             is_extended_id=False,
         )
 
@@ -307,15 +333,16 @@ class Protocol:
 class E2ETx:
     """Sender side of one message: encodes with a counter that advances per frame."""
 
-    def __init__(self, proto, name, counter=0, frame_id=None):
+    def __init__(self, proto, name, counter=0, frame_id=None, node=NODE_FW):
         self.proto = proto
         self.name = name
+        self.node = node
         self.counter = int(counter) % COUNTER_MOD
-        self.frame_id = proto.frame_id(name) if frame_id is None else frame_id
+        self.frame_id = proto.frame_id(name, node) if frame_id is None else frame_id
 
     def encode(self, values):
         """(frame_id, payload bytes) of the next frame."""
-        data = self.proto.encode(self.name, values, self.counter)
+        data = self.proto.encode(self.name, values, self.counter, self.node)
         if self.proto.is_protected(self.name):
             self.counter = (self.counter + 1) % COUNTER_MOD
         return self.frame_id, data
@@ -343,11 +370,11 @@ class E2ERx:
     ``now`` is a monotonic time in seconds (default time.monotonic()).
     """
 
-    def __init__(self, proto, name, max_delta=MAX_DELTA, resync_s=RESYNC_S):
+    def __init__(self, proto, name, max_delta=MAX_DELTA, resync_s=RESYNC_S, node=NODE_FW):
         self.proto = proto
         self.name = name
         self.length = proto.message(name).length
-        self.data_id = proto.data_id(name)
+        self.data_id = proto.data_id(name, node)
         self.max_delta = max_delta
         self.resync_s = resync_s
         self.synced = False
@@ -391,21 +418,33 @@ class E2ERx:
 
 
 class E2EReceiver:
-    """One E2ERx per message of the DBC; ``feed`` checks and decodes a frame.
+    """One E2ERx per identifier seen; ``feed`` checks and decodes a frame.
 
     Returns (name, values, status): name None for an unknown identifier,
-    values None for a rejected frame.
+    values None for a rejected frame. ``rx`` maps each identifier to its E2ERx;
+    ``by_name(name)`` gives robot 1's.
     """
 
     def __init__(self, proto=None, max_delta=MAX_DELTA, resync_s=RESYNC_S):
         self.proto = proto or Protocol()
-        self.rx = {m.name: E2ERx(self.proto, m.name, max_delta, resync_s) for m in self.proto.db.messages}
+        self.max_delta, self.resync_s = max_delta, resync_s
+        self.rx = {}
+
+    def by_name(self, name, node=NODE_FW):
+        return self._rx(self.proto.frame_id(name, node), name)
+
+    def _rx(self, frame_id, name):
+        rx = self.rx.get(frame_id)
+        if rx is None:
+            node = (self.proto.node_of(frame_id) or NODE_FW) if self.proto.is_node_addressed(name) else NODE_FW
+            rx = self.rx[frame_id] = E2ERx(self.proto, name, self.max_delta, self.resync_s, node)
+        return rx
 
     def feed(self, frame_id, data, now=None, name=None):
         name = name or self.proto.name_of(frame_id)
         if name is None:
             return None, None, "unknown"
-        status = self.rx[name].check(data, now)
+        status = self._rx(frame_id, name).check(data, now)
         if status in REJECTED:
             return name, None, status
         return name, self.proto.decode(frame_id, data, check=False, name=name)[1], status

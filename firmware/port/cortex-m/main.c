@@ -26,10 +26,10 @@
 #include "fx.h"
 #include "kin.h"
 #include "motion.h"
+#include "owmr_protocol.h"
 #include "systick.h"
 
 #define TICK_HZ 1000u
-#define CAN_BITRATE 500000u
 
 /* State shared between the SysTick handler and the main loop. */
 static motion_t motion;
@@ -66,7 +66,7 @@ static int can_setup(const clock_info_t *clk) {
     clock_enable_can1();
     const bxcan_config_t cfg = {
         .pclk_hz = clk->pclk1_hz,
-        .bitrate = CAN_BITRATE,
+        .bitrate = OWMR_BITRATE, /* the DBC's Baudrate */
         .sample_permille = 875u,
         .sjw = 1u,
         .auto_bus_off = 1u,

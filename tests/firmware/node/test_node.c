@@ -8,12 +8,33 @@
 #include "fw_err.h"
 #include "node.h"
 #include "owmr.h"
+#include "owmr_protocol.h"
 #include "unity.h"
 
 void setUp(void) {}
 void tearDown(void) {}
 
 #define MAXF 256
+/* The node the tests talk to unless they say otherwise; identifiers and Data
+ * IDs come from the generated header (the vector suite checks the rule itself). */
+#define N1 OWMR_NODE_ID_FW
+
+static const uint16_t WHEEL_CMD_FC[4] = {OWMR_WHEEL_CMD1_FC, OWMR_WHEEL_CMD2_FC, OWMR_WHEEL_CMD3_FC,
+                                         OWMR_WHEEL_CMD4_FC};
+
+static uint16_t wheel_fb_id(uint8_t node, uint16_t i)
+{
+    const uint16_t ids[4] = {OWMR_WHEEL_FB1_ID(node), OWMR_WHEEL_FB2_ID(node), OWMR_WHEEL_FB3_ID(node),
+                             OWMR_WHEEL_FB4_ID(node)};
+    return ids[i];
+}
+
+static uint16_t wheel_fb_data_id(uint8_t node, uint16_t i)
+{
+    const uint16_t ids[4] = {OWMR_WHEEL_FB1_DATA_ID(node), OWMR_WHEEL_FB2_DATA_ID(node),
+                             OWMR_WHEEL_FB3_DATA_ID(node), OWMR_WHEEL_FB4_DATA_ID(node)};
+    return ids[i];
+}
 
 /* ---- a peer: one E2E sender per message ------------------------------------------ */
 
@@ -21,23 +42,30 @@ typedef struct {
     e2e_tx_t nmt, mode, config, sp_pos, sp_head, ff, wfb[4], pfb_pos, pfb_head, hb;
     uint8_t sync;
     uint8_t sample;
+    uint8_t node; /* the robot the peer's frames are for */
 } peer_t;
+
+static void peer_init_node(peer_t *p, uint8_t node)
+{
+    memset(p, 0, sizeof *p);
+    p->node = node;
+    (void)e2e_tx_init(&p->nmt, OWMR_NMT_DATA_ID, OWMR_NMT_LENGTH);
+    (void)e2e_tx_init(&p->mode, OWMR_MODE_CMD_DATA_ID(node), OWMR_MODE_CMD_LENGTH);
+    (void)e2e_tx_init(&p->config, OWMR_CONFIG_CMD_DATA_ID(node), OWMR_CONFIG_CMD_LENGTH);
+    (void)e2e_tx_init(&p->sp_pos, OWMR_POSE_SP_POS_DATA_ID(node), OWMR_POSE_SP_POS_LENGTH);
+    (void)e2e_tx_init(&p->sp_head, OWMR_POSE_SP_HEAD_DATA_ID(node), OWMR_POSE_SP_HEAD_LENGTH);
+    (void)e2e_tx_init(&p->ff, OWMR_VEL_FF_DATA_ID(node), OWMR_VEL_FF_LENGTH);
+    for (uint16_t i = 0; i < 4; i++) {
+        (void)e2e_tx_init(&p->wfb[i], wheel_fb_data_id(node, i), OWMR_WHEEL_FB1_LENGTH);
+    }
+    (void)e2e_tx_init(&p->pfb_pos, OWMR_POSE_FB_POS_DATA_ID(node), OWMR_POSE_FB_POS_LENGTH);
+    (void)e2e_tx_init(&p->pfb_head, OWMR_POSE_FB_HEAD_DATA_ID(node), OWMR_POSE_FB_HEAD_LENGTH);
+    (void)e2e_tx_init(&p->hb, OWMR_HB_CMD_DATA_ID(node), OWMR_HB_CMD_LENGTH);
+}
 
 static void peer_init(peer_t *p)
 {
-    memset(p, 0, sizeof *p);
-    (void)e2e_tx_init(&p->nmt, 0x1000, OWMR_NMT_LENGTH);
-    (void)e2e_tx_init(&p->mode, 0x1101, OWMR_MODE_CMD_LENGTH);
-    (void)e2e_tx_init(&p->config, 0x1102, OWMR_CONFIG_CMD_LENGTH);
-    (void)e2e_tx_init(&p->sp_pos, 0x1110, OWMR_POSE_SP_POS_LENGTH);
-    (void)e2e_tx_init(&p->sp_head, 0x1111, OWMR_POSE_SP_HEAD_LENGTH);
-    (void)e2e_tx_init(&p->ff, 0x1112, OWMR_VEL_FF_LENGTH);
-    for (uint16_t i = 0; i < 4; i++) {
-        (void)e2e_tx_init(&p->wfb[i], (uint16_t)(0x1130 + i), OWMR_WHEEL_FB1_LENGTH);
-    }
-    (void)e2e_tx_init(&p->pfb_pos, 0x1138, OWMR_POSE_FB_POS_LENGTH);
-    (void)e2e_tx_init(&p->pfb_head, 0x1139, OWMR_POSE_FB_HEAD_LENGTH);
-    (void)e2e_tx_init(&p->hb, 0x1702, OWMR_HB_CMD_LENGTH);
+    peer_init_node(p, N1);
 }
 
 static node_frame_t out[MAXF];
@@ -83,7 +111,7 @@ static void send_nmt(node_t *n, peer_t *p, uint8_t cmd, uint8_t node, uint32_t n
     struct owmr_nmt_t m = {.command = cmd, .node_id = node};
     uint8_t b[8];
     (void)owmr_nmt_pack(b, &m, sizeof b);
-    send(n, &p->nmt, OWMR_NMT_FRAME_ID, b, now);
+    send(n, &p->nmt, OWMR_NMT_ID, b, now);
 }
 
 static void send_mode(node_t *n, peer_t *p, uint8_t ctrl, uint8_t enable, uint8_t estop, uint8_t reset, uint32_t now)
@@ -91,7 +119,7 @@ static void send_mode(node_t *n, peer_t *p, uint8_t ctrl, uint8_t enable, uint8_
     struct owmr_mode_cmd_t m = {.controller = ctrl, .enable = enable, .estop = estop, .reset = reset};
     uint8_t b[8];
     (void)owmr_mode_cmd_pack(b, &m, sizeof b);
-    send(n, &p->mode, OWMR_MODE_CMD_FRAME_ID, b, now);
+    send(n, &p->mode, OWMR_MODE_CMD_ID(p->node), b, now);
 }
 
 static void send_setpoint(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16_t th_mrad, uint8_t id, uint32_t now)
@@ -100,9 +128,9 @@ static void send_setpoint(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int1
     struct owmr_pose_sp_head_t h = {.theta = th_mrad, .setpoint_id = id};
     uint8_t b[8];
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
-    send(n, &p->sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, now);
+    send(n, &p->sp_pos, OWMR_POSE_SP_POS_ID(p->node), b, now);
     (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
-    send(n, &p->sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, b, now);
+    send(n, &p->sp_head, OWMR_POSE_SP_HEAD_ID(p->node), b, now);
 }
 
 static void send_hb(node_t *n, peer_t *p, uint32_t now)
@@ -110,7 +138,7 @@ static void send_hb(node_t *n, peer_t *p, uint32_t now)
     struct owmr_hb_cmd_t m = {.nmt_state = 5};
     uint8_t b[8];
     (void)owmr_hb_cmd_pack(b, &m, sizeof b);
-    send(n, &p->hb, 0x702, b, now);
+    send(n, &p->hb, OWMR_HB_CMD_ID(p->node), b, now);
 }
 
 static void send_wheel_fb(node_t *n, peer_t *p, uint32_t now)
@@ -119,7 +147,7 @@ static void send_wheel_fb(node_t *n, peer_t *p, uint32_t now)
         struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 100};
         uint8_t b[8];
         (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
-        send(n, &p->wfb[i], (uint16_t)(OWMR_WHEEL_FB1_FRAME_ID + i), b, now);
+        send(n, &p->wfb[i], wheel_fb_id(p->node, i), b, now);
     }
 }
 
@@ -130,15 +158,15 @@ static void send_pose_fb(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16
     p->sample++;
     uint8_t b[8];
     (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
-    send(n, &p->pfb_pos, OWMR_POSE_FB_POS_FRAME_ID, b, now);
+    send(n, &p->pfb_pos, OWMR_POSE_FB_POS_ID(p->node), b, now);
     (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
-    send(n, &p->pfb_head, OWMR_POSE_FB_HEAD_FRAME_ID, b, now);
+    send(n, &p->pfb_head, OWMR_POSE_FB_HEAD_ID(p->node), b, now);
 }
 
 static void send_sync(node_t *n, peer_t *p)
 {
     p->sync = p->sync >= 240 ? 1 : (uint8_t)(p->sync + 1);
-    node_rx(n, OWMR_SYNC_FRAME_ID, 1, &p->sync, 0);
+    node_rx(n, OWMR_SYNC_ID, 1, &p->sync, 0);
 }
 
 /* One lockstep period as the plant runs it: feedback, then Sync; the node's
@@ -161,10 +189,16 @@ static int wheel_cmds(int16_t speed[4], uint8_t *sync, uint8_t *state)
     int found = 0;
     for (int i = 0; i < nout; i++) {
         const node_frame_t *f = &out[i];
-        if (f->id >= OWMR_WHEEL_CMD1_FRAME_ID && f->id <= OWMR_WHEEL_CMD4_FRAME_ID) {
-            int ch = f->id - OWMR_WHEEL_CMD1_FRAME_ID;
+        int ch = -1;
+        for (int w = 0; w < 4; w++) {
+            ch = f->id < 0x700u && OWMR_FRAME_FC(f->id) == WHEEL_CMD_FC[w] ? w : ch;
+        }
+        if (ch >= 0) {
+            const uint8_t node = OWMR_FRAME_NODE(f->id);
+            const uint16_t data_id[4] = {OWMR_WHEEL_CMD1_DATA_ID(node), OWMR_WHEEL_CMD2_DATA_ID(node),
+                                         OWMR_WHEEL_CMD3_DATA_ID(node), OWMR_WHEEL_CMD4_DATA_ID(node)};
             TEST_ASSERT_EQUAL_UINT8(OWMR_WHEEL_CMD1_LENGTH, f->dlc);
-            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc((uint16_t)(0x1120 + ch), f->data, f->dlc), f->data[f->dlc - 1]);
+            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(data_id[ch], f->data, f->dlc), f->data[f->dlc - 1]);
             struct owmr_wheel_cmd4_t m;
             TEST_ASSERT_EQUAL_INT(0, owmr_wheel_cmd4_unpack(&m, f->data, f->dlc));
             speed[ch] = m.speed;
@@ -181,8 +215,9 @@ static struct owmr_fw_status_t last_status(void)
     struct owmr_fw_status_t s;
     memset(&s, 0xFF, sizeof s);
     for (int i = 0; i < nout; i++) {
-        if (out[i].id == OWMR_FW_STATUS_FRAME_ID) {
-            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(0x1180, out[i].data, 8), out[i].data[7]);
+        if (OWMR_FRAME_FC(out[i].id) == OWMR_FW_STATUS_FC) {
+            const uint16_t data_id = OWMR_FW_STATUS_DATA_ID(OWMR_FRAME_NODE(out[i].id));
+            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(data_id, out[i].data, 8), out[i].data[7]);
             TEST_ASSERT_EQUAL_INT(0, owmr_fw_status_unpack(&s, out[i].data, 8));
         }
     }
@@ -229,7 +264,7 @@ static void test_boot_without_autostart_waits_in_preop(void)
     node_t n;
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
     drain(&n);
-    const node_frame_t *hb = find_id(0x701);
+    const node_frame_t *hb = find_id(OWMR_HB_FW_ID(N1));
     TEST_ASSERT_NOT_NULL(hb);
     TEST_ASSERT_EQUAL_UINT8(4, hb->dlc);
     TEST_ASSERT_EQUAL_HEX8(0x00, hb->data[0]); /* boot-up */
@@ -246,7 +281,7 @@ static void test_boot_without_autostart_waits_in_preop(void)
     TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
     node_poll(&n, 100);
     drain(&n);
-    hb = find_id(0x701);
+    hb = find_id(OWMR_HB_FW_ID(N1));
     TEST_ASSERT_NOT_NULL(hb);
     TEST_ASSERT_EQUAL_HEX8(0x7F, hb->data[0]);
     TEST_ASSERT_EQUAL_UINT8(NODE_PRE_OPERATIONAL, hb->data[1]);
@@ -265,7 +300,7 @@ static void test_config_is_checked(void)
     c.node_id = 0;
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
     node_default_config(&c);
-    c.commander_id = c.node_id;
+    c.node_id = OWMR_NODE_ID_MAX + 1u;
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
     node_default_config(&c);
     c.fb_timeout_steps = 0;
@@ -298,11 +333,11 @@ static void test_lockstep_answers_every_sync_with_four_commands(void)
         TEST_ASSERT_EQUAL_UINT8(p.sync, sync);
         TEST_ASSERT_EQUAL_UINT8(NODE_PRE_OPERATIONAL, state);
         TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
-        TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_STATUS_FRAME_ID));
-        TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_SYNC_FRAME_ID)); /* lockstep: never a Sync producer */
+        TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_STATUS_ID(N1)));
+        TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_SYNC_ID)); /* lockstep: never a Sync producer */
         /* Order: the four commands first, channel order. */
         for (int i = 0; i < 4; i++) {
-            TEST_ASSERT_EQUAL_HEX16(OWMR_WHEEL_CMD1_FRAME_ID + i, out[i].id);
+            TEST_ASSERT_EQUAL_HEX16(OWMR_FRAME_ID(WHEEL_CMD_FC[i], N1), out[i].id);
         }
     }
     TEST_ASSERT_EQUAL_INT(FW_EPERM, node_tick(&n, 0));
@@ -348,7 +383,7 @@ static void test_drives_towards_setpoint_like_the_motion_controller(void)
     TEST_ASSERT_EQUAL_UINT8(1, st.lockstep);
     TEST_ASSERT_EQUAL_UINT8(NODE_VERSION_MAJOR, st.version_major);
     /* Telemetry: distance error about 1 m (the pose stays at 0 in this test). */
-    const node_frame_t *te = find_id(OWMR_TELEM_ERR_FRAME_ID);
+    const node_frame_t *te = find_id(OWMR_TELEM_ERR_ID(N1));
     TEST_ASSERT_NOT_NULL(te);
     struct owmr_telem_err_t e;
     TEST_ASSERT_EQUAL_INT(0, owmr_telem_err_unpack(&e, te->data, te->dlc));
@@ -367,14 +402,14 @@ static void test_setpoint_latched_only_when_both_halves_match(void)
     struct owmr_pose_sp_head_t h = {.theta = 2094, .setpoint_id = 8};
     uint8_t b[8];
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
-    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_ID(N1), b, 0);
     TEST_ASSERT_FALSE(n.sp_valid);
     (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
-    send(&n, &p.sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, b, 0);
+    send(&n, &p.sp_head, OWMR_POSE_SP_HEAD_ID(N1), b, 0);
     TEST_ASSERT_FALSE(n.sp_valid); /* ids differ */
     a.setpoint_id = 8;             /* heading first, then the matching position */
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
-    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_ID(N1), b, 0);
     TEST_ASSERT_TRUE(n.sp_valid);
     TEST_ASSERT_INT32_WITHIN(1, FX(12.0), n.sp.x);
     TEST_ASSERT_INT32_WITHIN(1, FX(11.0), n.sp.y);
@@ -383,7 +418,7 @@ static void test_setpoint_latched_only_when_both_halves_match(void)
     a.x = -5000;
     a.setpoint_id = 9;
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
-    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_FRAME_ID, b, 0);
+    send(&n, &p.sp_pos, OWMR_POSE_SP_POS_ID(N1), b, 0);
     TEST_ASSERT_INT32_WITHIN(1, FX(12.0), n.sp.x);
 }
 
@@ -419,7 +454,7 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     node_poll(&n, 2000);
     TEST_ASSERT_TRUE(n.stopping);
     drain(&n);
-    const node_frame_t *em = find_id(0x081);
+    const node_frame_t *em = find_id(OWMR_EMCY_FW_ID(N1));
     TEST_ASSERT_NOT_NULL(em);
     struct owmr_emcy_fw_t e;
     TEST_ASSERT_EQUAL_INT(0, owmr_emcy_fw_unpack(&e, em->data, em->dlc));
@@ -485,7 +520,7 @@ static void test_feedback_timeout_faults_with_zero_wheels(void)
     TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
     TEST_ASSERT_EQUAL_UINT8(NODE_FAULT, state);
     TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
-    const node_frame_t *em = find_id(0x081);
+    const node_frame_t *em = find_id(OWMR_EMCY_FW_ID(N1));
     TEST_ASSERT_NOT_NULL(em);
     struct owmr_emcy_fw_t e;
     TEST_ASSERT_EQUAL_INT(0, owmr_emcy_fw_unpack(&e, em->data, em->dlc));
@@ -509,7 +544,7 @@ static void test_feedback_timeout_faults_with_zero_wheels(void)
             struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 1};
             uint8_t b[8];
             (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
-            send(&n, &p.wfb[i], (uint16_t)(OWMR_WHEEL_FB1_FRAME_ID + i), b, 0);
+            send(&n, &p.wfb[i], wheel_fb_id(N1, (uint16_t)i), b, 0);
         }
         send_sync(&n, &p);
     }
@@ -534,7 +569,7 @@ static void test_estop_zero_at_once_and_latched_until_reset(void)
         TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 0));
     }
     drain(&n);
-    TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_FRAME_ID, out[0].id); /* real time: the node is the Sync producer */
+    TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_ID, out[0].id); /* real time: the node is the Sync producer */
     TEST_ASSERT_EQUAL_UINT8(1, out[0].dlc);
     int16_t s[4];
     uint8_t sync, state;
@@ -565,8 +600,8 @@ static void test_estop_zero_at_once_and_latched_until_reset(void)
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]); /* the NMT start */
     node_poll(&n, 100);
     drain(&n);
-    TEST_ASSERT_EQUAL_HEX8(0x04, find_id(0x701)->data[0]);
-    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, find_id(0x701)->data[1]);
+    TEST_ASSERT_EQUAL_HEX8(0x04, find_id(OWMR_HB_FW_ID(N1))->data[0]);
+    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, find_id(OWMR_HB_FW_ID(N1))->data[1]);
     /* Reset: back to OPERATIONAL without a setpoint; a new one drives again. */
     send_mode(&n, &p, 0, 1, 0, 1, 0);
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
@@ -592,17 +627,17 @@ static void test_estop_is_fail_safe_on_a_rejected_counter(void)
     struct owmr_mode_cmd_t m = {.controller = 0, .enable = 1};
     uint8_t b[8];
     (void)owmr_mode_cmd_pack(b, &m, sizeof b);
-    send(&n, &p.mode, OWMR_MODE_CMD_FRAME_ID, b, 0);
+    send(&n, &p.mode, OWMR_MODE_CMD_ID(N1), b, 0);
     /* An e-stop frame that reuses the counter of the last frame. */
     p.mode.counter = (uint8_t)((p.mode.counter + 15u) % 16u);
     m.estop = 1;
     (void)owmr_mode_cmd_pack(b, &m, sizeof b);
-    send(&n, &p.mode, OWMR_MODE_CMD_FRAME_ID, b, 0);
+    send(&n, &p.mode, OWMR_MODE_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
     TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
     /* Lockstep: the zeros go out in the step of the next Sync. */
     drain(&n);
-    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_WHEEL_CMD1_FRAME_ID));
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_WHEEL_CMD1_ID(N1)));
     plant_step(&n, &p, true, true, 0);
     int16_t s[4];
     uint8_t sync, state;
@@ -614,7 +649,7 @@ static void test_estop_is_fail_safe_on_a_rejected_counter(void)
     (void)owmr_mode_cmd_pack(b, &m, sizeof b);
     (void)e2e_tx_protect(&p.mode, b);
     b[3] ^= 0x01;
-    node_rx(&n2, OWMR_MODE_CMD_FRAME_ID, 4, b, 0);
+    node_rx(&n2, OWMR_MODE_CMD_ID(N1), 4, b, 0);
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n2.state);
     TEST_ASSERT_EQUAL_UINT32(1, n2.rej[NODE_REJ_CRC]);
 }
@@ -632,37 +667,37 @@ static void test_rejected_frames_are_counted_and_the_robot_keeps_going(void)
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
     (void)e2e_tx_protect(&p.sp_pos, b);
     b[7] ^= 0x80;
-    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 8, b, 0);
+    node_rx(&n, OWMR_POSE_SP_POS_ID(N1), 8, b, 0);
     /* Repeated counter: the same valid frame twice. */
     (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
     (void)e2e_tx_protect(&p.sp_head, b);
-    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
-    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
+    node_rx(&n, OWMR_POSE_SP_HEAD_ID(N1), 5, b, 0);
+    node_rx(&n, OWMR_POSE_SP_HEAD_ID(N1), 5, b, 0);
     /* Jump: counter advanced by 5. */
     p.sp_head.counter = (uint8_t)((p.sp_head.counter + 4u) % 16u);
     (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
     (void)e2e_tx_protect(&p.sp_head, b);
-    node_rx(&n, OWMR_POSE_SP_HEAD_FRAME_ID, 5, b, 0);
+    node_rx(&n, OWMR_POSE_SP_HEAD_ID(N1), 5, b, 0);
     /* Wrong DLC (a valid 8-byte frame cut to 7). */
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
     (void)e2e_tx_protect(&p.sp_pos, b);
-    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 7, b, 0);
+    node_rx(&n, OWMR_POSE_SP_POS_ID(N1), 7, b, 0);
     /* Out of range: x = 301 m fits the 20 bits but not the DBC's range (counter
      * right after the last accepted one, so only the value is wrong). */
     a.x = 301000;
     p.sp_pos.counter = 1;
     (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
     (void)e2e_tx_protect(&p.sp_pos, b);
-    node_rx(&n, OWMR_POSE_SP_POS_FRAME_ID, 8, b, 0);
+    node_rx(&n, OWMR_POSE_SP_POS_ID(N1), 8, b, 0);
     /* Sync with a wrong DLC and with counter 0. */
     uint8_t z = 0;
-    node_rx(&n, OWMR_SYNC_FRAME_ID, 0, NULL, 0);
-    node_rx(&n, OWMR_SYNC_FRAME_ID, 1, &z, 0);
+    node_rx(&n, OWMR_SYNC_ID, 0, NULL, 0);
+    node_rx(&n, OWMR_SYNC_ID, 1, &z, 0);
     /* Unknown NMT command and unknown config parameter. */
     send_nmt(&n, &p, 0x55, 1, 0);
     struct owmr_config_cmd_t cc = {.param = 99, .value = 1};
     (void)owmr_config_cmd_pack(b, &cc, sizeof b);
-    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+    send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
 
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
@@ -681,9 +716,9 @@ static void test_rejected_frames_are_counted_and_the_robot_keeps_going(void)
     /* FwDiag reports the counters. */
     node_poll(&n, 100);
     drain(&n);
-    const node_frame_t *d = find_id(OWMR_FW_DIAG_FRAME_ID);
+    const node_frame_t *d = find_id(OWMR_FW_DIAG_ID(N1));
     TEST_ASSERT_NOT_NULL(d);
-    TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(0x1181, d->data, 8), d->data[7]);
+    TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(OWMR_FW_DIAG_DATA_ID(N1), d->data, 8), d->data[7]);
     struct owmr_fw_diag_t dg;
     TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, d->data, 8));
     TEST_ASSERT_EQUAL_UINT8(1, dg.rej_crc);
@@ -693,11 +728,11 @@ static void test_rejected_frames_are_counted_and_the_robot_keeps_going(void)
     TEST_ASSERT_EQUAL_UINT8(4, dg.rej_invalid);
     /* Saturation at 255 on the bus, exact inside. */
     for (int k = 0; k < 300; k++) {
-        node_rx(&n, OWMR_SYNC_FRAME_ID, 2, b, 0);
+        node_rx(&n, OWMR_SYNC_ID, 2, b, 0);
     }
     node_poll(&n, 200);
     drain(&n);
-    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, find_id(OWMR_FW_DIAG_FRAME_ID)->data, 8));
+    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, find_id(OWMR_FW_DIAG_ID(N1))->data, 8));
     TEST_ASSERT_EQUAL_UINT8(255, dg.rej_dlc);
     TEST_ASSERT_EQUAL_UINT32(302, n.rej[NODE_REJ_DLC]);
 }
@@ -711,12 +746,12 @@ static void test_config_and_controller_switch(void)
     uint8_t b[8];
     struct owmr_config_cmd_t cc = {.param = NODE_PARAM_V_MAX, .value = FX(0.5)};
     (void)owmr_config_cmd_pack(b, &cc, sizeof b);
-    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+    send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.cfg.motion.v_max);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max);
     cc.value = -FX_ONE; /* v_max must be > 0: rejected, unchanged */
     (void)owmr_config_cmd_pack(b, &cc, sizeof b);
-    send(&n, &p.config, OWMR_CONFIG_CMD_FRAME_ID, b, 0);
+    send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max);
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
     send_mode(&n, &p, 1, 1, 0, 0, 0);
@@ -739,7 +774,7 @@ static void test_config_and_controller_switch(void)
     TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
     TEST_ASSERT_EQUAL_UINT8(0, last_status().enabled);
     /* Not driving, the telemetry still reports the error to the latched setpoint. */
-    const node_frame_t *te = find_id(OWMR_TELEM_ERR_FRAME_ID);
+    const node_frame_t *te = find_id(OWMR_TELEM_ERR_ID(N1));
     TEST_ASSERT_NOT_NULL(te);
     struct owmr_telem_err_t e;
     TEST_ASSERT_EQUAL_INT(0, owmr_telem_err_unpack(&e, te->data, te->dlc));
@@ -760,7 +795,7 @@ static void test_nmt_reset_node_clears_estop(void)
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state); /* autostart */
     TEST_ASSERT_EQUAL_UINT8(0, n.faults);
     drain(&n);
-    TEST_ASSERT_EQUAL_HEX8(0x00, find_id(0x701)->data[0]); /* boot-up heartbeat */
+    TEST_ASSERT_EQUAL_HEX8(0x00, find_id(OWMR_HB_FW_ID(N1))->data[0]); /* boot-up heartbeat */
 }
 
 static void test_realtime_sync_counter_overruns_and_errors(void)
@@ -768,20 +803,19 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     node_config_t c;
     node_default_config(&c);
     c.node_id = 5;
-    c.commander_id = 9;
     node_t n;
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
     drain(&n);
-    TEST_ASSERT_EQUAL_INT(1, count_id(0x705));
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_HB_FW_ID(5)));
     for (int k = 1; k <= 481; k++) {
         (void)node_tick(&n, 0);
         drain(&n);
-        TEST_ASSERT_EQUAL_HEX16(0x080, out[0].id);
+        TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_ID, out[0].id);
         TEST_ASSERT_EQUAL_UINT8((uint8_t)((k - 1) % 240 + 1), out[0].data[0]);
     }
     /* A foreign Sync in real-time mode runs no step. */
     uint8_t s7 = 7;
-    node_rx(&n, 0x080, 1, &s7, 0);
+    node_rx(&n, OWMR_SYNC_ID, 1, &s7, 0);
     drain(&n);
     TEST_ASSERT_EQUAL_INT(0, nout);
     node_overrun(&n, 3);
@@ -794,21 +828,25 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     TEST_ASSERT_EQUAL_UINT8(2, st.tx_drops);
     TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP | NODE_FAULT_CAN_ERROR, st.faults);
     TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
-    TEST_ASSERT_EQUAL_INT(1, count_id(0x085)); /* EMCY of node 5 */
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_EMCY_FW_ID(5))); /* EMCY of node 5 */
     /* A reset clears the sticky report bits (the counters stay). */
     peer_t p;
-    peer_init(&p);
+    peer_init(&p); /* node 1's frames: node 5 ignores them */
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_NOT_EQUAL(0, n.faults);
+    peer_init_node(&p, 5);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
     TEST_ASSERT_EQUAL_UINT8(0, n.faults);
     TEST_ASSERT_EQUAL_UINT32(3, n.overruns);
-    /* The consumed heartbeat moves with --commander-id. */
+    /* Every received identifier follows the node id, the consumed heartbeat too. */
     uint16_t ids[32];
     uint8_t k = node_rx_ids(&n, ids, 32);
     TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1, k);
     int seen = 0;
     for (int i = 0; i < k; i++) {
-        seen += ids[i] == 0x709;
-        TEST_ASSERT_NOT_EQUAL(0x702, ids[i]);
+        seen += ids[i] == OWMR_HB_CMD_ID(5);
+        TEST_ASSERT_NOT_EQUAL(OWMR_HB_CMD_ID(N1), ids[i]);
+        TEST_ASSERT_TRUE(ids[i] == OWMR_SYNC_ID || ids[i] == OWMR_NMT_ID || OWMR_FRAME_NODE(ids[i]) == 5u);
     }
     TEST_ASSERT_EQUAL_INT(1, seen);
 }

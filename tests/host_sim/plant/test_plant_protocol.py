@@ -1,9 +1,9 @@
-"""The plant's protocol constants (host_sim/plant/proto.h) against the DBC.
+"""The plant's side of the protocol (host_sim/plant/proto.c) against the DBC.
 
-proto.h names the frame IDs the plant sends and reads; the DBC is the single
-source of truth, so each constant is checked against cantools' reading of
-can_protocol/owmr.dbc, and the plant's Data ID rule (0x1000 | ID) against
-the DBC's E2EDataID attributes.
+proto.c takes every identifier, Data ID and scale from the header generated
+from can_protocol/owmr.dbc; these tests check that none is typed in the
+plant's sources, and that the frames it packs, for robot 1 and for other
+robots, equal the shared vectors byte for byte.
 """
 
 import os
@@ -11,84 +11,15 @@ import re
 
 import pytest
 
-cantools = pytest.importorskip("cantools")
-
 ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-PROTO_H = os.path.join(ROOT, "host_sim", "plant", "proto.h")
-DBC = os.path.join(ROOT, "can_protocol", "owmr.dbc")
-
-NAMES = {
-    "NMT": "Nmt",
-    "SYNC": "Sync",
-    "EMCY_FW": "EmcyFw",
-    "POSE_SP_POS": "PoseSpPos",
-    "POSE_SP_HEAD": "PoseSpHead",
-    "VEL_FF": "VelFf",
-    "CMD_ACK": "CmdAck",
-    "WHEEL_CMD1": "WheelCmd1",
-    "WHEEL_FB1": "WheelFb1",
-    "POSE_FB_POS": "PoseFbPos",
-    "POSE_FB_HEAD": "PoseFbHead",
-    "FW_STATUS": "FwStatus",
-    "FW_DIAG": "FwDiag",
-    "HB_FW": "HbFw",
-    "HB_PLANT": "HbPlant",
-}
+SOURCES = [os.path.join(ROOT, "host_sim", "plant", name) for name in ("proto.c", "proto.h")]
 
 
-@pytest.fixture(scope="module")
-def ids():
-    text = open(PROTO_H).read()
-    return {m.group(1): int(m.group(2), 16) for m in re.finditer(r"#define PROTO_ID_(\w+) (0x[0-9A-Fa-f]+)u", text)}
-
-
-@pytest.fixture(scope="module")
-def db():
-    return cantools.database.load_file(DBC)
-
-
-def test_every_id_matches_the_dbc(ids, db):
-    assert set(ids) == set(NAMES)
-    for const, name in NAMES.items():
-        assert ids[const] == db.get_message_by_name(name).frame_id, const
-
-
-def test_wheel_channels_are_consecutive(db):
-    for kind in ("WheelCmd", "WheelFb"):
-        base = db.get_message_by_name(f"{kind}1").frame_id
-        for i in range(1, 5):
-            m = db.get_message_by_name(f"{kind}{i}")
-            assert m.frame_id == base + i - 1
-            assert m.length == db.get_message_by_name(f"{kind}1").length
-
-
-def test_data_id_rule_matches_the_dbc(db):
-    for m in db.messages:
-        attr = m.dbc.attributes.get("E2EDataID")
-        if m.name == "Sync":
-            assert attr is None or attr.value == 0
-            continue
-        assert attr.value == 0x1000 | m.frame_id, m.name
-
-
-def test_signal_scales_the_plant_uses(db):
-    # proto.c packs/unpacks raw values with these scales (and ranges).
-    expect = {
-        ("WheelCmd1", "speed"): 0.002,
-        ("WheelFb1", "speed"): 0.002,
-        ("PoseFbPos", "x"): 0.001,
-        ("PoseFbPos", "y"): 0.001,
-        ("PoseFbHead", "theta"): 0.001,
-        ("PoseSpPos", "x"): 0.001,
-        ("PoseSpHead", "theta"): 0.001,
-        ("VelFf", "vx"): 0.001,
-        ("VelFf", "omega"): 0.001,
-    }
-    for (msg, sig), scale in expect.items():
-        s = db.get_message_by_name(msg).get_signal_by_name(sig)
-        assert s.scale == scale and s.offset == 0, (msg, sig)
-    assert db.get_message_by_name("PoseFbPos").get_signal_by_name("x").length == 20
-    assert db.get_message_by_name("WheelFb1").get_signal_by_name("encoder").length == 16
+def test_no_identifier_or_scale_is_typed_in_the_plant():
+    for path in SOURCES:
+        text = re.sub(r"/\*.*?\*/", "", open(path).read(), flags=re.S)
+        assert not re.search(r"\b0x[0-9A-Fa-f]{3,4}u?\b", text), path
+        assert not re.search(r"\b0\.00[0-9]+\b", text), path
 
 
 # ---- the frames the plant packs, byte for byte against the shared vectors ----
@@ -111,6 +42,12 @@ def lib():
         pytest.fail(f"{PROTO_LIB} not built; run `make {os.path.relpath(PROTO_LIB, ROOT)}`")
     lib = ctypes.CDLL(PROTO_LIB)
     lib.proto_sizeof.restype = ctypes.c_size_t
+    lib.proto_init.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
+    # The ctypes layout of proto_frame_t, checked against the C compiler's.
+    layout = (ctypes.c_size_t * 4)()
+    lib.proto_frame_layout(layout)
+    assert list(layout) == [ctypes.sizeof(Frame), Frame.id.offset, Frame.dlc.offset, Frame.data.offset], \
+        "proto_frame_t changed: update Frame"
     lib.proto_pack_wheel_fb.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_int64,
                                         ctypes.POINTER(Frame)]
     lib.proto_pack_pose_fb.argtypes = [ctypes.c_void_p, ctypes.c_double * 3, ctypes.c_uint8,
@@ -125,9 +62,9 @@ def vectors(*names):
     return out
 
 
-def fresh(lib):
+def fresh(lib, node=1):
     buf = ctypes.create_string_buffer(lib.proto_sizeof())
-    assert lib.proto_init(buf) == 0
+    assert lib.proto_init(buf, node) == 0
     return buf
 
 
@@ -140,7 +77,7 @@ def test_wheel_feedback_matches_vectors(lib):
     assert vecs
     for v in vecs:
         wheel = int(v["message"][-1]) - 1
-        proto = fresh(lib)
+        proto = fresh(lib, v.get("node", 1))
         f = Frame()
         for _ in range(v["physical"]["counter"]):  # the sender's counter starts at 0
             lib.proto_pack_wheel_fb(proto, wheel, 0.0, 0, ctypes.byref(f))
@@ -162,7 +99,7 @@ def test_pose_feedback_matches_vectors(lib):
             assert lib_theta == round(math.remainder(phys["theta"], 2 * math.pi) / 0.001)
             continue
         checked += 1
-        proto = fresh(lib)
+        proto = fresh(lib, v.get("node", 1))
         pos, head = Frame(), Frame()
         pose = (ctypes.c_double * 3)(phys.get("x", 0.0), phys.get("y", 0.0), phys.get("theta", 0.0))
         for _ in range(phys["counter"]):

@@ -10,7 +10,10 @@
  * table and the receiver rules implemented here.
  *
  * No heap, no floating point, no file-scope state: one e2e_tx_t per message a
- * node sends and one e2e_rx_t per message it receives.
+ * node sends and one e2e_rx_t per message it receives. The protocol's own
+ * parameters (the accepted counter step, the resynchronisation time, the Data
+ * IDs) come from the DBC through build/gen/owmr_protocol.h. Functions return
+ * 0 or a negative errno code of fw_err.h, the project's one error scheme.
  */
 #ifndef OWMR_E2E_H
 #define OWMR_E2E_H
@@ -23,8 +26,6 @@
 #define E2E_CRC8_INIT 0xFFu
 #define E2E_CRC8_XOROUT 0xFFu
 #define E2E_COUNTER_MOD 16u         /**< Counter 0..15, wraps 15 -> 0. */
-#define E2E_MAX_DELTA_DEFAULT 2u    /**< Accepted counter step: 1 or 2 (one lost frame). */
-#define E2E_RESYNC_MS_DEFAULT 1000u /**< Silence after which the next frame is INITIAL. */
 #define E2E_MIN_DLC 2u              /**< Counter byte + CRC byte. */
 #define E2E_MAX_DLC 8u
 
