@@ -1,16 +1,16 @@
 /* Crisp AHP: the relative importance matrix and Saaty's consistency check. */
 #include "owmr_planner/ahp.h"
 
-#include <errno.h>
 #include <math.h>
 
-double ahp_random_index(int n)
+int ahp_random_index(int n, double *ri)
 {
-    static const double ri[10] = {0.0, 0.0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49};
-    if (n < 1 || n > 10) {
-        return -1.0;
+    static const double table[10] = {0.0, 0.0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49};
+    if (n < 1 || n > 10 || ri == NULL) {
+        return PLAN_EINVAL;
     }
-    return ri[n - 1];
+    *ri = table[n - 1];
+    return PLAN_OK;
 }
 
 static int judgement_ok(double v)
@@ -21,7 +21,7 @@ static int judgement_ok(double v)
 int ahp_matrix(double a, double b, double c, double rm[AHP_N][AHP_N])
 {
     if (!judgement_ok(a) || !judgement_ok(b) || !judgement_ok(c)) {
-        return -EINVAL;
+        return PLAN_EINVAL;
     }
     rm[0][0] = 1.0;
     rm[0][1] = a;
@@ -32,7 +32,7 @@ int ahp_matrix(double a, double b, double c, double rm[AHP_N][AHP_N])
     rm[2][0] = 1.0 / b;
     rm[2][1] = 1.0 / c;
     rm[2][2] = 1.0;
-    return 0;
+    return PLAN_OK;
 }
 
 /* Power iteration: RM is strictly positive, so by Perron-Frobenius the
@@ -73,7 +73,7 @@ static void principal_eigen(const double rm[AHP_N][AHP_N], double *lambda, doubl
 int ahp_check(double a, double b, double c, double cr_max, ahp_result_t *out)
 {
     int err = ahp_matrix(a, b, c, out->rm);
-    if (err != 0) {
+    if (err != PLAN_OK) {
         return err;
     }
     principal_eigen((const double(*)[AHP_N])out->rm, &out->lambda_max, out->eigvec);
@@ -82,13 +82,16 @@ int ahp_check(double a, double b, double c, double cr_max, ahp_result_t *out)
         out->lambda_max = AHP_N;
     }
     out->ci = (out->lambda_max - AHP_N) / (AHP_N - 1);
-    out->ri = ahp_random_index(AHP_N);
+    err = ahp_random_index(AHP_N, &out->ri);
+    if (err != PLAN_OK) {
+        return err;
+    }
     out->cr = out->ci / out->ri;
     if (!isfinite(cr_max) || cr_max < 0.0) {
-        return -EINVAL;
+        return PLAN_EINVAL;
     }
     if (out->cr > cr_max) {
-        return -EDOM;
+        return PLAN_EINCONSISTENT;
     }
-    return 0;
+    return PLAN_OK;
 }

@@ -2,7 +2,6 @@
  * selection (Eq. 19-20). */
 #include "owmr_planner/candidates.h"
 
-#include <errno.h>
 #include <math.h>
 #include <string.h>
 
@@ -22,15 +21,15 @@ double cand_wrap(double a)
 }
 
 int cand_generate(double xr, double yr, double ahead, double r_s, double dtheta_deg, cand_t *out,
-                  size_t cap)
+                  size_t cap, size_t *n_out)
 {
     if (!isfinite(xr) || !isfinite(yr) || !isfinite(ahead) || !isfinite(r_s) || r_s <= 0.0 ||
         !isfinite(dtheta_deg) || dtheta_deg < 0.25 || dtheta_deg > 180.0) {
-        return -EINVAL;
+        return PLAN_EINVAL;
     }
     size_t n = (size_t)floor(180.0 / dtheta_deg + 1e-9) + 1u;
-    if (n > cap || out == NULL) {
-        return -EINVAL;
+    if (n > cap || out == NULL || n_out == NULL) {
+        return PLAN_EINVAL;
     }
     for (size_t i = 0; i < n; i++) {
         cand_t *c = &out[i];
@@ -39,13 +38,14 @@ int cand_generate(double xr, double yr, double ahead, double r_s, double dtheta_
         c->x = xr + r_s * cos(c->angle);
         c->y = yr + r_s * sin(c->angle);
     }
-    return (int)n;
+    *n_out = n;
+    return PLAN_OK;
 }
 
-int cand_select(cand_t *c, size_t n, const double weights[AHP_N])
+int cand_select(cand_t *c, size_t n, const double weights[AHP_N], size_t *best_out)
 {
-    if (n == 0 || c == NULL) {
-        return -EINVAL;
+    if (n == 0 || c == NULL || weights == NULL || best_out == NULL) {
+        return PLAN_EINVAL;
     }
     /* O1 and O3 are smaller-is-better, O2 larger-is-better. */
     static const bool larger_better[AHP_N] = {false, true, false};
@@ -54,18 +54,17 @@ int cand_select(cand_t *c, size_t n, const double weights[AHP_N])
         lo[k] = INFINITY;
         hi[k] = -INFINITY;
     }
-    size_t free_count = 0;
     for (size_t i = 0; i < n; i++) {
         if (c[i].blocked) {
             continue;
         }
-        free_count++;
         for (int k = 0; k < AHP_N; k++) {
             lo[k] = fmin(lo[k], c[i].raw[k]);
             hi[k] = fmax(hi[k], c[i].raw[k]);
         }
     }
-    int best = -ENOENT;
+    int st = PLAN_EBLOCKED;
+    size_t best = 0;
     double best_total = -INFINITY;
     for (size_t i = 0; i < n; i++) {
         if (c[i].blocked) {
@@ -88,9 +87,12 @@ int cand_select(cand_t *c, size_t n, const double weights[AHP_N])
         c[i].total = total;
         if (total > best_total) {
             best_total = total;
-            best = (int)i;
+            best = i;
+            st = PLAN_OK;
         }
     }
-    (void)free_count;
-    return best;
+    if (st == PLAN_OK) {
+        *best_out = best;
+    }
+    return st;
 }

@@ -2,7 +2,6 @@
  * (Eq. 17-18) and Buckley's geometric mean. */
 #include "owmr_planner/fahp.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -25,10 +24,10 @@ int fahp_method_parse(const char *name, fahp_method_t *out)
     for (int m = 0; m < FAHP_METHOD_COUNT; m++) {
         if (name != NULL && strcmp(name, method_names[m]) == 0) {
             *out = (fahp_method_t)m;
-            return 0;
+            return PLAN_OK;
         }
     }
-    return -EINVAL;
+    return PLAN_EINVAL;
 }
 
 void fahp_params_default(fahp_params_t *p)
@@ -148,36 +147,36 @@ int fahp_weights(const fahp_params_t *p, fahp_result_t *out)
 {
     memset(out, 0, sizeof(*out));
     if ((int)p->method < 0 || p->method >= FAHP_METHOD_COUNT) {
-        return -EINVAL;
+        return PLAN_EINVAL;
     }
     if (!isfinite(p->d) || p->d < 0.0) {
-        return -EINVAL;
+        return PLAN_EINVAL;
     }
     int err = ahp_check(p->a, p->b, p->c, p->cr_max, &out->ahp);
-    if (err != 0) {
+    if (err != PLAN_OK) {
         return err;
     }
     if (p->a - p->d <= 0.0 || p->b - p->d <= 0.0 || p->c - p->d <= 0.0) {
-        return -ERANGE;
+        return PLAN_ESPREAD;
     }
     fuzzify(p, out->frm);
     methods[p->method](out);
-    return 0;
+    return PLAN_OK;
 }
 
 void fahp_explain(int err, const fahp_params_t *p, const fahp_result_t *r, char *buf, size_t size)
 {
     switch (err) {
-    case 0:
+    case PLAN_OK:
         snprintf(buf, size, "ok");
         break;
-    case -EDOM:
+    case PLAN_EINCONSISTENT:
         snprintf(buf, size,
                  "relative importance matrix is inconsistent: CR = %.4f > %.2f "
                  "(a=%g b=%g c=%g, lambda_max=%.4f, CI=%.4f); choose b closer to a*c",
                  r->ahp.cr, p->cr_max, p->a, p->b, p->c, r->ahp.lambda_max, r->ahp.ci);
         break;
-    case -ERANGE:
+    case PLAN_ESPREAD:
         snprintf(buf, size,
                  "fuzzy spread d=%g must be smaller than a, b and c (a=%g b=%g c=%g): "
                  "a lower bound x-d <= 0 has no reciprocal",

@@ -3,20 +3,28 @@
 #include "owmr_planner/grid.h"
 
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "plan_internal.h"
+
 static const char *const status_msg[PLAN_ESTATUS_COUNT] = {
-    "ok",
-    "invalid argument",
-    "out of memory",
-    "map file unreadable or malformed",
-    "start is outside the map",
-    "start is inside an obstacle",
-    "goal is outside the map",
-    "goal is inside an obstacle",
-    "goal is unreachable from start",
-    "method not available in this build",
+    [-PLAN_OK] = "ok",
+    [-PLAN_EINVAL] = "invalid argument",
+    [-PLAN_ENOMEM] = "out of memory",
+    [-PLAN_EMAP] = "map file unreadable or malformed",
+    [-PLAN_ESTART_OUTSIDE] = "start is outside the map",
+    [-PLAN_ESTART_BLOCKED] = "start is inside an obstacle",
+    [-PLAN_EGOAL_OUTSIDE] = "goal is outside the map",
+    [-PLAN_EGOAL_BLOCKED] = "goal is inside an obstacle",
+    [-PLAN_ENOPATH] = "goal is unreachable from start",
+    [-PLAN_ENOSYS] = "method not available in this build",
+    [-PLAN_EINCONSISTENT] = "relative importance matrix is inconsistent (CR above the limit)",
+    [-PLAN_ESPREAD] = "fuzzy spread is not smaller than the judgements",
+    [-PLAN_EBLOCKED] = "every candidate is blocked",
+    [-PLAN_ESCENARIO] = "scenario file unreadable or malformed",
 };
 
 const char *plan_strerror(int status)
@@ -25,6 +33,16 @@ const char *plan_strerror(int status)
         return "unknown status";
     }
     return status_msg[-status];
+}
+
+void plan_set_detail(char *detail, const char *fmt, ...)
+{
+    if (detail != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(detail, PLAN_DETAIL_LEN, fmt, ap);
+        va_end(ap);
+    }
 }
 
 int grid_init(grid_t *g, int32_t width, int32_t height, double resolution, double origin_x,

@@ -1,7 +1,6 @@
 /* The A*-FAHP hybrid planner, FAHP alone and the A* follower (hybrid.h). */
 #include "owmr_planner/hybrid.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,10 +65,10 @@ int hyb_method_parse(const char *name, hyb_method_t *out)
     for (int i = 0; i < HYB_METHOD_COUNT; i++) {
         if (name != NULL && strcmp(name, method_names[i]) == 0) {
             *out = (hyb_method_t)i;
-            return 0;
+            return PLAN_OK;
         }
     }
-    return -EINVAL;
+    return PLAN_EINVAL;
 }
 
 const char *hyb_search_name(hyb_search_t s)
@@ -82,10 +81,10 @@ int hyb_search_parse(const char *name, hyb_search_t *out)
     for (int i = 0; i < HYB_SEARCH_COUNT; i++) {
         if (name != NULL && strcmp(name, search_names[i]) == 0) {
             *out = (hyb_search_t)i;
-            return 0;
+            return PLAN_OK;
         }
     }
-    return -EINVAL;
+    return PLAN_EINVAL;
 }
 
 const char *hyb_why_name(hyb_why_t w)
@@ -171,19 +170,21 @@ void hyb_destroy(hyb_planner_t *h)
     free(h);
 }
 
-hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, int *err)
+int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, hyb_planner_t **out)
 {
-    *err = PLAN_EINVAL;
-    if (map == NULL || p == NULL || !params_ok(p)) {
-        return NULL;
+    if (out == NULL) {
+        return PLAN_EINVAL;
+    }
+    *out = NULL;
+    if (map == NULL || map->cells == NULL || p == NULL || !params_ok(p)) {
+        return PLAN_EINVAL;
     }
     if (p->r_s < map->resolution) {
-        return NULL; /* the circle would fall between the path's cells */
+        return PLAN_EINVAL; /* the circle would fall between the path's cells */
     }
     hyb_planner_t *h = calloc(1, sizeof(*h));
     if (h == NULL) {
-        *err = PLAN_ENOMEM;
-        return NULL;
+        return PLAN_ENOMEM;
     }
     h->p = *p;
     plan_path_init(&h->path);
@@ -196,9 +197,8 @@ hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, d
         st = grid_copy(&h->known, &h->infl);
     }
     if (st != PLAN_OK) {
-        *err = st;
         hyb_destroy(h);
-        return NULL;
+        return st;
     }
     h->obs = calloc(n, 1);
     h->cnt = calloc(n, sizeof(*h->cnt));
@@ -207,24 +207,20 @@ hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, d
     h->ring = make_offsets(p->r_s / map->resolution, &h->n_ring);
     h->ws = plan_ws_create();
     if (h->obs == NULL || h->cnt == NULL || h->hit == NULL || h->disk == NULL || h->ring == NULL || h->ws == NULL) {
-        *err = PLAN_ENOMEM;
-        hyb_destroy(h);
-        return NULL;
+        st = PLAN_ENOMEM;
+    } else if (grid_world_to_cell(map, gx, gy, &h->goal_cell) != PLAN_OK) {
+        st = PLAN_EGOAL_OUTSIDE;
+    } else if (grid_blocked(&h->infl, h->goal_cell.x, h->goal_cell.y)) {
+        st = PLAN_EGOAL_BLOCKED;
     }
-    if (grid_world_to_cell(map, gx, gy, &h->goal_cell) != PLAN_OK) {
-        *err = PLAN_EGOAL_OUTSIDE;
+    if (st != PLAN_OK) {
         hyb_destroy(h);
-        return NULL;
-    }
-    if (grid_blocked(&h->infl, h->goal_cell.x, h->goal_cell.y)) {
-        *err = PLAN_EGOAL_BLOCKED;
-        hyb_destroy(h);
-        return NULL;
+        return st;
     }
     h->gx = gx;
     h->gy = gy;
-    *err = PLAN_OK;
-    return h;
+    *out = h;
+    return PLAN_OK;
 }
 
 const hyb_plan_t *hyb_plans(const hyb_planner_t *h, size_t *n)
@@ -586,18 +582,53 @@ static bool crossing(const hyb_planner_t *h, size_t j, double x, double y, doubl
     return false;
 }
 
-/* FAHP over the half-circle centred on `ahead`, O1 towards (ox, oy). */
-static hyb_next_t fahp_choose(hyb_planner_t *h, double x, double y, double ahead, double ox,
-                              double oy, const double *ranges, size_t n_rays, double max_range,
-                              double *sx, double *sy)
+/* A replan that fails for one of these is an error of hyb_next(); any other
+ * failure (no path, no usable start or goal) is the decision HYB_NEXT_NOPATH. */
+static bool replan_error(int st)
 {
-    int n = cand_generate(x, y, ahead, h->p.r_s, h->p.dtheta_deg, h->cand, CAND_MAX);
-    if (n <= 0) {
-        return HYB_NEXT_BLOCKED;
+    return st == PLAN_ENOMEM || st == PLAN_EINVAL;
+}
+
+/* Shared by the hybrid and the A* follower: (re)plans when there is no path,
+ * when a scan has shown an obstacle on the rest of it, or when the robot has
+ * left it, and finds the path point *j nearest the robot (*dist away).
+ * *what is HYB_NEXT_OK with a path, HYB_NEXT_NOPATH without one. */
+static int track_path(hyb_planner_t *h, double x, double y, double t, hyb_next_t *what, size_t *j,
+                      double *dist)
+{
+    *what = HYB_NEXT_NOPATH;
+    if (!h->has_path || (h->dirty && path_blocked_from(h, h->prog))) {
+        int st = replan(h, x, y, t, h->has_path ? HYB_WHY_BLOCKED : HYB_WHY_INITIAL);
+        if (st != PLAN_OK) {
+            return replan_error(st) ? st : PLAN_OK;
+        }
+    }
+    h->dirty = false;
+    *j = nearest_on_path(h, x, y, dist);
+    if (*dist > h->p.r_s + h->map.resolution) {
+        int st = replan(h, x, y, t, HYB_WHY_DEVIATION);
+        if (st != PLAN_OK) {
+            return replan_error(st) ? st : PLAN_OK;
+        }
+        *j = nearest_on_path(h, x, y, dist);
+    }
+    *what = HYB_NEXT_OK;
+    return PLAN_OK;
+}
+
+/* FAHP over the half-circle centred on `ahead`, O1 towards (ox, oy). */
+static int fahp_choose(hyb_planner_t *h, double x, double y, double ahead, double ox, double oy,
+                       const double *ranges, size_t n_rays, double max_range, hyb_next_t *what,
+                       double *sx, double *sy)
+{
+    size_t n;
+    int st = cand_generate(x, y, ahead, h->p.r_s, h->p.dtheta_deg, h->cand, CAND_MAX, &n);
+    if (st != PLAN_OK) {
+        return st;
     }
     double free_range = h->p.r_s + h->p.robot_radius;
     double margin = h->p.robot_radius > 0.0 ? h->p.robot_radius : h->map.resolution;
-    for (int i = 0; i < n; i++) {
+    for (size_t i = 0; i < n; i++) {
         cand_t *c = &h->cand[i];
         c->blocked = !hyb_move_clear(h, x, y, c->x, c->y, ranges, n_rays, max_range);
         c->raw[0] = obj_closeness(c->x, c->y, ox, oy);
@@ -606,31 +637,29 @@ static hyb_next_t fahp_choose(hyb_planner_t *h, double x, double y, double ahead
                                    : OBJ_SM_MAX;
         c->raw[2] = obj_rotation(c->x, c->y, h->gx, h->gy, ahead);
     }
-    int best = cand_select(h->cand, (size_t)n, h->p.weights);
-    if (best < 0) {
-        return HYB_NEXT_BLOCKED;
+    size_t best;
+    st = cand_select(h->cand, n, h->p.weights, &best);
+    if (st == PLAN_EBLOCKED) {
+        *what = HYB_NEXT_BLOCKED;
+        return PLAN_OK;
+    }
+    if (st != PLAN_OK) {
+        return st;
     }
     *sx = h->cand[best].x;
     *sy = h->cand[best].y;
-    return HYB_NEXT_OK;
+    *what = HYB_NEXT_OK;
+    return PLAN_OK;
 }
 
-static hyb_next_t next_hybrid(hyb_planner_t *h, double x, double y, double t, const double *ranges,
-                              size_t n_rays, double max_range, double *sx, double *sy)
+static int next_hybrid(hyb_planner_t *h, double x, double y, double t, const double *ranges,
+                       size_t n_rays, double max_range, hyb_next_t *what, double *sx, double *sy)
 {
-    if (!h->has_path || (h->dirty && path_blocked_from(h, h->prog))) {
-        if (replan(h, x, y, t, h->has_path ? HYB_WHY_BLOCKED : HYB_WHY_INITIAL) != PLAN_OK) {
-            return HYB_NEXT_NOPATH;
-        }
-    }
-    h->dirty = false;
+    size_t j;
     double dist;
-    size_t j = nearest_on_path(h, x, y, &dist);
-    if (dist > h->p.r_s + h->map.resolution) {
-        if (replan(h, x, y, t, HYB_WHY_DEVIATION) != PLAN_OK) {
-            return HYB_NEXT_NOPATH;
-        }
-        j = nearest_on_path(h, x, y, &dist);
+    int st = track_path(h, x, y, t, what, &j, &dist);
+    if (st != PLAN_OK || *what != HYB_NEXT_OK) {
+        return st;
     }
     h->prog = j;
     double ox, oy;
@@ -640,36 +669,29 @@ static hyb_next_t next_hybrid(hyb_planner_t *h, double x, double y, double t, co
         oy = h->gy;
     }
     double ahead = atan2(oy - y, ox - x);
-    return fahp_choose(h, x, y, ahead, ox, oy, ranges, n_rays, max_range, sx, sy);
+    return fahp_choose(h, x, y, ahead, ox, oy, ranges, n_rays, max_range, what, sx, sy);
 }
 
-static hyb_next_t next_fahp(hyb_planner_t *h, double x, double y, const double *ranges,
-                            size_t n_rays, double max_range, double *sx, double *sy)
+static int next_fahp(hyb_planner_t *h, double x, double y, const double *ranges, size_t n_rays,
+                     double max_range, hyb_next_t *what, double *sx, double *sy)
 {
     double ahead = h->has_dir ? h->last_dir : atan2(h->gy - y, h->gx - x);
-    hyb_next_t r = fahp_choose(h, x, y, ahead, h->gx, h->gy, ranges, n_rays, max_range, sx, sy);
-    if (r == HYB_NEXT_OK) {
+    int st = fahp_choose(h, x, y, ahead, h->gx, h->gy, ranges, n_rays, max_range, what, sx, sy);
+    if (st == PLAN_OK && *what == HYB_NEXT_OK) {
         h->last_dir = atan2(*sy - y, *sx - x);
         h->has_dir = true;
     }
-    return r;
+    return st;
 }
 
-static hyb_next_t next_astar(hyb_planner_t *h, double x, double y, double t, double *sx, double *sy)
+static int next_astar(hyb_planner_t *h, double x, double y, double t, hyb_next_t *what, double *sx,
+                      double *sy)
 {
-    if (!h->has_path || (h->dirty && path_blocked_from(h, h->prog))) {
-        if (replan(h, x, y, t, h->has_path ? HYB_WHY_BLOCKED : HYB_WHY_INITIAL) != PLAN_OK) {
-            return HYB_NEXT_NOPATH;
-        }
-    }
-    h->dirty = false;
+    size_t j;
     double dist;
-    size_t j = nearest_on_path(h, x, y, &dist);
-    if (dist > h->p.r_s + h->map.resolution) {
-        if (replan(h, x, y, t, HYB_WHY_DEVIATION) != PLAN_OK) {
-            return HYB_NEXT_NOPATH;
-        }
-        j = nearest_on_path(h, x, y, &dist);
+    int st = track_path(h, x, y, t, what, &j, &dist);
+    if (st != PLAN_OK || *what != HYB_NEXT_OK) {
+        return st;
     }
     const double *xy = h->path.xy;
     size_t n = h->path.n;
@@ -684,7 +706,7 @@ static hyb_next_t next_astar(hyb_planner_t *h, double x, double y, double t, dou
             *sy = xy[2 * j + 1];
         }
         h->prog = j;
-        return HYB_NEXT_OK;
+        return PLAN_OK;
     }
     /* Along the path to its next corner, at most r_s of path length. */
     double dx0 = xy[2 * j + 2] - xy[2 * j], dy0 = xy[2 * j + 3] - xy[2 * j + 1];
@@ -700,14 +722,22 @@ static hyb_next_t next_astar(hyb_planner_t *h, double x, double y, double t, dou
     *sx = xy[2 * k];
     *sy = xy[2 * k + 1];
     h->prog = k;
-    return HYB_NEXT_OK;
+    return PLAN_OK;
 }
 
-hyb_next_t hyb_next(hyb_planner_t *h, double x, double y, double t, const double *ranges,
-                    size_t n_rays, double max_range, double *sx, double *sy)
+int hyb_next(hyb_planner_t *h, double x, double y, double t, const double *ranges, size_t n_rays,
+             double max_range, hyb_next_t *what, double *sx, double *sy)
 {
+    if (what != NULL) {
+        *what = HYB_NEXT_BLOCKED;
+    }
+    if (h == NULL || what == NULL || sx == NULL || sy == NULL || !isfinite(x) || !isfinite(y) ||
+        !isfinite(t)) {
+        return PLAN_EINVAL;
+    }
     if (hypot(h->gx - x, h->gy - y) <= h->p.goal_tol) {
-        return HYB_NEXT_AT_GOAL;
+        *what = HYB_NEXT_AT_GOAL;
+        return PLAN_OK;
     }
     if (ranges == NULL) {
         n_rays = 0;
@@ -716,14 +746,23 @@ hyb_next_t hyb_next(hyb_planner_t *h, double x, double y, double t, const double
         hyb_move_clear(h, x, y, h->gx, h->gy, ranges, n_rays, max_range)) {
         *sx = h->gx;
         *sy = h->gy;
-        return HYB_NEXT_OK;
+        *what = HYB_NEXT_OK;
+        return PLAN_OK;
     }
+    int st;
     switch (h->p.method) {
     case HYB_HYBRID:
-        return next_hybrid(h, x, y, t, ranges, n_rays, max_range, sx, sy);
+        st = next_hybrid(h, x, y, t, ranges, n_rays, max_range, what, sx, sy);
+        break;
     case HYB_FAHP:
-        return next_fahp(h, x, y, ranges, n_rays, max_range, sx, sy);
+        st = next_fahp(h, x, y, ranges, n_rays, max_range, what, sx, sy);
+        break;
     default:
-        return next_astar(h, x, y, t, sx, sy);
+        st = next_astar(h, x, y, t, what, sx, sy);
+        break;
     }
+    if (st != PLAN_OK) {
+        *what = HYB_NEXT_BLOCKED;
+    }
+    return st;
 }

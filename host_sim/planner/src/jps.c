@@ -65,6 +65,10 @@ static inline int32_t scan_bwd(const uint64_t *c, const uint64_t *u, const uint6
     }
 }
 
+/* "No jump point": the jump functions return a padded cell index (>= 0),
+ * not a status, and this when the scan ends at an obstacle. */
+#define JPS_NONE (-1)
+
 typedef struct {
     const uint64_t *R; /* rows */
     const uint64_t *T; /* columns */
@@ -77,7 +81,7 @@ static inline int blocked_at(const jps_map_t *m, int32_t x, int32_t y)
     return (int)((m->R[(size_t)y * m->wr + (size_t)(x >> 6)] >> (x & 63)) & 1u);
 }
 
-/* First jump point from (x, y) along the straight direction (dx, dy), or -1. */
+/* First jump point from (x, y) along the straight direction (dx, dy), or JPS_NONE. */
 static inline int32_t jump_line(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, int32_t dy)
 {
     int bl;
@@ -89,7 +93,7 @@ static inline int32_t jump_line(const jps_map_t *m, int32_t x, int32_t y, int32_
         if (m->ty == y && (dx > 0 ? (m->tx > x && m->tx <= q) : (m->tx < x && m->tx >= q))) {
             return m->t;
         }
-        return bl ? -1 : y * m->pw + q;
+        return bl ? JPS_NONE : y * m->pw + q;
     }
     const uint64_t *c = m->T + (size_t)x * m->wt;
     const uint64_t *u = c + m->wt, *d = c - m->wt;
@@ -97,16 +101,16 @@ static inline int32_t jump_line(const jps_map_t *m, int32_t x, int32_t y, int32_
     if (m->tx == x && (dy > 0 ? (m->ty > y && m->ty <= q) : (m->ty < y && m->ty >= q))) {
         return m->t;
     }
-    return bl ? -1 : q * m->pw + x;
+    return bl ? JPS_NONE : q * m->pw + x;
 }
 
-/* First jump point from (x, y) along the diagonal (dx, dy), or -1. */
+/* First jump point from (x, y) along the diagonal (dx, dy), or JPS_NONE. */
 static int32_t jump_diag(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, int32_t dy)
 {
     for (;;) {
         if (blocked_at(m, x + dx, y) || blocked_at(m, x, y + dy) ||
             blocked_at(m, x + dx, y + dy)) {
-            return -1;
+            return JPS_NONE;
         }
         x += dx;
         y += dy;
@@ -123,7 +127,7 @@ static int32_t jump_diag(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, i
 /* Offers jump point j (reached from cur) to the open list. */
 static inline int relax(plan_ws_t *ws, int32_t cur, int32_t j, int32_t t)
 {
-    if (j < 0) {
+    if (j == JPS_NONE) {
         return PLAN_OK;
     }
     plan_node_t *node = ws->node;

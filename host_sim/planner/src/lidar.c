@@ -1,7 +1,6 @@
 /* The true world of a run and the simulated LiDAR that senses it. */
 #include "owmr_planner/lidar.h"
 
-#include <errno.h>
 #include <math.h>
 
 #ifndef M_PI
@@ -177,12 +176,12 @@ double lidar_ray(const world_t *w, double x, double y, double dx, double dy, dou
 
 int lidar_scan(const world_t *w, double x, double y, double range, size_t n_rays, double *ranges)
 {
-    if (n_rays == 0 || !isfinite(range) || range <= 0.0 || ranges == NULL) {
-        return -EINVAL;
+    if (w == NULL || n_rays == 0 || !isfinite(range) || range <= 0.0 || ranges == NULL) {
+        return PLAN_EINVAL;
     }
     for (size_t i = 0; i < n_rays; i++) {
         double a = 2.0 * M_PI * (double)i / (double)n_rays;
         ranges[i] = lidar_ray(w, x, y, cos(a), sin(a), range);
     }
-    return 0;
+    return PLAN_OK;
 }

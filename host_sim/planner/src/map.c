@@ -6,7 +6,6 @@
 #include <errno.h>
 #include <math.h>
 #include <png.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,21 +13,13 @@
 #include <sys/stat.h>
 #include <yaml.h>
 
+#include "plan_internal.h"
+
 /* True when the open file f is a regular file (not a folder, not a device). */
 static int is_regular(FILE *f)
 {
     struct stat st;
     return fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
-}
-
-static void set_err(char *err, const char *fmt, ...)
-{
-    if (err != NULL) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err, MAP_ERR_LEN, fmt, ap);
-        va_end(ap);
-    }
 }
 
 /* ---- images: 8-bit grey (+ alpha) rows, top row first ---------------------- */
@@ -59,7 +50,7 @@ static int pnm_token(FILE *f, char *buf, size_t len)
             }
         }
         if (c == EOF) {
-            return -1;
+            return PLAN_EMAP;
         }
         if (c != ' ' && c != '\t' && c != '\n' && c != '\r' && c != '#') {
             break;
@@ -67,13 +58,13 @@ static int pnm_token(FILE *f, char *buf, size_t len)
     }
     while (c != EOF && c != ' ' && c != '\t' && c != '\n' && c != '\r') {
         if (n + 1 >= len) {
-            return -1;
+            return PLAN_EMAP;
         }
         buf[n++] = (char)c;
         c = fgetc(f);
     }
     buf[n] = '\0';
-    return 0; /* the single whitespace after the token is consumed */
+    return PLAN_OK; /* the single whitespace after the token is consumed */
 }
 
 static int parse_dim(const char *s, long max, long *v)
@@ -82,10 +73,10 @@ static int parse_dim(const char *s, long max, long *v)
     errno = 0;
     long x = strtol(s, &end, 10);
     if (errno != 0 || end == s || *end != '\0' || x <= 0 || x > max) {
-        return -1;
+        return PLAN_EMAP;
     }
     *v = x;
-    return 0;
+    return PLAN_OK;
 }
 
 static int read_pgm(FILE *f, const char *path, image_t *im, char *err)
@@ -93,17 +84,17 @@ static int read_pgm(FILE *f, const char *path, image_t *im, char *err)
     char tok[32];
     long w, h, maxval;
     if (pnm_token(f, tok, sizeof tok) || strcmp(tok, "P5") != 0) {
-        set_err(err, "%s: not a binary PGM (P5) image", path);
+        plan_set_detail(err, "%s: not a binary PGM (P5) image", path);
         return PLAN_EMAP;
     }
     if (pnm_token(f, tok, sizeof tok) || parse_dim(tok, 1L << 20, &w) ||
         pnm_token(f, tok, sizeof tok) || parse_dim(tok, 1L << 20, &h) ||
         pnm_token(f, tok, sizeof tok) || parse_dim(tok, 65535, &maxval)) {
-        set_err(err, "%s: malformed PGM header (width, height, maxval)", path);
+        plan_set_detail(err, "%s: malformed PGM header (width, height, maxval)", path);
         return PLAN_EMAP;
     }
     if (w * h > GRID_MAX_CELLS) {
-        set_err(err, "%s: image %ldx%ld is too large", path, w, h);
+        plan_set_detail(err, "%s: image %ldx%ld is too large", path, w, h);
         return PLAN_ENOMEM;
     }
     const size_t n = (size_t)w * (size_t)h, bpp = maxval > 255 ? 2 : 1;
@@ -112,13 +103,13 @@ static int read_pgm(FILE *f, const char *path, image_t *im, char *err)
     if (raw == NULL || im->grey == NULL) {
         free(raw);
         image_free(im);
-        set_err(err, "%s: out of memory for a %ldx%ld image", path, w, h);
+        plan_set_detail(err, "%s: out of memory for a %ldx%ld image", path, w, h);
         return PLAN_ENOMEM;
     }
     if (fread(raw, bpp, n, f) != n) {
         free(raw);
         image_free(im);
-        set_err(err, "%s: PGM pixel data truncated (expected %ldx%ld pixels)", path, w, h);
+        plan_set_detail(err, "%s: PGM pixel data truncated (expected %ldx%ld pixels)", path, w, h);
         return PLAN_EMAP;
     }
     for (size_t i = 0; i < n; i++) {
@@ -142,7 +133,7 @@ typedef struct {
 static void png_on_error(png_structp png, png_const_charp msg)
 {
     png_ctx_t *ctx = png_get_error_ptr(png);
-    set_err(ctx->err, "%s: PNG error: %s", ctx->path, msg);
+    plan_set_detail(ctx->err, "%s: PNG error: %s", ctx->path, msg);
     png_longjmp(png, 1);
 }
 
@@ -163,7 +154,7 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
     png_bytep *volatile rows = NULL;
     if (png == NULL || info == NULL) {
         png_destroy_read_struct(&png, &info, NULL);
-        set_err(err, "%s: out of memory for the PNG reader", path);
+        plan_set_detail(err, "%s: out of memory for the PNG reader", path);
         return PLAN_ENOMEM;
     }
     if (setjmp(png_jmpbuf(png))) {
@@ -179,7 +170,7 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
     const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
     if ((uint64_t)w * h > (uint64_t)GRID_MAX_CELLS) {
         png_destroy_read_struct(&png, &info, NULL);
-        set_err(err, "%s: image %ux%u is too large", path, (unsigned)w, (unsigned)h);
+        plan_set_detail(err, "%s: image %ux%u is too large", path, (unsigned)w, (unsigned)h);
         return PLAN_ENOMEM;
     }
     /* Everything becomes 8-bit RGBA. */
@@ -216,27 +207,30 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
 }
 
 int map_load_image(const char *image_path, double occupied_thresh, double free_thresh,
-                   int negate, grid_t *g, char err[MAP_ERR_LEN])
+                   int negate, grid_t *g, char err[PLAN_DETAIL_LEN])
 {
+    if (g != NULL) {
+        memset(g, 0, sizeof *g);
+    }
     if (image_path == NULL || g == NULL) {
-        set_err(err, "no image given");
+        plan_set_detail(err, "no image given");
         return PLAN_EINVAL;
     }
-    memset(g, 0, sizeof *g);
     if (!(occupied_thresh >= 0.0 && occupied_thresh <= 1.0 && free_thresh >= 0.0 &&
           free_thresh <= 1.0 && free_thresh <= occupied_thresh)) {
-        set_err(err, "%s: thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1",
-                image_path);
+        plan_set_detail(err,
+                        "%s: thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1",
+                        image_path);
         return PLAN_EMAP;
     }
     FILE *f = fopen(image_path, "rb");
     if (f == NULL) {
-        set_err(err, "%s: cannot open map image: %s", image_path, strerror(errno));
+        plan_set_detail(err, "%s: cannot open map image: %s", image_path, strerror(errno));
         return PLAN_EMAP;
     }
     if (!is_regular(f)) {
         fclose(f);
-        set_err(err, "%s: cannot read map image: not a regular file", image_path);
+        plan_set_detail(err, "%s: cannot read map image: not a regular file", image_path);
         return PLAN_EMAP;
     }
     unsigned char magic[8] = {0};
@@ -249,7 +243,8 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
     } else if (got >= 2 && magic[0] == 'P' && magic[1] == '5') {
         rc = read_pgm(f, image_path, &im, err);
     } else {
-        set_err(err, "%s: unsupported map image (binary PGM P5 or PNG expected)", image_path);
+        plan_set_detail(err, "%s: unsupported map image (binary PGM P5 or PNG expected)",
+                        image_path);
         rc = PLAN_EMAP;
     }
     fclose(f);
@@ -259,7 +254,7 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
     rc = grid_init(g, im.w, im.h, 1.0, 0.0, 0.0);
     if (rc != PLAN_OK) {
         image_free(&im);
-        set_err(err, "%s: out of memory for the grid", image_path);
+        plan_set_detail(err, "%s: out of memory for the grid", image_path);
         return rc;
     }
     for (int32_t r = 0; r < im.h; r++) {
@@ -290,7 +285,7 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
 static int scalar_double(const yaml_node_t *n, double *v)
 {
     if (n == NULL || n->type != YAML_SCALAR_NODE) {
-        return -1;
+        return PLAN_EMAP;
     }
     const char *s = (const char *)n->data.scalar.value;
     char *end;
@@ -300,16 +295,16 @@ static int scalar_double(const yaml_node_t *n, double *v)
         end++;
     }
     if (errno != 0 || end == s || *end != '\0' || !isfinite(x)) {
-        return -1;
+        return PLAN_EMAP;
     }
     *v = x;
-    return 0;
+    return PLAN_OK;
 }
 
 static int scalar_bool(const yaml_node_t *n, int *v)
 {
     if (n == NULL || n->type != YAML_SCALAR_NODE) {
-        return -1;
+        return PLAN_EMAP;
     }
     const char *s = (const char *)n->data.scalar.value;
     if (!strcmp(s, "0") || !strcasecmp(s, "false") || !strcasecmp(s, "no")) {
@@ -317,39 +312,41 @@ static int scalar_bool(const yaml_node_t *n, int *v)
     } else if (!strcmp(s, "1") || !strcasecmp(s, "true") || !strcasecmp(s, "yes")) {
         *v = 1;
     } else {
-        return -1;
+        return PLAN_EMAP;
     }
-    return 0;
+    return PLAN_OK;
 }
 
-int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN])
+int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
 {
+    if (g != NULL) {
+        memset(g, 0, sizeof *g);
+    }
     if (yaml_path == NULL || g == NULL) {
-        set_err(err, "no map given");
+        plan_set_detail(err, "no map given");
         return PLAN_EINVAL;
     }
-    memset(g, 0, sizeof *g);
     FILE *f = fopen(yaml_path, "rb");
     if (f == NULL) {
-        set_err(err, "%s: cannot open map YAML: %s", yaml_path, strerror(errno));
+        plan_set_detail(err, "%s: cannot open map YAML: %s", yaml_path, strerror(errno));
         return PLAN_EMAP;
     }
     if (!is_regular(f)) {
         fclose(f);
-        set_err(err, "%s: cannot read map YAML: not a regular file", yaml_path);
+        plan_set_detail(err, "%s: cannot read map YAML: not a regular file", yaml_path);
         return PLAN_EMAP;
     }
     yaml_parser_t parser;
     yaml_document_t doc;
     if (!yaml_parser_initialize(&parser)) {
         fclose(f);
-        set_err(err, "%s: out of memory for the YAML parser", yaml_path);
+        plan_set_detail(err, "%s: out of memory for the YAML parser", yaml_path);
         return PLAN_ENOMEM;
     }
     yaml_parser_set_input_file(&parser, f);
     if (!yaml_parser_load(&parser, &doc)) {
-        set_err(err, "%s: YAML syntax error at line %zu: %s", yaml_path,
-                parser.problem_mark.line + 1, parser.problem ? parser.problem : "unknown");
+        plan_set_detail(err, "%s: YAML syntax error at line %zu: %s", yaml_path,
+                        parser.problem_mark.line + 1, parser.problem ? parser.problem : "unknown");
         yaml_parser_delete(&parser);
         fclose(f);
         return PLAN_EMAP;
@@ -362,8 +359,8 @@ int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN])
     const yaml_node_t *image = NULL, *res = NULL, *origin = NULL, *occ = NULL, *fre = NULL,
                       *neg = NULL;
     if (root == NULL || root->type != YAML_MAPPING_NODE) {
-        set_err(err, "%s: map YAML must be a mapping with image, resolution, origin, ...",
-                yaml_path);
+        plan_set_detail(err, "%s: map YAML must be a mapping with image, resolution, origin, ...",
+                        yaml_path);
         goto out;
     }
     for (yaml_node_pair_t *pr = root->data.mapping.pairs.start;
@@ -391,12 +388,12 @@ int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN])
     double resolution, ox, oy, oyaw, occupied_thresh, free_thresh;
     int negate;
     if (image == NULL || image->type != YAML_SCALAR_NODE || image->data.scalar.length == 0) {
-        set_err(err, "%s: missing or empty key 'image'", yaml_path);
+        plan_set_detail(err, "%s: missing or empty key 'image'", yaml_path);
         goto out;
     }
     if (scalar_double(res, &resolution) || resolution <= 0.0) {
-        set_err(err, "%s: 'resolution' must be a positive number (metres per pixel)",
-                yaml_path);
+        plan_set_detail(err, "%s: 'resolution' must be a positive number (metres per pixel)",
+                        yaml_path);
         goto out;
     }
     if (origin == NULL || origin->type != YAML_SEQUENCE_NODE ||
@@ -405,20 +402,20 @@ int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN])
         scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[1]), &oy) ||
         scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[2]),
                       &oyaw)) {
-        set_err(err, "%s: 'origin' must be a list [x, y, yaw] of numbers", yaml_path);
+        plan_set_detail(err, "%s: 'origin' must be a list [x, y, yaw] of numbers", yaml_path);
         goto out;
     }
     if (oyaw != 0.0) {
-        set_err(err, "%s: origin yaw %g is not supported (only 0)", yaml_path, oyaw);
+        plan_set_detail(err, "%s: origin yaw %g is not supported (only 0)", yaml_path, oyaw);
         goto out;
     }
     if (scalar_double(occ, &occupied_thresh) || scalar_double(fre, &free_thresh)) {
-        set_err(err, "%s: 'occupied_thresh' and 'free_thresh' must be numbers", yaml_path);
+        plan_set_detail(err, "%s: 'occupied_thresh' and 'free_thresh' must be numbers", yaml_path);
         goto out;
     }
     negate = 0;
     if (neg != NULL && scalar_bool(neg, &negate)) {
-        set_err(err, "%s: 'negate' must be 0 or 1", yaml_path);
+        plan_set_detail(err, "%s: 'negate' must be 0 or 1", yaml_path);
         goto out;
     }
     {
@@ -446,17 +443,17 @@ out:
 /* ---- PNG output ---------------------------------------------------------------- */
 
 int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
-                  char err[MAP_ERR_LEN])
+                  char err[PLAN_DETAIL_LEN])
 {
     static const uint8_t colour[5][3] = {
         {255, 255, 255}, {170, 170, 170}, {220, 0, 0}, {0, 170, 0}, {0, 0, 230}};
     if (png_path == NULL || g == NULL || g->cells == NULL) {
-        set_err(err, "no grid or file name to draw");
+        plan_set_detail(err, "no grid or file name to draw");
         return PLAN_EINVAL;
     }
     FILE *f = fopen(png_path, "wb");
     if (f == NULL) {
-        set_err(err, "%s: cannot write PNG: %s", png_path, strerror(errno));
+        plan_set_detail(err, "%s: cannot write PNG: %s", png_path, strerror(errno));
         return PLAN_EMAP;
     }
     png_ctx_t ctx = {err, png_path};
@@ -467,7 +464,7 @@ int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
     if (png == NULL || info == NULL) {
         png_destroy_write_struct(&png, &info);
         fclose(f);
-        set_err(err, "%s: out of memory for the PNG writer", png_path);
+        plan_set_detail(err, "%s: out of memory for the PNG writer", png_path);
         return PLAN_ENOMEM;
     }
     if (setjmp(png_jmpbuf(png))) {
@@ -502,7 +499,7 @@ int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
     png_destroy_write_struct(&png, &info);
     free(row);
     if (fclose(f) != 0) {
-        set_err(err, "%s: write failed", png_path);
+        plan_set_detail(err, "%s: write failed", png_path);
         return PLAN_EMAP;
     }
     return PLAN_OK;

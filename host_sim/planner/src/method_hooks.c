@@ -8,26 +8,28 @@
  * Parameters (r_s, resolution, FAHP judgements, obstacles that appear) come
  * from the request's scenario when it has one, else the scenario defaults;
  * start, goal, scale and robot radius always come from the request. */
-#include <stdio.h>
-
 #include "owmr_planner/plan.h"
 #include "owmr_planner/scenario.h"
 #include "plan_internal.h"
 
-static int run_method(const plan_request_t *rq, hyb_method_t method, plan_path_t *out)
+static int run_method(const plan_request_t *rq, hyb_method_t method, plan_path_t *out,
+                      char detail[PLAN_DETAIL_LEN])
 {
     scenario_t s;
-    char err[SCN_ERR_LEN];
     if (rq->scenario != NULL) {
-        if (scenario_load(rq->scenario, &s, err) != 0) {
-            fprintf(stderr, "owmr-plan: error: %s\n", err);
-            return PLAN_EINVAL;
+        int st = scenario_load(rq->scenario, &s, detail);
+        if (st != PLAN_OK) {
+            return st;
         }
     } else {
         scenario_defaults(&s);
         fahp_result_t fr;
-        if (fahp_weights(&s.fahp, &fr) != 0) {
-            return PLAN_EINVAL;
+        int st = fahp_weights(&s.fahp, &fr);
+        if (st != PLAN_OK) {
+            if (detail != NULL) {
+                fahp_explain(st, &s.fahp, &fr, detail, PLAN_DETAIL_LEN);
+            }
+            return st;
         }
         for (int i = 0; i < AHP_N; i++) {
             s.planner.weights[i] = fr.weights[i];
@@ -45,9 +47,10 @@ static int run_method(const plan_request_t *rq, hyb_method_t method, plan_path_t
         s.lidar_range = s.planner.r_s + 2.0 * rq->robot_radius;
     }
     run_report_t r;
-    int st = scenario_run(&s, rq->map, &r, err);
+    int st = scenario_run(&s, rq->map, &r, detail);
     scenario_free(&s);
     if (st != PLAN_OK) {
+        run_report_free(&r);
         return st;
     }
     out->expanded = 0;
@@ -56,6 +59,16 @@ static int run_method(const plan_request_t *rq, hyb_method_t method, plan_path_t
     }
     out->time_ms = method == HYB_HYBRID ? r.plan_ms_total : r.wall_ms;
     if (r.outcome != RUN_REACHED) {
+        if (r.outcome == RUN_BLOCKED) {
+            plan_set_detail(detail, "stopped at (%g, %g): every candidate is blocked", r.final_x,
+                            r.final_y);
+        } else if (r.outcome == RUN_NOPATH) {
+            plan_set_detail(detail, "no path from (%g, %g) on the map as known", r.final_x,
+                            r.final_y);
+        } else {
+            plan_set_detail(detail, "not reached within max_time %g s (stopped at (%g, %g))",
+                            s.max_time, r.final_x, r.final_y);
+        }
         run_report_free(&r);
         return PLAN_ENOPATH;
     }
@@ -80,12 +93,12 @@ static int run_method(const plan_request_t *rq, hyb_method_t method, plan_path_t
     return PLAN_OK;
 }
 
-int plan_method_fahp(const plan_request_t *rq, plan_path_t *out)
+int plan_method_fahp(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN])
 {
-    return run_method(rq, HYB_FAHP, out);
+    return run_method(rq, HYB_FAHP, out, detail);
 }
 
-int plan_method_hybrid(const plan_request_t *rq, plan_path_t *out)
+int plan_method_hybrid(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN])
 {
-    return run_method(rq, HYB_HYBRID, out);
+    return run_method(rq, HYB_HYBRID, out, detail);
 }

@@ -22,12 +22,14 @@ const plan_method_t *plan_method_find(const char *name)
     return NULL;
 }
 
-int plan_method_astar(const plan_request_t *rq, plan_path_t *out)
+int plan_method_astar(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN])
 {
+    (void)detail;
     return plan_downscaled(rq->cspace, rq->scale, astar_plan, rq->start, rq->goal, rq->ws, out);
 }
 
-int plan_method_jps(const plan_request_t *rq, plan_path_t *out)
+int plan_method_jps(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN])
 {
+    (void)detail;
     return plan_downscaled(rq->cspace, rq->scale, jps_plan, rq->start, rq->goal, rq->ws, out);
 }

@@ -78,6 +78,10 @@ int plan_build_path(plan_ws_t *ws, const grid_t *g, int32_t goal_idx, plan_path_
 /* Ensures out can hold n cells. */
 int plan_path_reserve(plan_path_t *out, size_t n);
 
+/* Writes a printf-style message into a detail buffer of PLAN_DETAIL_LEN
+ * chars; nothing when detail is NULL (grid.c). */
+void plan_set_detail(char *detail, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 /* Monotonic clock in milliseconds (clock.c). */
 double plan_now_ms(void);
 

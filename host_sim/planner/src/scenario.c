@@ -20,19 +20,25 @@ typedef struct {
     char *err;
 } scn_ctx_t;
 
+/* Writes "FILE:LINE: message" (or "FILE: message" without a node) into the
+ * detail buffer and returns PLAN_ESCENARIO. */
+static int fail(scn_ctx_t *c, const yaml_node_t *n, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
 static int fail(scn_ctx_t *c, const yaml_node_t *n, const char *fmt, ...)
 {
-    char msg[SCN_ERR_LEN];
+    char msg[PLAN_DETAIL_LEN];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(msg, sizeof(msg), fmt, ap);
     va_end(ap);
     if (n != NULL) {
-        snprintf(c->err, SCN_ERR_LEN, "%.200s:%lu: %.300s", c->path, (unsigned long)n->start_mark.line + 1, msg);
+        plan_set_detail(c->err, "%.200s:%lu: %.300s", c->path,
+                        (unsigned long)n->start_mark.line + 1, msg);
     } else {
-        snprintf(c->err, SCN_ERR_LEN, "%.200s: %.300s", c->path, msg);
+        plan_set_detail(c->err, "%.200s: %.300s", c->path, msg);
     }
-    return -EINVAL;
+    return PLAN_ESCENARIO;
 }
 
 static yaml_node_t *node(scn_ctx_t *c, int id)
@@ -53,7 +59,7 @@ static int get_number(scn_ctx_t *c, yaml_node_t *n, const char *key, double *out
         return fail(c, n, "'%s' must be a finite number, got '%s'", key, s);
     }
     *out = v;
-    return 0;
+    return PLAN_OK;
 }
 
 static int get_string(scn_ctx_t *c, yaml_node_t *n, const char *key, const char **out)
@@ -62,7 +68,7 @@ static int get_string(scn_ctx_t *c, yaml_node_t *n, const char *key, const char 
         return fail(c, n, "'%s' must be a string", key);
     }
     *out = (const char *)n->data.scalar.value;
-    return 0;
+    return PLAN_OK;
 }
 
 /* A sequence of nmin..nmax numbers. */
@@ -78,14 +84,14 @@ static int get_vec(scn_ctx_t *c, yaml_node_t *n, const char *key, size_t nmin, s
     }
     for (size_t i = 0; i < k; i++) {
         int err = get_number(c, node(c, n->data.sequence.items.start[i]), key, &out[i]);
-        if (err != 0) {
+        if (err != PLAN_OK) {
             return err;
         }
     }
     if (count != NULL) {
         *count = k;
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int check_range(scn_ctx_t *c, yaml_node_t *n, const char *key, double v, double lo, double hi,
@@ -94,13 +100,13 @@ static int check_range(scn_ctx_t *c, yaml_node_t *n, const char *key, double v, 
     if ((lo_open ? !(v > lo) : !(v >= lo)) || !(v <= hi)) {
         return fail(c, n, "'%s' = %g is out of range (%s%g .. %g)", key, v, lo_open ? ">" : "", lo, hi);
     }
-    return 0;
+    return PLAN_OK;
 }
 
 #define TRY(expr)                                                                                  \
     do {                                                                                           \
         int try_err_ = (expr);                                                                     \
-        if (try_err_ != 0) {                                                                       \
+        if (try_err_ != PLAN_OK) {                                                                 \
             return try_err_;                                                                       \
         }                                                                                          \
     } while (0)
@@ -137,7 +143,7 @@ static int parse_sensor(scn_ctx_t *c, yaml_node_t *m, scenario_t *s, int *has_li
             return fail(c, k, "unknown key 'sensor.%s' (range, resolution_deg, lidar_range, lidar_rays)", key);
         }
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int parse_fahp(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
@@ -159,14 +165,14 @@ static int parse_fahp(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
         } else if (strcmp(key, "method") == 0) {
             const char *name = "";
             TRY(get_string(c, v, "fahp.method", &name));
-            if (fahp_method_parse(name, &s->fahp.method) != 0) {
+            if (fahp_method_parse(name, &s->fahp.method) != PLAN_OK) {
                 return fail(c, v, "unknown fahp.method '%s' (chang or buckley)", name);
             }
         } else {
             return fail(c, k, "unknown key 'fahp.%s' (a, b, c, d, method)", key);
         }
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int parse_planner(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
@@ -180,13 +186,13 @@ static int parse_planner(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
         if (strcmp(key, "method") == 0) {
             const char *name = "";
             TRY(get_string(c, v, "planner.method", &name));
-            if (hyb_method_parse(name, &s->planner.method) != 0) {
+            if (hyb_method_parse(name, &s->planner.method) != PLAN_OK) {
                 return fail(c, v, "unknown planner.method '%s' (hybrid, fahp or astar)", name);
             }
         } else if (strcmp(key, "search") == 0) {
             const char *name = "";
             TRY(get_string(c, v, "planner.search", &name));
-            if (hyb_search_parse(name, &s->planner.search) != 0) {
+            if (hyb_search_parse(name, &s->planner.search) != PLAN_OK) {
                 return fail(c, v, "unknown planner.search '%s' (astar or jps)", name);
             }
         } else if (strcmp(key, "scale") == 0) {
@@ -207,7 +213,7 @@ static int parse_planner(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
             return fail(c, k, "unknown key 'planner.%s' (method, scale, search, safety_margin, goal_tolerance)", key);
         }
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int parse_obstacle(scn_ctx_t *c, yaml_node_t *m, world_obstacle_t *o)
@@ -274,7 +280,7 @@ static int parse_obstacle(scn_ctx_t *c, yaml_node_t *m, world_obstacle_t *o)
     if (!(o->vanish > o->appear)) {
         return fail(c, m, "'vanish' (%g) must be later than 'appear' (%g)", o->vanish, o->appear);
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int resolve_map(scn_ctx_t *c, yaml_node_t *v, const char *rel, scenario_t *s)
@@ -292,7 +298,7 @@ static int resolve_map(scn_ctx_t *c, yaml_node_t *v, const char *rel, scenario_t
     if (n < 0 || (size_t)n >= sizeof(s->map_path)) {
         return fail(c, v, "'map' path is too long");
     }
-    return 0;
+    return PLAN_OK;
 }
 
 /* Keys of the closed-loop run (`owmr run`) that a planner scenario may share. */
@@ -305,7 +311,7 @@ static int is_run_key(const char *key)
             return 1;
         }
     }
-    return 0;
+    return PLAN_OK;
 }
 
 static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
@@ -362,7 +368,8 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
             s->obs = calloc(n ? n : 1, sizeof(*s->obs));
             s->n_obs = 0;
             if (s->obs == NULL) {
-                return fail(c, v, "out of memory");
+                (void)fail(c, v, "out of memory");
+                return PLAN_ENOMEM;
             }
             for (size_t i = 0; i < n; i++) {
                 TRY(parse_obstacle(c, node(c, v->data.sequence.items.start[i]), &s->obs[i]));
@@ -387,15 +394,15 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
     }
     fahp_result_t fr;
     int err = fahp_weights(&s->fahp, &fr);
-    if (err != 0) {
-        char msg[SCN_ERR_LEN];
+    if (err != PLAN_OK) {
+        char msg[PLAN_DETAIL_LEN];
         fahp_explain(err, &s->fahp, &fr, msg, sizeof(msg));
         return fail(c, NULL, "fahp: %s", msg);
     }
     for (int i = 0; i < AHP_N; i++) {
         s->planner.weights[i] = fr.weights[i];
     }
-    return 0;
+    return PLAN_OK;
 }
 
 void scenario_defaults(scenario_t *s)
@@ -416,34 +423,39 @@ void scenario_defaults(scenario_t *s)
     s->max_time = 3600.0;
 }
 
-int scenario_load(const char *path, scenario_t *s, char err[SCN_ERR_LEN])
+int scenario_load(const char *path, scenario_t *s, char err[PLAN_DETAIL_LEN])
 {
+    if (path == NULL || s == NULL) {
+        plan_set_detail(err, "no scenario given");
+        return PLAN_EINVAL;
+    }
     scenario_defaults(s);
     scn_ctx_t c = {.path = path, .err = err};
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
-        snprintf(err, SCN_ERR_LEN, "%s: cannot open scenario: %s", path, strerror(errno));
-        return -EINVAL;
+        plan_set_detail(err, "%s: cannot open scenario: %s", path, strerror(errno));
+        return PLAN_ESCENARIO;
     }
     yaml_parser_t parser;
     if (!yaml_parser_initialize(&parser)) {
         fclose(f);
-        snprintf(err, SCN_ERR_LEN, "%s: out of memory", path);
-        return -EINVAL;
+        plan_set_detail(err, "%s: out of memory", path);
+        return PLAN_ENOMEM;
     }
     yaml_parser_set_input_file(&parser, f);
     if (!yaml_parser_load(&parser, &c.doc)) {
-        snprintf(err, SCN_ERR_LEN, "%s:%lu: YAML error: %s", path, (unsigned long)parser.problem_mark.line + 1,
-                 parser.problem ? parser.problem : "malformed");
+        plan_set_detail(err, "%s:%lu: YAML error: %s", path,
+                        (unsigned long)parser.problem_mark.line + 1,
+                        parser.problem ? parser.problem : "malformed");
         yaml_parser_delete(&parser);
         fclose(f);
-        return -EINVAL;
+        return PLAN_ESCENARIO;
     }
     int rc = parse_root(&c, yaml_document_get_root_node(&c.doc), s);
     yaml_document_delete(&c.doc);
     yaml_parser_delete(&parser);
     fclose(f);
-    if (rc != 0) {
+    if (rc != PLAN_OK) {
         scenario_free(s);
     }
     return rc;
@@ -487,43 +499,53 @@ static int push_subgoal(run_report_t *r, size_t *cap, double t, double x, double
     return PLAN_OK;
 }
 
-int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char err[SCN_ERR_LEN])
+int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r,
+                 char err[PLAN_DETAIL_LEN])
 {
+    if (r == NULL) {
+        plan_set_detail(err, "no run report given");
+        return PLAN_EINVAL;
+    }
     memset(r, 0, sizeof(*r));
+    if (s == NULL || map == NULL) {
+        plan_set_detail(err, "no scenario or map given");
+        return PLAN_EINVAL;
+    }
     double wall0 = plan_now_ms();
     grid_cell_t sc;
     if (grid_world_to_cell(map, s->start[0], s->start[1], &sc) != PLAN_OK) {
-        snprintf(err, SCN_ERR_LEN, "start (%g, %g) is outside the map", s->start[0], s->start[1]);
+        plan_set_detail(err, "start (%g, %g) is outside the map", s->start[0], s->start[1]);
         return PLAN_ESTART_OUTSIDE;
     }
     if (s->planner.r_s < map->resolution) {
-        snprintf(err, SCN_ERR_LEN, "sensor.range %g m is smaller than the map resolution %g m",
-                 s->planner.r_s, map->resolution);
+        plan_set_detail(err, "sensor.range %g m is smaller than the map resolution %g m",
+                        s->planner.r_s, map->resolution);
         return PLAN_EINVAL;
     }
-    int st;
-    hyb_planner_t *h = hyb_create(map, &s->planner, s->goal[0], s->goal[1], &st);
-    if (h == NULL) {
+    hyb_planner_t *h;
+    int st = hyb_create(map, &s->planner, s->goal[0], s->goal[1], &h);
+    if (st != PLAN_OK) {
         if (st == PLAN_EGOAL_OUTSIDE) {
-            snprintf(err, SCN_ERR_LEN, "goal (%g, %g) is outside the map", s->goal[0], s->goal[1]);
+            plan_set_detail(err, "goal (%g, %g) is outside the map", s->goal[0], s->goal[1]);
         } else if (st == PLAN_EGOAL_BLOCKED) {
-            snprintf(err, SCN_ERR_LEN, "goal (%g, %g) is in an obstacle (map inflated by robot radius %g m)",
-                     s->goal[0], s->goal[1], s->planner.robot_radius);
+            plan_set_detail(err,
+                            "goal (%g, %g) is in an obstacle (map inflated by robot radius %g m)",
+                            s->goal[0], s->goal[1], s->planner.robot_radius);
         } else {
-            snprintf(err, SCN_ERR_LEN, "cannot create the planner: %s", plan_strerror(st));
+            plan_set_detail(err, "cannot create the planner: %s", plan_strerror(st));
         }
         return st;
     }
     if (grid_blocked(hyb_known(h), sc.x, sc.y)) {
-        snprintf(err, SCN_ERR_LEN, "start (%g, %g) is in an obstacle (map inflated by robot radius %g m)",
-                 s->start[0], s->start[1], s->planner.robot_radius);
+        plan_set_detail(err, "start (%g, %g) is in an obstacle (map inflated by robot radius %g m)",
+                        s->start[0], s->start[1], s->planner.robot_radius);
         hyb_destroy(h);
         return PLAN_ESTART_BLOCKED;
     }
     double *ranges = malloc(s->lidar_rays * sizeof(*ranges));
     if (ranges == NULL) {
         hyb_destroy(h);
-        snprintf(err, SCN_ERR_LEN, "out of memory");
+        plan_set_detail(err, "out of memory");
         return PLAN_ENOMEM;
     }
     world_t w = {map, s->obs, s->n_obs, 0.0};
@@ -546,11 +568,18 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
         }
         steps += 1.0;
         w.t = t;
-        lidar_scan(&w, x, y, s->lidar_range, s->lidar_rays, ranges);
+        st = lidar_scan(&w, x, y, s->lidar_range, s->lidar_rays, ranges);
+        if (st != PLAN_OK) {
+            break;
+        }
         r->scans++;
         hyb_observe(h, x, y, ranges, s->lidar_rays, s->lidar_range);
         double gx, gy;
-        hyb_next_t nx = hyb_next(h, x, y, t, ranges, s->lidar_rays, s->lidar_range, &gx, &gy);
+        hyb_next_t nx;
+        st = hyb_next(h, x, y, t, ranges, s->lidar_rays, s->lidar_range, &nx, &gx, &gy);
+        if (st != PLAN_OK) {
+            break;
+        }
         if (nx == HYB_NEXT_AT_GOAL) {
             r->outcome = RUN_REACHED;
             break;
@@ -594,7 +623,8 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
             r->min_clearance_m = fmin(r->min_clearance_m, world_clearance(&w, x, y, cap));
             if (since_scan >= rescan && done < len) {
                 since_scan = 0.0;
-                lidar_scan(&w, x, y, s->lidar_range, s->lidar_rays, ranges);
+                /* The arguments of the scan above, which worked. */
+                (void)lidar_scan(&w, x, y, s->lidar_range, s->lidar_rays, ranges);
                 r->scans++;
                 hyb_observe(h, x, y, ranges, s->lidar_rays, s->lidar_range);
                 if (!hyb_move_clear(h, x, y, gx, gy, ranges, s->lidar_rays, s->lidar_range)) {
@@ -628,7 +658,8 @@ int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char e
     r->final_y = y;
     r->wall_ms = plan_now_ms() - wall0;
     if (st != PLAN_OK) {
-        snprintf(err, SCN_ERR_LEN, "out of memory");
+        plan_set_detail(err, "the run stopped at (%g, %g), t = %g s: %s", x, y, t,
+                        plan_strerror(st));
     }
     return st;
 }

@@ -136,7 +136,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, "owmr-fahp: error: --method needs a value (chang or buckley)\n");
                 return 2;
             }
-            if (fahp_method_parse(argv[++i], &p.method) != 0) {
+            if (fahp_method_parse(argv[++i], &p.method) != PLAN_OK) {
                 fprintf(stderr, "owmr-fahp: error: unknown method '%s' (chang or buckley)\n", argv[i]);
                 return 2;
             }
@@ -156,11 +156,11 @@ int main(int argc, char **argv)
     }
     fahp_result_t r;
     int err = fahp_weights(&p, &r);
-    if (err != 0) {
-        char msg[512];
+    if (err != PLAN_OK) {
+        char msg[PLAN_DETAIL_LEN];
         fahp_explain(err, &p, &r, msg, sizeof(msg));
         fprintf(stderr, "owmr-fahp: error: %s\n", msg);
-        return err == -EINVAL ? 2 : 1;
+        return err == PLAN_EINVAL ? 2 : 1;
     }
     if (json) {
         print_json(&p, &r);

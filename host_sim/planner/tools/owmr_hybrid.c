@@ -162,7 +162,7 @@ static int draw(const char *png, const grid_t *map, const run_report_t *r, const
             }
         }
     }
-    char err[MAP_ERR_LEN];
+    char err[PLAN_DETAIL_LEN];
     int rc = map_write_png(png, map, ov, err);
     free(ov);
     if (rc != PLAN_OK) {
@@ -213,17 +213,17 @@ int main(int argc, char **argv)
     }
     const char *path = argv[optind];
     scenario_t s;
-    char err[SCN_ERR_LEN];
-    if (scenario_load(path, &s, err) != 0) {
+    char err[PLAN_DETAIL_LEN];
+    if (scenario_load(path, &s, err) != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: %s\n", err);
         return EXIT_INPUT;
     }
-    if (method_s != NULL && hyb_method_parse(method_s, &s.planner.method) != 0) {
+    if (method_s != NULL && hyb_method_parse(method_s, &s.planner.method) != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: unknown --method '%s' (hybrid, fahp or astar)\n", method_s);
         scenario_free(&s);
         return EXIT_USAGE;
     }
-    if (search_s != NULL && hyb_search_parse(search_s, &s.planner.search) != 0) {
+    if (search_s != NULL && hyb_search_parse(search_s, &s.planner.search) != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: unknown --search '%s' (astar or jps)\n", search_s);
         scenario_free(&s);
         return EXIT_USAGE;
@@ -232,7 +232,7 @@ int main(int argc, char **argv)
         s.planner.scale = (int32_t)scale;
     }
     grid_t map;
-    char merr[MAP_ERR_LEN];
+    char merr[PLAN_DETAIL_LEN];
     if (map_load(s.map_path, &map, merr) != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: %s: map: %s\n", path, merr);
         scenario_free(&s);

@@ -1,8 +1,8 @@
 /* owmr-plan: plans once on a ROS map_server map and prints the result.
  *
- * Exit status: 0 planned, 1 internal error, 2 bad command line, 3 bad map,
- * 4 start or goal outside the map or in an obstacle, 5 goal unreachable,
- * 6 method not available. */
+ * Exit status: 0 planned, 1 internal error, 2 bad command line, 3 bad map or
+ * scenario, 4 start or goal outside the map or in an obstacle, 5 goal
+ * unreachable, 6 method not available. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <getopt.h>
@@ -104,7 +104,7 @@ static int draw_png(const char *file, const grid_t *map, const grid_t *cs,
     }
     mark(ov, map, s, 2, 3);
     mark(ov, map, t, 2, 4);
-    char err[MAP_ERR_LEN];
+    char err[PLAN_DETAIL_LEN];
     int rc = map_write_png(file, map, ov, err);
     free(ov);
     return rc == PLAN_OK ? 0 : fail(EXIT_INTERNAL, "%s%s", err, "");
@@ -187,7 +187,7 @@ int main(int argc, char **argv)
     }
 
     grid_t map, cs;
-    char err[MAP_ERR_LEN];
+    char err[PLAN_DETAIL_LEN];
     int rc = map_load(map_path, &map, err);
     if (rc != PLAN_OK) {
         return fail(EXIT_MAP, "%s%s", err, "");
@@ -222,8 +222,9 @@ int main(int argc, char **argv)
         status = fail(EXIT_ENDPOINT, "goal %s is outside the map (%s)", goal_s, where);
         goto done;
     }
+    err[0] = '\0';
     for (long i = 0; i < repeat; i++) {
-        rc = method->run(&rq, &path);
+        rc = method->run(&rq, &path, err);
         times[i] = path.time_ms;
         if (rc != PLAN_OK) {
             break;
@@ -248,17 +249,26 @@ int main(int argc, char **argv)
             status = fail(EXIT_ENDPOINT, "%s (%s)", plan_strerror(rc), where);
             break;
         case PLAN_ENOPATH:
-            fprintf(stderr,
-                    "owmr-plan: error: goal %s is unreachable from start %s"
-                    " (searched %llu cells%s)\n",
-                    goal_s, start_s, (unsigned long long)path.expanded, infl);
+            if (err[0] != '\0') {
+                fprintf(stderr, "owmr-plan: error: goal %s is unreachable from start %s: %s\n",
+                        goal_s, start_s, err);
+            } else {
+                fprintf(stderr,
+                        "owmr-plan: error: goal %s is unreachable from start %s"
+                        " (searched %llu cells%s)\n",
+                        goal_s, start_s, (unsigned long long)path.expanded, infl);
+            }
             status = EXIT_NOPATH;
+            break;
+        case PLAN_ESCENARIO:
+            status = fail(EXIT_MAP, "%s%s", err, "");
             break;
         case PLAN_ENOSYS:
             status = fail(EXIT_NOSYS, "method '%s' is not available in this build%s", method_s, "");
             break;
         default:
-            status = fail(EXIT_INTERNAL, "planning failed: %s%s", plan_strerror(rc), "");
+            status = fail(EXIT_INTERNAL, "planning failed: %s%s",
+                          err[0] != '\0' ? err : plan_strerror(rc), "");
         }
         goto done;
     }

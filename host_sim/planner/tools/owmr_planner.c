@@ -329,8 +329,8 @@ int main(int argc, char **argv)
     snprintf(chan, sizeof(chan), "%.*s", (int)strcspn(channel, " ,"), channel);
 
     scenario_t s;
-    char err[SCN_ERR_LEN];
-    if (scenario_load(scenario_path, &s, err) != 0) {
+    char err[PLAN_DETAIL_LEN];
+    if (scenario_load(scenario_path, &s, err) != PLAN_OK) {
         fprintf(stderr, "owmr-planner: error: %s\n", err);
         return EXIT_INPUT;
     }
@@ -338,15 +338,16 @@ int main(int argc, char **argv)
         reach = s.planner.r_s / 3.0;
     }
     grid_t map;
-    char merr[MAP_ERR_LEN];
+    char merr[PLAN_DETAIL_LEN];
     if (map_load(s.map_path, &map, merr) != PLAN_OK) {
         fprintf(stderr, "owmr-planner: error: %s: map: %s\n", scenario_path, merr);
         scenario_free(&s);
         return EXIT_INPUT;
     }
-    int status = 0, st;
-    hyb_planner_t *h = hyb_create(&map, &s.planner, s.goal[0], s.goal[1], &st);
-    if (h == NULL) {
+    int status = 0;
+    hyb_planner_t *h;
+    int st = hyb_create(&map, &s.planner, s.goal[0], s.goal[1], &h);
+    if (st != PLAN_OK) {
         fprintf(stderr, "owmr-planner: error: %s: goal (%g, %g): %s\n", scenario_path, s.goal[0], s.goal[1],
                 plan_strerror(st));
         grid_free(&map);
@@ -501,12 +502,17 @@ int main(int argc, char **argv)
             lidar_scan(&w, pose[0], pose[1], s.lidar_range, s.lidar_rays, ranges);
             hyb_observe(h, pose[0], pose[1], ranges, s.lidar_rays, s.lidar_range);
             double gx, gy;
-            hyb_next_t nx = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &gx, &gy);
+            hyb_next_t nx;
+            st = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &nx, &gx, &gy);
             const hyb_plan_t *plans = hyb_plans(h, &n_plans);
             for (; plans_published < n_plans; plans_published++) {
                 publish_plan(lcm, h, &plans[plans_published], (int64_t)plans_published, s.goal);
             }
-            switch (nx) {
+            if (st != PLAN_OK) {
+                fprintf(stderr, "owmr-planner: error: planning failed: %s\n", plan_strerror(st));
+                status = EXIT_RUNTIME;
+                done = 1;
+            } else switch (nx) {
             case HYB_NEXT_AT_GOAL:
                 done = 1;
                 break;

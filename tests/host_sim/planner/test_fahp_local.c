@@ -2,13 +2,14 @@
  * objectives on constructed situations (Eq. 24-26), the weighted selection
  * (Eq. 19-20), the simulated LiDAR and the known map of the hybrid. Expected
  * values are worked by hand in the comments. */
-#include <errno.h>
 #include <math.h>
 #include <string.h>
 
 #include "owmr_planner/candidates.h"
+#include "owmr_planner/fahp.h"
 #include "owmr_planner/hybrid.h"
 #include "owmr_planner/lidar.h"
+#include "owmr_planner/scenario.h"
 #include "unity.h"
 
 #define PI 3.14159265358979323846
@@ -22,10 +23,11 @@ static cand_t cs[CAND_MAX];
 static void test_candidate_geometry(void)
 {
     /* dtheta = 10: N = 180/10 + 1 = 19, from ahead - 90 deg to ahead + 90 deg. */
-    int n = cand_generate(1.0, 2.0, 30.0 * DEG, 1.5, 10.0, cs, CAND_MAX);
-    TEST_ASSERT_EQUAL_INT(19, n);
-    for (int i = 0; i < n; i++) {
-        double want = (30.0 - 90.0 + 10.0 * i) * DEG;
+    size_t n = 0;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_generate(1.0, 2.0, 30.0 * DEG, 1.5, 10.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_size_t(19, n);
+    for (size_t i = 0; i < n; i++) {
+        double want = (30.0 - 90.0 + 10.0 * (double)i) * DEG;
         TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.0, cand_wrap(cs[i].angle - want));
         TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.5, hypot(cs[i].x - 1.0, cs[i].y - 2.0));
         TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0 + 1.5 * cos(want), cs[i].x);
@@ -34,30 +36,34 @@ static void test_candidate_geometry(void)
     /* The middle candidate lies straight ahead. */
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0 + 1.5 * cos(30.0 * DEG), cs[9].x);
     /* dtheta = 7 does not divide 180: floor(180/7) + 1 = 26, last at +85 deg. */
-    n = cand_generate(0.0, 0.0, 0.0, 1.0, 7.0, cs, CAND_MAX);
-    TEST_ASSERT_EQUAL_INT(26, n);
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_generate(0.0, 0.0, 0.0, 1.0, 7.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_size_t(26, n);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 85.0 * DEG, cs[25].angle);
     /* The angles wrap to (-pi, pi]: ahead = 180 deg, first at 90 deg, last at -90 deg. */
-    n = cand_generate(0.0, 0.0, 180.0 * DEG, 1.0, 90.0, cs, CAND_MAX);
-    TEST_ASSERT_EQUAL_INT(3, n);
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_generate(0.0, 0.0, 180.0 * DEG, 1.0, 90.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_size_t(3, n);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 90.0 * DEG, cs[0].angle);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 180.0 * DEG, cs[1].angle);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, -90.0 * DEG, cs[2].angle);
     /* dtheta = 0.25 gives the most candidates, CAND_MAX. */
-    TEST_ASSERT_EQUAL_INT(CAND_MAX, cand_generate(0.0, 0.0, 0.0, 1.0, 0.25, cs, CAND_MAX));
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_generate(0.0, 0.0, 0.0, 1.0, 0.25, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_size_t(CAND_MAX, n);
 }
 
 static void test_candidate_bad_input(void)
 {
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 0.0, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 0.2, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 181.0, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, NAN, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 0.0, 10.0, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, -1.0, 10.0, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(NAN, 0, 0, 1.0, 10.0, cs, CAND_MAX));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, cs, 18)); /* needs 19 */
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, NULL, CAND_MAX));
+    size_t n = 99;
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 0.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 0.2, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 181.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, NAN, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 0.0, 10.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, -1.0, 10.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(NAN, 0, 0, 1.0, 10.0, cs, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, cs, 18, &n)); /* needs 19 */
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, NULL, CAND_MAX, &n));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_generate(0, 0, 0, 1.0, 10.0, cs, CAND_MAX, NULL));
+    TEST_ASSERT_EQUAL_size_t(99, n); /* untouched on error */
 }
 
 static void test_closeness_and_rotation(void)
@@ -141,16 +147,21 @@ static void test_selection(void)
     set_raw(&c[2], 2.0, 0.5, 1.0, false);
     set_raw(&c[3], 0.0, 1.0, 0.0, true); /* best in everything, but blocked */
     const double w1[3] = {1, 0, 0}, w2[3] = {0, 1, 0}, w3[3] = {0, 0, 1};
-    TEST_ASSERT_EQUAL_INT(0, cand_select(c, 4, w1)); /* smallest O1 among the free */
-    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 4, w2)); /* largest O2 */
-    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 4, w3)); /* smallest O3 */
+    size_t best = 99;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_select(c, 4, w1, &best));
+    TEST_ASSERT_EQUAL_size_t(0, best); /* smallest O1 among the free */
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_select(c, 4, w2, &best));
+    TEST_ASSERT_EQUAL_size_t(1, best); /* largest O2 */
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_select(c, 4, w3, &best));
+    TEST_ASSERT_EQUAL_size_t(1, best); /* smallest O3 */
     TEST_ASSERT_EQUAL_DOUBLE(-1.0, c[3].total);
     /* Normalised scores, weights (0.5, 0.3, 0.2):
      * O1 (smaller better, 1..3): 1, 0, 0.5;  O2 (larger better, 0..1): 0, 1, 0.5;
      * O3 (smaller better, 0..1): 0.5, 1, 0.
      * totals: 0.5 + 0 + 0.1 = 0.6;  0 + 0.3 + 0.2 = 0.5;  0.25 + 0.15 + 0 = 0.4. */
     const double w[3] = {0.5, 0.3, 0.2};
-    TEST_ASSERT_EQUAL_INT(0, cand_select(c, 4, w));
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_select(c, 4, w, &best));
+    TEST_ASSERT_EQUAL_size_t(0, best);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, c[2].score[0]);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, c[0].score[2]);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.6, c[0].total);
@@ -160,14 +171,19 @@ static void test_selection(void)
     set_raw(&c[0], 1.0, 0.5, 0.5, true);
     set_raw(&c[1], 1.0, 0.5, 0.5, false);
     set_raw(&c[2], 1.0, 0.5, 0.5, false);
-    TEST_ASSERT_EQUAL_INT(1, cand_select(c, 3, w));
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, cand_select(c, 3, w, &best));
+    TEST_ASSERT_EQUAL_size_t(1, best);
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0, c[2].total);
-    /* Every candidate blocked: stop. */
+    /* Every candidate blocked: stop, and the index is left alone. */
     for (int i = 0; i < 4; i++) {
         c[i].blocked = true;
     }
-    TEST_ASSERT_EQUAL_INT(-ENOENT, cand_select(c, 4, w));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, cand_select(c, 0, w));
+    best = 99;
+    TEST_ASSERT_EQUAL_INT(PLAN_EBLOCKED, cand_select(c, 4, w, &best));
+    TEST_ASSERT_EQUAL_size_t(99, best);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_select(c, 0, w, &best));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, cand_select(c, 4, w, NULL));
+    TEST_ASSERT_EQUAL_STRING("every candidate is blocked", plan_strerror(PLAN_EBLOCKED));
 }
 
 /* A 40 x 40 grid of 0.1 m at origin (-1, -1) with a wall in column 30. */
@@ -196,14 +212,16 @@ static void test_lidar_grid(void)
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, 0.5 * sqrt(2.0), lidar_ray(&w, 1.5, 0.0, s, s, 5.0));
     /* A scan: ray 0 points east, ray 90 north (map top y = 3.0 -> 2.95 m). */
     double r[360];
-    TEST_ASSERT_EQUAL_INT(0, lidar_scan(&w, 0.55, 0.05, 5.0, 360, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, lidar_scan(&w, 0.55, 0.05, 5.0, 360, r));
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.45, r[0]);
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, 2.95, r[90]);
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.55, r[180]);
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, 1.05, r[270]);
-    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, 5.0, 0, r));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, 0.0, 360, r));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, lidar_scan(&w, 0.0, 0.0, INFINITY, 360, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, lidar_scan(&w, 0.0, 0.0, 5.0, 0, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, lidar_scan(&w, 0.0, 0.0, 0.0, 360, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, lidar_scan(&w, 0.0, 0.0, INFINITY, 360, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, lidar_scan(NULL, 0.0, 0.0, 5.0, 360, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, lidar_scan(&w, 0.0, 0.0, 5.0, 360, NULL));
     grid_free(&g);
 }
 
@@ -264,8 +282,8 @@ static void test_known_map(void)
 {
     wall_grid();
     hyb_params_t p = params(HYB_HYBRID);
-    int err;
-    hyb_planner_t *h = hyb_create(&g, &p, 1.5, 1.5, &err);
+    hyb_planner_t *h = NULL;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 1.5, 1.5, &h));
     TEST_ASSERT_NOT_NULL(h);
     grid_cell_t c;
     TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_world_to_cell(&g, 1.05, 0.05, &c));
@@ -300,8 +318,8 @@ static void test_move_clear_rules(void)
 {
     wall_grid();
     hyb_params_t p = params(HYB_FAHP);
-    int err;
-    hyb_planner_t *h = hyb_create(&g, &p, 0.0, 0.0, &err);
+    hyb_planner_t *h = NULL;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 0.0, 0.0, &h));
     TEST_ASSERT_NOT_NULL(h);
     /* The static wall at x = 2.0: a move ending 0.2 m before it passes within
      * radius + margin = 0.25 -> blocked; ending 0.3 m before -> clear. */
@@ -335,15 +353,16 @@ static void test_all_candidates_blocked_stops(void)
     }
     world_t w = {&g, o, 12, 0.0};
     double r[720];
-    TEST_ASSERT_EQUAL_INT(0, lidar_scan(&w, 0.0, 0.0, 1.0, 720, r));
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, lidar_scan(&w, 0.0, 0.0, 1.0, 720, r));
     for (hyb_method_t m = HYB_HYBRID; m <= HYB_FAHP; m++) {
         hyb_params_t p = params(m);
-        int err;
-        hyb_planner_t *h = hyb_create(&g, &p, 1.5, 1.5, &err);
-        TEST_ASSERT_NOT_NULL(h);
+        hyb_planner_t *h = NULL;
+        TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 1.5, 1.5, &h));
         hyb_observe(h, 0.0, 0.0, r, 720, 1.0);
         double sx = 99, sy = 99;
-        hyb_next_t nx = hyb_next(h, 0.0, 0.0, 0.0, r, 720, 1.0, &sx, &sy);
+        hyb_next_t nx = HYB_NEXT_OK;
+        /* Stopping is a decision of a call that worked: PLAN_OK. */
+        TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_next(h, 0.0, 0.0, 0.0, r, 720, 1.0, &nx, &sx, &sy));
         /* The hybrid's A* finds the ring closed on the known map: no path.
          * FAHP alone finds every candidate blocked. Neither moves. */
         TEST_ASSERT_EQUAL_INT(m == HYB_FAHP ? HYB_NEXT_BLOCKED : HYB_NEXT_NOPATH, nx);
@@ -357,27 +376,114 @@ static void test_create_errors(void)
 {
     wall_grid();
     hyb_params_t p = params(HYB_HYBRID);
-    int err;
-    TEST_ASSERT_NULL(hyb_create(&g, &p, 10.0, 0.0, &err));
-    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_OUTSIDE, err);
-    TEST_ASSERT_NULL(hyb_create(&g, &p, 2.05, 0.0, &err)); /* in the wall */
-    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, err);
-    TEST_ASSERT_NULL(hyb_create(&g, &p, 1.9, 0.0, &err)); /* within the robot radius of it */
-    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, err);
+    hyb_planner_t *h = (hyb_planner_t *)&g; /* anything but NULL: an error sets it NULL */
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_OUTSIDE, hyb_create(&g, &p, 10.0, 0.0, &h));
+    TEST_ASSERT_NULL(h);
+    /* in the wall, then within the robot radius of it */
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, hyb_create(&g, &p, 2.05, 0.0, &h));
+    TEST_ASSERT_NULL(h);
+    TEST_ASSERT_EQUAL_INT(PLAN_EGOAL_BLOCKED, hyb_create(&g, &p, 1.9, 0.0, &h));
     hyb_params_t bad = p;
     bad.scale = 0;
-    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
-    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, err);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &bad, 0.0, 0.0, &h));
     bad = p;
     bad.r_s = 0.0;
-    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &bad, 0.0, 0.0, &h));
+    bad = p;
+    bad.r_s = 0.05; /* smaller than the 0.1 m cells */
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &bad, 0.0, 0.0, &h));
     bad = p;
     bad.weights[0] = bad.weights[1] = bad.weights[2] = 0.0;
-    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &bad, 0.0, 0.0, &h));
     bad = p;
     bad.dtheta_deg = NAN;
-    TEST_ASSERT_NULL(hyb_create(&g, &bad, 0.0, 0.0, &err));
-    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, err);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &bad, 0.0, 0.0, &h));
+    TEST_ASSERT_NULL(h);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(NULL, &p, 0.0, 0.0, &h));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_create(&g, &p, 0.0, 0.0, NULL));
+    grid_free(&g);
+}
+
+static void test_next_status_and_decisions(void)
+{
+    wall_grid();
+    hyb_params_t p = params(HYB_HYBRID);
+    hyb_planner_t *h = NULL;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 1.5, 1.5, &h));
+    hyb_next_t nx = HYB_NEXT_NOPATH;
+    double sx = 99, sy = 99;
+    /* At the goal: a decision, PLAN_OK. */
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_next(h, 1.5, 1.5, 0.0, NULL, 0, 3.0, &nx, &sx, &sy));
+    TEST_ASSERT_EQUAL_INT(HYB_NEXT_AT_GOAL, nx);
+    /* On the way: a sub-goal r_s away. */
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_next(h, 0.0, 0.0, 0.0, NULL, 0, 3.0, &nx, &sx, &sy));
+    TEST_ASSERT_EQUAL_INT(HYB_NEXT_OK, nx);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, p.r_s, hypot(sx, sy));
+    /* Bad arguments are a status, and the decision then stops the robot. */
+    nx = HYB_NEXT_OK;
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_next(h, NAN, 0.0, 0.0, NULL, 0, 3.0, &nx, &sx, &sy));
+    TEST_ASSERT_EQUAL_INT(HYB_NEXT_BLOCKED, nx);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_next(h, 0.0, 0.0, 0.0, NULL, 0, 3.0, NULL, &sx, &sy));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_next(NULL, 0.0, 0.0, 0.0, NULL, 0, 3.0, &nx, &sx, &sy));
+    hyb_destroy(h);
+    grid_free(&g);
+}
+
+static void test_weight_statuses(void)
+{
+    double ri = -1.0;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, ahp_random_index(3, &ri));
+    TEST_ASSERT_EQUAL_DOUBLE(0.58, ri);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, ahp_random_index(0, &ri));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, ahp_random_index(11, &ri));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, ahp_random_index(3, NULL));
+    TEST_ASSERT_EQUAL_DOUBLE(0.58, ri); /* untouched on error */
+    fahp_params_t p;
+    fahp_params_default(&p);
+    fahp_result_t r;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, fahp_weights(&p, &r));
+    /* b far from a*c: CR above 0.1, refused with the CR filled in. */
+    p.b = 9.0;
+    p.c = 0.5;
+    TEST_ASSERT_EQUAL_INT(PLAN_EINCONSISTENT, fahp_weights(&p, &r));
+    TEST_ASSERT_TRUE(r.ahp.cr > AHP_CR_MAX);
+    char msg[PLAN_DETAIL_LEN];
+    fahp_explain(PLAN_EINCONSISTENT, &p, &r, msg, sizeof(msg));
+    TEST_ASSERT_NOT_NULL(strstr(msg, "CR = "));
+    /* d as large as a judgement: no reciprocal of the lower bound. */
+    fahp_params_default(&p);
+    p.d = 2.0;
+    TEST_ASSERT_EQUAL_INT(PLAN_ESPREAD, fahp_weights(&p, &r));
+    fahp_params_default(&p);
+    p.a = -1.0;
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, fahp_weights(&p, &r));
+    fahp_method_t m = FAHP_CHANG;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, fahp_method_parse("buckley", &m));
+    TEST_ASSERT_EQUAL_INT(FAHP_BUCKLEY, m);
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, fahp_method_parse("saaty", &m));
+    hyb_method_t hm;
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, hyb_method_parse("bug2", &hm));
+    hyb_search_t hs;
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_search_parse("jps", &hs));
+    TEST_ASSERT_EQUAL_INT(HYB_SEARCH_JPS, hs);
+}
+
+static void test_scenario_statuses(void)
+{
+    scenario_t s;
+    char detail[PLAN_DETAIL_LEN] = "";
+    TEST_ASSERT_EQUAL_INT(PLAN_ESCENARIO, scenario_load("no/such/scenario.yaml", &s, detail));
+    TEST_ASSERT_NOT_NULL(strstr(detail, "no/such/scenario.yaml: cannot open scenario"));
+    TEST_ASSERT_EQUAL_INT(PLAN_ESCENARIO, scenario_load("no/such/scenario.yaml", &s, NULL));
+    TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, scenario_load(NULL, &s, detail));
+    /* A run whose start is off the map: the status, the detail, a report to free. */
+    wall_grid();
+    scenario_defaults(&s);
+    s.start[0] = 10.0;
+    run_report_t r;
+    TEST_ASSERT_EQUAL_INT(PLAN_ESTART_OUTSIDE, scenario_run(&s, &g, &r, detail));
+    TEST_ASSERT_EQUAL_STRING("start (10, 0) is outside the map", detail);
+    run_report_free(&r);
     grid_free(&g);
 }
 
@@ -395,5 +501,8 @@ int main(void)
     RUN_TEST(test_move_clear_rules);
     RUN_TEST(test_all_candidates_blocked_stops);
     RUN_TEST(test_create_errors);
+    RUN_TEST(test_next_status_and_decisions);
+    RUN_TEST(test_weight_statuses);
+    RUN_TEST(test_scenario_statuses);
     return UNITY_END();
 }

@@ -59,6 +59,16 @@ static void test_status_messages(void)
     TEST_ASSERT_EQUAL_STRING("goal is unreachable from start", plan_strerror(PLAN_ENOPATH));
     TEST_ASSERT_EQUAL_STRING("unknown status", plan_strerror(-100));
     TEST_ASSERT_EQUAL_STRING("unknown status", plan_strerror(3));
+    TEST_ASSERT_EQUAL_STRING("unknown status", plan_strerror(-PLAN_ESTATUS_COUNT));
+    /* Every code has its own message. */
+    for (int i = 0; i < PLAN_ESTATUS_COUNT; i++) {
+        TEST_ASSERT_NOT_NULL(plan_strerror(-i));
+        TEST_ASSERT_TRUE(strcmp(plan_strerror(-i), "unknown status") != 0);
+        for (int j = 0; j < i; j++) {
+            TEST_ASSERT_TRUE(strcmp(plan_strerror(-i), plan_strerror(-j)) != 0);
+        }
+    }
+    TEST_ASSERT_EQUAL_STRING("scenario file unreadable or malformed", plan_strerror(PLAN_ESCENARIO));
     TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, grid_init(&g, 0, 5, 1.0, 0, 0));
     TEST_ASSERT_EQUAL_INT(PLAN_EINVAL, grid_init(&g, 5, 5, 0.0, 0, 0));
     TEST_ASSERT_EQUAL_INT(PLAN_ENOMEM, grid_init(&g, 1 << 20, 1 << 20, 1.0, 0, 0));

@@ -14,6 +14,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.par
 TOOL = os.path.join(ROOT, "build", "host_sim", "owmr-hybrid")
 SANTOOL = os.path.join(ROOT, "build", "host_sim", "planner", "asan", "owmr-hybrid")
 PLAN = os.path.join(ROOT, "build", "host_sim", "owmr-plan")
+SANPLAN = os.path.join(ROOT, "build", "host_sim", "planner", "asan", "owmr-plan")
 WAREHOUSE = os.path.join(ROOT, "host_sim", "maps", "warehouse.yaml")
 SCENARIOS = os.path.join(ROOT, "host_sim", "scenarios")
 
@@ -327,6 +328,43 @@ def test_bad_start_goal(tmp_path, kw, needle):
     p = run(bad(tmp_path, good_text(**kw)), tool=SANTOOL)
     assert p.returncode == EXIT_ENDPOINT, p.stderr
     assert needle in p.stderr
+
+
+# ---- owmr-plan --method fahp|hybrid: the library returns the detail, the tool prints it once ----
+
+def plan_with(scenario_path, *args, map_yaml=WAREHOUSE, start="12,22", goal="72,43"):
+    p = subprocess.run([SANPLAN, map_yaml, f"--start={start}", f"--goal={goal}", *args,
+                        "--scenario", scenario_path], capture_output=True, text=True, timeout=300)
+    assert "Sanitizer" not in p.stderr and "runtime error" not in p.stderr, p.stderr
+    return p
+
+
+@pytest.mark.parametrize("method", ["fahp", "hybrid"])
+def test_owmr_plan_bad_scenario_is_a_bad_input(tmp_path, method):
+    text = good_text() + "speeed: 2\n"
+    line = text.count("\n")  # the last line of the file
+    p = plan_with(bad(tmp_path, text), "--method", method)
+    assert p.returncode == EXIT_INPUT, p.stderr
+    assert p.stderr == f"owmr-plan: error: {tmp_path / 'bad.yaml'}:{line}: unknown key 'speeed' " \
+                       "(map, start, goal, robot_radius, sensor, fahp, planner, speed, time_step, " \
+                       "max_time, obstacles)\n"
+    p = plan_with(str(tmp_path / "nope.yaml"), "--method", method)
+    assert p.returncode == EXIT_INPUT and p.stderr.count("\n") == 1
+    assert "nope.yaml: cannot open scenario" in p.stderr
+
+
+def test_owmr_plan_run_errors_carry_their_detail(tmp_path):
+    p = plan_with(bad(tmp_path, good_text().replace("range: 1.5", "range: 0.05")), "--method", "fahp")
+    assert p.returncode == 1
+    assert p.stderr == "owmr-plan: error: planning failed: sensor.range 0.05 m is smaller than " \
+                       "the map resolution 0.1 m\n"
+    # Boxed in: the hybrid's A* finds no path; the run's outcome comes with the error.
+    room = closed_room_map(tmp_path)
+    p = plan_with(bad(tmp_path, good_text(map=room, scale=1)), "--method", "hybrid", map_yaml=room,
+                  start="1,1", goal="3,3")
+    assert p.returncode == EXIT_NOPATH, p.stderr
+    assert p.stderr == "owmr-plan: error: goal 3,3 is unreachable from start 1,1: " \
+                       "no path from (1, 1) on the map as known\n"
 
 
 @pytest.mark.parametrize("method", ["hybrid", "astar"])

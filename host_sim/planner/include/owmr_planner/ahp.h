@@ -17,10 +17,12 @@
  * (The paper's prose calls O2/O3 "b"; its Eq. 16 uses c there. We follow
  * Eq. 16, which is the matrix actually computed.)
  *
- * Host-side code: double precision, errors are negative errno values.
+ * Host-side code: double precision; errors are plan_status_t values (grid.h).
  */
 #ifndef OWMR_PLANNER_AHP_H
 #define OWMR_PLANNER_AHP_H
+
+#include "owmr_planner/grid.h"
 
 #define AHP_N 3             /**< Number of objectives (O1, O2, O3). */
 #define AHP_CR_MAX 0.1      /**< Saaty's acceptance limit for CR. */
@@ -37,14 +39,14 @@ typedef struct {
 
 /**
  * Saaty's random consistency index RI(n) for n = 1..10
- * (0, 0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49).
- * @return RI, or a negative value for n outside 1..10.
+ * (0, 0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49) into *ri.
+ * @return PLAN_OK, or PLAN_EINVAL for n outside 1..10 or ri NULL (*ri unchanged).
  */
-double ahp_random_index(int n);
+int ahp_random_index(int n, double *ri);
 
 /**
  * Builds RM from a, b, c (each finite and > 0).
- * @return 0, or -EINVAL if a judgement is not a finite positive number.
+ * @return PLAN_OK, or PLAN_EINVAL if a judgement is not a finite positive number.
  */
 int ahp_matrix(double a, double b, double c, double rm[AHP_N][AHP_N]);
 
@@ -55,7 +57,8 @@ int ahp_matrix(double a, double b, double c, double rm[AHP_N][AHP_N]);
  * Every field of @p out is filled even when CR exceeds the limit, so a
  * caller can report the CR it refuses.
  *
- * @return 0; -EINVAL for a bad judgement; -EDOM when CR > @p cr_max.
+ * @return PLAN_OK; PLAN_EINVAL for a bad judgement or a cr_max not finite and
+ *         >= 0; PLAN_EINCONSISTENT when CR > @p cr_max.
  */
 int ahp_check(double a, double b, double c, double cr_max, ahp_result_t *out);
 

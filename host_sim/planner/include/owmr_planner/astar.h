@@ -66,7 +66,11 @@ void plan_path_finish(plan_path_t *p, const grid_t *g);
 /** Opaque search workspace (flat arrays, reused between calls). */
 typedef struct plan_ws plan_ws_t;
 
-/** Allocates an empty workspace (arrays grow on first use). NULL on ENOMEM. */
+/**
+ * Allocates an empty workspace (arrays grow on first use).
+ * @return the workspace, or NULL when out of memory (its only failure, so a
+ *         pointer rather than a status: the Python bindings call it too).
+ */
 plan_ws_t *plan_ws_create(void);
 
 /** Releases a workspace; NULL is allowed. */
@@ -92,8 +96,9 @@ int astar_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *
 
 /**
  * A* between two map-frame points (metres): converts them with
- * grid_world_to_cell() (outside -> PLAN_ESTART_OUTSIDE / PLAN_EGOAL_OUTSIDE)
- * and calls astar_plan().
+ * grid_world_to_cell() and calls astar_plan().
+ * @return as astar_plan(); a point outside the grid gives PLAN_ESTART_OUTSIDE
+ *         / PLAN_EGOAL_OUTSIDE.
  */
 int astar_plan_world(const grid_t *g, double sx, double sy, double gx, double gy,
                      plan_ws_t *ws, plan_path_t *out);
@@ -113,8 +118,9 @@ typedef int (*plan_search_fn)(const grid_t *g, grid_cell_t start, grid_cell_t go
  * blocked fine cell nor cuts a corner. k == 1 is the plain search.
  * out->cost/length_m are those of the fine path on g; expanded and time_ms
  * cover downscaling, search and mapping back.
- * Errors as astar_plan; a start/goal whose coarse cell is blocked gives
- * PLAN_ESTART_BLOCKED / PLAN_EGOAL_BLOCKED.
+ * @return as astar_plan(), and PLAN_EINVAL for k < 1 or a NULL search; a
+ *         start/goal whose coarse cell is blocked gives PLAN_ESTART_BLOCKED /
+ *         PLAN_EGOAL_BLOCKED.
  */
 int plan_downscaled(const grid_t *g, int32_t k, plan_search_fn search, grid_cell_t start,
                     grid_cell_t goal, plan_ws_t *ws, plan_path_t *out);

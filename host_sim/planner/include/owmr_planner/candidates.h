@@ -53,13 +53,13 @@ typedef struct {
 } cand_t;
 
 /**
- * Places the candidates (Eq. 21-23).
+ * Places the candidates (Eq. 21-23) into out[0..N) and N into *n.
  * @param dtheta_deg angular resolution, 0.25 <= dtheta_deg <= 180.
- * @return the number of candidates N, or -EINVAL (bad dtheta, r_s <= 0,
- *         non-finite input, cap < N).
+ * @return PLAN_OK, or PLAN_EINVAL (bad dtheta, r_s <= 0, non-finite input,
+ *         cap < N, out or n NULL; nothing written then).
  */
 int cand_generate(double xr, double yr, double ahead, double r_s, double dtheta_deg, cand_t *out,
-                  size_t cap);
+                  size_t cap, size_t *n);
 
 /** Wraps an angle to (-pi, pi]. */
 double cand_wrap(double a);
@@ -107,11 +107,13 @@ double obj_rotation(double x, double y, double tx, double ty, double theta_r);
 
 /**
  * Normalises the raw objectives of the unblocked candidates, forms the
- * weighted totals (blocked candidates get total -1) and picks the best.
+ * weighted totals (blocked candidates get total -1) and picks the best,
+ * whose index goes to *best.
  * @param weights FAHP weights, order O1, O2, O3.
- * @return index of the chosen candidate, or -ENOENT when every candidate is
- *         blocked (the robot must stop), -EINVAL for n == 0.
+ * @return PLAN_OK; PLAN_EBLOCKED when every candidate is blocked (the robot
+ *         must stop; *best unchanged); PLAN_EINVAL for n == 0 or a NULL
+ *         pointer.
  */
-int cand_select(cand_t *c, size_t n, const double weights[AHP_N]);
+int cand_select(cand_t *c, size_t n, const double weights[AHP_N], size_t *best);
 
 #endif /* OWMR_PLANNER_CANDIDATES_H */

@@ -74,7 +74,7 @@ const char *fahp_method_name(fahp_method_t m);
 
 /**
  * Parses a method name ("chang", "buckley").
- * @return 0, or -EINVAL for an unknown name.
+ * @return PLAN_OK, or PLAN_EINVAL for an unknown name (*out unchanged).
  */
 int fahp_method_parse(const char *name, fahp_method_t *out);
 
@@ -89,18 +89,20 @@ void fahp_params_default(fahp_params_t *p);
  * The fields of @p out are filled as far as the computation got, so a
  * caller can report the CR of a refused matrix.
  *
- * @return 0;
- *   -EINVAL a, b, c not finite and > 0, d not finite and >= 0, bad method,
- *           or cr_max not finite and >= 0;
- *   -EDOM   CR > cr_max (out->ahp.cr holds the CR);
- *   -ERANGE a - d, b - d or c - d <= 0: a fuzzy bound would be zero or
- *           negative and its reciprocal undefined.
+ * @return PLAN_OK;
+ *   PLAN_EINVAL        a, b, c not finite and > 0, d not finite and >= 0,
+ *                      bad method, or cr_max not finite and >= 0;
+ *   PLAN_EINCONSISTENT CR > cr_max (out->ahp.cr holds the CR);
+ *   PLAN_ESPREAD       a - d, b - d or c - d <= 0: a fuzzy bound would be
+ *                      zero or negative and its reciprocal undefined.
  */
 int fahp_weights(const fahp_params_t *p, fahp_result_t *out);
 
 /**
- * Writes a one-line message for an error of fahp_weights(), with the
- * values that caused it (e.g. the CR), into @p buf.
+ * Writes a one-line message for status @p err of fahp_weights(), with the
+ * values that caused it (e.g. the CR), into @p buf (the detail of that
+ * error; fahp_weights() itself takes no detail buffer, so that the weights
+ * stay a pure computation).
  */
 void fahp_explain(int err, const fahp_params_t *p, const fahp_result_t *r, char *buf, size_t size);
 

@@ -13,8 +13,15 @@
  * is origin + (x + 0.5, y + 0.5) * res. A non-zero origin yaw is rejected by
  * map_load() (see map.h).
  *
- * Every function returning int returns PLAN_OK (0) or a negative plan_status_t;
- * plan_strerror() gives the message.
+ * Errors, for the whole planner library (every header under owmr_planner/):
+ * every fallible function returns an int status, PLAN_OK (0) or a negative
+ * plan_status_t, and plan_strerror() gives its message. A value a function
+ * computes (a count, an index, a weight) goes to an out-parameter. Functions
+ * that read files or run scenarios also take a detail buffer of
+ * PLAN_DETAIL_LEN chars that they fill with the context of a failure (file,
+ * line, key, value) for the caller to print; the library itself never
+ * prints. Functions documented without a status cannot fail (or return a
+ * plain predicate, a count or a name).
  */
 #ifndef OWMR_PLANNER_GRID_H
 #define OWMR_PLANNER_GRID_H
@@ -39,11 +46,18 @@ typedef enum {
     PLAN_EGOAL_BLOCKED = -7,   /**< goal cell is an obstacle (after inflation) */
     PLAN_ENOPATH = -8,         /**< goal unreachable from start */
     PLAN_ENOSYS = -9,          /**< method not available in this build */
-    PLAN_ESTATUS_COUNT = 10    /**< number of codes (sentinel, not a status) */
+    PLAN_EINCONSISTENT = -10,  /**< AHP judgements refused: consistency ratio above the limit */
+    PLAN_ESPREAD = -11,        /**< fuzzy spread d not smaller than every judgement */
+    PLAN_EBLOCKED = -12,       /**< every FAHP candidate is blocked */
+    PLAN_ESCENARIO = -13,      /**< scenario file unreadable or malformed */
+    PLAN_ESTATUS_COUNT = 14    /**< number of codes (sentinel, not a status) */
 } plan_status_t;
 
 /** Message for a status code ("unknown status" for anything else). */
 const char *plan_strerror(int status);
+
+/** Size of the error-detail buffers (map_load(), scenario_load(), plan methods ...). */
+#define PLAN_DETAIL_LEN 512
 
 /** A cell index pair; x is the column, y the row counted from the bottom. */
 typedef struct {
@@ -75,7 +89,10 @@ int grid_init(grid_t *g, int32_t width, int32_t height, double resolution,
 /** Releases the cells; safe on a zeroed grid and twice. */
 void grid_free(grid_t *g);
 
-/** Deep copy into an uninitialised dst. */
+/**
+ * Deep copy into an uninitialised dst.
+ * @return PLAN_OK, PLAN_EINVAL (src NULL or without cells), PLAN_ENOMEM.
+ */
 int grid_copy(grid_t *dst, const grid_t *src);
 
 /** True when (x, y) is a cell of the grid. */

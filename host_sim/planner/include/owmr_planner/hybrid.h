@@ -40,7 +40,7 @@
  * margin to a blocked cell of the static map (exact point-to-square
  * distance, sampled every half cell) or to a LiDAR return. A move that
  * starts closer than that may not get any closer. When every candidate is blocked the robot
- * stops and hyb_next() reports HYB_NEXT_BLOCKED.
+ * stops and hyb_next() decides HYB_NEXT_BLOCKED.
  *
  * A start or goal coarse cell that downscaling blocks (a coarse cell is
  * blocked when any fine cell in it is) is replaced, for the search only, by
@@ -110,7 +110,10 @@ typedef struct {
     size_t n_cells;    /**< Cells of the path found. */
 } hyb_plan_t;
 
-/** Result of hyb_next(). */
+/**
+ * Decision of hyb_next(). Not a status: stopping (blocked, no path) is a
+ * valid decision of a call that worked; hyb_next() returns PLAN_OK with it.
+ */
 typedef enum {
     HYB_NEXT_OK = 0,      /**< A sub-goal was chosen. */
     HYB_NEXT_AT_GOAL = 1, /**< The robot is within goal_tol of the goal. */
@@ -123,24 +126,24 @@ typedef struct hyb_planner hyb_planner_t;
 
 /** Method names ("hybrid", "fahp", "astar"), NULL when out of range. */
 const char *hyb_method_name(hyb_method_t m);
-/** Parses a method name. @return 0 or -EINVAL. */
+/** Parses a method name. @return PLAN_OK, or PLAN_EINVAL for an unknown name. */
 int hyb_method_parse(const char *name, hyb_method_t *out);
 /** Search names ("astar", "jps"). */
 const char *hyb_search_name(hyb_search_t s);
-/** Parses a search name. @return 0 or -EINVAL. */
+/** Parses a search name. @return PLAN_OK, or PLAN_EINVAL for an unknown name. */
 int hyb_search_parse(const char *name, hyb_search_t *out);
 /** Reason names ("initial", "blocked", "deviation"). */
 const char *hyb_why_name(hyb_why_t w);
 
 /**
  * Creates a planner for the static map @p map (copied; not inflated) and
- * the goal (gx, gy).
- * @return the instance, or NULL with *err set: PLAN_EINVAL (bad parameter,
- *         or r_s smaller than the map resolution),
- *         PLAN_ENOMEM, PLAN_EGOAL_OUTSIDE, PLAN_EGOAL_BLOCKED (goal in the
- *         inflated static map).
+ * the goal (gx, gy) into *out (hyb_destroy() it).
+ * @return PLAN_OK; PLAN_EINVAL (bad parameter, r_s smaller than the map
+ *         resolution, or a NULL pointer); PLAN_ENOMEM; PLAN_EGOAL_OUTSIDE;
+ *         PLAN_EGOAL_BLOCKED (goal in the inflated static map). On failure
+ *         *out is NULL.
  */
-hyb_planner_t *hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, int *err);
+int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, hyb_planner_t **out);
 
 /** Releases a planner; NULL is allowed. */
 void hyb_destroy(hyb_planner_t *h);
@@ -157,11 +160,14 @@ size_t hyb_observe(hyb_planner_t *h, double x, double y, const double *ranges, s
  * Chooses the next sub-goal from the robot position (x, y) at time t, using
  * the latest scan @p ranges (n_rays rays, as in hyb_observe()).
  * Replans as described in the file comment; the plans are kept
- * (hyb_plans()).
- * @return a hyb_next_t; on HYB_NEXT_OK (*sx, *sy) is the sub-goal.
+ * (hyb_plans()). The decision goes to *what; on HYB_NEXT_OK (*sx, *sy) is
+ * the sub-goal (else they are unchanged).
+ * @return PLAN_OK (*what holds the decision); PLAN_ENOMEM (a plan could not
+ *         be made or kept); PLAN_EINVAL (a NULL pointer). On an error *what
+ *         is HYB_NEXT_BLOCKED, so a caller that ignores it stops the robot.
  */
-hyb_next_t hyb_next(hyb_planner_t *h, double x, double y, double t, const double *ranges,
-                    size_t n_rays, double max_range, double *sx, double *sy);
+int hyb_next(hyb_planner_t *h, double x, double y, double t, const double *ranges, size_t n_rays,
+             double max_range, hyb_next_t *what, double *sx, double *sy);
 
 /**
  * True when the straight move from (x0, y0) to (x1, y1) is clear: it ends

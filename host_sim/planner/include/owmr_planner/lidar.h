@@ -63,7 +63,8 @@ double world_clearance(const world_t *w, double x, double y, double cap);
  * Simulated LiDAR: n_rays rays, ray i at map-frame angle 2*pi*i/n_rays,
  * from (x, y) at time w->t. ranges[i] is the distance to the first surface,
  * or @p range when nothing is hit within range.
- * @return 0, or -EINVAL (n_rays == 0, range not finite and > 0).
+ * @return PLAN_OK, or PLAN_EINVAL (n_rays == 0, range not finite and > 0,
+ *         w or ranges NULL).
  */
 int lidar_scan(const world_t *w, double x, double y, double range, size_t n_rays, double *ranges);
 

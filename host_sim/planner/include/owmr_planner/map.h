@@ -25,31 +25,35 @@
 extern "C" {
 #endif
 
-/** Size of the error message buffer map_load() fills. */
-#define MAP_ERR_LEN 512
-
 /**
  * Loads the map described by the YAML file at yaml_path into *g (allocated
- * here; grid_free it). On failure returns PLAN_EMAP (or PLAN_ENOMEM) and
- * writes a message naming the file and the problem into err (if not NULL).
+ * here; grid_free it).
+ * @return PLAN_OK; PLAN_EINVAL (yaml_path or g NULL); PLAN_EMAP (a file
+ *         unreadable or malformed); PLAN_ENOMEM (image too large or out of
+ *         memory). On failure *g is zeroed and a message naming the file and
+ *         the problem is written into err (if not NULL).
  */
-int map_load(const char *yaml_path, grid_t *g, char err[MAP_ERR_LEN]);
+int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN]);
 
 /**
  * Loads only an image (PGM or PNG, by content) with the given thresholds.
- * Used by map_load(); exposed for tools and tests.
+ * Used by map_load(); exposed for tools and tests. Resolution 1, origin 0.
+ * @return as map_load() (PLAN_EMAP also for thresholds outside
+ *         0 <= free_thresh <= occupied_thresh <= 1).
  */
 int map_load_image(const char *image_path, double occupied_thresh, double free_thresh,
-                   int negate, grid_t *g, char err[MAP_ERR_LEN]);
+                   int negate, grid_t *g, char err[PLAN_DETAIL_LEN]);
 
 /**
  * Writes an 8-bit RGB PNG of grid g (free white, blocked black), with cells of
  * `overlay` (may be NULL; same size, value 1 grey = inflated, 2 red = path,
  * 3 green = start, 4 blue = goal) drawn on top. Row 0 of the grid is the
- * bottom row of the picture. Returns PLAN_OK or PLAN_EMAP with err filled.
+ * bottom row of the picture.
+ * @return PLAN_OK; PLAN_EINVAL (no file name or grid); PLAN_EMAP (the file
+ *         cannot be written); PLAN_ENOMEM; err (if not NULL) says why.
  */
 int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
-                  char err[MAP_ERR_LEN]);
+                  char err[PLAN_DETAIL_LEN]);
 
 #ifdef __cplusplus
 }

@@ -7,6 +7,11 @@
  * in the map frame and as cells, the downscaling factor, the robot radius,
  * a workspace) and fills a plan_path_t. Methods that do not move cell to cell
  * (FAHP) fill `xy` with their points and `cells` with the cells holding them.
+ *
+ * Every method returns PLAN_OK or a negative plan_status_t and, on failure,
+ * may write the context (e.g. the scenario file's line and key) into the
+ * caller's detail buffer; it leaves the buffer alone when the status says
+ * it all, so the caller should empty it (detail[0] = '\0') before the call.
  */
 #ifndef OWMR_PLANNER_PLAN_H
 #define OWMR_PLANNER_PLAN_H
@@ -34,8 +39,12 @@ typedef struct {
     const char *scenario;   /**< scenario YAML for methods that need one, or NULL */
 } plan_request_t;
 
-/** A planning method: PLAN_OK or a negative plan_status_t. */
-typedef int (*plan_method_fn)(const plan_request_t *rq, plan_path_t *out);
+/**
+ * A planning method: PLAN_OK or a negative plan_status_t (see each method),
+ * with the context of a failure in detail (may be NULL).
+ */
+typedef int (*plan_method_fn)(const plan_request_t *rq, plan_path_t *out,
+                              char detail[PLAN_DETAIL_LEN]);
 
 /** One row of the method table. */
 typedef struct {
@@ -50,17 +59,29 @@ extern const plan_method_t plan_methods[];
 /** The method called `name`, or NULL. */
 const plan_method_t *plan_method_find(const char *name);
 
-/** A* on cspace, downscaled by rq->scale (plan_downscaled with astar_plan). */
-int plan_method_astar(const plan_request_t *rq, plan_path_t *out);
+/**
+ * A* on cspace, downscaled by rq->scale (plan_downscaled with astar_plan).
+ * @return as plan_downscaled(); detail is not written.
+ */
+int plan_method_astar(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN]);
 
-/** Jump point search on cspace, downscaled by rq->scale. */
-int plan_method_jps(const plan_request_t *rq, plan_path_t *out);
+/**
+ * Jump point search on cspace, downscaled by rq->scale.
+ * @return as plan_downscaled(); detail is not written.
+ */
+int plan_method_jps(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN]);
 
-/** FAHP alone (section 4.1): defined with the FAHP local planner. */
-int plan_method_fahp(const plan_request_t *rq, plan_path_t *out);
+/**
+ * FAHP alone (section 4.1): defined with the FAHP local planner.
+ * @return PLAN_OK; PLAN_ESCENARIO or PLAN_ENOMEM (rq->scenario cannot be
+ *         read; detail says why); the errors of scenario_run() with its
+ *         message in detail; PLAN_ENOPATH when the run does not reach the
+ *         goal (stopped, no path or out of time; detail says which).
+ */
+int plan_method_fahp(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN]);
 
-/** The A*-FAHP hybrid (section 4.3): defined with the hybrid planner. */
-int plan_method_hybrid(const plan_request_t *rq, plan_path_t *out);
+/** The A*-FAHP hybrid (section 4.3). @return as plan_method_fahp(). */
+int plan_method_hybrid(const plan_request_t *rq, plan_path_t *out, char detail[PLAN_DETAIL_LEN]);
 
 #ifdef __cplusplus
 }

@@ -48,7 +48,6 @@
 #include "owmr_planner/hybrid.h"
 #include "owmr_planner/lidar.h"
 
-#define SCN_ERR_LEN 512   /**< Size of the error message buffers. */
 #define SCN_PATH_LEN 4096 /**< Longest map path. */
 
 /** A scenario as read from its file. */
@@ -73,14 +72,22 @@ void scenario_defaults(scenario_t *s);
 /**
  * Reads a scenario file. FAHP weights are computed (a refused matrix is an
  * error naming its CR). Does not load the map.
- * @return 0, or -EINVAL with a message naming the file and the problem.
+ * @return PLAN_OK; PLAN_ESCENARIO (the file cannot be opened, is not YAML, or
+ *         a key or value is wrong or missing: err says which, as
+ *         "FILE:LINE: message" where the line is known); PLAN_ENOMEM;
+ *         PLAN_EINVAL (path or s NULL). err may be NULL. On failure s holds
+ *         no obstacles.
  */
-int scenario_load(const char *path, scenario_t *s, char err[SCN_ERR_LEN]);
+int scenario_load(const char *path, scenario_t *s, char err[PLAN_DETAIL_LEN]);
 
 /** Releases what scenario_load() allocated. */
 void scenario_free(scenario_t *s);
 
-/** How a run ended. */
+/**
+ * How a run ended. Not a status: a run that ends blocked, without a path or
+ * out of time still worked (scenario_run() returns PLAN_OK); the outcome says
+ * where it stopped.
+ */
 typedef enum {
     RUN_REACHED = 0,  /**< The goal was reached. */
     RUN_BLOCKED,      /**< Every candidate was blocked: the robot stopped. */
@@ -124,9 +131,12 @@ const char *run_outcome_name(run_outcome_t o);
  * parameter set makes it hang.
  * @return PLAN_OK (the outcome is in the report), or PLAN_ESTART_OUTSIDE,
  *         PLAN_ESTART_BLOCKED, PLAN_EGOAL_OUTSIDE, PLAN_EGOAL_BLOCKED,
- *         PLAN_EINVAL, PLAN_ENOMEM with a message in err.
+ *         PLAN_EINVAL (bad planner parameters, sensor range below the map
+ *         resolution, or a NULL argument), PLAN_ENOMEM, with a message in err.
+ *         The report is valid (run_report_free() it) whatever the status.
  */
-int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char err[SCN_ERR_LEN]);
+int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r,
+                 char err[PLAN_DETAIL_LEN]);
 
 /** Releases a report. */
 void run_report_free(run_report_t *r);
