@@ -35,16 +35,17 @@ bench-hybrid: $(FAHP_TOOLS)
 # Links the protocol (can_protocol.mk), the host runtime and the LCM types
 # (plant.mk), all included before this fragment.
 FAHP_PLANNER_BIN := $(PLANNER_BUILD)/owmr-planner
-FAHP_PLANNER_SRC := $(PLANNER_DIR)/tools/owmr_planner.c host_sim/plant/can_io.c
+FAHP_PLANNER_SRC := $(PLANNER_DIR)/tools/owmr_planner.c $(HOSTRT_SRC)
 
-$(FAHP_PLANNER_BIN): $(FAHP_PLANNER_SRC) host_sim/plant/can_io.h $(CAN_C_DEPS) $(PLANT_LCM_OBJ) \
+$(FAHP_PLANNER_BIN): $(FAHP_PLANNER_SRC) $(HOSTRT_HDR) $(CAN_C_DEPS) $(PLANT_LCM_OBJ) \
                      $(PLANNER_SAN_A) $(PLANNER_HDR)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(PLANNER_SFLAGS) -D_GNU_SOURCE -Ihost_sim/plant -I$(FW_CORE_INC) $(CAN_CFLAGS) \
+	$(HOST_CC) $(PLANNER_SFLAGS) -D_GNU_SOURCE $(HOSTRT_CFLAGS) -I$(FW_CORE_INC) $(CAN_CFLAGS) \
 	  $(PLANT_LCM_INC) -o $@ $(FAHP_PLANNER_SRC) $(CAN_E2E_SRC) $(CAN_GEN_C) $(PLANT_LCM_OBJ) \
 	  $(PLANNER_SAN_A) $(PLANT_LCM_LIB) $(PLANNER_LIBS)
 
 fahp: $(FAHP_PLANNER_BIN)
+HOST_TOOLS += $(FAHP_TOOLS) $(FAHP_PLANNER_BIN)
 
 # The planner in the loop (firmware, plant and owmr-planner on a virtual CAN
 # bus, through `owmr run`) is tests/loop/test_planner_loop.py, in the loop

@@ -13,43 +13,37 @@
 #include <getopt.h>
 #include <math.h>
 #include <poll.h>
-#include <signal.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/timerfd.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
-#include "can_io.h"
+#include "cli.h"
+#include "clock.h"
 #include "owmr_plant_state_t.h"
 #include "plant.h"
 #include "proto.h"
+#include "signals.h"
+#include "socketcan.h"
 
-#define EXIT_USAGE 2
+#define EXIT_USAGE CLI_EXIT_USAGE
 #define EXIT_TIMEOUT 3
 #define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
 #define STATE_CHANNEL "OWMR_PLANT_STATE"
 #define HEARTBEAT_PERIOD 0.1 /* s */
 #define MAX_CATCH_UP 1000u   /* real-time mode: missed periods integrated at most per tick */
 
-static volatile sig_atomic_t g_stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
-
 typedef enum { MODE_LOCKSTEP, MODE_REALTIME } mode_t_;
 typedef enum { WAIT_NONE, WAIT_FW, WAIT_OPERATIONAL, WAIT_SETPOINT } wait_t;
 
 typedef struct {
     const char *channel;
+    char env_channel[SOCK_IFNAME_LEN + 1]; /* the default channel, from the environment */
     mode_t_ mode;
     int64_t steps;        /* 0: until a signal */
     double duration;      /* used when steps < 0 */
@@ -66,132 +60,76 @@ typedef struct {
     plant_params_t plant;
 } options_t;
 
-static void usage(FILE *out, const char *prog)
-{
-    fprintf(out,
-            "Usage: %s [options]\n"
-            "\n"
-            "The owmr kinematic plant: four motor channels and the robot on a CAN bus,\n"
-            "its state published on LCM every step.\n"
-            "\n"
-            "Bus and stepping:\n"
-            "  --channel IF         CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)\n"
-            "  --mode MODE          lockstep (plant sends SYNC, default) or realtime (wall clock)\n"
-            "  --dt S               step, s (default 0.01)\n"
-            "  --duration S         simulated seconds to run (default 30)\n"
-            "  --steps N            steps to run instead; 0 = until SIGINT/SIGTERM\n"
-            "  --timeout MS         lockstep: wait for a step's wheel commands (default 1000)\n"
-            "  --max-missing N      lockstep: steps that may miss commands (held) before exit 3 (default 0)\n"
-            "  --wait-commander     lockstep: each step also waits for the commander's CmdAck of its\n"
-            "                       SYNC (a planner in the loop); CmdAck finish = 1 ends the run\n"
-            "  --commander-timeout MS  wait for a CmdAck at most MS ms, then exit 3 (default 5000)\n"
-            "  --pose-every N       send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)\n"
-            "  --wait WHAT          before stepping, wait for: none, fw (firmware heartbeat,\n"
-            "                       default), operational (firmware OPERATIONAL), setpoint\n"
-            "                       (OPERATIONAL and a pose setpoint seen)\n"
-            "  --wait-timeout S     give up waiting after S seconds, exit 3 (default 10)\n"
-            "Model:\n"
-            "  --seed N             noise seed (default 1)\n"
-            "  --noise F            localisation uncertainty: sd = F x displacement from start,\n"
-            "                       per axis (default 0.03, i.e. 3%%)\n"
-            "  --noise-xy M         constant sd floor of x and y, m (default 0)\n"
-            "  --noise-theta RAD    constant sd floor of theta, rad (default 0)\n"
-            "  --tau S              motor time constant, s (default 0.02; 0 = no lag)\n"
-            "  --omega-max RAD/S    wheel speed saturation (default 60; 0 = none)\n"
-            "  --cpr N              encoder counts per wheel revolution (default 4096; 0 = exact)\n"
-            "  --wheel-radius M     r (default %.3f)\n"
-            "  --mount-radius M     R (default %.3f)\n"
-            "  --alpha A1,A2,A3,A4  wheel angles, degrees (default 45,135,225,315)\n"
-            "  --start X,Y,THETA    start pose, m and rad (default 0,0,0)\n"
-            "Output:\n"
-            "  --lcm-url URL        live LCM (default " DEFAULT_LCM_URL "; none = off)\n"
-            "  --log FILE           write the run's LCM event log to FILE\n"
-            "  -q, --quiet          no summary on stderr\n"
-            "  -h, --help           this text\n"
-            "\n"
-            "LCM channel " STATE_CHANNEL ", type owmr.plant_state_t. Exit status: 0 done,\n"
-            "1 run-time error, 2 bad argument, 3 firmware or wheel commands timed out.\n"
-            "\n"
-            "Examples:\n"
-            "  %s --channel vcan0 --duration 20 --log out/run.lcmlog\n"
-            "  %s --mode realtime --dt 0.001 --noise 0 --lcm-url none\n",
-            prog, PLANT_DEFAULT_WHEEL_RADIUS, PLANT_DEFAULT_MOUNT_RADIUS, prog, prog);
-}
+#define STR_(x) #x
+#define STR(x) STR_(x)
+
+static const cli_opt_t options[] = {
+    {0, NULL, NULL, "Bus and stepping:"},
+    {0, "channel", "IF", "CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)"},
+    {0, "mode", "MODE", "lockstep (plant sends SYNC, default) or realtime (wall clock)"},
+    {0, "dt", "S", "step, s (default 0.01)"},
+    {0, "duration", "S", "simulated seconds to run (default 30)"},
+    {0, "steps", "N", "steps to run instead; 0 = until SIGINT/SIGTERM"},
+    {0, "timeout", "MS", "lockstep: wait for a step's wheel commands (default 1000)"},
+    {0, "max-missing", "N", "lockstep: steps that may miss commands (held) before exit 3 (default 0)"},
+    {0, "wait-commander", NULL, "lockstep: each step also waits for the commander's CmdAck of its\n"
+                                "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
+    {0, "commander-timeout", "MS", "wait for a CmdAck at most MS ms, then exit 3 (default 5000)"},
+    {0, "pose-every", "N", "send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)"},
+    {0, "wait", "WHAT", "before stepping, wait for: none, fw (firmware heartbeat,\n"
+                        "default), operational (firmware OPERATIONAL), setpoint\n"
+                        "(OPERATIONAL and a pose setpoint seen)"},
+    {0, "wait-timeout", "S", "give up waiting after S seconds, exit 3 (default 10)"},
+    {0, NULL, NULL, "Model:"},
+    {0, "seed", "N", "noise seed (default 1)"},
+    {0, "noise", "F", "localisation uncertainty: sd = F x displacement from start,\n"
+                      "per axis (default 0.03, i.e. 3%)"},
+    {0, "noise-xy", "M", "constant sd floor of x and y, m (default 0)"},
+    {0, "noise-theta", "RAD", "constant sd floor of theta, rad (default 0)"},
+    {0, "tau", "S", "motor time constant, s (default 0.02; 0 = no lag)"},
+    {0, "omega-max", "RAD/S", "wheel speed saturation (default 60; 0 = none)"},
+    {0, "cpr", "N", "encoder counts per wheel revolution (default 4096; 0 = exact)"},
+    {0, "wheel-radius", "M", "r (default " STR(PLANT_DEFAULT_WHEEL_RADIUS) ")"},
+    {0, "mount-radius", "M", "R (default " STR(PLANT_DEFAULT_MOUNT_RADIUS) ")"},
+    {0, "alpha", "A1,A2,A3,A4", "wheel angles, degrees (default 45,135,225,315)"},
+    {0, "start", "X,Y,THETA", "start pose, m and rad (default 0,0,0)"},
+    {0, NULL, NULL, "Output:"},
+    {0, "lcm-url", "URL", "live LCM (default " DEFAULT_LCM_URL "; none = off)"},
+    {0, "log", "FILE", "write the run's LCM event log to FILE"},
+    {'q', "quiet", NULL, "no summary on stderr"},
+    {'h', "help", NULL, "this text"},
+};
+
+static const char *const examples[] = {
+    "--channel vcan0 --duration 20 --log out/run.lcmlog",
+    "--mode realtime --dt 0.001 --noise 0 --lcm-url none",
+};
+
+static const cli_usage_t usage = {
+    .prog = "owmr-plant",
+    .synopsis = "[options]",
+    .summary = "The owmr kinematic plant: four motor channels and the robot on a CAN bus,\n"
+               "its state published on LCM every step.",
+    .opts = options,
+    .n_opts = sizeof(options) / sizeof(options[0]),
+    .notes = "LCM channel " STATE_CHANNEL ", type owmr.plant_state_t. Exit status: 0 done,\n"
+             "1 run-time error, 2 bad argument, 3 firmware or wheel commands timed out.",
+    .examples = examples,
+    .n_examples = sizeof(examples) / sizeof(examples[0]),
+};
 
 /* ---- argument parsing --------------------------------------------------- */
 
-static bool parse_double(const char *s, double *out)
+static int bad_arg(const char *opt, const char *val)
 {
-    char *end;
-    errno = 0;
-    const double v = strtod(s, &end);
-    if (end == s || *end != '\0' || errno != 0 || !isfinite(v)) {
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
-static bool parse_i64(const char *s, int64_t lo, int64_t hi, int64_t *out)
-{
-    char *end;
-    errno = 0;
-    const long long v = strtoll(s, &end, 10);
-    if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi) {
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
-static bool parse_list(const char *s, double *out, int n)
-{
-    char buf[256];
-    if (strlen(s) >= sizeof(buf)) {
-        return false;
-    }
-    snprintf(buf, sizeof(buf), "%s", s);
-    char *save = NULL;
-    char *tok = strtok_r(buf, ",", &save);
-    for (int i = 0; i < n; i++) {
-        if (tok == NULL || !parse_double(tok, &out[i])) {
-            return false;
-        }
-        tok = strtok_r(NULL, ",", &save);
-    }
-    return tok == NULL;
-}
-
-static char g_env_channel[IFNAMSIZ + 1];
-
-static const char *default_channel(void)
-{
-    const char *env = getenv("OWMR_CAN_CHANNEL");
-    if (env == NULL || env[0] == '\0') {
-        return "vcan0";
-    }
-    size_t n = strcspn(env, ", ");
-    if (n > IFNAMSIZ) {
-        n = IFNAMSIZ;
-    }
-    memcpy(g_env_channel, env, n);
-    g_env_channel[n] = '\0';
-    return g_env_channel;
-}
-
-static int bad_arg(const char *prog, const char *opt, const char *val)
-{
-    fprintf(stderr, "%s: invalid value for --%s: '%s'\n", prog, opt, val);
-    usage(stderr, prog);
-    return EXIT_USAGE;
+    return cli_usage_error(&usage, "invalid value for --%s: '%s'", opt, val);
 }
 
 /* Returns -1 to go on, else the exit status. */
 static int parse_args(int argc, char **argv, options_t *o)
 {
-    const char *prog = argv[0];
     memset(o, 0, sizeof(*o));
-    o->channel = default_channel();
+    o->channel = cli_default_channel(o->env_channel, sizeof(o->env_channel));
     o->mode = MODE_LOCKSTEP;
     o->steps = -1;
     o->duration = 30.0;
@@ -247,8 +185,8 @@ static int parse_args(int argc, char **argv, options_t *o)
     while ((c = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
         switch (c) {
         case O_CHANNEL:
-            if (optarg[0] == '\0' || strlen(optarg) >= IFNAMSIZ) {
-                return bad_arg(prog, "channel", optarg);
+            if (optarg[0] == '\0' || strlen(optarg) >= SOCK_IFNAME_LEN) {
+                return bad_arg("channel", optarg);
             }
             o->channel = optarg;
             break;
@@ -258,37 +196,37 @@ static int parse_args(int argc, char **argv, options_t *o)
             } else if (strcmp(optarg, "realtime") == 0) {
                 o->mode = MODE_REALTIME;
             } else {
-                return bad_arg(prog, "mode", optarg);
+                return bad_arg("mode", optarg);
             }
             break;
         case O_DT:
-            if (!parse_double(optarg, &d) || d < 1e-5 || d > 1.0) {
-                return bad_arg(prog, "dt", optarg);
+            if (cli_parse_double(optarg, 1e-5, 1.0, &d) != 0) {
+                return bad_arg("dt", optarg);
             }
             p->dt = d;
             break;
         case O_DURATION:
-            if (!parse_double(optarg, &d) || d <= 0.0 || d > 1e7) {
-                return bad_arg(prog, "duration", optarg);
+            if (cli_parse_positive(optarg, 1e7, &d) != 0) {
+                return bad_arg("duration", optarg);
             }
             o->duration = d;
             o->steps = -1;
             break;
         case O_STEPS:
-            if (!parse_i64(optarg, 0, INT64_C(1) << 40, &i64)) {
-                return bad_arg(prog, "steps", optarg);
+            if (cli_parse_i64(optarg, 0, INT64_C(1) << 40, &i64) != 0) {
+                return bad_arg("steps", optarg);
             }
             o->steps = i64;
             break;
         case O_TIMEOUT:
-            if (!parse_i64(optarg, 1, 3600000, &i64)) {
-                return bad_arg(prog, "timeout", optarg);
+            if (cli_parse_i64(optarg, 1, 3600000, &i64) != 0) {
+                return bad_arg("timeout", optarg);
             }
             o->timeout_ms = (int)i64;
             break;
         case O_MAX_MISSING:
-            if (!parse_i64(optarg, 0, INT32_MAX, &i64)) {
-                return bad_arg(prog, "max-missing", optarg);
+            if (cli_parse_i64(optarg, 0, INT32_MAX, &i64) != 0) {
+                return bad_arg("max-missing", optarg);
             }
             o->max_missing = (int)i64;
             break;
@@ -296,14 +234,14 @@ static int parse_args(int argc, char **argv, options_t *o)
             o->wait_commander = true;
             break;
         case O_COMMANDER_TIMEOUT:
-            if (!parse_i64(optarg, 1, 3600000, &i64)) {
-                return bad_arg(prog, "commander-timeout", optarg);
+            if (cli_parse_i64(optarg, 1, 3600000, &i64) != 0) {
+                return bad_arg("commander-timeout", optarg);
             }
             o->commander_timeout_ms = (int)i64;
             break;
         case O_POSE_EVERY:
-            if (!parse_i64(optarg, 1, 1000000, &i64)) {
-                return bad_arg(prog, "pose-every", optarg);
+            if (cli_parse_i64(optarg, 1, 1000000, &i64) != 0) {
+                return bad_arg("pose-every", optarg);
             }
             o->pose_every = i64;
             break;
@@ -317,80 +255,80 @@ static int parse_args(int argc, char **argv, options_t *o)
             } else if (strcmp(optarg, "setpoint") == 0) {
                 o->wait = WAIT_SETPOINT;
             } else {
-                return bad_arg(prog, "wait", optarg);
+                return bad_arg("wait", optarg);
             }
             break;
         case O_WAIT_TIMEOUT:
-            if (!parse_double(optarg, &d) || d <= 0.0 || d > 3600.0) {
-                return bad_arg(prog, "wait-timeout", optarg);
+            if (cli_parse_positive(optarg, 3600.0, &d) != 0) {
+                return bad_arg("wait-timeout", optarg);
             }
             o->wait_timeout = d;
             break;
         case O_SEED:
-            if (!parse_i64(optarg, 0, INT64_MAX, &i64)) {
-                return bad_arg(prog, "seed", optarg);
+            if (cli_parse_i64(optarg, 0, INT64_MAX, &i64) != 0) {
+                return bad_arg("seed", optarg);
             }
             p->seed = (uint64_t)i64;
             break;
         case O_NOISE:
-            if (!parse_double(optarg, &d) || d < 0.0 || d > 1.0) {
-                return bad_arg(prog, "noise", optarg);
+            if (cli_parse_double(optarg, 0.0, 1.0, &d) != 0) {
+                return bad_arg("noise", optarg);
             }
             p->noise.rel = d;
             break;
         case O_NOISE_XY:
-            if (!parse_double(optarg, &d) || d < 0.0 || d > 100.0) {
-                return bad_arg(prog, "noise-xy", optarg);
+            if (cli_parse_double(optarg, 0.0, 100.0, &d) != 0) {
+                return bad_arg("noise-xy", optarg);
             }
             p->noise.abs_xy = d;
             break;
         case O_NOISE_THETA:
-            if (!parse_double(optarg, &d) || d < 0.0 || d > 10.0) {
-                return bad_arg(prog, "noise-theta", optarg);
+            if (cli_parse_double(optarg, 0.0, 10.0, &d) != 0) {
+                return bad_arg("noise-theta", optarg);
             }
             p->noise.abs_theta = d;
             break;
         case O_TAU:
-            if (!parse_double(optarg, &d) || d < 0.0 || d > 100.0) {
-                return bad_arg(prog, "tau", optarg);
+            if (cli_parse_double(optarg, 0.0, 100.0, &d) != 0) {
+                return bad_arg("tau", optarg);
             }
             p->motor.tau = d;
             break;
         case O_OMEGA_MAX:
-            if (!parse_double(optarg, &d) || d < 0.0) {
-                return bad_arg(prog, "omega-max", optarg);
+            if (cli_parse_double(optarg, 0.0, HUGE_VAL, &d) != 0) {
+                return bad_arg("omega-max", optarg);
             }
             p->motor.omega_max = d;
             break;
         case O_CPR:
-            if (!parse_i64(optarg, 0, 1 << 24, &i64)) {
-                return bad_arg(prog, "cpr", optarg);
+            if (cli_parse_i64(optarg, 0, 1 << 24, &i64) != 0) {
+                return bad_arg("cpr", optarg);
             }
             p->motor.cpr = (int32_t)i64;
             break;
         case O_WHEEL_RADIUS:
-            if (!parse_double(optarg, &d) || d <= 0.0 || d > 10.0) {
-                return bad_arg(prog, "wheel-radius", optarg);
+            if (cli_parse_positive(optarg, 10.0, &d) != 0) {
+                return bad_arg("wheel-radius", optarg);
             }
             p->kin.wheel_radius = d;
             break;
         case O_MOUNT_RADIUS:
-            if (!parse_double(optarg, &d) || d <= 0.0 || d > 100.0) {
-                return bad_arg(prog, "mount-radius", optarg);
+            if (cli_parse_positive(optarg, 100.0, &d) != 0) {
+                return bad_arg("mount-radius", optarg);
             }
             p->kin.mount_radius = d;
             break;
         case O_ALPHA:
-            if (!parse_list(optarg, v, 4)) {
-                return bad_arg(prog, "alpha", optarg);
+            if (cli_parse_doubles(optarg, v, 4) != 0) {
+                return bad_arg("alpha", optarg);
             }
             for (int i = 0; i < 4; i++) {
                 p->kin.alpha[i] = v[i] * M_PI / 180.0;
             }
             break;
         case O_START:
-            if (!parse_list(optarg, v, 3)) {
-                return bad_arg(prog, "start", optarg);
+            if (cli_parse_doubles(optarg, v, 3) != 0) {
+                return bad_arg("start", optarg);
             }
             memcpy(p->pose0, v, sizeof(p->pose0));
             break;
@@ -399,7 +337,7 @@ static int parse_args(int argc, char **argv, options_t *o)
             break;
         case O_LOG:
             if (optarg[0] == '\0') {
-                return bad_arg(prog, "log", optarg);
+                return bad_arg("log", optarg);
             }
             o->log_path = optarg;
             break;
@@ -407,22 +345,16 @@ static int parse_args(int argc, char **argv, options_t *o)
             o->quiet = true;
             break;
         case 'h':
-            usage(stdout, prog);
+            cli_print_usage(stdout, &usage);
             return 0;
         case ':':
-            fprintf(stderr, "%s: option '%s' needs a value\n", prog, argv[optind - 1]);
-            usage(stderr, prog);
-            return EXIT_USAGE;
+            return cli_usage_error(&usage, "option '%s' needs a value", argv[optind - 1]);
         default:
-            fprintf(stderr, "%s: unknown option '%s'\n", prog, argv[optind - 1]);
-            usage(stderr, prog);
-            return EXIT_USAGE;
+            return cli_usage_error(&usage, "unknown option '%s'", argv[optind - 1]);
         }
     }
     if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        usage(stderr, prog);
-        return EXIT_USAGE;
+        return cli_usage_error(&usage, "unexpected argument '%s'", argv[optind]);
     }
     if (o->steps < 0) {
         o->steps = (int64_t)llround(o->duration / p->dt);
@@ -439,7 +371,7 @@ typedef struct {
     options_t *o;
     plant_t plant;
     proto_t proto;
-    canio_t can;
+    sock_t can;
     lcm_t *lcm_live;
     lcm_t *lcm_log;
     uint8_t sync_counter;     /* last SYNC sent, 1..240 */
@@ -454,16 +386,9 @@ typedef struct {
     bool finished;            /* the commander's CmdAck asked to end the run */
 } run_t;
 
-static double mono_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
 static int send_frame(run_t *r, const proto_frame_t *f)
 {
-    const int rc = canio_send(&r->can, f->id, f->data, f->dlc);
+    const int rc = sock_send(&r->can, (uint16_t)f->id, f->data, f->dlc);
     if (rc < 0 && rc != -ENOBUFS) {
         fprintf(stderr, "owmr-plant: write to CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
         return rc;
@@ -478,8 +403,8 @@ static int send_frame(run_t *r, const proto_frame_t *f)
  * kind in *kind (wheel index in *wheel), 0 if no frame came, -1 on an I/O error. */
 static int receive(run_t *r, int timeout_ms, int *kind, int *wheel)
 {
-    struct can_frame cf;
-    const int rc = canio_recv(&r->can, &cf, timeout_ms);
+    sock_frame_t cf;
+    const int rc = sock_recv(&r->can, &cf, timeout_ms);
     if (rc < 0) {
         fprintf(stderr, "owmr-plant: read from CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
         return -1;
@@ -488,12 +413,12 @@ static int receive(run_t *r, int timeout_ms, int *kind, int *wheel)
         return 0;
     }
     *kind = PROTO_RX_IGNORED;
-    if (cf.can_id & (CAN_ERR_FLAG | CAN_EFF_FLAG | CAN_RTR_FLAG)) {
+    if (cf.is_error) {
         return 1;
     }
-    proto_frame_t f = {.id = cf.can_id & CAN_SFF_MASK, .dlc = cf.can_dlc};
+    proto_frame_t f = {.id = cf.id, .dlc = cf.dlc};
     memcpy(f.data, cf.data, sizeof(f.data));
-    *kind = (int)proto_decode(&r->proto, &f, (uint32_t)(uint64_t)(mono_now() * 1e3), wheel);
+    *kind = (int)proto_decode(&r->proto, &f, mono_ms(), wheel);
     return 1;
 }
 
@@ -583,7 +508,7 @@ static int wait_for_firmware(run_t *r)
     if (o->wait == WAIT_NONE) {
         return 0;
     }
-    const double t0 = mono_now();
+    const double t0 = mono_s();
     double next_hb = t0, next_fb = t0;
     bool seen = false;
     for (;;) {
@@ -593,10 +518,10 @@ static int wait_for_firmware(run_t *r)
             (o->wait == WAIT_SETPOINT && operational && b->setpoint_valid)) {
             return 0;
         }
-        if (g_stop) {
+        if (!sig_running) {
             return 1;
         }
-        const double now = mono_now();
+        const double now = mono_s();
         if (now - t0 > o->wait_timeout) {
             static const char *what[] = {"", "a firmware heartbeat", "the firmware in OPERATIONAL",
                                          "OPERATIONAL firmware and a pose setpoint"};
@@ -634,7 +559,7 @@ static int run_lockstep(run_t *r)
     const options_t *o = r->o;
     plant_t *s = &r->plant;
     double cmd[PLANT_NUM_WHEELS] = {0};
-    for (int64_t k = 0; (o->steps == 0 || k < o->steps) && !g_stop; k++) {
+    for (int64_t k = 0; (o->steps == 0 || k < o->steps) && sig_running; k++) {
         if (k % r->hb_every == 0 && send_heartbeat(r) < 0) {
             return 1;
         }
@@ -651,11 +576,11 @@ static int run_lockstep(run_t *r)
          * --wait-commander, the commander's acknowledgement of it. */
         unsigned have = 0;
         bool acked = !o->wait_commander, finish = false;
-        const double t_sync = mono_now();
+        const double t_sync = mono_s();
         const double deadline = t_sync + o->timeout_ms * 1e-3;
         const double deadline_ack = t_sync + o->commander_timeout_ms * 1e-3;
-        while ((have != 0xFu || !acked) && !g_stop) {
-            const double now = mono_now();
+        while ((have != 0xFu || !acked) && sig_running) {
+            const double now = mono_s();
             if ((have != 0xFu && now >= deadline) || (!acked && now >= deadline_ack)) {
                 break;
             }
@@ -676,7 +601,7 @@ static int run_lockstep(run_t *r)
                 finish = r->proto.bus.cmd_ack_finish;
             }
         }
-        if (g_stop) {
+        if (!sig_running) {
             break;
         }
         if (have == 0xFu && !acked) {
@@ -739,7 +664,7 @@ static int run_realtime(run_t *r)
     int status = 0;
     double cmd[PLANT_NUM_WHEELS] = {0};
     int64_t k = 0, next_hb = 0;
-    while ((o->steps == 0 || k < o->steps) && !g_stop) {
+    while ((o->steps == 0 || k < o->steps) && sig_running) {
         struct pollfd pf[2] = {{.fd = tfd, .events = POLLIN}, {.fd = r->can.fd, .events = POLLIN}};
         const int n = poll(pf, 2, -1);
         if (n < 0) {
@@ -833,10 +758,10 @@ int main(int argc, char **argv)
     if (plant_init(&r.plant, &o.plant) != 0) {
         fprintf(stderr, "owmr-plant: the wheel layout or model parameters are invalid "
                         "(rank-deficient wheel angles?)\n");
-        usage(stderr, argv[0]);
+        cli_print_usage(stderr, &usage);
         return EXIT_USAGE;
     }
-    if (proto_init(&r.proto) != 0) {
+    if (proto_init(&r.proto, OWMR_NODE_ID_FW) != 0) {
         fprintf(stderr, "owmr-plant: E2E set-up failed\n");
         return 1;
     }
@@ -846,9 +771,13 @@ int main(int argc, char **argv)
     }
 
     uint32_t ids[32];
-    const size_t n_ids = proto_rx_ids(ids, 32);
-    char msg[256];
-    if (canio_open(&r.can, o.channel, ids, n_ids, msg, sizeof(msg)) != 0) {
+    const size_t n_ids = proto_rx_ids(&r.proto, ids, 32);
+    uint16_t ids16[32];
+    for (size_t i = 0; i < n_ids; i++) {
+        ids16[i] = (uint16_t)ids[i];
+    }
+    char msg[SOCK_MSG_LEN];
+    if (sock_open(&r.can, o.channel, ids16, n_ids, msg, sizeof(msg)) != 0) {
         fprintf(stderr, "owmr-plant: %s\n", msg);
         return 1;
     }
@@ -878,18 +807,13 @@ int main(int argc, char **argv)
         }
     }
 
-    struct sigaction sa;
-    memset(&sa, 0, sizeof(sa));
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    signal(SIGPIPE, SIG_IGN);
+    (void)sig_install();
 
     status = wait_for_firmware(&r);
     if (status == 0) {
-        const double w0 = mono_now();
+        const double w0 = mono_s();
         status = o.mode == MODE_LOCKSTEP ? run_lockstep(&r) : run_realtime(&r);
-        const double wall = mono_now() - w0;
+        const double wall = mono_s() - w0;
         if (!o.quiet) {
             const plant_t *s = &r.plant;
             const proto_bus_state_t *b = &r.proto.bus;
@@ -899,11 +823,11 @@ int main(int argc, char **argv)
                     "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
                     o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
                     wall > 0 ? s->t / wall : 0.0,
-                    g_stop ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0],
+                    !sig_running ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0],
                     s->pose[1], s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
-                    b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_dropped, r.overruns);
+                    b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_drops, r.overruns);
         }
-    } else if (status == 1 && g_stop) {
+    } else if (status == 1 && !sig_running) {
         status = 0;
     }
 out:
@@ -913,6 +837,6 @@ out:
     if (r.lcm_live != NULL) {
         lcm_destroy(r.lcm_live);
     }
-    canio_close(&r.can);
+    sock_close(&r.can);
     return status;
 }

@@ -8,112 +8,70 @@
  */
 #include <errno.h>
 #include <getopt.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
 #include <sys/timerfd.h>
-#include <time.h>
 #include <unistd.h>
 
-#include "can_socket.h"
+#include "cli.h"
+#include "clock.h"
 #include "fw_err.h"
 #include "node.h"
+#include "signals.h"
+#include "socketcan.h"
 
 #define HOUSEKEEPING_NS 10000000L
 #define MAX_RX_BATCH 64
 
-static volatile sig_atomic_t running = 1;
+static const cli_opt_t options[] = {
+    {'c', "channel", "IFACE", "CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)"},
+    {'n', "node-id", "N", "node id = robot, 1..15 (default 1); every identifier follows it"},
+    {'m', "mode", "MODE", "lockstep (one step per received SYNC) or realtime\n(own timer, SYNC producer) (default realtime)"},
+    {'r', "rate", "HZ", "control rate, 1..1000 (default 100); dt = 1/HZ in both modes"},
+    {0, "controller", "C", "bls or pid (default bls)"},
+    {'a', "autostart", NULL, "enter OPERATIONAL at boot, without an NMT start"},
+    {0, "cmd-timeout", "MS", "T_cmd: commander heartbeat/setpoint timeout, wall clock (default 500)"},
+    {0, "fb-timeout", "MS", "T_fb: feedback timeout, counted in control periods of\n1/rate (default 200 ms = 20 periods at 100 Hz)"},
+    {0, "heartbeat", "MS", "heartbeat period (default 100)"},
+    {0, "e2e-resync", "MS", "E2E resynchronisation after silence, 0 = never (default 1000)"},
+    {0, "stop-decel", "RADS2", "controlled-stop ramp of the fastest wheel, rad/s^2 (default 40)"},
+    {0, "telemetry-every", "N", "telemetry every N control steps, 0 = off (default rate/100)"},
+    {0, "status-every", "N", "FwStatus every N steps in real-time mode (default rate/100)"},
+    {'v', "verbose", NULL, "log state changes to stderr"},
+    {'h', "help", NULL, "this text"},
+};
 
-static void on_signal(int sig)
-{
-    (void)sig;
-    running = 0;
-}
+static const char *const examples[] = {
+    "-c vcan0 --mode lockstep --autostart",
+    "-c can0 --mode realtime --rate 1000 --controller pid",
+};
 
-static void print_usage(FILE *out, const char *prog)
-{
-    fprintf(out,
-            "Usage: %s [options]\n"
-            "The owmr motion-controller firmware as a CAN node on SocketCAN.\n"
-            "\n"
-            "Options:\n"
-            "  -c, --channel IFACE     CAN interface (default: $OWMR_CAN_CHANNEL, else vcan0)\n"
-            "  -n, --node-id N         CANopen node id, 1..127 (default 1)\n"
-            "      --commander-id N    node id whose heartbeat is consumed, 1..127 (default 2)\n"
-            "  -m, --mode MODE         lockstep (one step per received SYNC) or realtime\n"
-            "                          (own timer, SYNC producer) (default realtime)\n"
-            "  -r, --rate HZ           control rate, 1..1000 (default 100); dt = 1/HZ in both modes\n"
-            "      --controller C      bls or pid (default bls)\n"
-            "  -a, --autostart         enter OPERATIONAL at boot, without an NMT start\n"
-            "      --cmd-timeout MS    T_cmd: commander heartbeat/setpoint timeout, wall clock (default 500)\n"
-            "      --fb-timeout MS     T_fb: feedback timeout, counted in control periods of\n"
-            "                          1/rate (default 200 ms = 20 periods at 100 Hz)\n"
-            "      --heartbeat MS      heartbeat period (default 100)\n"
-            "      --e2e-resync MS     E2E resynchronisation after silence, 0 = never (default 1000)\n"
-            "      --stop-decel RADS2  controlled-stop ramp of the fastest wheel, rad/s^2 (default 40)\n"
-            "      --telemetry-every N telemetry every N control steps, 0 = off (default rate/100)\n"
-            "      --status-every N    FwStatus every N steps in real-time mode (default rate/100)\n"
-            "  -v, --verbose           log state changes to stderr\n"
-            "  -h, --help              this text\n"
-            "\n"
-            "Examples:\n"
-            "  %s -c vcan0 --mode lockstep --autostart\n"
-            "  %s -c can0 --mode realtime --rate 1000 --controller pid\n",
-            prog, prog, prog);
-}
+static const cli_usage_t usage = {
+    .prog = "owmr-fw",
+    .synopsis = "[options]",
+    .summary = "The owmr motion-controller firmware as a CAN node on SocketCAN.",
+    .opts = options,
+    .n_opts = sizeof options / sizeof options[0],
+    .examples = examples,
+    .n_examples = sizeof examples / sizeof examples[0],
+};
 
-/* Parses a whole decimal integer in [lo, hi]. */
-static int parse_long(const char *s, long lo, long hi, long *out)
+/* NODE_CANERR_* of an error frame: every one counts, some say more. */
+static uint8_t node_error_flags(const sock_frame_t *f)
 {
-    char *end = NULL;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) {
-        return -1;
+    uint8_t flags = NODE_CANERR_OTHER;
+    if ((f->err_flags & SOCK_ERR_PASSIVE) != 0u) {
+        flags |= NODE_CANERR_PASSIVE;
     }
-    *out = v;
-    return 0;
-}
-
-/* Parses a decimal number with up to 4 fraction digits into Q16.16, in (0, 1000]. */
-static int parse_fx(const char *s, fx_t *out)
-{
-    long ip = 0, frac = 0, scale = 1;
-    const char *p = s;
-    if (*p < '0' || *p > '9') {
-        return -1;
+    if ((f->err_flags & SOCK_ERR_BUSOFF) != 0u) {
+        flags |= NODE_CANERR_BUSOFF;
     }
-    while (*p >= '0' && *p <= '9') {
-        ip = ip * 10 + (*p++ - '0');
-        if (ip > 1000) {
-            return -1;
-        }
+    if ((f->err_flags & SOCK_ERR_RESTARTED) != 0u) {
+        flags |= NODE_CANERR_RESTART;
     }
-    if (*p == '.') {
-        p++;
-        while (*p >= '0' && *p <= '9' && scale < 10000) {
-            frac = frac * 10 + (*p++ - '0');
-            scale *= 10;
-        }
-    }
-    if (*p != '\0') {
-        return -1;
-    }
-    long long raw = (long long)ip * 65536 + ((long long)frac * 65536 + scale / 2) / scale;
-    if (raw <= 0 || raw > 1000LL * 65536) {
-        return -1;
-    }
-    *out = (fx_t)raw;
-    return 0;
-}
-
-static uint32_t now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
+    return flags;
 }
 
 static int make_timer(long period_ns)
@@ -135,11 +93,11 @@ static int make_timer(long period_ns)
 }
 
 /* Sends everything the node queued; drops are reported back to it. */
-static void flush(node_t *n, can_socket_t *s, int *fatal)
+static void flush(node_t *n, sock_t *s, int *fatal)
 {
     node_frame_t f;
     while (node_tx_pop(n, &f)) {
-        int rc = can_socket_send(s, f.id, f.dlc, f.data);
+        int rc = sock_send(s, f.id, f.data, f.dlc);
         if (rc == -ENOBUFS) {
             node_tx_dropped(n, 1);
         } else if (rc < 0) {
@@ -152,22 +110,19 @@ static void flush(node_t *n, can_socket_t *s, int *fatal)
 
 int main(int argc, char **argv)
 {
-    const char *prog = "owmr-fw";
+    const char *prog = usage.prog;
     node_config_t cfg;
     node_default_config(&cfg);
-    const char *channel = getenv("OWMR_CAN_CHANNEL");
-    if (channel == NULL || *channel == '\0') {
-        channel = "vcan0";
-    }
-    long fb_timeout_ms = 200, status_every = -1, telemetry_every = -1;
+    char env_channel[SOCK_IFNAME_LEN + 1];
+    const char *channel = cli_default_channel(env_channel, sizeof env_channel);
+    int64_t fb_timeout_ms = 200, status_every = -1, telemetry_every = -1;
     int verbose = 0;
 
-    enum { OPT_COMMANDER = 256, OPT_CONTROLLER, OPT_CMD_TO, OPT_FB_TO, OPT_HB, OPT_RESYNC, OPT_DECEL, OPT_TELEM,
+    enum { OPT_CONTROLLER = 256, OPT_CMD_TO, OPT_FB_TO, OPT_HB, OPT_RESYNC, OPT_DECEL, OPT_TELEM,
            OPT_STATUS };
     static const struct option opts[] = {
         {"channel", required_argument, NULL, 'c'},
         {"node-id", required_argument, NULL, 'n'},
-        {"commander-id", required_argument, NULL, OPT_COMMANDER},
         {"mode", required_argument, NULL, 'm'},
         {"rate", required_argument, NULL, 'r'},
         {"controller", required_argument, NULL, OPT_CONTROLLER},
@@ -183,28 +138,25 @@ int main(int argc, char **argv)
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
+    opterr = 0;
     for (;;) {
-        int opt = getopt_long(argc, argv, "c:n:m:r:avh", opts, NULL);
+        int opt = getopt_long(argc, argv, ":c:n:m:r:avh", opts, NULL);
         if (opt == -1) {
             break;
         }
-        long v = 0;
+        int64_t v = 0;
         int bad = 0;
         const char *what = NULL;
         switch (opt) {
         case 'c':
             channel = optarg;
-            if (*channel == '\0' || strlen(channel) > 15) {
+            if (*channel == '\0' || strlen(channel) >= SOCK_IFNAME_LEN) {
                 bad = 1, what = "--channel needs an interface name of 1..15 characters";
             }
             break;
         case 'n':
-            bad = parse_long(optarg, 1, 127, &v), what = "--node-id must be 1..127";
+            bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0, what = "--node-id must be 1..15";
             cfg.node_id = (uint8_t)v;
-            break;
-        case OPT_COMMANDER:
-            bad = parse_long(optarg, 1, 127, &v), what = "--commander-id must be 1..127";
-            cfg.commander_id = (uint8_t)v;
             break;
         case 'm':
             if (strcmp(optarg, "lockstep") == 0) {
@@ -216,7 +168,7 @@ int main(int argc, char **argv)
             }
             break;
         case 'r':
-            bad = parse_long(optarg, 1, 1000, &v), what = "--rate must be 1..1000 Hz";
+            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0, what = "--rate must be 1..1000 Hz";
             cfg.rate_hz = (uint16_t)v;
             break;
         case OPT_CONTROLLER:
@@ -232,64 +184,56 @@ int main(int argc, char **argv)
             cfg.autostart = true;
             break;
         case OPT_CMD_TO:
-            bad = parse_long(optarg, 1, 3600000, &v), what = "--cmd-timeout must be 1..3600000 ms";
+            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0, what = "--cmd-timeout must be 1..3600000 ms";
             cfg.cmd_timeout_ms = (uint32_t)v;
             break;
         case OPT_FB_TO:
-            bad = parse_long(optarg, 1, 3600000, &fb_timeout_ms), what = "--fb-timeout must be 1..3600000 ms";
+            bad = cli_parse_i64(optarg, 1, 3600000, &fb_timeout_ms) != 0, what = "--fb-timeout must be 1..3600000 ms";
             break;
         case OPT_HB:
-            bad = parse_long(optarg, 1, 65535, &v), what = "--heartbeat must be 1..65535 ms";
+            bad = cli_parse_i64(optarg, 1, 65535, &v) != 0, what = "--heartbeat must be 1..65535 ms";
             cfg.heartbeat_ms = (uint32_t)v;
             break;
         case OPT_RESYNC:
-            bad = parse_long(optarg, 0, 3600000, &v), what = "--e2e-resync must be 0..3600000 ms";
+            bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0, what = "--e2e-resync must be 0..3600000 ms";
             cfg.e2e_resync_ms = (uint32_t)v;
             break;
         case OPT_DECEL:
-            bad = parse_fx(optarg, &cfg.stop_decel), what = "--stop-decel must be a number in (0, 1000] rad/s^2";
+            bad = cli_parse_q16(optarg, 1000, &cfg.stop_decel) != 0, what = "--stop-decel must be a number in (0, 1000] rad/s^2";
             break;
         case OPT_TELEM:
-            bad = parse_long(optarg, 0, 1000, &telemetry_every), what = "--telemetry-every must be 0..1000";
+            bad = cli_parse_i64(optarg, 0, 1000, &telemetry_every) != 0, what = "--telemetry-every must be 0..1000";
             break;
         case OPT_STATUS:
-            bad = parse_long(optarg, 1, 1000, &status_every), what = "--status-every must be 1..1000";
+            bad = cli_parse_i64(optarg, 1, 1000, &status_every) != 0, what = "--status-every must be 1..1000";
             break;
         case 'v':
             verbose = 1;
             break;
         case 'h':
-            print_usage(stdout, prog);
+            cli_print_usage(stdout, &usage);
             return 0;
+        case ':':
+            return cli_usage_error(&usage, "option '%s' needs a value", argv[optind - 1]);
         default:
-            print_usage(stderr, prog);
-            return 2;
+            return cli_usage_error(&usage, "unknown option '%s'", argv[optind - 1]);
         }
         if (bad) {
-            fprintf(stderr, "%s: error: %s (got '%s')\n", prog, what, optarg ? optarg : "");
-            print_usage(stderr, prog);
-            return 2;
+            return cli_usage_error(&usage, "%s (got '%s')", what, optarg ? optarg : "");
         }
     }
     if (optind < argc) {
-        fprintf(stderr, "%s: error: unexpected argument '%s'\n", prog, argv[optind]);
-        print_usage(stderr, prog);
-        return 2;
-    }
-    if (cfg.commander_id == cfg.node_id) {
-        fprintf(stderr, "%s: error: --commander-id must differ from --node-id\n", prog);
-        print_usage(stderr, prog);
-        return 2;
+        return cli_usage_error(&usage, "unexpected argument '%s'", argv[optind]);
     }
     /* T_fb in control periods, rounded up. */
-    long steps = (fb_timeout_ms * cfg.rate_hz + 999) / 1000;
+    int64_t steps = (fb_timeout_ms * cfg.rate_hz + 999) / 1000;
     cfg.fb_timeout_steps = (uint16_t)(steps < 1 ? 1 : (steps > 65535 ? 65535 : steps));
-    const long per_100hz = cfg.rate_hz > 100 ? cfg.rate_hz / 100 : 1;
+    const int64_t per_100hz = cfg.rate_hz > 100 ? cfg.rate_hz / 100 : 1;
     cfg.status_every = (uint16_t)(status_every > 0 ? status_every : per_100hz);
     cfg.telemetry_every = (uint16_t)(telemetry_every >= 0 ? telemetry_every : per_100hz);
 
     static node_t node;
-    int rc = node_init(&node, &cfg, now_ms());
+    int rc = node_init(&node, &cfg, mono_ms());
     if (rc != FW_OK) {
         fprintf(stderr, "%s: error: bad configuration (node_init: %d)\n", prog, rc);
         return 2;
@@ -297,27 +241,22 @@ int main(int argc, char **argv)
 
     uint16_t ids[NODE_RX_COUNT + 1];
     uint8_t n_ids = node_rx_ids(&node, ids, (uint8_t)(sizeof ids / sizeof ids[0]));
-    can_socket_t sock;
-    char msg[200];
-    rc = can_socket_open(&sock, channel, ids, n_ids, msg, sizeof msg);
+    sock_t sock;
+    char msg[SOCK_MSG_LEN];
+    rc = sock_open(&sock, channel, ids, n_ids, msg, sizeof msg);
     if (rc < 0) {
         fprintf(stderr, "%s: error: %s\n", prog, msg);
         return 1;
     }
 
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal; /* no SA_RESTART: epoll_wait returns EINTR */
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    signal(SIGPIPE, SIG_IGN);
+    (void)sig_install(); /* no SA_RESTART: epoll_wait returns EINTR */
 
     int ep = epoll_create1(EPOLL_CLOEXEC);
     int hk = make_timer(HOUSEKEEPING_NS);
     int ctl = cfg.lockstep ? -1 : make_timer(1000000000L / cfg.rate_hz);
     if (ep < 0 || hk < 0 || (!cfg.lockstep && ctl < 0)) {
         perror("owmr-fw: epoll/timerfd");
-        can_socket_close(&sock);
+        sock_close(&sock);
         return 1;
     }
     struct epoll_event ev = {.events = EPOLLIN};
@@ -336,7 +275,7 @@ int main(int argc, char **argv)
     int fatal = 0;
     node_state_t logged = node.state;
     flush(&node, &sock, &fatal);
-    while (running && !fatal) {
+    while (sig_running && !fatal) {
         struct epoll_event events[4];
         int k = epoll_wait(ep, events, 4, -1);
         if (k < 0) {
@@ -351,8 +290,8 @@ int main(int argc, char **argv)
             int fd = events[i].data.fd;
             if (fd == sock.fd) {
                 for (int b = 0; b < MAX_RX_BATCH; b++) {
-                    can_socket_frame_t f;
-                    int r = can_socket_recv(&sock, &f);
+                    sock_frame_t f;
+                    int r = sock_recv(&sock, &f, 0);
                     if (r == 0) {
                         break;
                     }
@@ -362,9 +301,9 @@ int main(int argc, char **argv)
                         fatal = 1;
                         break;
                     }
-                    uint32_t t = now_ms();
+                    uint32_t t = mono_ms();
                     if (f.is_error) {
-                        node_can_error(&node, f.err_flags, t);
+                        node_can_error(&node, node_error_flags(&f), t);
                     } else {
                         node_rx(&node, f.id, f.dlc, f.data, t);
                     }
@@ -379,11 +318,11 @@ int main(int argc, char **argv)
                     if (expirations > 1u) {
                         node_overrun(&node, (uint32_t)(expirations - 1u));
                     }
-                    (void)node_tick(&node, now_ms());
+                    (void)node_tick(&node, mono_ms());
                 }
             }
         }
-        node_poll(&node, now_ms());
+        node_poll(&node, mono_ms());
         flush(&node, &sock, &fatal);
         if (verbose && node.state != logged) {
             fprintf(stderr, "%s: state %s -> %s (faults 0x%02X)\n", prog, node_state_name(logged),
@@ -395,13 +334,13 @@ int main(int argc, char **argv)
             "%s: exit: %u steps, state %s, faults 0x%02X, overruns %u, tx drops %u (retries %u), "
             "rejected crc %u repeat %u jump %u dlc %u invalid %u, can errors %u\n",
             prog, node.steps, node_state_name(node.state), node.faults, node.overruns, node.tx_drops,
-            sock.send_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT], node.rej[NODE_REJ_JUMP],
+            sock.tx_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT], node.rej[NODE_REJ_JUMP],
             node.rej[NODE_REJ_DLC], node.rej[NODE_REJ_INVALID], node.can_errors);
     if (ctl >= 0) {
         close(ctl);
     }
     close(hk);
     close(ep);
-    can_socket_close(&sock);
+    sock_close(&sock);
     return fatal ? 1 : 0;
 }

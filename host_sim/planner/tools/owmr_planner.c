@@ -28,80 +28,64 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-
-#include <sys/socket.h>
 
 #include <lcm/lcm.h>
 
-#include "can_io.h"
+#include "cli.h"
+#include "clock.h"
 #include "e2e.h"
+#include "owmr_protocol.h"
 #include "owmr.h"
 #include "owmr_plan_t.h"
 #include "owmr_planner/map.h"
 #include "owmr_planner/scenario.h"
 #include "owmr_subgoal_t.h"
+#include "signals.h"
+#include "socketcan.h"
 
-enum { EXIT_RUNTIME = 1, EXIT_USAGE = 2, EXIT_INPUT = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
+enum { EXIT_RUNTIME = 1, EXIT_USAGE = CLI_EXIT_USAGE, EXIT_INPUT = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
        EXIT_BLOCKED = 7, EXIT_TIMEOUT = 8, EXIT_INTR = 130 };
 
-#define NODE_FW 0x01u
-#define NMT_START 1u
-#define NMT_STATE_OPERATIONAL 5u
+/* The robot this commander drives (its firmware node id). */
+#define NODE_FW OWMR_NODE_ID_FW
 
-static volatile sig_atomic_t running = 1;
+static const cli_opt_t options[] = {
+    {0, "channel", "IF", "CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)"},
+    {0, "scenario", "FILE", "scenario YAML (map, start, goal, planner, obstacles)"},
+    {0, "controller", "C", "bls (default) or pid"},
+    {0, "lockstep", NULL, "decide on the plant's Sync; simulated time = Syncs x --dt"},
+    {0, "dt", "S", "lockstep step, s (default 0.01)"},
+    {0, "ack", NULL, "lockstep: acknowledge every Sync (CmdAck) after deciding on it,\n"
+                     "for a plant run with --wait-commander"},
+    {0, "rate", "HZ", "setpoint repeat and heartbeat rate (default 10)"},
+    {0, "reach", "M", "distance at which a sub-goal counts as reached (default r_s / 3)"},
+    {0, "timeout", "S", "give up after S seconds of wall time (default 600)"},
+    {0, "lcm-url", "URL", "LCM URL for plans and sub-goals (default LCM's; none = off)"},
+    {'q', "quiet", NULL, "no summary on stderr"},
+    {'h', "help", NULL, "this text"},
+};
 
-static void on_signal(int sig)
-{
-    (void)sig;
-    running = 0;
-}
+static const char *const examples[] = {
+    "--channel vcan0 --scenario host_sim/scenarios/warehouse_dynamic.yaml",
+    "--lockstep --dt 0.01 --scenario s.yaml --lcm-url file://run.lcmlog?mode=w",
+};
 
-static void print_usage(FILE *f)
-{
-    fprintf(f,
-            "Usage: owmr-planner --scenario FILE [options]\n"
-            "The A*-FAHP planner as the commander node on a CAN bus: sends pose setpoints\n"
-            "(sub-goals) to the firmware from the plant's pose feedback.\n\n"
-            "Options:\n"
-            "  --channel IF       CAN interface (default: $OWMR_CAN_CHANNEL, else vcan0)\n"
-            "  --scenario FILE    scenario YAML (map, start, goal, planner, obstacles)\n"
-            "  --controller C     bls (default) or pid\n"
-            "  --lockstep         decide on the plant's Sync; simulated time = Syncs x --dt\n"
-            "  --dt S             lockstep step, s (default 0.01)\n"
-            "  --ack              lockstep: acknowledge every Sync (CmdAck) after deciding on it,\n"
-            "                     for a plant run with --wait-commander\n"
-            "  --rate HZ          setpoint repeat and heartbeat rate (default 10)\n"
-            "  --reach M          distance at which a sub-goal counts as reached (default r_s / 3)\n"
-            "  --timeout S        give up after S seconds of wall time (default 600)\n"
-            "  --lcm-url URL      LCM URL for plans and sub-goals (default LCM's; none = off)\n"
-            "  -q, --quiet        no summary on stderr\n"
-            "  -h, --help         this text\n\n"
-            "Exit status: 0 reached, 1 run-time error, 2 usage, 3 bad scenario/map,\n"
-            "4 bad start/goal, 5 unreachable, 7 stopped (all candidates blocked),\n"
-            "8 timed out, 130 interrupted.\n\n"
-            "Examples:\n"
-            "  owmr-planner --channel vcan0 --scenario host_sim/scenarios/warehouse_dynamic.yaml\n"
-            "  owmr-planner --lockstep --dt 0.01 --scenario s.yaml --lcm-url file://run.lcmlog?mode=w\n");
-}
-
-static uint32_t now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
+static const cli_usage_t usage = {
+    .prog = "owmr-planner",
+    .synopsis = "--scenario FILE [options]",
+    .summary = "The A*-FAHP planner as the commander node on a CAN bus: sends pose setpoints\n"
+               "(sub-goals) to the firmware from the plant's pose feedback.",
+    .opts = options,
+    .n_opts = sizeof(options) / sizeof(options[0]),
+    .notes = "Exit status: 0 reached, 1 run-time error, 2 usage, 3 bad scenario/map,\n"
+             "4 bad start/goal, 5 unreachable, 7 stopped (all candidates blocked),\n"
+             "8 timed out, 130 interrupted.",
+    .examples = examples,
+    .n_examples = sizeof(examples) / sizeof(examples[0]),
+};
 
 static int32_t to_raw(double phys, double scale, int32_t lo, int32_t hi)
 {
@@ -122,31 +106,31 @@ static double wrap(double a)
 
 /* The commander's senders, one E2E state per message. */
 typedef struct {
-    canio_t *can;
+    sock_t *can;
     e2e_tx_t nmt, mode, sp_pos, sp_head, hb, ack;
     uint8_t setpoint_id;
     double sp[3];
     int have_sp;
 } cmd_t;
 
-static void tx_init(cmd_t *c, canio_t *can)
+static void tx_init(cmd_t *c, sock_t *can)
 {
     memset(c, 0, sizeof(*c));
     c->can = can;
-    (void)e2e_tx_init(&c->nmt, (uint16_t)(0x1000u | OWMR_NMT_FRAME_ID), OWMR_NMT_LENGTH);
-    (void)e2e_tx_init(&c->mode, (uint16_t)(0x1000u | OWMR_MODE_CMD_FRAME_ID), OWMR_MODE_CMD_LENGTH);
-    (void)e2e_tx_init(&c->sp_pos, (uint16_t)(0x1000u | OWMR_POSE_SP_POS_FRAME_ID), OWMR_POSE_SP_POS_LENGTH);
-    (void)e2e_tx_init(&c->sp_head, (uint16_t)(0x1000u | OWMR_POSE_SP_HEAD_FRAME_ID), OWMR_POSE_SP_HEAD_LENGTH);
-    (void)e2e_tx_init(&c->hb, (uint16_t)(0x1000u | OWMR_HB_CMD_FRAME_ID), OWMR_HB_CMD_LENGTH);
-    (void)e2e_tx_init(&c->ack, (uint16_t)(0x1000u | OWMR_CMD_ACK_FRAME_ID), OWMR_CMD_ACK_LENGTH);
+    (void)e2e_tx_init(&c->nmt, OWMR_NMT_DATA_ID, OWMR_NMT_LENGTH);
+    (void)e2e_tx_init(&c->mode, OWMR_MODE_CMD_DATA_ID(NODE_FW), OWMR_MODE_CMD_LENGTH);
+    (void)e2e_tx_init(&c->sp_pos, OWMR_POSE_SP_POS_DATA_ID(NODE_FW), OWMR_POSE_SP_POS_LENGTH);
+    (void)e2e_tx_init(&c->sp_head, OWMR_POSE_SP_HEAD_DATA_ID(NODE_FW), OWMR_POSE_SP_HEAD_LENGTH);
+    (void)e2e_tx_init(&c->hb, OWMR_HB_CMD_DATA_ID(NODE_FW), OWMR_HB_CMD_LENGTH);
+    (void)e2e_tx_init(&c->ack, OWMR_CMD_ACK_DATA_ID(NODE_FW), OWMR_CMD_ACK_LENGTH);
     /* A fresh id, so a firmware that saw an earlier run's id latches ours. */
-    c->setpoint_id = (uint8_t)(now_ms() % 255u + 1u);
+    c->setpoint_id = (uint8_t)(mono_ms() % 255u + 1u);
 }
 
 static void tx_send(cmd_t *c, e2e_tx_t *tx, uint32_t id, uint8_t *data, uint8_t dlc)
 {
     (void)e2e_tx_protect(tx, data);
-    (void)canio_send(c->can, id, data, dlc);
+    (void)sock_send(c->can, (uint16_t)id, data, dlc);
 }
 
 /* Event messages go out twice with consecutive counters: a receiver that
@@ -155,9 +139,9 @@ static void send_nmt_start(cmd_t *c)
 {
     for (int k = 0; k < 2; k++) {
         uint8_t d[8] = {0};
-        struct owmr_nmt_t m = {.command = NMT_START, .node_id = NODE_FW};
+        struct owmr_nmt_t m = {.command = OWMR_NMT_COMMAND_START, .node_id = NODE_FW};
         (void)owmr_nmt_pack(d, &m, sizeof(d));
-        tx_send(c, &c->nmt, OWMR_NMT_FRAME_ID, d, OWMR_NMT_LENGTH);
+        tx_send(c, &c->nmt, OWMR_NMT_ID, d, OWMR_NMT_LENGTH);
     }
 }
 
@@ -167,16 +151,16 @@ static void send_mode(cmd_t *c, uint8_t controller)
         uint8_t d[8] = {0};
         struct owmr_mode_cmd_t m = {.controller = controller, .enable = 1};
         (void)owmr_mode_cmd_pack(d, &m, sizeof(d));
-        tx_send(c, &c->mode, OWMR_MODE_CMD_FRAME_ID, d, OWMR_MODE_CMD_LENGTH);
+        tx_send(c, &c->mode, OWMR_MODE_CMD_ID(NODE_FW), d, OWMR_MODE_CMD_LENGTH);
     }
 }
 
 static void send_hb(cmd_t *c)
 {
     uint8_t d[8] = {0};
-    struct owmr_hb_cmd_t m = {.nmt_state = NMT_STATE_OPERATIONAL, .node_state = 0};
+    struct owmr_hb_cmd_t m = {.nmt_state = OWMR_NMT_STATE_OPERATIONAL, .node_state = 0};
     (void)owmr_hb_cmd_pack(d, &m, sizeof(d));
-    tx_send(c, &c->hb, OWMR_HB_CMD_FRAME_ID, d, OWMR_HB_CMD_LENGTH);
+    tx_send(c, &c->hb, OWMR_HB_CMD_ID(NODE_FW), d, OWMR_HB_CMD_LENGTH);
 }
 
 /* The commander has finished with the Sync of this counter. */
@@ -185,7 +169,7 @@ static void send_ack(cmd_t *c, uint8_t sync_counter, int finish)
     uint8_t d[8] = {0};
     struct owmr_cmd_ack_t m = {.sync_counter = sync_counter, .finish = (uint8_t)(finish ? 1 : 0)};
     (void)owmr_cmd_ack_pack(d, &m, sizeof(d));
-    tx_send(c, &c->ack, OWMR_CMD_ACK_FRAME_ID, d, OWMR_CMD_ACK_LENGTH);
+    tx_send(c, &c->ack, OWMR_CMD_ACK_ID(NODE_FW), d, OWMR_CMD_ACK_LENGTH);
 }
 
 /* Both halves of the current setpoint, under its id. */
@@ -193,19 +177,20 @@ static void send_setpoint(cmd_t *c)
 {
     uint8_t d[8] = {0};
     struct owmr_pose_sp_pos_t mp = {
-        .x = to_raw(c->sp[0], 0.001, -300000, 300000),
-        .y = to_raw(c->sp[1], 0.001, -300000, 300000),
+        .x = to_raw(c->sp[0], OWMR_POSE_SP_POS_X_SCALE, OWMR_POSE_SP_POS_X_RAW_MIN, OWMR_POSE_SP_POS_X_RAW_MAX),
+        .y = to_raw(c->sp[1], OWMR_POSE_SP_POS_Y_SCALE, OWMR_POSE_SP_POS_Y_RAW_MIN, OWMR_POSE_SP_POS_Y_RAW_MAX),
         .setpoint_id = c->setpoint_id,
     };
     (void)owmr_pose_sp_pos_pack(d, &mp, sizeof(d));
-    tx_send(c, &c->sp_pos, OWMR_POSE_SP_POS_FRAME_ID, d, OWMR_POSE_SP_POS_LENGTH);
+    tx_send(c, &c->sp_pos, OWMR_POSE_SP_POS_ID(NODE_FW), d, OWMR_POSE_SP_POS_LENGTH);
     uint8_t h[8] = {0};
     struct owmr_pose_sp_head_t mh = {
-        .theta = (int16_t)to_raw(wrap(c->sp[2]), 0.001, -3142, 3142),
+        .theta = (int16_t)to_raw(wrap(c->sp[2]), OWMR_POSE_SP_HEAD_THETA_SCALE, OWMR_POSE_SP_HEAD_THETA_RAW_MIN,
+                                 OWMR_POSE_SP_HEAD_THETA_RAW_MAX),
         .setpoint_id = c->setpoint_id,
     };
     (void)owmr_pose_sp_head_pack(h, &mh, sizeof(h));
-    tx_send(c, &c->sp_head, OWMR_POSE_SP_HEAD_FRAME_ID, h, OWMR_POSE_SP_HEAD_LENGTH);
+    tx_send(c, &c->sp_head, OWMR_POSE_SP_HEAD_ID(NODE_FW), h, OWMR_POSE_SP_HEAD_LENGTH);
 }
 
 static void new_setpoint(cmd_t *c, double x, double y, double theta)
@@ -268,11 +253,12 @@ int main(int argc, char **argv)
         {"lcm-url", required_argument, NULL, 'u'}, {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0},
     };
-    const char *channel = getenv("OWMR_CAN_CHANNEL"), *scenario_path = NULL, *lcm_url = NULL;
+    char env_channel[SOCK_IFNAME_LEN + 1];
+    const char *channel = cli_default_channel(env_channel, sizeof(env_channel));
+    const char *scenario_path = NULL, *lcm_url = NULL;
     double dt = 0.01, rate = 10.0, reach = -1.0, timeout = 600.0;
     int lockstep = 0, ack = 0, quiet = 0, c;
     uint8_t controller = 0;
-    char *end;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "qh", opts, NULL)) != -1) {
         double *num = NULL;
@@ -290,43 +276,34 @@ int main(int argc, char **argv)
             } else if (strcmp(optarg, "pid") == 0) {
                 controller = 1;
             } else {
-                fprintf(stderr, "owmr-planner: error: --controller must be bls or pid, not '%s'\n", optarg);
-                return EXIT_USAGE;
+                return cli_usage_error(&usage, "--controller must be bls or pid, not '%s'", optarg);
             }
             break;
         case 'd': num = &dt; name = "--dt"; break;
         case 'r': num = &rate; name = "--rate"; break;
         case 'R': num = &reach; name = "--reach"; break;
         case 'T': num = &timeout; name = "--timeout"; break;
-        case 'h': print_usage(stdout); return 0;
+        case 'h': cli_print_usage(stdout, &usage); return 0;
         default:
-            print_usage(stderr);
-            fprintf(stderr, "owmr-planner: error: unknown or incomplete option '%s'\n", argv[optind - 1]);
-            return EXIT_USAGE;
+            return cli_usage_error(&usage, "unknown or incomplete option '%s'", argv[optind - 1]);
         }
-        if (num != NULL) {
-            errno = 0;
-            *num = strtod(optarg, &end);
-            if (errno || end == optarg || *end || !isfinite(*num) || *num <= 0.0) {
-                fprintf(stderr, "owmr-planner: error: %s must be a number > 0, not '%s'\n", name, optarg);
-                return EXIT_USAGE;
-            }
+        if (num != NULL && cli_parse_positive(optarg, HUGE_VAL, num) != 0) {
+            return cli_usage_error(&usage, "%s must be a number > 0, not '%s'", name, optarg);
         }
     }
-    if (optind != argc || scenario_path == NULL) {
-        print_usage(stderr);
-        fprintf(stderr, "owmr-planner: error: %s\n", scenario_path == NULL ? "no --scenario given" : "unexpected argument");
-        return EXIT_USAGE;
+    if (scenario_path == NULL) {
+        return cli_usage_error(&usage, "no --scenario given");
+    }
+    if (optind != argc) {
+        return cli_usage_error(&usage, "unexpected argument '%s'", argv[optind]);
     }
     if (ack && !lockstep) {
-        fprintf(stderr, "owmr-planner: error: --ack needs --lockstep\n");
-        return EXIT_USAGE;
+        return cli_usage_error(&usage, "--ack needs --lockstep");
     }
-    if (channel == NULL || channel[0] == '\0') {
-        channel = "vcan0";
+    if (channel[0] == '\0' || strlen(channel) >= SOCK_IFNAME_LEN) {
+        return cli_usage_error(&usage, "--channel needs an interface name of 1..%d characters, not '%s'",
+                               SOCK_IFNAME_LEN - 1, channel);
     }
-    char chan[IFNAMSIZ + 1];
-    snprintf(chan, sizeof(chan), "%.*s", (int)strcspn(channel, " ,"), channel);
 
     scenario_t s;
     char err[PLAN_DETAIL_LEN];
@@ -354,11 +331,11 @@ int main(int argc, char **argv)
         scenario_free(&s);
         return st == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT;
     }
-    const uint32_t ids[] = {OWMR_SYNC_FRAME_ID, OWMR_POSE_FB_POS_FRAME_ID, OWMR_POSE_FB_HEAD_FRAME_ID,
-                            OWMR_HB_FW_FRAME_ID};
-    canio_t can;
-    char cmsg[256];
-    if (canio_open(&can, chan, ids, sizeof(ids) / sizeof(ids[0]), cmsg, sizeof(cmsg)) != 0) {
+    const uint16_t ids[] = {OWMR_SYNC_ID, OWMR_POSE_FB_POS_ID(NODE_FW), OWMR_POSE_FB_HEAD_ID(NODE_FW),
+                            OWMR_HB_FW_ID(NODE_FW)};
+    sock_t can;
+    char cmsg[SOCK_MSG_LEN];
+    if (sock_open(&can, channel, ids, sizeof(ids) / sizeof(ids[0]), cmsg, sizeof(cmsg)) != 0) {
         fprintf(stderr, "owmr-planner: error: %s\n", cmsg);
         hyb_destroy(h);
         grid_free(&map);
@@ -367,31 +344,29 @@ int main(int argc, char **argv)
     }
     /* Without --ack the plant and the firmware do not wait for the planner: a
      * large receive buffer lets it think for a while without losing frames. */
-    int rcvbuf = 4 << 20;
-    (void)setsockopt(can.fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
+    (void)sock_set_rcvbuf(&can, 4 << 20);
     lcm_t *lcm = NULL;
     if (lcm_url == NULL || strcmp(lcm_url, "none") != 0) {
         lcm = lcm_create(lcm_url);
         if (lcm == NULL) {
             fprintf(stderr, "owmr-planner: error: cannot open LCM '%s'\n", lcm_url ? lcm_url : "(default)");
-            canio_close(&can);
+            sock_close(&can);
             hyb_destroy(h);
             grid_free(&map);
             scenario_free(&s);
             return EXIT_RUNTIME;
         }
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    (void)sig_install();
 
     e2e_rx_t rx_pos, rx_head, rx_hb;
-    e2e_cfg_t cfg = {(uint16_t)(0x1000u | OWMR_POSE_FB_POS_FRAME_ID), OWMR_POSE_FB_POS_LENGTH,
-                     E2E_MAX_DELTA_DEFAULT, E2E_RESYNC_MS_DEFAULT};
+    e2e_cfg_t cfg = {OWMR_POSE_FB_POS_DATA_ID(NODE_FW), OWMR_POSE_FB_POS_LENGTH,
+                     OWMR_E2E_MAX_DELTA, OWMR_E2E_RESYNC_MS};
     (void)e2e_rx_init(&rx_pos, &cfg);
-    cfg.data_id = (uint16_t)(0x1000u | OWMR_POSE_FB_HEAD_FRAME_ID);
+    cfg.data_id = OWMR_POSE_FB_HEAD_DATA_ID(NODE_FW);
     cfg.dlc = OWMR_POSE_FB_HEAD_LENGTH;
     (void)e2e_rx_init(&rx_head, &cfg);
-    cfg.data_id = (uint16_t)(0x1000u | OWMR_HB_FW_FRAME_ID);
+    cfg.data_id = OWMR_HB_FW_DATA_ID(NODE_FW);
     cfg.dlc = OWMR_HB_FW_LENGTH;
     (void)e2e_rx_init(&rx_hb, &cfg);
 
@@ -400,21 +375,21 @@ int main(int argc, char **argv)
     double *ranges = malloc(s.lidar_rays * sizeof(*ranges));
     if (ranges == NULL) {
         status = EXIT_RUNTIME;
-        running = 0;
+        sig_running = 0;
     }
     world_t w = {&map, s.obs, s.n_obs, 0.0};
     int fw_seen = 0, pose_valid = 0, pos_id = -1, head_id = -2, done = 0;
     double pose[3] = {0, 0, 0}, pend_xy[2] = {0, 0}, pend_th = 0.0;
     uint32_t syncs = 0, rejected = 0;
     size_t plans_published = 0, n_subgoals = 0;
-    double t0 = now_s(), next_hb = t0, next_rep = t0;
+    double t0 = mono_s(), next_hb = t0, next_rep = t0;
     const double period = 1.0 / rate;
     size_t n_plans;
-    while (running && !done) {
-        double now = now_s();
+    while (sig_running && !done) {
+        double now = mono_s();
         if (now - t0 > timeout) {
             fprintf(stderr, "owmr-planner: error: %s after %.0f s (%s)\n", fw_seen ? "goal not reached" : "no firmware heartbeat",
-                    timeout, chan);
+                    timeout, channel);
             status = EXIT_TIMEOUT;
             break;
         }
@@ -428,21 +403,21 @@ int main(int argc, char **argv)
             send_setpoint(&cmd);
             next_rep = now + period;
         }
-        struct can_frame f;
-        int rc = canio_recv(&can, &f, 20);
+        sock_frame_t f;
+        int rc = sock_recv(&can, &f, 20);
         if (rc < 0) {
-            fprintf(stderr, "owmr-planner: error: %s: %s\n", chan, strerror(-rc));
+            fprintf(stderr, "owmr-planner: error: %s: %s\n", channel, strerror(-rc));
             status = EXIT_RUNTIME;
             break;
         }
-        if (rc == 0 || (f.can_id & CAN_ERR_FLAG)) {
+        if (rc == 0 || f.is_error) {
             continue;
         }
-        uint32_t id = f.can_id & CAN_SFF_MASK;
+        uint32_t id = f.id;
         int decide = 0;
         uint8_t ack_counter = 0;
-        if (id == OWMR_HB_FW_FRAME_ID) {
-            if (e2e_rx_check(&rx_hb, f.data, f.can_dlc, now_ms()) < 0) {
+        if (id == OWMR_HB_FW_ID(NODE_FW)) {
+            if (e2e_rx_check(&rx_hb, f.data, f.dlc, mono_ms()) < 0) {
                 rejected++;
                 continue;
             }
@@ -458,29 +433,29 @@ int main(int argc, char **argv)
                 pose_valid = 1;
                 decide = 1;
             }
-        } else if (id == OWMR_POSE_FB_POS_FRAME_ID) {
-            if (e2e_rx_check(&rx_pos, f.data, f.can_dlc, now_ms()) < 0) {
+        } else if (id == OWMR_POSE_FB_POS_ID(NODE_FW)) {
+            if (e2e_rx_check(&rx_pos, f.data, f.dlc, mono_ms()) < 0) {
                 rejected++;
                 continue;
             }
             struct owmr_pose_fb_pos_t m;
-            (void)owmr_pose_fb_pos_unpack(&m, f.data, f.can_dlc);
-            pend_xy[0] = m.x * 0.001;
-            pend_xy[1] = m.y * 0.001;
+            (void)owmr_pose_fb_pos_unpack(&m, f.data, f.dlc);
+            pend_xy[0] = m.x * OWMR_POSE_FB_POS_X_SCALE;
+            pend_xy[1] = m.y * OWMR_POSE_FB_POS_Y_SCALE;
             pos_id = m.sample_id;
-        } else if (id == OWMR_POSE_FB_HEAD_FRAME_ID) {
-            if (e2e_rx_check(&rx_head, f.data, f.can_dlc, now_ms()) < 0) {
+        } else if (id == OWMR_POSE_FB_HEAD_ID(NODE_FW)) {
+            if (e2e_rx_check(&rx_head, f.data, f.dlc, mono_ms()) < 0) {
                 rejected++;
                 continue;
             }
             struct owmr_pose_fb_head_t m;
-            (void)owmr_pose_fb_head_unpack(&m, f.data, f.can_dlc);
-            pend_th = m.theta * 0.001;
+            (void)owmr_pose_fb_head_unpack(&m, f.data, f.dlc);
+            pend_th = m.theta * OWMR_POSE_FB_HEAD_THETA_SCALE;
             head_id = m.sample_id;
-        } else if (id == OWMR_SYNC_FRAME_ID) {
+        } else if (id == OWMR_SYNC_ID) {
             syncs++;
             decide = lockstep;
-            if (ack && f.can_dlc == OWMR_SYNC_LENGTH) {
+            if (ack && f.dlc == OWMR_SYNC_LENGTH) {
                 ack_counter = f.data[0];
             }
         }
@@ -546,7 +521,7 @@ int main(int argc, char **argv)
             lcm_handle_timeout(lcm, 0);
         }
     }
-    if (!running && status == 0 && !done) {
+    if (!sig_running && status == 0 && !done) {
         status = EXIT_INTR;
     }
     if (!quiet) {
@@ -570,7 +545,7 @@ int main(int argc, char **argv)
     if (lcm != NULL) {
         lcm_destroy(lcm);
     }
-    canio_close(&can);
+    sock_close(&can);
     hyb_destroy(h);
     grid_free(&map);
     scenario_free(&s);
