@@ -25,13 +25,16 @@ HOST_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit
 HOST_CFLAGS  ?= -std=c11 -O1 -g $(HOST_WARN) $(HOST_SAN)
 
 SUITES       :=
+HOST_TOOLS   :=
 
-.PHONY: help setup setup-apt setup-venv setup-unity test clean distclean
+.PHONY: help setup setup-apt setup-venv setup-unity setup-tools test clean distclean
 
 help:
 	@echo "owmr targets:"
 	@echo "  make setup          install everything (apt as root, .venv, Unity)"
-	@echo "  make test           build and run every test suite"
+	@echo "  make test           build and run every test suite (make lint among them)"
+	@echo "  make lint           clang-format check and cppcheck over the C sources"
+	@echo "  make format         format the C sources with .clang-format"
 	@echo "  make demo           the paper's point-to-point task over CAN, BLS vs PID"
 	@echo "  make firmware       cross-compile build/target/owmr-fw.elf"
 	@echo "  make test-target    the core's Unity suite on an emulated Cortex-M4"
@@ -43,7 +46,9 @@ help:
 	@echo "  make clean          remove build/ and out/"
 
 # ---- setup ---------------------------------------------------------------
-setup: setup-apt setup-venv setup-unity
+# setup ends with every host program built, so each `owmr` subcommand works
+# straight after it; the fragments add theirs to HOST_TOOLS.
+setup: setup-apt setup-venv setup-unity setup-tools
 
 setup-apt:
 	@tools/setup_apt.sh
@@ -70,7 +75,9 @@ LAYERS := can_protocol/can_protocol.mk \
           firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
           host_sim/plant.mk host_sim/planner.mk host_sim/fahp.mk \
           tools/tools.mk tools/vcan.mk
-include $(wildcard $(LAYERS))
+include $(LAYERS)
+
+setup-tools: $(HOST_TOOLS)
 
 # ---- tests -----------------------------------------------------------------
 test: setup
@@ -88,4 +95,21 @@ distclean: clean
 SUITES += pytest
 .PHONY: suite-pytest
 suite-pytest: $(PYTEST_DEPS) | setup-venv
-	@$(PY) -m pytest -q -m "not bus" $(PYTEST_ARGS)
+	@$(PY) -m pytest -q -m "not bus and not lint" $(PYTEST_ARGS)
+
+# ---- lint: formatting and static analysis of every C source -------------------
+# One list for `make format` and `make lint`; the generated headers must exist
+# for cppcheck to see the protocol's names.
+LINT_DIRS      := firmware can_protocol host_runtime host_sim
+LINT_FILES      = $(shell git ls-files --cached --others --exclude-standard -- $(foreach d,$(LINT_DIRS),'$(d)/*.c' '$(d)/*.h'))
+LINT_CPPCHECK  := -I$(FW_CORE_INC) $(CAN_CFLAGS) -I$(FW_NODE_DIR) -I$(PLANNER_INC) -Ihost_runtime -Ihost_sim/plant \
+                  -I$(FW_PORT_DIR)
+.PHONY: lint format suite-lint
+SUITES += lint
+lint: suite-lint
+suite-lint: $(CAN_PROTO_H) $(CAN_GEN_H) | setup-venv
+	@OWMR_LINT_FILES="$(LINT_FILES)" OWMR_CPPCHECK_FLAGS="$(LINT_CPPCHECK)" \
+	  $(PY) -m pytest -q -m lint tests/lint $(PYTEST_ARGS)
+
+format:
+	clang-format -i $(LINT_FILES)

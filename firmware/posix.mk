@@ -48,5 +48,7 @@ $(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_LINK) $(FW_NODE_HDRS)
 suite-firmware-node: $(FW_NODE_TEST)
 	@$(FW_NODE_TEST)
 
+HOST_TOOLS += $(FW_POSIX_BIN)
+
 # tests/firmware/port/posix/test_fw_cli.py runs the binary.
 PYTEST_DEPS += $(FW_POSIX_BIN)

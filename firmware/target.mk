@@ -81,7 +81,7 @@ firmware: $(FW_ELF) | setup-venv
 
 # ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
 TGT_TEST_SRC := $(FW_CORE_TESTS) tests/can_protocol/test_e2e.c
-TGT_TEST_ELF := $(patsubst %.c,$(TGT_DIR)/tests/%.elf,$(notdir $(TGT_TEST_SRC)))
+TGT_TEST_ELF := $(patsubst tests/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC))
 TGT_SEMI_OBJ := $(TGT_DIR)/semihost/startup.o $(TGT_DIR)/semihost/unity.o
 # Test code may use doubles and libm (reference values); only the core must not.
 # OWMR_TARGET lets a test shorten an exhaustive sweep on the emulator.
@@ -97,16 +97,10 @@ $(TGT_DIR)/semihost/unity.o: $(UNITY_SRC) | setup-unity
 	@mkdir -p $(@D)
 	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(UNITY_DIR)/src -c -o $@ $<
 
-$(TGT_DIR)/tests/%.elf: tests/firmware/core/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld \
+$(TGT_DIR)/tests/%.elf: tests/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld \
                         $(wildcard tests/firmware/core/*.h) | setup-unity
 	@mkdir -p $(@D)
 	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core -I$(UNITY_DIR)/src \
-	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
-	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
-
-$(TGT_DIR)/tests/%.elf: tests/can_protocol/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld | setup-unity
-	@mkdir -p $(@D)
-	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -I$(UNITY_DIR)/src \
 	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
 	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
 

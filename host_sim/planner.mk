@@ -35,6 +35,7 @@ PLANNER_BIGMAPS := $(PLANNER_BUILD)/maps/warehouse_1600x1200.yaml \
 .PHONY: planner planner-maps suite-planner bench-planner
 
 planner: $(PLANNER_TOOL) $(PLANNER_A) $(PLANNER_SO)
+HOST_TOOLS += $(PLANNER_TOOL) $(PLANNER_SO)
 
 $(PLANNER_OBJDIR)/%.o: $(PLANNER_DIR)/src/%.c $(PLANNER_HDR)
 	@mkdir -p $(@D)

@@ -87,6 +87,7 @@ $(PLANT_BIN): $(PLANT_SRC) $(PLANT_HDR) $(CAN_C_DEPS) $(PLANT_LCM_OBJ)
 	  $(CAN_GEN_C) $(PLANT_LCM_OBJ) $(PLANT_LCM_LIB) -lm
 
 plant: $(PLANT_BIN)
+HOST_TOOLS += $(PLANT_BIN)
 PYTEST_DEPS += $(PLANT_BIN)
 
 # ---- the plant on a virtual CAN bus, against a scripted SYNC peer --------------

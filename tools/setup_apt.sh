@@ -10,6 +10,8 @@ set -euo pipefail
 pkgs=(gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm can-utils valgrind)
 # The planner reads ROS map_server maps: YAML (libyaml) and PNG (libpng).
 pkgs+=(libpng-dev libyaml-dev)
+# `make lint` (inside `make test`): the formatting check and the static analyser.
+pkgs+=(clang-format cppcheck)
 
 # The venv needs ensurepip, which Debian ships separately.
 if ! python3 -c 'import ensurepip, venv' 2>/dev/null; then

@@ -3,7 +3,9 @@
 The bit layout is copied from docs/can-protocol.md (little-endian signals,
 CRC in the last byte, alive counter in the low nibble of the byte before),
 and the CRC is a plain bitwise CRC-8/SAE-J1850, so a mistake in the codec
-and in these tests would have to agree to pass unnoticed.
+and in these tests would have to agree to pass unnoticed. For the same reason
+the identifiers and Data IDs of robot 1 are typed here from the table in
+docs/can-protocol.md, not taken from the generated protocol module.
 """
 
 
@@ -46,9 +48,9 @@ def nmt_start(node=1, counter=0):
 
 def pose_sp_pos(x, y, sid, counter=0):
     payload = pack_le([(0, 20, round(x * 1000)), (20, 20, round(y * 1000)), (40, 8, sid)], 7)
-    return 0x110, seal(0x1110, payload, counter)
+    return 0x1C1, seal(0x11C1, payload, counter)
 
 
 def pose_sp_head(theta, sid, counter=0):
     payload = pack_le([(0, 16, round(theta * 1000)), (16, 8, sid)], 4)
-    return 0x111, seal(0x1111, payload, counter)
+    return 0x1D1, seal(0x11D1, payload, counter)

@@ -4,7 +4,7 @@ Prints the crisp relative importance matrix, lambda_max, CI, CR, the fuzzy
 extents and the weights of O1 (closeness to the reference path), O2 (safety)
 and O3 (rotation to the target), so a user can tune the matrix before a run.
 The numbers come from the C planner library through its tool ``owmr-fahp``
-(built by ``make fahp`` into build/host_sim/; the environment variable
+(built by ``make setup`` into build/host_sim/; the environment variable
 OWMR_FAHP overrides the path), so Python and the planner never disagree.
 
 With ``--json`` it prints one object; ``weights`` is a list in objective
@@ -67,7 +67,7 @@ def fahp(a=2.0, b=3.0, c=2.0, d=1.0, method="chang", cr_max=0.1, tool=None, json
         raise UsageError(f"unknown method {method!r} (chang or buckley)")
     tool = tool or default_tool()
     if not os.access(tool, os.X_OK):
-        raise OwmrError(f"the FAHP tool is not built ({tool}): run `make fahp`")
+        raise OwmrError(f"the FAHP tool is not built ({tool}): run `make setup`")
     cmd = [tool, "--a", repr(float(a)), "--b", repr(float(b)), "--c", repr(float(c)),
            "--d", repr(float(d)), "--method", method, "--cr-max", repr(float(cr_max))]
     if json_out:

@@ -1,6 +1,6 @@
 """``owmr plan MAP.yaml --start X,Y --goal X,Y``: plan once and print the result.
 
-Runs the C planner tool ``owmr-plan`` (built by ``make planner`` into
+Runs the C planner tool ``owmr-plan`` (built by ``make setup`` into
 build/host_sim/; the environment variable OWMR_PLAN overrides the path) and
 prints its JSON (``--json``) or a short summary. Coordinates are metres in
 the ROS map frame of the map: ``origin`` is the pose of the lower-left pixel
@@ -89,7 +89,7 @@ def plan(map_yaml, start, goal, method="astar", scale=1, robot_radius=0.0, png=N
     """Runs owmr-plan; returns its JSON result as a dict or raises OwmrError."""
     tool = tool or default_tool()
     if not os.access(tool, os.X_OK):
-        raise OwmrError(f"the planner tool is not built ({tool}): run `make planner`")
+        raise OwmrError(f"the planner tool is not built ({tool}): run `make setup`")
     cmd = [tool, map_yaml, f"--start={start[0]!r},{start[1]!r}", f"--goal={goal[0]!r},{goal[1]!r}",
            "--method", method, "--scale", str(scale), "--robot-radius", repr(float(robot_radius)),
            "--json", "--repeat", str(repeat)]
@@ -193,7 +193,7 @@ class GridPlanner:
         self.Grid, self.Cell, self.Path = Grid, Cell, Path
         path = lib_path or default_library()
         if not os.path.isfile(path):
-            raise OwmrError(f"the planner library is not built ({path}): run `make planner`")
+            raise OwmrError(f"the planner library is not built ({path}): run `make setup`")
         lib = self.lib = C.CDLL(path)
         G, P = C.POINTER(Grid), C.POINTER(Path)
         lib.plan_ws_create.restype = C.c_void_p

@@ -128,7 +128,7 @@ inline fx_t fx_mul(fx_t a, fx_t b)
     int64_t p = (int64_t)a * b + 0x8000;
     int32_t hi = (int32_t)(p >> 32);
     fx_t r = (fx_t)(((uint32_t)p >> 16) | ((uint32_t)hi << 16));
-    if ((hi >> 15) != (r >> 31)) { /* bits 63..47 not all equal: overflow */
+    if ((hi >> 15) != (r < 0 ? -1 : 0)) { /* bits 63..47 not all equal: overflow */
         r = hi < 0 ? FX_MIN : FX_MAX;
     }
     return r;

@@ -519,17 +519,24 @@ fx_t fx_sigmoid(fx_t a)
 
 /* ---- angle wrapping ----------------------------------------------------- */
 
+/* v >> n rounded toward -inf, for negative v too, without the implementation-
+ * defined right shift of a negative value. */
+static int64_t asr64(int64_t v, int n)
+{
+    return v >= 0 ? v >> n : ~(~v >> n);
+}
+
 fx_t fx_wrap_angle(fx_t a)
 {
     if (a >= -FX_PI && a <= FX_PI) {
         return a; /* already inside [-pi, pi): FX_PI < pi */
     }
-    int64_t k = ((int64_t)a * INV_TWO_PI_Q30 + (Q46_ONE >> 1)) >> 46;
+    int64_t k = asr64((int64_t)a * INV_TWO_PI_Q30 + (Q46_ONE >> 1), 46);
     int64_t r46 = (int64_t)a * ((int64_t)1 << 30) - k * TWO_PI_Q46;
     if (r46 >= PI_Q46) {
         r46 -= TWO_PI_Q46;
     } else if (r46 < -PI_Q46) {
         r46 += TWO_PI_Q46;
     }
-    return (fx_t)((r46 + ((int64_t)1 << 29)) >> 30);
+    return (fx_t)asr64(r46 + ((int64_t)1 << 29), 30);
 }

@@ -242,7 +242,7 @@ static fx_t out_round(int64_t acc, int f, unsigned *sat)
     uint32_t lo = (uint32_t)acc;
     int32_t hi = (int32_t)(acc >> 32);
     fx_t r = (fx_t)((lo >> f) | ((uint32_t)hi << (32 - f)));
-    if ((hi >> f) != (r >> 31)) { /* bits 63..31+f not all equal: overflow */
+    if ((hi >> f) != (r < 0 ? -1 : 0)) { /* bits 63..31+f not all equal: overflow */
         *sat += 1u;
         r = hi < 0 ? FX_MIN : FX_MAX;
     }

@@ -24,7 +24,7 @@ int clock_init(clock_info_t *info) {
     }
     /* VCO in = 8 MHz / M(8) = 1 MHz; VCO = 1 MHz * N(336); SYSCLK = VCO / P(2)
      * = 168 MHz; 48 MHz domain = VCO / Q(7). */
-    rcc->PLLCFGR = 8u | (336u << 6) | (0u << 16) | RCC_PLLCFGR_SRC_HSE | (7u << 24);
+    rcc->PLLCFGR = 8u | (336u << 6) | RCC_PLLCFGR_SRC_HSE | (7u << 24); /* PLLP field 0: P = 2 */
     rcc->CR |= RCC_CR_PLLON;
     if (wait_set(&rcc->CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY) != FW_OK) {
         rcc->CR &= ~(RCC_CR_PLLON | RCC_CR_HSEON);

@@ -91,12 +91,14 @@ __attribute__((section(".isr_vector"), used)) const vector_t owmr_vector_table[1
 #pragma GCC diagnostic pop
 
 __attribute__((noreturn)) void Reset_Handler(void) {
-    uint32_t *src = _sidata;
-    for (uint32_t *dst = _sdata; dst < _edata;) {
-        *dst++ = *src++;
+    /* The linker's section bounds are distinct symbols: count words by address. */
+    const uint32_t n_data = (uint32_t)((uintptr_t)_edata - (uintptr_t)_sdata) / 4u;
+    const uint32_t n_bss = (uint32_t)((uintptr_t)_ebss - (uintptr_t)_sbss) / 4u;
+    for (uint32_t i = 0u; i < n_data; i++) {
+        _sdata[i] = _sidata[i];
     }
-    for (uint32_t *dst = _sbss; dst < _ebss;) {
-        *dst++ = 0u;
+    for (uint32_t i = 0u; i < n_bss; i++) {
+        _sbss[i] = 0u;
     }
     /* Point VTOR at our table (on the STM32F4 flash is aliased at 0, but a
      * bootloader may have moved it). */

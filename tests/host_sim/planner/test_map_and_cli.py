@@ -240,7 +240,7 @@ def test_owmr_plan_errors_without_traceback(small_map, tmp_path):
     p = subprocess.run(OWMR + ["plan", yaml_path, "--start", "0,0", "--goal", "1,1"],
                        capture_output=True, text=True, timeout=60,
                        env=dict(os.environ, OWMR_PLAN=str(tmp_path / "none")))
-    assert p.returncode != 0 and "make planner" in p.stderr
+    assert p.returncode != 0 and "make setup" in p.stderr
 
 
 def test_sanitized_tool_on_the_warehouse_png():

@@ -260,7 +260,7 @@ def test_setpoint_from_the_bus_is_in_the_state(tmp_path):
         # a corrupted frame is rejected and counted
         bad = bytearray(proto.encode("VelFf", {"vx": 9.0, "vy": 0.0, "omega": 0.0}, counter=1))
         bad[-1] ^= 0x55
-        bus.send(can.Message(arbitration_id=0x112, data=bad, is_extended_id=False))
+        bus.send(can.Message(arbitration_id=proto.frame_id("VelFf"), data=bad, is_extended_id=False))
         _, err = plant.communicate(timeout=30)
         assert plant.returncode == 0, err
     finally:
