@@ -29,9 +29,12 @@ suite-firmware-host: test-firmware-host
 
 # The core as a shared library, for the pytest comparisons against the
 # double-precision reference model (ctypes). No sanitizers: it is loaded by Python.
+# The test-only core_layout.c adds the structures' layout table (core_layout()).
 FW_CORE_LIB := $(FW_HOST_DIR)/libowmr_core.so
+FW_CORE_LAYOUT := tests/firmware/core/core_layout.c
 PYTEST_DEPS += $(FW_CORE_LIB)
 
-$(FW_CORE_LIB): $(FW_CORE_SRC) $(wildcard $(FW_CORE_INC)/*.h)
+$(FW_CORE_LIB): $(FW_CORE_SRC) $(FW_CORE_LAYOUT) $(wildcard $(FW_CORE_INC)/*.h) $(HOSTRT_LAYOUT_H)
 	@mkdir -p $(@D)
-	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) -fPIC -shared -I$(FW_CORE_INC) -o $@ $(FW_CORE_SRC)
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) -fPIC -shared -I$(FW_CORE_INC) $(HOSTRT_CFLAGS) -o $@ \
+	  $(FW_CORE_SRC) $(FW_CORE_LAYOUT)

@@ -4,12 +4,15 @@
 # Included by the top Makefile right after can_protocol/can_protocol.mk.
 #
 #   HOSTRT_SRC, HOSTRT_HDR   compiled into each program, with HOSTRT_CFLAGS
+#   HOSTRT_LAYOUT_H          header only: the layout tables the shared libraries
+#                            export for their ctypes bindings (owmr.ctypes_layout)
 #   make suite-host-runtime  Unity tests of the parts that need no CAN bus
 
 HOSTRT_DIR    := host_runtime
 HOSTRT_SRC    := $(HOSTRT_DIR)/socketcan.c $(HOSTRT_DIR)/clock.c $(HOSTRT_DIR)/signals.c $(HOSTRT_DIR)/cli.c
 HOSTRT_HDR    := $(HOSTRT_SRC:.c=.h)
 HOSTRT_CFLAGS := -I$(HOSTRT_DIR)
+HOSTRT_LAYOUT_H := $(HOSTRT_DIR)/ctypes_layout.h
 HOSTRT_TEST   := $(BUILD)/host/tests/host_runtime/test_host_runtime
 
 .PHONY: suite-host-runtime

@@ -12,7 +12,7 @@
 PLANNER_DIR     := host_sim/planner
 PLANNER_INC     := $(PLANNER_DIR)/include
 PLANNER_SRC     := $(sort $(wildcard $(PLANNER_DIR)/src/*.c))
-PLANNER_HDR     := $(wildcard $(PLANNER_INC)/owmr_planner/*.h $(PLANNER_DIR)/src/*.h)
+PLANNER_HDR     := $(wildcard $(PLANNER_INC)/owmr_planner/*.h $(PLANNER_DIR)/src/*.h) $(HOSTRT_LAYOUT_H)
 PLANNER_BUILD   := $(BUILD)/host_sim
 PLANNER_OBJDIR  := $(PLANNER_BUILD)/planner/obj
 PLANNER_SANDIR  := $(PLANNER_BUILD)/planner/asan
@@ -24,8 +24,8 @@ PLANNER_SAN_A   := $(PLANNER_SANDIR)/libowmr_planner.a
 PLANNER_TOOL    := $(PLANNER_BUILD)/owmr-plan
 PLANNER_SANTOOL := $(PLANNER_SANDIR)/owmr-plan
 PLANNER_LIBS    := -lpng -lyaml -lm
-PLANNER_RFLAGS  := -std=c11 -O2 -g $(HOST_WARN) -fPIC -I$(PLANNER_INC)
-PLANNER_SFLAGS  := $(HOST_CFLAGS) -I$(PLANNER_INC)
+PLANNER_RFLAGS  := -std=c11 -O2 -g $(HOST_WARN) -fPIC -I$(PLANNER_INC) $(HOSTRT_CFLAGS)
+PLANNER_SFLAGS  := $(HOST_CFLAGS) -I$(PLANNER_INC) $(HOSTRT_CFLAGS)
 PLANNER_TESTS   := $(sort $(wildcard tests/host_sim/planner/test_*.c))
 PLANNER_TBINS   := $(patsubst tests/host_sim/planner/%.c,$(PLANNER_SANDIR)/tests/%,$(PLANNER_TESTS))
 PLANNER_MAPS    := host_sim/maps

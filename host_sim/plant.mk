@@ -46,9 +46,12 @@ lcm-types: $(LCM_C_STAMP) $(LCM_PY_STAMP)
 PYTEST_DEPS += $(LCM_PY_STAMP) $(PLANT_LIB)
 
 # ---- the plant's model as a shared library, for the numpy comparisons -------
-$(PLANT_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H)
+# With the test-only layout table of its structures (plant_layout()).
+PLANT_LAYOUT   := tests/host_sim/plant/plant_layout.c
+$(PLANT_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_LAYOUT) $(HOSTRT_LAYOUT_H)
 	@mkdir -p $(@D)
-	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared -o $@ $(PLANT_MODEL) -lm
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared \
+	  -I$(PLANT_DIR) $(HOSTRT_CFLAGS) -o $@ $(PLANT_MODEL) $(PLANT_LAYOUT) -lm
 
 # ---- Unity tests -------------------------------------------------------------
 $(PLANT_BUILD)/tests/%: tests/host_sim/plant/%.c $(PLANT_MODEL) $(PLANT_MODEL_H) | setup-unity
@@ -68,7 +71,7 @@ suite-plant: test-plant
 # signals, CLI: host_runtime.mk), the generated LCM types and
 # liblcm from the venv (rpath, so no LD_LIBRARY_PATH is needed).
 PLANT_SRC      := $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(PLANT_DIR)/main.c $(HOSTRT_SRC)
-PLANT_HDR      := $(PLANT_MODEL_H) $(PLANT_DIR)/proto.h $(HOSTRT_HDR)
+PLANT_HDR      := $(PLANT_MODEL_H) $(PLANT_DIR)/proto.h $(HOSTRT_HDR) $(HOSTRT_LAYOUT_H)
 # LCM's headers and lcm-gen's output are not -Wconversion clean: they are
 # included as system headers, and the generated .c compiled without -Wconversion.
 PLANT_INC      := -I$(PLANT_DIR) -I$(FW_CORE_INC) $(CAN_CFLAGS)
@@ -99,7 +102,8 @@ suite-plant-bus: $(PLANT_BIN) $(LCM_PY_STAMP) | setup-venv
 # The plant's protocol layer as a shared library, for the vector checks in pytest.
 PLANT_PROTO_LIB := $(PLANT_BUILD)/libowmr_plant_proto.so
 PYTEST_DEPS += $(PLANT_PROTO_LIB)
-$(PLANT_PROTO_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_DIR)/proto.c $(PLANT_DIR)/proto.h $(CAN_C_DEPS)
+$(PLANT_PROTO_LIB): $(PLANT_MODEL) $(PLANT_MODEL_H) $(PLANT_DIR)/proto.c $(PLANT_DIR)/proto.h $(CAN_C_DEPS) \
+                    $(HOSTRT_LAYOUT_H)
 	@mkdir -p $(@D)
-	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared $(PLANT_INC) -o $@ \
-	  $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(CAN_E2E_SRC) $(CAN_GEN_C) -lm
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(PLANT_DEFS) -fPIC -shared $(PLANT_INC) $(HOSTRT_CFLAGS) \
+	  -o $@ $(PLANT_MODEL) $(PLANT_DIR)/proto.c $(CAN_E2E_SRC) $(CAN_GEN_C) -lm

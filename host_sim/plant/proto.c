@@ -94,12 +94,18 @@ size_t proto_sizeof(void)
     return sizeof(proto_t);
 }
 
-void proto_frame_layout(size_t out[4])
+static const layout_entry_t proto_rows[] = {
+    /* proto_frame_t: proto.h */
+    LAYOUT_TYPE(proto_frame_t),
+    LAYOUT_FIELD(proto_frame_t, id),
+    LAYOUT_FIELD(proto_frame_t, dlc),
+    LAYOUT_FIELD(proto_frame_t, data),
+};
+
+const layout_entry_t *proto_layout(size_t *count)
 {
-    out[0] = sizeof(proto_frame_t);
-    out[1] = offsetof(proto_frame_t, id);
-    out[2] = offsetof(proto_frame_t, dlc);
-    out[3] = offsetof(proto_frame_t, data);
+    *count = LAYOUT_COUNT(proto_rows);
+    return proto_rows;
 }
 
 /* Rounds phys / scale to the nearest integer, clamped to [lo, hi]. */

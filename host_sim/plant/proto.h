@@ -19,6 +19,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ctypes_layout.h"
 #include "e2e.h"
 #include "owmr_protocol.h"
 
@@ -97,8 +98,8 @@ int proto_init(proto_t *p, uint8_t node);
 /** sizeof(proto_t), for tests that load the plant through ctypes. */
 size_t proto_sizeof(void);
 
-/** The layout of proto_frame_t for ctypes bindings: sizeof, then the offsets of id, dlc, data. */
-void proto_frame_layout(size_t out[4]);
+/** The layout table of proto_frame_t for ctypes bindings (a layout_fn, ctypes_layout.h). */
+const layout_entry_t *proto_layout(size_t *count);
 
 /** Frames the plant sends. Values are rounded and clamped to the signal ranges. */
 void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, proto_frame_t *f);

@@ -16,6 +16,7 @@ import os
 import re
 import subprocess
 
+from . import ctypes_layout
 from .errors import OwmrError, UsageError
 
 METHODS = ("astar", "jps", "fahp", "hybrid")
@@ -169,6 +170,8 @@ class GridPlanner:
     grid_t convention, y up). Results are dicts with ``cells`` (an (n, 2)
     array of x, y), ``cost`` (cells), ``length_m``, ``expanded``, ``time_ms``.
     One workspace is reused between calls, as a planner process would.
+    The ctypes mirrors of grid_t, grid_cell_t and plan_path_t are checked
+    against the library's layout table on load (ctypes_layout.LayoutError).
     """
 
     def __init__(self, lib_path=None):
@@ -195,6 +198,8 @@ class GridPlanner:
         if not os.path.isfile(path):
             raise OwmrError(f"the planner library is not built ({path}): run `make setup`")
         lib = self.lib = C.CDLL(path)
+        ctypes_layout.check(lib, "planner_layout", {"grid_t": Grid, "grid_cell_t": Cell,
+                                                    "plan_path_t": Path})
         G, P = C.POINTER(Grid), C.POINTER(Path)
         lib.plan_ws_create.restype = C.c_void_p
         lib.plan_ws_destroy.argtypes = [C.c_void_p]

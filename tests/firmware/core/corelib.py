@@ -5,12 +5,18 @@ library is missing or older than any source or header of firmware/core, it
 is (re)built with ``make build/host/libowmr_core.so`` first. The handle is
 cached per process.
 
+The library carries the layout table of the core's structures
+(tests/firmware/core/core_layout.c, symbol ``core_layout``); the bindings
+check their ctypes mirrors against it with ``check_layout(lib, structs)``.
+
 Small helpers shared by the binding code of every core module:
 
 - ``fx(x)`` / ``unfx(v)``: Q16.16 from and to float (round half away from
   zero, saturated, like the FX() macro);
 - ``bind(lib, name, restype, *argtypes)``: set a function's prototype and
   return it;
+- ``check_layout(lib, structs)``: owmr.ctypes_layout.check against
+  ``core_layout`` ({C type name: ctypes class});
 - ``FX_LSB``: 2^-16.
 """
 
@@ -19,10 +25,14 @@ import os
 import pathlib
 import subprocess
 
+from owmr import ctypes_layout
+
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 LIB_REL = "build/host/libowmr_core.so"
 LIB = ROOT / LIB_REL
 CORE = ROOT / "firmware" / "core"
+LAYOUT_SRC = (ROOT / "tests" / "firmware" / "core" / "core_layout.c",
+              ROOT / "host_runtime" / "ctypes_layout.h")
 
 FX_LSB = 1.0 / 65536.0
 FX_MAX = 2**31 - 1
@@ -41,7 +51,7 @@ def _stale():
         for p in (CORE / sub).glob("*.[ch]"):
             if p.stat().st_mtime > built:
                 return True
-    return False
+    return any(p.stat().st_mtime > built for p in LAYOUT_SRC)
 
 
 def load():
@@ -62,6 +72,11 @@ def bind(lib, name, restype, *argtypes):
     f.restype = restype
     f.argtypes = list(argtypes)
     return f
+
+
+def check_layout(lib, structs):
+    """Raise ctypes_layout.LayoutError if a ctypes class disagrees with the C structure."""
+    ctypes_layout.check(lib, "core_layout", structs)
 
 
 def fx(x):

@@ -1,9 +1,10 @@
 """ctypes bindings of the core's controllers: bls.h, pid.h, motion.h.
 
 The structures mirror the C headers member by member (Q16.16 values are
-int32); `check_layout()` verifies the mirror against values the C code
-itself writes, so a header change that is not reflected here fails loudly
-instead of reading garbage. The library comes from corelib.load();
+int32); `load()` checks the mirror against the layout table the library
+exports (`check_layout()`: every structure's size, every field's offset and
+size), so a header change that is not reflected here fails loudly instead of
+reading garbage. The library comes from corelib.load();
 `to_fx`/`from_fx` are corelib's fx/unfx.
 """
 
@@ -84,15 +85,24 @@ class Motion(C.Structure):
                 ("prev_cmd", Twist), ("have_prev", C.c_uint8)]
 
 
+# The C type of each mirror, for the layout check.
+STRUCTS = {
+    "bls_params_t": BlsParams, "bls_t": Bls, "pidc_params_t": PidcParams, "pidc_t": Pidc,
+    "kin_params_t": KinParams, "kin_t": Kin, "motion_params_t": MotionParams,
+    "motion_pose_t": Pose, "motion_twist_t": Twist, "motion_telemetry_t": Telemetry,
+    "motion_t": Motion,
+}
+
 _lib = None
 
 
 def load():
-    """The core library with the controllers' prototypes set."""
+    """The core library with the controllers' prototypes set and the mirrors checked."""
     global _lib
     if _lib is not None:
         return _lib
     lib = corelib.load()
+    check_layout(lib)
     P = C.POINTER
     protos = {
         "bls_default_params": (None, [P(BlsParams), C.c_int]),
@@ -169,20 +179,6 @@ class MotionController:
         return [from_fx(x) for x in w]
 
 
-def check_layout():
-    """Raises AssertionError if the mirrored structures disagree with C."""
-    lib = load()
-    mc = MotionController()
-    m = mc.m
-    p = mc.params
-    assert m.p.dt == p.dt and m.p.wheel_max == p.wheel_max, "motion_params_t layout"
-    assert m.ctrl == p.ctrl, "motion_t.ctrl offset"
-    assert m.dv_max == (p.a_max * p.dt + 2**15) >> 16, "motion_t.dv_max offset"
-    rc = lib.bls_rho_c()
-    assert m.bls[0].rho_c == rc and m.bls[1].rho_c == rc, "bls_t layout"
-    assert m.bls[1].p.err_norm == p.bls[1].err_norm, "bls_params_t layout"
-    assert m.pid[1].p.kp == p.pid[1].kp and m.pid[1].p.out_max == p.pid[1].out_max, "pidc_t layout"
-    assert m.kin.p.wheel_radius_m == p.kin.wheel_radius_m, "kin_t layout"
-    assert m.have_prev == 0
-    mc.step((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
-    assert m.have_prev == 1 and mc.tm.dist_err == ONE, "motion_t tail / telemetry layout"
+def check_layout(lib=None):
+    """Raises ctypes_layout.LayoutError if a mirrored structure disagrees with C."""
+    corelib.check_layout(lib if lib is not None else corelib.load(), STRUCTS)

@@ -35,6 +35,7 @@ class Kin(ctypes.Structure):
 @pytest.fixture(scope="module")
 def lib():
     lib = corelib.load()
+    corelib.check_layout(lib, {"kin_params_t": KinParams, "kin_t": Kin})
     pk = ctypes.POINTER(Kin)
     pp = ctypes.POINTER(KinParams)
     corelib.bind(lib, "kin_default_params", None, pp)

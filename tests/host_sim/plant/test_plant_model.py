@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from owmr import ctypes_layout
+
 LIB = os.path.join(os.path.dirname(__file__), "..", "..", "..", "build", "host_sim", "libowmr_plant.so")
 
 
@@ -45,6 +47,9 @@ def lib():
     if not os.path.isfile(LIB):
         pytest.fail(f"{LIB} not built; run `make {os.path.relpath(LIB)}`")
     lib = ctypes.CDLL(LIB)
+    ctypes_layout.check(lib, "plant_layout", {
+        "plant_motor_params_t": MotorParams, "plant_motor_t": Motor,
+        "plant_kin_params_t": KinParams, "plant_kin_t": Kin, "rng_t": Rng})
     lib.plant_motor_step.restype = ctypes.c_double
     lib.plant_motor_step.argtypes = [ctypes.POINTER(Motor), ctypes.POINTER(MotorParams),
                                      ctypes.c_double, ctypes.c_double]

@@ -29,6 +29,8 @@ import glob  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 
+from owmr import ctypes_layout  # noqa: E402
+
 PROTO_LIB = os.path.join(ROOT, "build", "host_sim", "libowmr_plant_proto.so")
 
 
@@ -44,10 +46,7 @@ def lib():
     lib.proto_sizeof.restype = ctypes.c_size_t
     lib.proto_init.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
     # The ctypes layout of proto_frame_t, checked against the C compiler's.
-    layout = (ctypes.c_size_t * 4)()
-    lib.proto_frame_layout(layout)
-    assert list(layout) == [ctypes.sizeof(Frame), Frame.id.offset, Frame.dlc.offset, Frame.data.offset], \
-        "proto_frame_t changed: update Frame"
+    ctypes_layout.check(lib, "proto_layout", {"proto_frame_t": Frame})
     lib.proto_pack_wheel_fb.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_int64,
                                         ctypes.POINTER(Frame)]
     lib.proto_pack_pose_fb.argtypes = [ctypes.c_void_p, ctypes.c_double * 3, ctypes.c_uint8,
