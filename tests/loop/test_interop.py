@@ -34,7 +34,10 @@ def test_candump_log_decodes_with_cantools(channel, tmp_path):
             cd.wait()
     text = dump.read_text()
     ids = {line.split()[2].split("#")[0] for line in text.splitlines() if len(line.split()) >= 3}
-    for ident in ("080", "120", "121", "122", "123", "130", "138", "139", "180", "702"):
+    # Robot 1's identifiers as docs/can-protocol.md lists them, typed here so
+    # that a wrong rule in the generator would not pass unseen: Sync, the four
+    # wheel commands, wheel and pose feedback, status, the commander heartbeat.
+    for ident in ("080", "111", "121", "131", "141", "151", "191", "1A1", "201", "711"):
         assert ident in ids, f"candump saw no {ident}# frame"
     out = subprocess.run([sys.executable, "-m", "cantools", "decode", DBC], input=text,
                          capture_output=True, text=True, check=True).stdout

@@ -71,7 +71,7 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
     proto = p.Protocol()
     pos_id, fb_id = proto.frame_id(p.POSE_SP_POS), proto.frame_id(p.POSE_FB_POS)
     hb_fw, hb_plant = p.heartbeat_id(p.NODE_FW), p.heartbeat_id(p.NODE_PLANT)
-    feedback = _Feedback(sc["goal"], pos_id, fb_id)
+    feedback = _Feedback(proto, sc["goal"], pos_id, fb_id)
     t0 = time.monotonic()
     try:
         bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False}
@@ -228,31 +228,28 @@ class _Feedback:
     """What the bus shows of a map run: sub-goals sent, poses fed back, the last one's distance to
     the goal."""
 
-    def __init__(self, goal, sp_id, fb_id):
-        self.goal, self.sp_id, self.fb_id = goal, sp_id, fb_id
+    def __init__(self, proto, goal, sp_id, fb_id):
+        self.proto, self.goal, self.sp_id, self.fb_id = proto, goal, sp_id, fb_id
         self.subgoals, self.last_sp, self.dist, self.poses = 0, None, None, 0
 
     def frame(self, msg):
-        d = bytes(msg.data)
-        if msg.arbitration_id not in (self.sp_id, self.fb_id) or len(d) < 6:
+        if msg.arbitration_id not in (self.sp_id, self.fb_id):
             return
-        v = int.from_bytes(d[:5], "little")
-        x, y = _s20(v & 0xFFFFF) * 0.001, _s20(v >> 20) * 0.001
+        try:
+            _, v = self.proto.decode(msg.arbitration_id, msg.data)
+        except p.ProtocolError:
+            return
         if msg.arbitration_id == self.sp_id:
-            if d[5] != self.last_sp:
-                self.last_sp = d[5]
+            if v["setpoint_id"] != self.last_sp:
+                self.last_sp = v["setpoint_id"]
                 self.subgoals += 1
         else:
             self.poses += 1
-            self.dist = math.hypot(x - self.goal[0], y - self.goal[1])
+            self.dist = math.hypot(v["x"] - self.goal[0], v["y"] - self.goal[1])
 
     def text(self):
         dist = "" if self.dist is None else f", {self.dist:.2f} m to the goal"
         return f"{self.subgoals} sub-goals sent{dist}"
-
-
-def _s20(v):
-    return v - (1 << 20) if v & (1 << 19) else v
 
 
 def cmd_run_map(args, sc):

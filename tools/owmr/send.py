@@ -45,8 +45,8 @@ def add_subparser(subparsers):
                    help="heading error that counts as reached, degrees (default 1)")
     g.add_argument("--keep", action="store_true",
                    help="keep heartbeating after the target is reached, until Ctrl-C or SIGTERM")
-    g.add_argument("--heartbeat-ms", type=lambda s: parse_positive(s, "--heartbeat-ms"), default=100.0,
-                   help="commander heartbeat period (default 100 ms)")
+    g.add_argument("--heartbeat-ms", type=lambda s: parse_positive(s, "--heartbeat-ms"), default=float(p.GEN_CYCLE_MS[p.HB_CMD]),
+                   help=f"commander heartbeat period (default {p.GEN_CYCLE_MS[p.HB_CMD]} ms, the DBC's)")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     add_bus_arguments(g)
     g.set_defaults(func=cmd_goto)
