@@ -27,13 +27,13 @@ typedef struct {
 } cli_opt_t;
 
 typedef struct {
-    const char *prog;             /* program name, e.g. "owmr-fw" */
-    const char *synopsis;         /* after the name, e.g. "[options]" */
-    const char *summary;          /* what the program is, one or more lines */
-    const cli_opt_t *opts;        /* printed under "Options:" (unless opts[0] is a heading) */
+    const char *prog;      /* program name, e.g. "owmr-fw" */
+    const char *synopsis;  /* after the name, e.g. "[options]" */
+    const char *summary;   /* what the program is, one or more lines */
+    const cli_opt_t *opts; /* printed under "Options:" (unless opts[0] is a heading) */
     size_t n_opts;
-    const char *notes;            /* NULL, or a paragraph after the options (exit status, ...) */
-    const char *const *examples;  /* argument lines, each printed as "  PROG ARGS" */
+    const char *notes;           /* NULL, or a paragraph after the options (exit status, ...) */
+    const char *const *examples; /* argument lines, each printed as "  PROG ARGS" */
     size_t n_examples;
 } cli_usage_t;
 
@@ -55,7 +55,8 @@ typedef struct {
 void cli_print_usage(FILE *out, const cli_usage_t *u);
 
 /* Prints "PROG: error: MESSAGE" and the help text on stderr; returns CLI_EXIT_USAGE. */
-int cli_usage_error(const cli_usage_t *u, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+int cli_usage_error(const cli_usage_t *u, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
 
 /*
  * Writes the CAN interface a program uses without --channel to buf (len

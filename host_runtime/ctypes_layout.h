@@ -40,10 +40,16 @@ typedef struct {
 typedef const layout_entry_t *(*layout_fn)(size_t *count);
 
 /* The row of structure T. */
-#define LAYOUT_TYPE(T) {#T, NULL, 0, sizeof(T)}
+#define LAYOUT_TYPE(T)                                                                             \
+    {                                                                                              \
+#T, NULL, 0, sizeof(T)                                                                     \
+    }
 
 /* The row of member f of structure T. */
-#define LAYOUT_FIELD(T, f) {#T, #f, offsetof(T, f), sizeof(((T *)0)->f)}
+#define LAYOUT_FIELD(T, f)                                                                         \
+    {                                                                                              \
+#T, #f, offsetof(T, f), sizeof(((T *)0)->f)                                                \
+    }
 
 /* Number of rows of a table defined as an array in the same file. */
 #define LAYOUT_COUNT(rows) (sizeof(rows) / sizeof((rows)[0]))

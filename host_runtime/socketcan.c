@@ -18,7 +18,8 @@
 _Static_assert(SOCK_IFNAME_LEN == IFNAMSIZ, "SOCK_IFNAME_LEN is IFNAMSIZ");
 _Static_assert(CAN_MAX_DLEN == 8, "classic CAN frames");
 
-int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, char *msg, size_t msg_len)
+int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, char *msg,
+              size_t msg_len)
 {
     memset(s, 0, sizeof *s);
     s->fd = -1;
@@ -27,8 +28,8 @@ int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, 
         return -EINVAL;
     }
     if (strlen(ifname) >= SOCK_IFNAME_LEN) {
-        snprintf(msg, msg_len, "CAN interface name '%s' is too long (at most %d characters)", ifname,
-                 SOCK_IFNAME_LEN - 1);
+        snprintf(msg, msg_len, "CAN interface name '%s' is too long (at most %d characters)",
+                 ifname, SOCK_IFNAME_LEN - 1);
         return -ENAMETOOLONG;
     }
     if (n_ids > SOCK_MAX_FILTERS) {
@@ -41,7 +42,9 @@ int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, 
     if (fd < 0) {
         const int e = errno;
         snprintf(msg, msg_len, "cannot open a CAN socket for '%s': %s%s", ifname, strerror(e),
-                 e == EAFNOSUPPORT ? " (this kernel has no SocketCAN; run inside `owmr vcan -- ...`)" : "");
+                 e == EAFNOSUPPORT
+                     ? " (this kernel has no SocketCAN; run inside `owmr vcan -- ...`)"
+                     : "");
         return -e;
     }
     const unsigned idx = if_nametoindex(ifname);
@@ -53,14 +56,16 @@ int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, 
     struct can_filter filters[SOCK_MAX_FILTERS];
     for (size_t i = 0; i < n_ids; i++) {
         filters[i].can_id = ids[i] & CAN_SFF_MASK;
-        filters[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG; /* standard data frames only */
+        filters[i].can_mask =
+            CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG; /* standard data frames only */
     }
     const can_err_mask_t err_mask = CAN_ERR_MASK;
-    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters, (socklen_t)(n_ids * sizeof filters[0])) < 0 ||
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters,
+                   (socklen_t)(n_ids * sizeof filters[0])) < 0 ||
         setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
         const int e = errno;
-        snprintf(msg, msg_len, "setsockopt(CAN_RAW_FILTER/ERR_FILTER) on CAN interface '%s': %s", ifname,
-                 strerror(e));
+        snprintf(msg, msg_len, "setsockopt(CAN_RAW_FILTER/ERR_FILTER) on CAN interface '%s': %s",
+                 ifname, strerror(e));
         close(fd);
         return -e;
     }

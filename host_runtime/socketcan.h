@@ -15,11 +15,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SOCK_IFNAME_LEN 16       /* IFNAMSIZ: 15 characters and the NUL */
-#define SOCK_MAX_FILTERS 64      /* identifiers sock_open accepts */
-#define SOCK_MSG_LEN 256         /* a buffer that holds any sock_open message */
-#define SOCK_TX_RETRIES 3        /* ENOBUFS/EAGAIN retries before a frame is dropped */
-#define SOCK_TX_RETRY_WAIT_MS 1  /* wait for POLLOUT at most this long before each retry */
+#define SOCK_IFNAME_LEN 16      /* IFNAMSIZ: 15 characters and the NUL */
+#define SOCK_MAX_FILTERS 64     /* identifiers sock_open accepts */
+#define SOCK_MSG_LEN 256        /* a buffer that holds any sock_open message */
+#define SOCK_TX_RETRIES 3       /* ENOBUFS/EAGAIN retries before a frame is dropped */
+#define SOCK_TX_RETRY_WAIT_MS 1 /* wait for POLLOUT at most this long before each retry */
 
 /* Error-frame summary (SOCK_ERR_*), from the class bits of linux/can/error.h. */
 #define SOCK_ERR_PASSIVE 0x01u   /* controller went error passive (rx or tx) */
@@ -27,23 +27,23 @@
 #define SOCK_ERR_RESTARTED 0x04u /* controller restarted after bus-off */
 
 typedef struct {
-    int fd;                        /* raw CAN socket, -1 when closed */
-    char ifname[SOCK_IFNAME_LEN];  /* interface name */
-    uint32_t tx_frames;            /* frames sent */
-    uint32_t tx_retries;           /* ENOBUFS/EAGAIN retries that were needed */
-    uint32_t tx_drops;             /* frames dropped after SOCK_TX_RETRIES retries */
-    uint32_t rx_frames;            /* data frames received (after the kernel filters) */
-    uint32_t rx_errors;            /* error frames received */
+    int fd;                       /* raw CAN socket, -1 when closed */
+    char ifname[SOCK_IFNAME_LEN]; /* interface name */
+    uint32_t tx_frames;           /* frames sent */
+    uint32_t tx_retries;          /* ENOBUFS/EAGAIN retries that were needed */
+    uint32_t tx_drops;            /* frames dropped after SOCK_TX_RETRIES retries */
+    uint32_t rx_frames;           /* data frames received (after the kernel filters) */
+    uint32_t rx_errors;           /* error frames received */
 } sock_t;
 
 /* One received frame: a standard data frame or an error frame. */
 typedef struct {
-    bool is_error;     /* an error frame: err_class, err_flags and data valid, id and dlc 0 */
-    uint16_t id;       /* 11-bit identifier */
-    uint8_t dlc;       /* 0..8; data[dlc..7] are 0 */
-    uint8_t data[8];   /* payload, or the error frame's data (linux/can/error.h) */
+    bool is_error;      /* an error frame: err_class, err_flags and data valid, id and dlc 0 */
+    uint16_t id;        /* 11-bit identifier */
+    uint8_t dlc;        /* 0..8; data[dlc..7] are 0 */
+    uint8_t data[8];    /* payload, or the error frame's data (linux/can/error.h) */
     uint32_t err_class; /* CAN_ERR_* class bits of an error frame */
-    uint8_t err_flags; /* SOCK_ERR_* of an error frame */
+    uint8_t err_flags;  /* SOCK_ERR_* of an error frame */
 } sock_frame_t;
 
 /*
@@ -55,7 +55,8 @@ typedef struct {
  * socket/setsockopt/bind. On error msg (msg_len bytes, SOCK_MSG_LEN is
  * enough) holds a sentence naming the interface and the cause; s->fd is -1.
  */
-int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, char *msg, size_t msg_len);
+int sock_open(sock_t *s, const char *ifname, const uint16_t *ids, size_t n_ids, char *msg,
+              size_t msg_len);
 
 /* Sets the socket's receive buffer (SO_RCVBUF), for a reader that may stall. */
 int sock_set_rcvbuf(sock_t *s, int bytes);

@@ -25,19 +25,19 @@
 #define E2E_CRC8_POLY 0x1Du
 #define E2E_CRC8_INIT 0xFFu
 #define E2E_CRC8_XOROUT 0xFFu
-#define E2E_COUNTER_MOD 16u         /**< Counter 0..15, wraps 15 -> 0. */
-#define E2E_MIN_DLC 2u              /**< Counter byte + CRC byte. */
+#define E2E_COUNTER_MOD 16u /**< Counter 0..15, wraps 15 -> 0. */
+#define E2E_MIN_DLC 2u      /**< Counter byte + CRC byte. */
 #define E2E_MAX_DLC 8u
 
 /** Result of a receive check. Values >= 0 accept the frame, < 0 reject it. */
 typedef enum {
-    E2E_OK = 0,           /**< Counter advanced by 1. */
-    E2E_OK_LOST = 1,      /**< Counter advanced by 2..max_delta: frames lost. */
-    E2E_OK_INITIAL = 2,   /**< First frame, or first after resynchronisation. */
-    E2E_ERR_DLC = -1,     /**< Wrong DLC. */
-    E2E_ERR_CRC = -2,     /**< CRC mismatch. */
+    E2E_OK = 0,            /**< Counter advanced by 1. */
+    E2E_OK_LOST = 1,       /**< Counter advanced by 2..max_delta: frames lost. */
+    E2E_OK_INITIAL = 2,    /**< First frame, or first after resynchronisation. */
+    E2E_ERR_DLC = -1,      /**< Wrong DLC. */
+    E2E_ERR_CRC = -2,      /**< CRC mismatch. */
     E2E_ERR_REPEATED = -3, /**< Counter equal to the last accepted one. */
-    E2E_ERR_JUMP = -4     /**< Counter advanced by more than max_delta; resynchronised. */
+    E2E_ERR_JUMP = -4      /**< Counter advanced by more than max_delta; resynchronised. */
 } e2e_status_t;
 
 /** Static description of one protected message. */

@@ -113,7 +113,8 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         return E2E_ERR_CRC;
     }
     const uint8_t counter = e2e_frame_counter(frame, dlc);
-    if (rx->synced && rx->cfg.resync_ms != 0u && (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms) {
+    if (rx->synced && rx->cfg.resync_ms != 0u &&
+        (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms) {
         rx->synced = false;
     }
     if (!rx->synced) {

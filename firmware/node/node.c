@@ -11,8 +11,14 @@
 #define TELEM_STATUS_EVERY_MAX 1000u
 
 /* The identifiers of node n's frames, by the DBC's rule (build/gen/owmr_protocol.h). */
-#define RX_SLOT(msg, node) {msg##_ID(node), msg##_DLC, msg##_DATA_ID(node)}
-#define RX_FIXED(msg) {msg##_ID, msg##_DLC, msg##_DATA_ID}
+#define RX_SLOT(msg, node)                                                                         \
+    {                                                                                              \
+        msg##_ID(node), msg##_DLC, msg##_DATA_ID(node)                                             \
+    }
+#define RX_FIXED(msg)                                                                              \
+    {                                                                                              \
+        msg##_ID, msg##_DLC, msg##_DATA_ID                                                         \
+    }
 
 /* One slot: identifier, DLC, Data ID. */
 typedef struct {
@@ -99,7 +105,6 @@ static int32_t fx_to_raw(fx_t v, int64_t per_unit, int64_t lo, int64_t hi)
     return (int32_t)clamp64(div_round((int64_t)v * per_unit, 65536), lo, hi);
 }
 
-
 /* ---- outbox ------------------------------------------------------------------- */
 
 static void out_push(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data)
@@ -152,7 +157,8 @@ static void send_heartbeat(node_t *n, uint32_t now_ms)
     uint8_t buf[8] = {0};
     m.nmt_state = nmt_state_of(n->state);
     m.node_state = (uint8_t)n->state;
-    out_e2e(n, NODE_TX_HB, OWMR_HB_FW_ID(n->cfg.node_id), buf, owmr_hb_fw_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_HB, OWMR_HB_FW_ID(n->cfg.node_id), buf,
+            owmr_hb_fw_pack(buf, &m, sizeof buf));
     n->last_hb_ms = now_ms;
 }
 
@@ -162,12 +168,15 @@ static void send_emcy(node_t *n, uint16_t code)
     uint8_t buf[8] = {0};
     m.error_code = code;
     /* CANopen: communication errors are the 0x8xxx codes. */
-    m.error_register = code == NODE_EMCY_RESET ? 0u
-                       : (uint8_t)(OWMR_ERROR_REGISTER_BIT_GENERIC |
-                                   ((code & 0xF000u) == 0x8000u ? OWMR_ERROR_REGISTER_BIT_COMMUNICATION : 0u));
+    m.error_register =
+        code == NODE_EMCY_RESET
+            ? 0u
+            : (uint8_t)(OWMR_ERROR_REGISTER_BIT_GENERIC |
+                        ((code & 0xF000u) == 0x8000u ? OWMR_ERROR_REGISTER_BIT_COMMUNICATION : 0u));
     m.faults = n->faults;
     m.node_state = (uint8_t)n->state;
-    out_e2e(n, NODE_TX_EMCY, OWMR_EMCY_FW_ID(n->cfg.node_id), buf, owmr_emcy_fw_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_EMCY, OWMR_EMCY_FW_ID(n->cfg.node_id), buf,
+            owmr_emcy_fw_pack(buf, &m, sizeof buf));
 }
 
 static void send_status(node_t *n)
@@ -185,7 +194,8 @@ static void send_status(node_t *n)
     m.version_major = NODE_VERSION_MAJOR;
     m.stopping = n->stopping ? 1u : 0u;
     m.lockstep = n->cfg.lockstep ? 1u : 0u;
-    out_e2e(n, NODE_TX_STATUS, OWMR_FW_STATUS_ID(n->cfg.node_id), buf, owmr_fw_status_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_STATUS, OWMR_FW_STATUS_ID(n->cfg.node_id), buf,
+            owmr_fw_status_pack(buf, &m, sizeof buf));
 }
 
 static void send_diag(node_t *n, uint32_t now_ms)
@@ -198,7 +208,8 @@ static void send_diag(node_t *n, uint32_t now_ms)
     m.rej_dlc = sat_u8(n->rej[NODE_REJ_DLC]);
     m.rej_invalid = sat_u8(n->rej[NODE_REJ_INVALID]);
     m.can_errors = sat_u8(n->can_errors);
-    out_e2e(n, NODE_TX_DIAG, OWMR_FW_DIAG_ID(n->cfg.node_id), buf, owmr_fw_diag_pack(buf, &m, sizeof buf));
+    out_e2e(n, NODE_TX_DIAG, OWMR_FW_DIAG_ID(n->cfg.node_id), buf,
+            owmr_fw_diag_pack(buf, &m, sizeof buf));
     n->last_diag_ms = now_ms;
 }
 
@@ -206,19 +217,22 @@ static void send_telemetry(node_t *n)
 {
     uint8_t buf[8] = {0};
     struct owmr_telem_err_t e = {0};
-    e.dist = (uint32_t)fx_to_raw(n->tm.dist_err, OWMR_TELEM_ERR_DIST_PER_UNIT, OWMR_TELEM_ERR_DIST_RAW_MIN,
-                                 OWMR_TELEM_ERR_DIST_RAW_MAX);
-    e.heading = (int16_t)fx_to_raw(n->tm.heading_err, OWMR_TELEM_ERR_HEADING_PER_UNIT, OWMR_TELEM_ERR_HEADING_RAW_MIN,
-                                   OWMR_TELEM_ERR_HEADING_RAW_MAX);
+    e.dist = (uint32_t)fx_to_raw(n->tm.dist_err, OWMR_TELEM_ERR_DIST_PER_UNIT,
+                                 OWMR_TELEM_ERR_DIST_RAW_MIN, OWMR_TELEM_ERR_DIST_RAW_MAX);
+    e.heading = (int16_t)fx_to_raw(n->tm.heading_err, OWMR_TELEM_ERR_HEADING_PER_UNIT,
+                                   OWMR_TELEM_ERR_HEADING_RAW_MIN, OWMR_TELEM_ERR_HEADING_RAW_MAX);
     e.sync_counter = n->sync_counter;
-    out_e2e(n, NODE_TX_TELEM_ERR, OWMR_TELEM_ERR_ID(n->cfg.node_id), buf, owmr_telem_err_pack(buf, &e, sizeof buf));
+    out_e2e(n, NODE_TX_TELEM_ERR, OWMR_TELEM_ERR_ID(n->cfg.node_id), buf,
+            owmr_telem_err_pack(buf, &e, sizeof buf));
     for (int ch = 0; ch < (int)MOTION_CH_COUNT; ch++) {
         struct owmr_telem_v_t t = {0};
         uint8_t b[8] = {0};
-        t.si = (uint16_t)fx_to_raw(n->tm.si[ch], OWMR_TELEM_V_SI_PER_UNIT, OWMR_TELEM_V_SI_RAW_MIN, OWMR_TELEM_V_SI_RAW_MAX);
-        t.reward = (int16_t)fx_to_raw(n->tm.rew[ch], OWMR_TELEM_V_REWARD_PER_UNIT, OWMR_TELEM_V_REWARD_RAW_MIN,
-                                      OWMR_TELEM_V_REWARD_RAW_MAX);
-        t.mo = (int16_t)fx_to_raw(n->tm.mo[ch], OWMR_TELEM_V_MO_PER_UNIT, OWMR_TELEM_V_MO_RAW_MIN, OWMR_TELEM_V_MO_RAW_MAX);
+        t.si = (uint16_t)fx_to_raw(n->tm.si[ch], OWMR_TELEM_V_SI_PER_UNIT, OWMR_TELEM_V_SI_RAW_MIN,
+                                   OWMR_TELEM_V_SI_RAW_MAX);
+        t.reward = (int16_t)fx_to_raw(n->tm.rew[ch], OWMR_TELEM_V_REWARD_PER_UNIT,
+                                      OWMR_TELEM_V_REWARD_RAW_MIN, OWMR_TELEM_V_REWARD_RAW_MAX);
+        t.mo = (int16_t)fx_to_raw(n->tm.mo[ch], OWMR_TELEM_V_MO_PER_UNIT, OWMR_TELEM_V_MO_RAW_MIN,
+                                  OWMR_TELEM_V_MO_RAW_MAX);
         /* TelemV and TelemW share one layout. */
         int packed = owmr_telem_v_pack(b, &t, sizeof b);
         if (ch == (int)MOTION_CH_TRANS) {
@@ -234,8 +248,8 @@ static void send_wheels(node_t *n)
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
         struct owmr_wheel_cmd1_t m = {0};
         uint8_t buf[8] = {0};
-        m.speed = (int16_t)fx_to_raw(n->wheels[i], OWMR_WHEEL_CMD1_SPEED_PER_UNIT, OWMR_WHEEL_CMD1_SPEED_RAW_MIN,
-                                     OWMR_WHEEL_CMD1_SPEED_RAW_MAX);
+        m.speed = (int16_t)fx_to_raw(n->wheels[i], OWMR_WHEEL_CMD1_SPEED_PER_UNIT,
+                                     OWMR_WHEEL_CMD1_SPEED_RAW_MIN, OWMR_WHEEL_CMD1_SPEED_RAW_MAX);
         m.sync_counter = n->sync_counter;
         m.node_state = (uint8_t)n->state;
         /* The four channels share one layout. */
@@ -324,11 +338,12 @@ static void clear_latch(node_t *n)
     if (n->state != NODE_FAULT && n->state != NODE_ESTOP) {
         return;
     }
-    n->faults &= (uint8_t)~(NODE_FAULT_ESTOP | NODE_FAULT_POSE_TIMEOUT | NODE_FAULT_WHEEL_TIMEOUT |
-                            NODE_FAULT_CMD_TIMEOUT | NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN |
-                            NODE_FAULT_TX_DROP);
-    const node_state_t back =
-        (n->resume == NODE_OPERATIONAL || n->resume == NODE_STOPPED) ? n->resume : NODE_PRE_OPERATIONAL;
+    n->faults &= (uint8_t) ~(NODE_FAULT_ESTOP | NODE_FAULT_POSE_TIMEOUT | NODE_FAULT_WHEEL_TIMEOUT |
+                             NODE_FAULT_CMD_TIMEOUT | NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN |
+                             NODE_FAULT_TX_DROP);
+    const node_state_t back = (n->resume == NODE_OPERATIONAL || n->resume == NODE_STOPPED)
+                                  ? n->resume
+                                  : NODE_PRE_OPERATIONAL;
     n->state = NODE_PRE_OPERATIONAL;
     set_state(n, back);
     discard_setpoint(n);
@@ -428,8 +443,9 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
     if (n == NULL || c == NULL) {
         return FW_EFAULT;
     }
-    if (c->node_id < OWMR_NODE_ID_MIN || c->node_id > OWMR_NODE_ID_MAX || c->rate_hz < 1u || c->rate_hz > 1000u || c->cmd_timeout_ms < 1u ||
-        c->fb_timeout_steps < 1u || c->heartbeat_ms < 1u || c->diag_ms < 1u || c->status_every < 1u ||
+    if (c->node_id < OWMR_NODE_ID_MIN || c->node_id > OWMR_NODE_ID_MAX || c->rate_hz < 1u ||
+        c->rate_hz > 1000u || c->cmd_timeout_ms < 1u || c->fb_timeout_steps < 1u ||
+        c->heartbeat_ms < 1u || c->diag_ms < 1u || c->status_every < 1u ||
         c->status_every > TELEM_STATUS_EVERY_MAX || c->telemetry_every > TELEM_STATUS_EVERY_MAX ||
         c->stop_decel <= 0) {
         return FW_EINVAL;
@@ -447,8 +463,10 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
     }
     for (int i = 0; i < (int)NODE_RX_COUNT; i++) {
         const slot_desc_t d = rx_desc((node_rx_slot_t)i, c->node_id);
-        const e2e_cfg_t ec = {
-            .data_id = d.data_id, .dlc = d.dlc, .max_delta = OWMR_E2E_MAX_DELTA, .resync_ms = c->e2e_resync_ms};
+        const e2e_cfg_t ec = {.data_id = d.data_id,
+                              .dlc = d.dlc,
+                              .max_delta = OWMR_E2E_MAX_DELTA,
+                              .resync_ms = c->e2e_resync_ms};
         n->rx_id[i] = d.id;
         rc = e2e_rx_init(&n->rx[i], &ec);
         if (rc != FW_OK) {
@@ -484,7 +502,8 @@ static void reject(node_t *n, node_rej_t why)
 }
 
 /* E2E check of one slot; counts a rejection. Returns the status. */
-static e2e_status_t check(node_t *n, node_rx_slot_t slot, const uint8_t *data, uint8_t dlc, uint32_t now_ms)
+static e2e_status_t check(node_t *n, node_rx_slot_t slot, const uint8_t *data, uint8_t dlc,
+                          uint32_t now_ms)
 {
     e2e_rx_t *rx = &n->rx[slot];
     uint32_t lost_before = rx->n_lost;
@@ -624,7 +643,7 @@ static void handle_mode(node_t *n, const uint8_t *data, e2e_status_t st)
     n->enabled = m.enable != 0u;
     if (m.reset != 0u) {
         /* Sticky report bits clear in any state; a latched FAULT/E-STOP is left. */
-        n->faults &= (uint8_t)~(NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP);
+        n->faults &= (uint8_t) ~(NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP);
         clear_latch(n);
     }
 }
@@ -654,12 +673,14 @@ static void handle_config(node_t *n, const uint8_t *data)
     n->motion = trial;
 }
 
-static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data, bool setpoint)
+static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data,
+                             bool setpoint)
 {
     if (pos) {
         struct owmr_pose_sp_pos_t m; /* PoseSpPos and PoseFbPos share one layout. */
         if (owmr_pose_sp_pos_unpack(&m, data, OWMR_POSE_SP_POS_LENGTH) != 0 ||
-            (setpoint && !(owmr_pose_sp_pos_x_is_in_range(m.x) && owmr_pose_sp_pos_y_is_in_range(m.y)))) {
+            (setpoint &&
+             !(owmr_pose_sp_pos_x_is_in_range(m.x) && owmr_pose_sp_pos_y_is_in_range(m.y)))) {
             reject(n, NODE_REJ_INVALID);
             return;
         }
@@ -683,8 +704,9 @@ static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
 static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
 {
     struct owmr_vel_ff_t m;
-    if (owmr_vel_ff_unpack(&m, data, OWMR_VEL_FF_LENGTH) != 0 || !owmr_vel_ff_vx_is_in_range(m.vx) ||
-        !owmr_vel_ff_vy_is_in_range(m.vy) || !owmr_vel_ff_omega_is_in_range(m.omega)) {
+    if (owmr_vel_ff_unpack(&m, data, OWMR_VEL_FF_LENGTH) != 0 ||
+        !owmr_vel_ff_vx_is_in_range(m.vx) || !owmr_vel_ff_vy_is_in_range(m.vy) ||
+        !owmr_vel_ff_omega_is_in_range(m.omega)) {
         reject(n, NODE_REJ_INVALID);
         return;
     }
@@ -698,7 +720,8 @@ static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
 static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
 {
     struct owmr_wheel_fb1_t m; /* The four channels share one layout. */
-    if (owmr_wheel_fb1_unpack(&m, data, OWMR_WHEEL_FB1_LENGTH) != 0 || !owmr_wheel_fb1_speed_is_in_range(m.speed)) {
+    if (owmr_wheel_fb1_unpack(&m, data, OWMR_WHEEL_FB1_LENGTH) != 0 ||
+        !owmr_wheel_fb1_speed_is_in_range(m.speed)) {
         reject(n, NODE_REJ_INVALID);
         return;
     }
@@ -774,7 +797,8 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true);
         n->last_cmd_ms = now_ms;
         n->last_cmd_step = n->steps;
-        if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL || n->state == NODE_STOPPED) {
+        if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL ||
+            n->state == NODE_STOPPED) {
             latch_setpoint(n, now_ms);
         } else {
             n->sp_latch.have_pos = n->sp_latch.have_head = false; /* no setpoint in FAULT/E-STOP */
@@ -872,7 +896,8 @@ static void step(node_t *n)
     n->steps = sat_inc(n->steps);
     check_feedback(n);
     const bool all_fb = n->pose_valid && n->wheel_seen == (uint8_t)((1u << KIN_NUM_WHEELS) - 1u);
-    const bool drive = n->state == NODE_OPERATIONAL && n->enabled && n->sp_valid && !n->stopping && all_fb;
+    const bool drive =
+        n->state == NODE_OPERATIONAL && n->enabled && n->sp_valid && !n->stopping && all_fb;
     if (drive) {
         if (!n->driving) {
             motion_reset(&n->motion); /* start from rest: acceleration limit from 0 */
@@ -919,8 +944,9 @@ int node_tick(node_t *n, uint32_t now_ms)
     if (n->cfg.lockstep) {
         return FW_EPERM;
     }
-    n->sync_counter = n->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX ? (uint8_t)OWMR_SYNC_COUNTER_RAW_MIN
-                                                                  : (uint8_t)(n->sync_counter + 1u);
+    n->sync_counter = n->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX
+                          ? (uint8_t)OWMR_SYNC_COUNTER_RAW_MIN
+                          : (uint8_t)(n->sync_counter + 1u);
     out_push(n, OWMR_SYNC_ID, OWMR_SYNC_LENGTH, &n->sync_counter);
     step(n);
     return FW_OK;

@@ -148,19 +148,19 @@ typedef struct {
 
 /** Configuration; node_default_config() fills the documented defaults. */
 typedef struct {
-    uint8_t node_id;            /**< Node id = robot, OWMR_NODE_ID_MIN..MAX; every identifier follows it. */
-    bool lockstep;              /**< true: one step per received Sync; false: node_tick(). */
-    bool autostart;             /**< Enter OPERATIONAL after boot without an NMT start. */
-    uint16_t rate_hz;           /**< Control rate, 1..1000; dt = 1 / rate_hz. */
-    uint32_t cmd_timeout_ms;    /**< T_cmd, wall clock, >= 1. */
-    uint16_t fb_timeout_steps;  /**< T_fb in control periods, >= 1. */
-    uint32_t heartbeat_ms;      /**< Producer heartbeat period, >= 1. */
-    uint32_t diag_ms;           /**< FwDiag period, >= 1. */
-    uint32_t e2e_resync_ms;     /**< E2E resynchronisation after silence, 0 = never. */
-    uint16_t status_every;      /**< FwStatus every N steps (lockstep: forced to 1), >= 1. */
-    uint16_t telemetry_every;   /**< Telemetry every N steps, 0 = never. */
-    fx_t stop_decel;            /**< Controlled-stop ramp of the largest wheel speed [rad/s^2], > 0. */
-    motion_params_t motion;     /**< Controller parameters (dt is set from rate_hz). */
+    uint8_t node_id;  /**< Node id = robot, OWMR_NODE_ID_MIN..MAX; every identifier follows it. */
+    bool lockstep;    /**< true: one step per received Sync; false: node_tick(). */
+    bool autostart;   /**< Enter OPERATIONAL after boot without an NMT start. */
+    uint16_t rate_hz; /**< Control rate, 1..1000; dt = 1 / rate_hz. */
+    uint32_t cmd_timeout_ms;   /**< T_cmd, wall clock, >= 1. */
+    uint16_t fb_timeout_steps; /**< T_fb in control periods, >= 1. */
+    uint32_t heartbeat_ms;     /**< Producer heartbeat period, >= 1. */
+    uint32_t diag_ms;          /**< FwDiag period, >= 1. */
+    uint32_t e2e_resync_ms;    /**< E2E resynchronisation after silence, 0 = never. */
+    uint16_t status_every;     /**< FwStatus every N steps (lockstep: forced to 1), >= 1. */
+    uint16_t telemetry_every;  /**< Telemetry every N steps, 0 = never. */
+    fx_t stop_decel;        /**< Controlled-stop ramp of the largest wheel speed [rad/s^2], > 0. */
+    motion_params_t motion; /**< Controller parameters (dt is set from rate_hz). */
 } node_config_t;
 
 /** Latch of a value sent in two halves tied by an id. */
@@ -176,47 +176,47 @@ typedef struct {
 
 /** The node. */
 typedef struct {
-    node_config_t cfg;                 /**< Copy of the configuration. */
-    motion_t motion;                   /**< Motion controller. */
-    node_state_t state;                /**< Current state. */
-    node_state_t resume;               /**< State a reset of FAULT/E-STOP returns to. */
-    e2e_rx_t rx[NODE_RX_COUNT];        /**< E2E receivers. */
-    e2e_tx_t tx[NODE_TX_COUNT];        /**< E2E senders. */
-    uint16_t rx_id[NODE_RX_COUNT];     /**< Identifier of each receive slot (from node_id). */
-    uint16_t tx_id[NODE_TX_COUNT];     /**< Identifier of each transmit slot (from node_id). */
-    node_latch_t sp_latch;             /**< Setpoint halves. */
-    node_latch_t fb_latch;             /**< Pose feedback halves. */
-    bool sp_valid;                     /**< A setpoint is latched. */
-    motion_pose_t sp;                  /**< Latched setpoint. */
-    motion_twist_t ff;                 /**< Latched feed-forward. */
-    bool pose_valid;                   /**< A pose sample arrived since entering OPERATIONAL. */
-    motion_pose_t pose;                /**< Latest pose sample. */
-    uint8_t wheel_seen;                /**< Bit i: wheel i feedback arrived since entering OPERATIONAL. */
-    fx_t wheel_fb[KIN_NUM_WHEELS];     /**< Latest measured wheel speeds [rad/s]. */
-    uint16_t encoder[KIN_NUM_WHEELS];  /**< Latest encoder counts. */
-    uint32_t pose_age;                 /**< Control periods since the last pose sample. */
+    node_config_t cfg;             /**< Copy of the configuration. */
+    motion_t motion;               /**< Motion controller. */
+    node_state_t state;            /**< Current state. */
+    node_state_t resume;           /**< State a reset of FAULT/E-STOP returns to. */
+    e2e_rx_t rx[NODE_RX_COUNT];    /**< E2E receivers. */
+    e2e_tx_t tx[NODE_TX_COUNT];    /**< E2E senders. */
+    uint16_t rx_id[NODE_RX_COUNT]; /**< Identifier of each receive slot (from node_id). */
+    uint16_t tx_id[NODE_TX_COUNT]; /**< Identifier of each transmit slot (from node_id). */
+    node_latch_t sp_latch;         /**< Setpoint halves. */
+    node_latch_t fb_latch;         /**< Pose feedback halves. */
+    bool sp_valid;                 /**< A setpoint is latched. */
+    motion_pose_t sp;              /**< Latched setpoint. */
+    motion_twist_t ff;             /**< Latched feed-forward. */
+    bool pose_valid;               /**< A pose sample arrived since entering OPERATIONAL. */
+    motion_pose_t pose;            /**< Latest pose sample. */
+    uint8_t wheel_seen; /**< Bit i: wheel i feedback arrived since entering OPERATIONAL. */
+    fx_t wheel_fb[KIN_NUM_WHEELS];      /**< Latest measured wheel speeds [rad/s]. */
+    uint16_t encoder[KIN_NUM_WHEELS];   /**< Latest encoder counts. */
+    uint32_t pose_age;                  /**< Control periods since the last pose sample. */
     uint32_t wheel_age[KIN_NUM_WHEELS]; /**< Control periods since each wheel's feedback. */
-    bool enabled;                      /**< Drive enabled (ModeCmd.enable). */
-    bool stopping;                     /**< Controlled stop after a commander timeout. */
-    bool driving;                      /**< The controller ran in the last step. */
-    uint32_t last_cmd_ms;              /**< Last valid commander heartbeat or setpoint. */
-    uint32_t last_cmd_step;            /**< steps at that moment (lockstep T_cmd). */
-    uint32_t cmd_timeout_steps;        /**< T_cmd in control periods, ceil(T_cmd * rate). */
-    fx_t wheels[KIN_NUM_WHEELS];       /**< Last commanded wheel speeds [rad/s]. */
-    uint8_t sync_counter;              /**< Counter of the last Sync (0: none yet). */
-    uint32_t steps;                    /**< Control steps run. */
-    uint8_t faults;                    /**< NODE_FAULT_* bits. */
-    uint32_t rej[NODE_REJ_COUNT];      /**< Rejected frames per reason, saturating. */
-    uint32_t can_errors;               /**< CAN error frames, saturating. */
-    uint32_t tx_drops;                 /**< Frames dropped (outbox full or port), saturating. */
-    uint32_t overruns;                 /**< Missed control periods, saturating. */
-    uint32_t lost_frames;              /**< Frames lost as seen from E2E counter steps. */
-    uint32_t last_hb_ms;               /**< Time of the last heartbeat sent. */
-    uint32_t last_diag_ms;             /**< Time of the last FwDiag sent. */
-    motion_telemetry_t tm;             /**< Telemetry of the last step. */
-    node_frame_t out[NODE_OUTBOX_LEN]; /**< Outbox ring. */
-    uint8_t out_head;                  /**< Index of the oldest frame. */
-    uint8_t out_len;                   /**< Frames in the outbox. */
+    bool enabled;                       /**< Drive enabled (ModeCmd.enable). */
+    bool stopping;                      /**< Controlled stop after a commander timeout. */
+    bool driving;                       /**< The controller ran in the last step. */
+    uint32_t last_cmd_ms;               /**< Last valid commander heartbeat or setpoint. */
+    uint32_t last_cmd_step;             /**< steps at that moment (lockstep T_cmd). */
+    uint32_t cmd_timeout_steps;         /**< T_cmd in control periods, ceil(T_cmd * rate). */
+    fx_t wheels[KIN_NUM_WHEELS];        /**< Last commanded wheel speeds [rad/s]. */
+    uint8_t sync_counter;               /**< Counter of the last Sync (0: none yet). */
+    uint32_t steps;                     /**< Control steps run. */
+    uint8_t faults;                     /**< NODE_FAULT_* bits. */
+    uint32_t rej[NODE_REJ_COUNT];       /**< Rejected frames per reason, saturating. */
+    uint32_t can_errors;                /**< CAN error frames, saturating. */
+    uint32_t tx_drops;                  /**< Frames dropped (outbox full or port), saturating. */
+    uint32_t overruns;                  /**< Missed control periods, saturating. */
+    uint32_t lost_frames;               /**< Frames lost as seen from E2E counter steps. */
+    uint32_t last_hb_ms;                /**< Time of the last heartbeat sent. */
+    uint32_t last_diag_ms;              /**< Time of the last FwDiag sent. */
+    motion_telemetry_t tm;              /**< Telemetry of the last step. */
+    node_frame_t out[NODE_OUTBOX_LEN];  /**< Outbox ring. */
+    uint8_t out_head;                   /**< Index of the oldest frame. */
+    uint8_t out_len;                    /**< Frames in the outbox. */
 } node_t;
 
 /** The documented defaults (docs/firmware-node.md). */

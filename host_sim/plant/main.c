@@ -35,8 +35,8 @@
 #define EXIT_TIMEOUT 3
 #define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
 #define STATE_CHANNEL "OWMR_PLANT_STATE"
-#define HEARTBEAT_PERIOD 0.1 /* s */
-#define MAX_CATCH_UP 1000u   /* real-time mode: missed periods integrated at most per tick */
+#define HEARTBEAT_PERIOD (OWMR_HB_PLANT_CYCLE_MS / 1000.0) /* s, the DBC's cycle time */
+#define MAX_CATCH_UP 1000u /* real-time mode: missed periods integrated at most per tick */
 
 typedef enum { MODE_LOCKSTEP, MODE_REALTIME } mode_t_;
 typedef enum { WAIT_NONE, WAIT_FW, WAIT_OPERATIONAL, WAIT_SETPOINT } wait_t;
@@ -53,9 +53,9 @@ typedef struct {
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
     bool wait_commander;  /* lockstep: also wait for the commander's CmdAck of each Sync */
     int commander_timeout_ms;
-    int64_t pose_every;   /* pose feedback every N steps */
+    int64_t pose_every; /* pose feedback every N steps */
     wait_t wait;
-    double wait_timeout;  /* s */
+    double wait_timeout; /* s */
     bool quiet;
     plant_params_t plant;
 } options_t;
@@ -71,19 +71,23 @@ static const cli_opt_t options[] = {
     {0, "duration", "S", "simulated seconds to run (default 30)"},
     {0, "steps", "N", "steps to run instead; 0 = until SIGINT/SIGTERM"},
     {0, "timeout", "MS", "lockstep: wait for a step's wheel commands (default 1000)"},
-    {0, "max-missing", "N", "lockstep: steps that may miss commands (held) before exit 3 (default 0)"},
-    {0, "wait-commander", NULL, "lockstep: each step also waits for the commander's CmdAck of its\n"
-                                "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
+    {0, "max-missing", "N",
+     "lockstep: steps that may miss commands (held) before exit 3 (default 0)"},
+    {0, "wait-commander", NULL,
+     "lockstep: each step also waits for the commander's CmdAck of its\n"
+     "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
     {0, "commander-timeout", "MS", "wait for a CmdAck at most MS ms, then exit 3 (default 5000)"},
     {0, "pose-every", "N", "send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)"},
-    {0, "wait", "WHAT", "before stepping, wait for: none, fw (firmware heartbeat,\n"
-                        "default), operational (firmware OPERATIONAL), setpoint\n"
-                        "(OPERATIONAL and a pose setpoint seen)"},
+    {0, "wait", "WHAT",
+     "before stepping, wait for: none, fw (firmware heartbeat,\n"
+     "default), operational (firmware OPERATIONAL), setpoint\n"
+     "(OPERATIONAL and a pose setpoint seen)"},
     {0, "wait-timeout", "S", "give up waiting after S seconds, exit 3 (default 10)"},
     {0, NULL, NULL, "Model:"},
     {0, "seed", "N", "noise seed (default 1)"},
-    {0, "noise", "F", "localisation uncertainty: sd = F x displacement from start,\n"
-                      "per axis (default 0.03, i.e. 3%)"},
+    {0, "noise", "F",
+     "localisation uncertainty: sd = F x displacement from start,\n"
+     "per axis (default 0.03, i.e. 3%)"},
     {0, "noise-xy", "M", "constant sd floor of x and y, m (default 0)"},
     {0, "noise-theta", "RAD", "constant sd floor of theta, rad (default 0)"},
     {0, "tau", "S", "motor time constant, s (default 0.02; 0 = no lag)"},
@@ -142,10 +146,31 @@ static int parse_args(int argc, char **argv, options_t *o)
     plant_default_params(&o->plant);
 
     enum {
-        O_CHANNEL = 256, O_MODE, O_DT, O_DURATION, O_STEPS, O_TIMEOUT, O_MAX_MISSING, O_WAIT,
-        O_WAIT_TIMEOUT, O_SEED, O_NOISE, O_NOISE_XY, O_NOISE_THETA, O_TAU, O_OMEGA_MAX, O_CPR,
-        O_WHEEL_RADIUS, O_MOUNT_RADIUS, O_ALPHA, O_START, O_LCM_URL, O_LOG, O_POSE_EVERY,
-        O_WAIT_COMMANDER, O_COMMANDER_TIMEOUT,
+        O_CHANNEL = 256,
+        O_MODE,
+        O_DT,
+        O_DURATION,
+        O_STEPS,
+        O_TIMEOUT,
+        O_MAX_MISSING,
+        O_WAIT,
+        O_WAIT_TIMEOUT,
+        O_SEED,
+        O_NOISE,
+        O_NOISE_XY,
+        O_NOISE_THETA,
+        O_TAU,
+        O_OMEGA_MAX,
+        O_CPR,
+        O_WHEEL_RADIUS,
+        O_MOUNT_RADIUS,
+        O_ALPHA,
+        O_START,
+        O_LCM_URL,
+        O_LOG,
+        O_POSE_EVERY,
+        O_WAIT_COMMANDER,
+        O_COMMANDER_TIMEOUT,
     };
     static const struct option longopts[] = {
         {"channel", required_argument, NULL, O_CHANNEL},
@@ -374,23 +399,24 @@ typedef struct {
     sock_t can;
     lcm_t *lcm_live;
     lcm_t *lcm_log;
-    uint8_t sync_counter;     /* last SYNC sent, 1..240 */
+    uint8_t sync_counter; /* last SYNC sent, 1..240 */
     uint8_t sample_id;
     int32_t cmd_missing;
     int32_t overruns;
-    int64_t hb_every;         /* steps between plant heartbeats */
+    int64_t hb_every; /* steps between plant heartbeats */
     double wheel_meas[PLANT_NUM_WHEELS];
     int32_t encoder[PLANT_NUM_WHEELS];
     double wheel_actual[PLANT_NUM_WHEELS];
     uint32_t tx_errors;
-    bool finished;            /* the commander's CmdAck asked to end the run */
+    bool finished; /* the commander's CmdAck asked to end the run */
 } run_t;
 
 static int send_frame(run_t *r, const proto_frame_t *f)
 {
     const int rc = sock_send(&r->can, (uint16_t)f->id, f->data, f->dlc);
     if (rc < 0 && rc != -ENOBUFS) {
-        fprintf(stderr, "owmr-plant: write to CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
+        fprintf(stderr, "owmr-plant: write to CAN interface '%s': %s\n", r->can.ifname,
+                strerror(-rc));
         return rc;
     }
     if (rc == -ENOBUFS) {
@@ -406,7 +432,8 @@ static int receive(run_t *r, int timeout_ms, int *kind, int *wheel)
     sock_frame_t cf;
     const int rc = sock_recv(&r->can, &cf, timeout_ms);
     if (rc < 0) {
-        fprintf(stderr, "owmr-plant: read from CAN interface '%s': %s\n", r->can.ifname, strerror(-rc));
+        fprintf(stderr, "owmr-plant: read from CAN interface '%s': %s\n", r->can.ifname,
+                strerror(-rc));
         return -1;
     }
     if (rc == 0) {
@@ -525,8 +552,9 @@ static int wait_for_firmware(run_t *r)
         if (now - t0 > o->wait_timeout) {
             static const char *what[] = {"", "a firmware heartbeat", "the firmware in OPERATIONAL",
                                          "OPERATIONAL firmware and a pose setpoint"};
-            fprintf(stderr, "owmr-plant: no %s on '%s' within %.1f s (firmware state %d%s)\n", what[o->wait],
-                    o->channel, o->wait_timeout, b->hb_node_state, b->setpoint_valid ? ", setpoint seen" : "");
+            fprintf(stderr, "owmr-plant: no %s on '%s' within %.1f s (firmware state %d%s)\n",
+                    what[o->wait], o->channel, o->wait_timeout, b->hb_node_state,
+                    b->setpoint_valid ? ", setpoint seen" : "");
             return EXIT_TIMEOUT;
         }
         if (now >= next_hb) {
@@ -593,10 +621,12 @@ static int run_lockstep(run_t *r)
             if (got < 0) {
                 return 1;
             }
-            if (got > 0 && kind == PROTO_RX_WHEEL_CMD && r->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
+            if (got > 0 && kind == PROTO_RX_WHEEL_CMD &&
+                r->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
                 have |= 1u << wheel;
                 cmd[wheel] = r->proto.bus.wheel_cmd[wheel];
-            } else if (got > 0 && kind == PROTO_RX_CMD_ACK && r->proto.bus.cmd_ack_sync == r->sync_counter) {
+            } else if (got > 0 && kind == PROTO_RX_CMD_ACK &&
+                       r->proto.bus.cmd_ack_sync == r->sync_counter) {
                 acked = true;
                 finish = r->proto.bus.cmd_ack_finish;
             }
@@ -606,7 +636,8 @@ static int run_lockstep(run_t *r)
         }
         if (have == 0xFu && !acked) {
             fprintf(stderr,
-                    "owmr-plant: step %lld: no commander acknowledgement (CmdAck) of SYNC %u within %d ms on '%s' "
+                    "owmr-plant: step %lld: no commander acknowledgement (CmdAck) of SYNC %u "
+                    "within %d ms on '%s' "
                     "(is the commander running in lockstep with acknowledgements?)\n",
                     (long long)k, r->sync_counter, o->commander_timeout_ms, o->channel);
             return EXIT_TIMEOUT;
@@ -622,10 +653,11 @@ static int run_lockstep(run_t *r)
                         strncat(missing, w, sizeof(missing) - strlen(missing) - 1);
                     }
                 }
-                fprintf(stderr,
-                        "owmr-plant: step %lld: no wheel command for SYNC %u from motor channel(s) %s "
-                        "within %d ms on '%s' (is the firmware running in lockstep mode?)\n",
-                        (long long)k, r->sync_counter, missing, o->timeout_ms, o->channel);
+                fprintf(
+                    stderr,
+                    "owmr-plant: step %lld: no wheel command for SYNC %u from motor channel(s) %s "
+                    "within %d ms on '%s' (is the firmware running in lockstep mode?)\n",
+                    (long long)k, r->sync_counter, missing, o->timeout_ms, o->channel);
                 return EXIT_TIMEOUT;
             }
             /* held: the missing channels keep their last command */
@@ -653,7 +685,8 @@ static int run_realtime(run_t *r)
     }
     const long long period_ns = llround(s->p.dt * 1e9);
     struct itimerspec its = {
-        .it_interval = {.tv_sec = (time_t)(period_ns / 1000000000LL), .tv_nsec = (long)(period_ns % 1000000000LL)},
+        .it_interval = {.tv_sec = (time_t)(period_ns / 1000000000LL),
+                        .tv_nsec = (long)(period_ns % 1000000000LL)},
         .it_value = {.tv_sec = 0, .tv_nsec = 1},
     };
     if (timerfd_settime(tfd, 0, &its, NULL) < 0) {
@@ -738,9 +771,10 @@ static lcm_t *open_lcm(const char *url, const char *what)
     lcm_t *l = lcm_create(url);
     if (l == NULL) {
         fprintf(stderr, "owmr-plant: cannot open LCM %s '%s'%s\n", what, url,
-                strncmp(url, "udpm://", 7) == 0 ? " (multicast on loopback needs a route: "
-                                                  "ip route add 224.0.0.0/4 dev lo; or --lcm-url none)"
-                                                : "");
+                strncmp(url, "udpm://", 7) == 0
+                    ? " (multicast on loopback needs a route: "
+                      "ip route add 224.0.0.0/4 dev lo; or --lcm-url none)"
+                    : "");
     }
     return l;
 }
@@ -787,13 +821,16 @@ int main(int argc, char **argv)
     }
     if (o.log_path != NULL) {
         if (strpbrk(o.log_path, "?#") != NULL) {
-            fprintf(stderr, "owmr-plant: the log path '%s' must not contain '?' or '#' (it becomes an LCM URL)\n",
+            fprintf(stderr,
+                    "owmr-plant: the log path '%s' must not contain '?' or '#' (it becomes an LCM "
+                    "URL)\n",
                     o.log_path);
             goto out;
         }
         FILE *probe = fopen(o.log_path, "wb");
         if (probe == NULL) {
-            fprintf(stderr, "owmr-plant: cannot write the log '%s': %s\n", o.log_path, strerror(errno));
+            fprintf(stderr, "owmr-plant: cannot write the log '%s': %s\n", o.log_path,
+                    strerror(errno));
             goto out;
         }
         fclose(probe);
@@ -817,15 +854,19 @@ int main(int argc, char **argv)
         if (!o.quiet) {
             const plant_t *s = &r.plant;
             const proto_bus_state_t *b = &r.proto.bus;
-            fprintf(stderr,
-                    "owmr-plant: %s, %lld steps, %.3f s simulated in %.3f s wall (%.1fx real time)%s\n"
-                    "owmr-plant: final pose x %.4f m, y %.4f m, theta %.4f rad; steps missing commands %d, "
-                    "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
-                    o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
-                    wall > 0 ? s->t / wall : 0.0,
-                    !sig_running ? ", stopped by signal" : (r.finished ? ", finished by the commander" : ""), s->pose[0],
-                    s->pose[1], s->pose[2], r.cmd_missing, b->rejected_dlc + b->rejected_crc + b->rejected_counter,
-                    b->rejected_dlc, b->rejected_crc, b->rejected_counter, r.can.tx_drops, r.overruns);
+            fprintf(
+                stderr,
+                "owmr-plant: %s, %lld steps, %.3f s simulated in %.3f s wall (%.1fx real time)%s\n"
+                "owmr-plant: final pose x %.4f m, y %.4f m, theta %.4f rad; steps missing commands "
+                "%d, "
+                "frames rejected %u (dlc %u, crc %u, counter %u), tx dropped %u, overruns %d\n",
+                o.mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)s->step, s->t, wall,
+                wall > 0 ? s->t / wall : 0.0,
+                !sig_running ? ", stopped by signal"
+                             : (r.finished ? ", finished by the commander" : ""),
+                s->pose[0], s->pose[1], s->pose[2], r.cmd_missing,
+                b->rejected_dlc + b->rejected_crc + b->rejected_counter, b->rejected_dlc,
+                b->rejected_crc, b->rejected_counter, r.can.tx_drops, r.overruns);
         }
     } else if (status == 1 && !sig_running) {
         status = 0;

@@ -111,9 +111,9 @@ typedef struct {
     plant_motor_params_t motor;
     plant_kin_params_t kin;
     plant_noise_params_t noise;
-    double dt;        /**< step, s. */
-    uint64_t seed;    /**< noise seed. */
-    double pose0[3];  /**< start pose. */
+    double dt;       /**< step, s. */
+    uint64_t seed;   /**< noise seed. */
+    double pose0[3]; /**< start pose. */
 } plant_params_t;
 
 typedef struct {

@@ -30,13 +30,20 @@ typedef struct {
     uint16_t data_id;
 } msg_def_t;
 
-#define MSG(name, node) {name##_ID(node), name##_DLC, name##_DATA_ID(node)}
+#define MSG(name, node)                                                                            \
+    {                                                                                              \
+        name##_ID(node), name##_DLC, name##_DATA_ID(node)                                          \
+    }
 
 static msg_def_t tx_def(int i, uint8_t node)
 {
     const msg_def_t d[PROTO_NUM_TX] = {
-        MSG(OWMR_WHEEL_FB1, node),   MSG(OWMR_WHEEL_FB2, node),    MSG(OWMR_WHEEL_FB3, node),
-        MSG(OWMR_WHEEL_FB4, node),   MSG(OWMR_POSE_FB_POS, node), MSG(OWMR_POSE_FB_HEAD, node),
+        MSG(OWMR_WHEEL_FB1, node),
+        MSG(OWMR_WHEEL_FB2, node),
+        MSG(OWMR_WHEEL_FB3, node),
+        MSG(OWMR_WHEEL_FB4, node),
+        MSG(OWMR_POSE_FB_POS, node),
+        MSG(OWMR_POSE_FB_HEAD, node),
         {OWMR_HB_PLANT_ID, OWMR_HB_PLANT_DLC, OWMR_HB_PLANT_DATA_ID},
     };
     return d[i];
@@ -45,10 +52,10 @@ static msg_def_t tx_def(int i, uint8_t node)
 static msg_def_t rx_def(int i, uint8_t node)
 {
     const msg_def_t d[PROTO_NUM_RX] = {
-        MSG(OWMR_WHEEL_CMD1, node), MSG(OWMR_WHEEL_CMD2, node),   MSG(OWMR_WHEEL_CMD3, node),
-        MSG(OWMR_WHEEL_CMD4, node), MSG(OWMR_POSE_SP_POS, node),  MSG(OWMR_POSE_SP_HEAD, node),
-        MSG(OWMR_VEL_FF, node),     MSG(OWMR_FW_STATUS, node),    MSG(OWMR_FW_DIAG, node),
-        MSG(OWMR_HB_FW, node),      MSG(OWMR_EMCY_FW, node),      MSG(OWMR_CMD_ACK, node),
+        MSG(OWMR_WHEEL_CMD1, node), MSG(OWMR_WHEEL_CMD2, node),  MSG(OWMR_WHEEL_CMD3, node),
+        MSG(OWMR_WHEEL_CMD4, node), MSG(OWMR_POSE_SP_POS, node), MSG(OWMR_POSE_SP_HEAD, node),
+        MSG(OWMR_VEL_FF, node),     MSG(OWMR_FW_STATUS, node),   MSG(OWMR_FW_DIAG, node),
+        MSG(OWMR_HB_FW, node),      MSG(OWMR_EMCY_FW, node),     MSG(OWMR_CMD_ACK, node),
     };
     return d[i];
 }
@@ -132,7 +139,8 @@ void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, p
     struct owmr_wheel_fb1_t m = {
         .speed = (int16_t)to_raw(speed, OWMR_WHEEL_FB1_SPEED_SCALE, OWMR_WHEEL_FB1_SPEED_RAW_MIN,
                                  OWMR_WHEEL_FB1_SPEED_RAW_MAX),
-        .encoder = (uint16_t)((uint64_t)encoder & (uint64_t)OWMR_WHEEL_FB1_ENCODER_RAW_MAX), /* modulo 2^16 */
+        .encoder = (uint16_t)((uint64_t)encoder &
+                              (uint64_t)OWMR_WHEEL_FB1_ENCODER_RAW_MAX), /* modulo 2^16 */
         .counter = 0,
         .crc = 0,
     };
@@ -143,11 +151,14 @@ void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, p
     seal(p, TX_WHEEL_FB1 + wheel, f);
 }
 
-void proto_pack_pose_fb(proto_t *p, const double pose[3], uint8_t sample_id, proto_frame_t *pos, proto_frame_t *head)
+void proto_pack_pose_fb(proto_t *p, const double pose[3], uint8_t sample_id, proto_frame_t *pos,
+                        proto_frame_t *head)
 {
     struct owmr_pose_fb_pos_t mp = {
-        .x = to_raw(pose[0], OWMR_POSE_FB_POS_X_SCALE, OWMR_POSE_FB_POS_X_RAW_MIN, OWMR_POSE_FB_POS_X_RAW_MAX),
-        .y = to_raw(pose[1], OWMR_POSE_FB_POS_Y_SCALE, OWMR_POSE_FB_POS_Y_RAW_MIN, OWMR_POSE_FB_POS_Y_RAW_MAX),
+        .x = to_raw(pose[0], OWMR_POSE_FB_POS_X_SCALE, OWMR_POSE_FB_POS_X_RAW_MIN,
+                    OWMR_POSE_FB_POS_X_RAW_MAX),
+        .y = to_raw(pose[1], OWMR_POSE_FB_POS_Y_SCALE, OWMR_POSE_FB_POS_Y_RAW_MIN,
+                    OWMR_POSE_FB_POS_Y_RAW_MAX),
         .sample_id = sample_id,
         .counter = 0,
         .crc = 0,
@@ -307,7 +318,8 @@ proto_rx_kind_t proto_decode(proto_t *p, const proto_frame_t *f, uint32_t now_ms
         }
         struct owmr_fw_diag_t m;
         (void)owmr_fw_diag_unpack(&m, f->data, f->dlc);
-        p->bus.fw_rejected = (int32_t)m.rej_crc + m.rej_repeat + m.rej_jump + m.rej_dlc + m.rej_invalid;
+        p->bus.fw_rejected =
+            (int32_t)m.rej_crc + m.rej_repeat + m.rej_jump + m.rej_dlc + m.rej_invalid;
         return PROTO_RX_FW_DIAG;
     }
     case RX_HB_FW: {

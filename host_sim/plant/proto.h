@@ -38,23 +38,23 @@ typedef struct {
 } proto_frame_t;
 
 typedef enum {
-    PROTO_RX_IGNORED = 0,   /**< not a frame the plant reads. */
-    PROTO_RX_REJECTED,      /**< failed DLC, CRC or counter check. */
+    PROTO_RX_IGNORED = 0, /**< not a frame the plant reads. */
+    PROTO_RX_REJECTED,    /**< failed DLC, CRC or counter check. */
     PROTO_RX_WHEEL_CMD,
-    PROTO_RX_POSE_SP,       /**< both halves of a pose setpoint: setpoint valid. */
-    PROTO_RX_POSE_SP_HALF,  /**< one half, waiting for the other. */
+    PROTO_RX_POSE_SP,      /**< both halves of a pose setpoint: setpoint valid. */
+    PROTO_RX_POSE_SP_HALF, /**< one half, waiting for the other. */
     PROTO_RX_VEL_FF,
     PROTO_RX_FW_STATUS,
     PROTO_RX_FW_DIAG,
     PROTO_RX_HB_FW,
     PROTO_RX_EMCY_FW,
-    PROTO_RX_SYNC,          /**< a Sync from another producer (real-time mode). */
-    PROTO_RX_CMD_ACK,       /**< the commander has finished with a Sync (--wait-commander). */
+    PROTO_RX_SYNC,    /**< a Sync from another producer (real-time mode). */
+    PROTO_RX_CMD_ACK, /**< the commander has finished with a Sync (--wait-commander). */
 } proto_rx_kind_t;
 
 /** What the plant knows from the bus. */
 typedef struct {
-    double wheel_cmd[PROTO_NUM_WHEELS];      /**< latest wheel commands, rad/s. */
+    double wheel_cmd[PROTO_NUM_WHEELS];       /**< latest wheel commands, rad/s. */
     uint8_t wheel_cmd_sync[PROTO_NUM_WHEELS]; /**< their sync_counter. */
     bool setpoint_valid;
     double setpoint[3];     /**< x, y, theta. */
@@ -77,11 +77,11 @@ typedef struct {
 #define PROTO_NUM_RX 12
 
 typedef struct {
-    uint8_t node;              /**< the robot (firmware node id) this plant drives. */
-    e2e_tx_t tx[PROTO_NUM_TX]; /**< senders: WheelFb1..4, PoseFbPos, PoseFbHead, HbPlant. */
-    uint16_t tx_id[PROTO_NUM_TX]; /**< their identifiers. */
-    e2e_rx_t rx[PROTO_NUM_RX]; /**< receivers, see proto.c. */
-    uint16_t rx_id[PROTO_NUM_RX]; /**< their identifiers. */
+    uint8_t node;                  /**< the robot (firmware node id) this plant drives. */
+    e2e_tx_t tx[PROTO_NUM_TX];     /**< senders: WheelFb1..4, PoseFbPos, PoseFbHead, HbPlant. */
+    uint16_t tx_id[PROTO_NUM_TX];  /**< their identifiers. */
+    e2e_rx_t rx[PROTO_NUM_RX];     /**< receivers, see proto.c. */
+    uint16_t rx_id[PROTO_NUM_RX];  /**< their identifiers. */
     uint8_t sp_id_pos, sp_id_head; /**< setpoint_id of the pending halves. */
     bool sp_have_pos, sp_have_head;
     double sp_pending[3];
@@ -103,7 +103,8 @@ const layout_entry_t *proto_layout(size_t *count);
 
 /** Frames the plant sends. Values are rounded and clamped to the signal ranges. */
 void proto_pack_wheel_fb(proto_t *p, int wheel, double speed, int64_t encoder, proto_frame_t *f);
-void proto_pack_pose_fb(proto_t *p, const double pose[3], uint8_t sample_id, proto_frame_t *pos, proto_frame_t *head);
+void proto_pack_pose_fb(proto_t *p, const double pose[3], uint8_t sample_id, proto_frame_t *pos,
+                        proto_frame_t *head);
 void proto_pack_sync(uint8_t counter, proto_frame_t *f);
 void proto_pack_hb_plant(proto_t *p, uint8_t nmt_state, proto_frame_t *f);
 

@@ -15,9 +15,9 @@
 #include <stdint.h>
 
 typedef struct {
-    uint64_t s[4];    /**< xoshiro256** state, never all zero. */
-    double spare;     /**< second Box-Muller deviate of the last pair. */
-    bool has_spare;   /**< spare holds an unused deviate. */
+    uint64_t s[4];  /**< xoshiro256** state, never all zero. */
+    double spare;   /**< second Box-Muller deviate of the last pair. */
+    bool has_spare; /**< spare holds an unused deviate. */
 } rng_t;
 
 /** Seeds the generator: the state is four splitmix64 outputs of seed. */

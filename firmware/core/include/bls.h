@@ -89,16 +89,16 @@ typedef struct {
 
 /** State of one BLS channel. Read the fields for telemetry; write none. */
 typedef struct {
-    bls_params_t p;  /**< Copy of the parameters. */
-    fx_t inv_norm;   /**< 1 / err_norm, computed at init. */
-    fx_t rho_c;      /**< Sine/sigmoid crossing, computed at init. */
-    fx_t g_a;        /**< Amygdala gain G_A. */
-    fx_t g_ofc;      /**< OFC gain G_OFC. */
-    fx_t mo_int;     /**< Integral of MO, I [s]. */
-    fx_t si;         /**< Last sensory input SI. */
-    fx_t rew;        /**< Last reward Rew. */
-    fx_t mo;         /**< Last output MO = A - OFC (unsigned domain). */
-    fx_t u;          /**< Last signed, bounded output. */
+    bls_params_t p; /**< Copy of the parameters. */
+    fx_t inv_norm;  /**< 1 / err_norm, computed at init. */
+    fx_t rho_c;     /**< Sine/sigmoid crossing, computed at init. */
+    fx_t g_a;       /**< Amygdala gain G_A. */
+    fx_t g_ofc;     /**< OFC gain G_OFC. */
+    fx_t mo_int;    /**< Integral of MO, I [s]. */
+    fx_t si;        /**< Last sensory input SI. */
+    fx_t rew;       /**< Last reward Rew. */
+    fx_t mo;        /**< Last output MO = A - OFC (unsigned domain). */
+    fx_t u;         /**< Last signed, bounded output. */
 } bls_t;
 
 /** Fills p with the documented defaults of channel ch (docs/controller.md). */

@@ -31,7 +31,7 @@ typedef int32_t fx_t; /**< Q16.16 value. */
 #define FX_MAX ((fx_t)INT32_MAX)
 #define FX_MIN ((fx_t)INT32_MIN)
 #define FX_EPS ((fx_t)1)
-#define FX_PI ((fx_t)205887)     /**< pi rounded to Q16.16. */
+#define FX_PI ((fx_t)205887)      /**< pi rounded to Q16.16. */
 #define FX_HALF_PI ((fx_t)102944) /**< pi/2 rounded to Q16.16. */
 #define FX_TWO_PI ((fx_t)411775)  /**< 2*pi rounded to Q16.16. */
 
@@ -39,7 +39,7 @@ typedef int32_t fx_t; /**< Q16.16 value. */
  * Q16.16 constant from a literal, rounded to nearest; folded by the compiler,
  * so it costs no floating point at run time. Only for constant expressions.
  */
-#define FX(x) ((fx_t)((x) >= 0 ? ((x) * 65536.0 + 0.5) : ((x) * 65536.0 - 0.5)))
+#define FX(x) ((fx_t)((x) >= 0 ? ((x)*65536.0 + 0.5) : ((x)*65536.0 - 0.5)))
 
 /*
  * Error bounds in thousandths of an LSB (1 LSB = 2^-16), measured by
@@ -66,8 +66,8 @@ typedef int32_t fx_t; /**< Q16.16 value. */
 #define FX_ERR_SINCOS_Q30_PPB 4 /**< fx_sincos_q30: |err| <= 4e-9 absolute (measured 2.9e-9). */
 
 /* Conversions. Rounding is half away from zero; results saturate. */
-fx_t fx_from_int(int32_t i);          /**< Saturating. Exact inside the range. */
-int32_t fx_to_int(fx_t a);            /**< Rounds half away from zero. Exact. */
+fx_t fx_from_int(int32_t i); /**< Saturating. Exact inside the range. */
+int32_t fx_to_int(fx_t a);   /**< Rounds half away from zero. Exact. */
 /**
  * v * 2^-shift to Q16.16, rounded half away from zero, saturating; exact.
  * Any shift is accepted (shift 0..31 is the usual case; shift < 0 scales up).
@@ -158,24 +158,29 @@ inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
 }
 
 /* Functions. Table-free except a 24-entry const seed table for sqrt. */
-fx_t fx_sqrt(fx_t a);          /**< a <= 0 gives 0. Correctly rounded. */
-fx_t fx_hypot(fx_t a, fx_t b); /**< sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX. */
-fx_t fx_sin(fx_t a);           /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */
-fx_t fx_cos(fx_t a);           /**< Any a. 0.501 LSB. */
-void fx_sincos(fx_t a, fx_t *s, fx_t *c); /**< Both at once (one reduction); either pointer may be NULL. 0.501 LSB. */
+fx_t fx_sqrt(fx_t a); /**< a <= 0 gives 0. Correctly rounded. */
+/** sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX. */
+fx_t fx_hypot(fx_t a, fx_t b);
+fx_t fx_sin(fx_t a); /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */
+fx_t fx_cos(fx_t a); /**< Any a. 0.501 LSB. */
+/** Both at once (one reduction); either pointer may be NULL. 0.501 LSB. */
+void fx_sincos(fx_t a, fx_t *s, fx_t *c);
 /**
  * sin and cos in Q2.30 (int32_t, 1.0 = 2^30), for callers that need more
  * than 16 fraction bits: |error| <= 4e-9 (FX_ERR_SINCOS_Q30_PPB).
  */
 void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c);
-fx_t fx_atan2(fx_t y, fx_t x); /**< In [-FX_PI, FX_PI]; atan2(0, 0) = 0; any inputs incl. FX_MIN. 0.506 LSB. */
+/** In [-FX_PI, FX_PI]; atan2(0, 0) = 0; any inputs incl. FX_MIN. 0.506 LSB. */
+fx_t fx_atan2(fx_t y, fx_t x);
 /**
  * exp(a), saturating to FX_MAX for a >= 681392 (10.3972, where exp(a) no
  * longer fits) and 0 for a < -772243 (exp(a) < 2^-17). |err| <= 0.501 LSB
  * for a <= 0, and 0.5 LSB + 4e-9 exp(a) everywhere (up to 9 LSB near 32768).
  */
 fx_t fx_exp(fx_t a);
-fx_t fx_sigmoid(fx_t a);    /**< 1 / (1 + exp(-a)) in [0, FX_ONE]; sigmoid(-a) = FX_ONE - sigmoid(a) exactly. 0.501 LSB. */
-fx_t fx_wrap_angle(fx_t a); /**< a - 2 pi k in [-pi, pi), correctly rounded; the result lies in [-FX_PI, FX_PI]. */
+fx_t fx_sigmoid(fx_t a); /**< 1 / (1 + exp(-a)) in [0, FX_ONE]; sigmoid(-a) = FX_ONE - sigmoid(a)
+                            exactly. 0.501 LSB. */
+/** a - 2 pi k in [-pi, pi), correctly rounded; the result lies in [-FX_PI, FX_PI]. */
+fx_t fx_wrap_angle(fx_t a);
 
 #endif /* OWMR_FX_H */

@@ -52,7 +52,8 @@
 #include "fx.h"
 
 #define KIN_NUM_WHEELS 4
-#define KIN_FRAC_MAX 31 /**< Upper limit of kin_t.j_frac and kin_t.jp_frac (32-bit output shifts). */
+#define KIN_FRAC_MAX                                                                               \
+    31 /**< Upper limit of kin_t.j_frac and kin_t.jp_frac (32-bit output shifts). */
 
 /** Accepted wheel radius r [m], inclusive, in Q16.16. */
 #define KIN_WHEEL_RADIUS_MIN FX(0.005)
@@ -81,12 +82,12 @@ typedef struct {
 } kin_params_t;
 
 typedef struct {
-    kin_params_t p;                    /**< The layout this instance was built for. */
-    int32_t j[KIN_NUM_WHEELS][3];      /**< J, with j_frac fraction bits. */
-    int32_t jp[3][KIN_NUM_WHEELS];     /**< J+, with jp_frac fraction bits. */
-    int j_frac;                        /**< Fraction bits of j (1..KIN_FRAC_MAX). */
-    int jp_frac;                       /**< Fraction bits of jp (1..KIN_FRAC_MAX). */
-    int64_t det_q30;                   /**< det(B^T B) in Q30, the conditioning measure. */
+    kin_params_t p;                /**< The layout this instance was built for. */
+    int32_t j[KIN_NUM_WHEELS][3];  /**< J, with j_frac fraction bits. */
+    int32_t jp[3][KIN_NUM_WHEELS]; /**< J+, with jp_frac fraction bits. */
+    int j_frac;                    /**< Fraction bits of j (1..KIN_FRAC_MAX). */
+    int jp_frac;                   /**< Fraction bits of jp (1..KIN_FRAC_MAX). */
+    int64_t det_q30;               /**< det(B^T B) in Q30, the conditioning measure. */
 } kin_t;
 
 /** Fills p with the default layout (45/135/225/315 degrees, R = 0.20 m, r = 0.05 m). */

@@ -96,43 +96,43 @@ typedef struct {
 
 /** Parameters of the motion controller. */
 typedef struct {
-    kin_params_t kin;                       /**< Wheel layout. */
-    bls_params_t bls[MOTION_CH_COUNT];      /**< BLS, per channel. */
-    pidc_params_t pid[MOTION_CH_COUNT];     /**< PID, per channel. */
-    motion_ctrl_t ctrl;                     /**< Controller selected at init. */
-    fx_t dt;                                /**< Control period [s]; copied into bls/pid. */
-    fx_t v_max;                             /**< Translation speed limit [m/s], > 0. */
-    fx_t w_max;                             /**< Yaw-rate limit [rad/s], > 0. */
-    fx_t a_max;                             /**< Translation acceleration limit [m/s^2], > 0. */
-    fx_t alpha_max;                         /**< Yaw acceleration limit [rad/s^2], > 0. */
-    fx_t wheel_max;                         /**< Wheel speed limit [rad/s], > 0. */
+    kin_params_t kin;                   /**< Wheel layout. */
+    bls_params_t bls[MOTION_CH_COUNT];  /**< BLS, per channel. */
+    pidc_params_t pid[MOTION_CH_COUNT]; /**< PID, per channel. */
+    motion_ctrl_t ctrl;                 /**< Controller selected at init. */
+    fx_t dt;                            /**< Control period [s]; copied into bls/pid. */
+    fx_t v_max;                         /**< Translation speed limit [m/s], > 0. */
+    fx_t w_max;                         /**< Yaw-rate limit [rad/s], > 0. */
+    fx_t a_max;                         /**< Translation acceleration limit [m/s^2], > 0. */
+    fx_t alpha_max;                     /**< Yaw acceleration limit [rad/s^2], > 0. */
+    fx_t wheel_max;                     /**< Wheel speed limit [rad/s], > 0. */
 } motion_params_t;
 
 /** What one step computed, for the CAN node's telemetry. */
 typedef struct {
-    motion_ctrl_t ctrl;               /**< Controller that ran. */
-    fx_t dist_err;                    /**< d [m]. */
-    fx_t heading_err;                 /**< e_theta [rad], wrapped. */
-    fx_t si[MOTION_CH_COUNT];         /**< BLS sensory inputs (0 under PID). */
-    fx_t rew[MOTION_CH_COUNT];        /**< BLS rewards (0 under PID). */
-    fx_t mo[MOTION_CH_COUNT];         /**< BLS MO, or the PID output, per channel. */
-    fx_t cmd[MOTION_CH_COUNT];        /**< Controller outputs s [m/s] and omega [rad/s]. */
-    motion_twist_t body;              /**< Commanded body twist after all limits. */
-    uint32_t flags;                   /**< MOTION_FLAG_* bits. */
+    motion_ctrl_t ctrl;        /**< Controller that ran. */
+    fx_t dist_err;             /**< d [m]. */
+    fx_t heading_err;          /**< e_theta [rad], wrapped. */
+    fx_t si[MOTION_CH_COUNT];  /**< BLS sensory inputs (0 under PID). */
+    fx_t rew[MOTION_CH_COUNT]; /**< BLS rewards (0 under PID). */
+    fx_t mo[MOTION_CH_COUNT];  /**< BLS MO, or the PID output, per channel. */
+    fx_t cmd[MOTION_CH_COUNT]; /**< Controller outputs s [m/s] and omega [rad/s]. */
+    motion_twist_t body;       /**< Commanded body twist after all limits. */
+    uint32_t flags;            /**< MOTION_FLAG_* bits. */
 } motion_telemetry_t;
 
 /** Motion controller state. */
 typedef struct {
-    motion_params_t p;                /**< Copy of the parameters. */
-    kin_t kin;                        /**< Kinematics. */
-    bls_t bls[MOTION_CH_COUNT];       /**< BLS channels. */
-    pidc_t pid[MOTION_CH_COUNT];      /**< PID channels. */
-    motion_ctrl_t ctrl;               /**< Selected controller. */
-    fx_t dv_max;                      /**< a_max * dt. */
-    fx_t dw_max;                      /**< alpha_max * dt. */
-    motion_pose_t prev_pose;          /**< Pose at the previous step. */
-    motion_twist_t prev_cmd;          /**< World-frame command of the previous step. */
-    uint8_t have_prev;                /**< prev_pose is valid. */
+    motion_params_t p;           /**< Copy of the parameters. */
+    kin_t kin;                   /**< Kinematics. */
+    bls_t bls[MOTION_CH_COUNT];  /**< BLS channels. */
+    pidc_t pid[MOTION_CH_COUNT]; /**< PID channels. */
+    motion_ctrl_t ctrl;          /**< Selected controller. */
+    fx_t dv_max;                 /**< a_max * dt. */
+    fx_t dw_max;                 /**< alpha_max * dt. */
+    motion_pose_t prev_pose;     /**< Pose at the previous step. */
+    motion_twist_t prev_cmd;     /**< World-frame command of the previous step. */
+    uint8_t have_prev;           /**< prev_pose is valid. */
 } motion_t;
 
 /** Fills p with the documented defaults (docs/controller.md), dt = 10 ms. */

@@ -64,15 +64,15 @@ typedef struct {
 
 /** PID state. Read the fields for telemetry; write none. */
 typedef struct {
-    pidc_params_t p;   /**< Copy of the parameters. */
-    fx_t kd_over_dt;   /**< kd / dt, computed at init. */
-    fx_t d_alpha;      /**< Filter coefficient dt / (d_tf + dt). */
-    int64_t ie;        /**< integral(e dt), Q32 (2^-32 units). */
-    int64_t ie_max;    /**< Bound of |ie|: i_max / ki in Q32. */
-    fx_t p_term;       /**< Last P. */
-    fx_t i_term;       /**< Last I. */
-    fx_t d_term;       /**< Filtered D. */
-    fx_t u;            /**< Last output. */
+    pidc_params_t p; /**< Copy of the parameters. */
+    fx_t kd_over_dt; /**< kd / dt, computed at init. */
+    fx_t d_alpha;    /**< Filter coefficient dt / (d_tf + dt). */
+    int64_t ie;      /**< integral(e dt), Q32 (2^-32 units). */
+    int64_t ie_max;  /**< Bound of |ie|: i_max / ki in Q32. */
+    fx_t p_term;     /**< Last P. */
+    fx_t i_term;     /**< Last I. */
+    fx_t d_term;     /**< Filtered D. */
+    fx_t u;          /**< Last output. */
 } pidc_t;
 
 /** Fills p with the documented defaults of channel ch (docs/controller.md). */

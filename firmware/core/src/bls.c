@@ -43,7 +43,7 @@ void bls_default_params(bls_params_t *p, bls_channel_t ch)
 static fx_t mul3_unit(fx_t a, fx_t b, fx_t c)
 {
     int64_t ab = (int64_t)((uint32_t)a * (uint64_t)(uint32_t)b); /* <= 2^32 */
-    return (fx_t)((ab * c + ((int64_t)1 << 31)) >> 32);           /* |.| < 2^28 */
+    return (fx_t)((ab * c + ((int64_t)1 << 31)) >> 32);          /* |.| < 2^28 */
 }
 
 static fx_t sig_curve(fx_t rho)
@@ -94,15 +94,15 @@ static int param_ok(const bls_params_t *p)
         return 0;
     }
     if (p->g_a_max < 0 || p->g_a_max > BLS_PARAM_MAX || p->g_ofc_max < 0 ||
-            p->g_ofc_max > BLS_PARAM_MAX) {
+        p->g_ofc_max > BLS_PARAM_MAX) {
         return 0;
     }
     if (p->g_a_init < 0 || p->g_a_init > p->g_a_max || p->g_ofc_init < -p->g_ofc_max ||
-            p->g_ofc_init > p->g_ofc_max) {
+        p->g_ofc_init > p->g_ofc_max) {
         return 0;
     }
     if (p->rew_max <= 0 || p->rew_max > BLS_PARAM_MAX || p->rew_zero <= 0 ||
-            p->rew_zero > p->rew_max) {
+        p->rew_zero > p->rew_max) {
         return 0;
     }
     if (p->int_max <= 0 || p->out_gain < 0 || p->out_max < 0) {
@@ -165,7 +165,7 @@ static fx_t reward(const bls_t *s, fx_t si)
         return s->p.rew_zero;
     }
     uint64_t q = (uint64_t)(uint32_t)si * (uint32_t)s->mo_int; /* <= 2^16 * 2^31 */
-    fx_t room = s->p.rew_max - si; /* rew_max - 1 <= room < rew_max */
+    fx_t room = s->p.rew_max - si;                             /* rew_max - 1 <= room < rew_max */
     if (q == 0 || room <= 0) {
         return s->p.rew_max;
     }

@@ -277,7 +277,7 @@ static uint32_t recip_q30(uint32_t d)
     uint32_t r = 3031741621u - (uint32_t)(((uint64_t)2021161080u * d) >> 32);
     for (int i = 0; i < 3; i++) {
         uint32_t p = (uint32_t)(((uint64_t)d * r) >> 32); /* D R, Q.30 */
-        uint32_t e = 2147483648u - p;                      /* 2 - D R, Q.30 */
+        uint32_t e = 2147483648u - p;                     /* 2 - D R, Q.30 */
         r = (uint32_t)(((uint64_t)r * e) >> 30);
     }
     return r;

@@ -213,7 +213,8 @@ int kin_init(kin_t *k, const kin_params_t *p)
             if (u < 2) {
                 x = muldiv((uint64_t)r, an, (uint64_t)det, 40 - 16 - 2);
             } else {
-                int64_t y = muldiv((uint64_t)r, an, (uint64_t)det, 56 - 16 - 2); /* (r N/det) 2^56 */
+                int64_t y =
+                    muldiv((uint64_t)r, an, (uint64_t)det, 56 - 16 - 2); /* (r N/det) 2^56 */
                 x = muldiv((uint64_t)y, 1u, (uint64_t)rr, 0);
             }
             jp40[u * KIN_NUM_WHEELS + i] = with_sign(x, n < 0);
@@ -260,7 +261,8 @@ int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS
     }
     unsigned sat = 0;
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
-        int64_t acc = (int64_t)k->j[i][0] * vx + (int64_t)k->j[i][1] * vy + (int64_t)k->j[i][2] * wz;
+        int64_t acc =
+            (int64_t)k->j[i][0] * vx + (int64_t)k->j[i][1] * vy + (int64_t)k->j[i][2] * wz;
         w[i] = out_round(acc, f, &sat);
     }
     return sat != 0u ? FW_ERANGE : FW_OK;

@@ -21,7 +21,8 @@ typedef struct {
 
 typedef struct {
     void (*reset)(motion_t *m);
-    void (*step)(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT], motion_telemetry_t *tm);
+    void (*step)(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_COUNT],
+                 motion_telemetry_t *tm);
 } ctrl_ops_t;
 
 /* round(n / d) for d > 0, saturated to [-FX_MAX, FX_MAX]. */
@@ -130,8 +131,8 @@ static void pid_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_C
 
 /* Indexed by motion_ctrl_t. */
 static const ctrl_ops_t ctrl_table[MOTION_CTRL_COUNT] = {
-        [MOTION_CTRL_BLS] = {bls_ctrl_reset, bls_ctrl_step},
-        [MOTION_CTRL_PID] = {pid_ctrl_reset, pid_ctrl_step},
+    [MOTION_CTRL_BLS] = {bls_ctrl_reset, bls_ctrl_step},
+    [MOTION_CTRL_PID] = {pid_ctrl_reset, pid_ctrl_step},
 };
 
 void motion_default_params(motion_params_t *p)
@@ -159,8 +160,7 @@ int motion_init(motion_t *m, const motion_params_t *p)
         return FW_EFAULT;
     }
     if ((unsigned)p->ctrl >= (unsigned)MOTION_CTRL_COUNT || p->dt <= 0 || p->dt > FX_ONE ||
-            p->v_max <= 0 || p->w_max <= 0 || p->a_max <= 0 || p->alpha_max <= 0 ||
-            p->wheel_max <= 0) {
+        p->v_max <= 0 || p->w_max <= 0 || p->a_max <= 0 || p->alpha_max <= 0 || p->wheel_max <= 0) {
         return FW_EINVAL;
     }
     m->p = *p;

@@ -40,9 +40,9 @@ int pidc_init(pidc_t *c, const pidc_params_t *p)
         return FW_EFAULT;
     }
     if (!in_range(p->dt, 1, FX_ONE) || !in_range(p->kp, 0, PIDC_PARAM_MAX) ||
-            !in_range(p->ki, 0, PIDC_PARAM_MAX) || !in_range(p->kd, 0, PIDC_PARAM_MAX) ||
-            !in_range(p->i_max, 0, PIDC_PARAM_MAX) || !in_range(p->d_tf, 0, PIDC_PARAM_MAX) ||
-            p->out_min > p->out_max) {
+        !in_range(p->ki, 0, PIDC_PARAM_MAX) || !in_range(p->kd, 0, PIDC_PARAM_MAX) ||
+        !in_range(p->i_max, 0, PIDC_PARAM_MAX) || !in_range(p->d_tf, 0, PIDC_PARAM_MAX) ||
+        p->out_min > p->out_max) {
         return FW_EINVAL;
     }
     c->p = *p;

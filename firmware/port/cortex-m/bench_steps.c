@@ -29,9 +29,12 @@
 
 /* Markers: distinct bodies so no two are folded into one symbol. */
 volatile uint32_t bench_sink;
-#define MARKER(name, v) \
-    __attribute__((noinline, used)) void name(void); \
-    __attribute__((noinline, used)) void name(void) { bench_sink = (v); }
+#define MARKER(name, v)                                                                            \
+    __attribute__((noinline, used)) void name(void);                                               \
+    __attribute__((noinline, used)) void name(void)                                                \
+    {                                                                                              \
+        bench_sink = (v);                                                                          \
+    }
 MARKER(bench_begin_empty, 1u)
 MARKER(bench_begin_motion_bls, 2u)
 MARKER(bench_begin_motion_pid, 3u)
@@ -42,7 +45,8 @@ MARKER(bench_end, 7u)
 
 static motion_t motion;
 
-static void plant_step(const kin_t *k, fx_t dt, const fx_t w[KIN_NUM_WHEELS], motion_pose_t *pose) {
+static void plant_step(const kin_t *k, fx_t dt, const fx_t w[KIN_NUM_WHEELS], motion_pose_t *pose)
+{
     fx_t vx = 0, vy = 0, wz = 0, sn = 0, cs = 0;
     (void)kin_forward(k, w, &vx, &vy, &wz);
     fx_sincos(pose->theta, &sn, &cs);
@@ -51,7 +55,8 @@ static void plant_step(const kin_t *k, fx_t dt, const fx_t w[KIN_NUM_WHEELS], mo
     pose->theta = fx_add(pose->theta, fx_mul(wz, dt));
 }
 
-static int run_motion(motion_ctrl_t ctrl, int steps, int marked) {
+static int run_motion(motion_ctrl_t ctrl, int steps, int marked)
+{
     motion_params_t p;
     motion_default_params(&p);
     p.ctrl = ctrl;
@@ -77,13 +82,15 @@ static int run_motion(motion_ctrl_t ctrl, int steps, int marked) {
         }
         plant_step(&motion.kin, p.dt, w, &pose);
     }
-    printf("%s: after %d steps pose (%ld, %ld, %ld) mm/mrad\n", ctrl == MOTION_CTRL_BLS ? "bls" : "pid", steps,
+    printf("%s: after %d steps pose (%ld, %ld, %ld) mm/mrad\n",
+           ctrl == MOTION_CTRL_BLS ? "bls" : "pid", steps,
            (long)fx_to_int(fx_mul(pose.x, FX(1000.0))), (long)fx_to_int(fx_mul(pose.y, FX(1000.0))),
            (long)fx_to_int(fx_mul(pose.theta, FX(1000.0))));
     return 0;
 }
 
-static int run_bls(int steps, int marked) {
+static int run_bls(int steps, int marked)
+{
     bls_params_t p;
     bls_default_params(&p, BLS_CH_TRANS);
     bls_t b;
@@ -107,7 +114,8 @@ static int run_bls(int steps, int marked) {
     return acc == 0; /* a dead controller would be a broken benchmark */
 }
 
-static int run_pid(int steps, int marked) {
+static int run_pid(int steps, int marked)
+{
     pidc_params_t p;
     pidc_default_params(&p, PIDC_CH_TRANS);
     pidc_t c;
@@ -127,11 +135,13 @@ static int run_pid(int steps, int marked) {
         dy = fx_mul(u, p.dt);
         y = fx_add(y, dy);
     }
-    printf("pidc_step: final error %ld mm\n", (long)fx_to_int(fx_mul(fx_sub(target, y), FX(1000.0))));
+    printf("pidc_step: final error %ld mm\n",
+           (long)fx_to_int(fx_mul(fx_sub(target, y), FX(1000.0))));
     return 0;
 }
 
-static int run_kin(int steps, int marked) {
+static int run_kin(int steps, int marked)
+{
     kin_params_t p;
     kin_default_params(&p);
     kin_t k;
@@ -156,7 +166,8 @@ static int run_kin(int steps, int marked) {
 }
 
 #ifdef __arm__
-int main(void) {
+int main(void)
+{
     int rc = 0;
     for (int n = 0; n < 20; n++) {
         bench_begin_empty();
@@ -170,7 +181,8 @@ int main(void) {
     return rc;
 }
 #else
-int main(int argc, char **argv) {
+int main(int argc, char **argv)
+{
     if (argc != 3) {
         fprintf(stderr, "usage: %s motion-bls|motion-pid|bls|pid|kin STEPS\n", argv[0]);
         return 2;

@@ -10,7 +10,8 @@
 #define ISO_BITRATE_MAX 1000000u
 
 /* Polls until (reg & mask) == want, at most dev->timeout_polls times. */
-static int wait_bits(const bxcan_t *dev, volatile const uint32_t *reg, uint32_t mask, uint32_t want) {
+static int wait_bits(const bxcan_t *dev, volatile const uint32_t *reg, uint32_t mask, uint32_t want)
+{
     for (uint32_t i = 0; i < dev->timeout_polls; i++) {
         if ((*reg & mask) == want) {
             return FW_OK;
@@ -23,7 +24,8 @@ static int wait_bits(const bxcan_t *dev, volatile const uint32_t *reg, uint32_t 
 }
 
 int bxcan_bit_timing(uint32_t pclk_hz, uint32_t bitrate, uint16_t sample_permille, uint8_t sjw,
-                     uint32_t *btr) {
+                     uint32_t *btr)
+{
     if (btr == NULL) {
         return FW_EFAULT;
     }
@@ -60,8 +62,9 @@ int bxcan_bit_timing(uint32_t pclk_hz, uint32_t bitrate, uint16_t sample_permill
             if (err < best_err) {
                 uint32_t j = sjw < ts2 ? sjw : ts2;
                 best_err = err;
-                best = ((uint32_t)(brp - 1u) & BXCAN_BTR_BRP_MASK) | ((ts1 - 1u) << BXCAN_BTR_TS1_SHIFT) |
-                       ((ts2 - 1u) << BXCAN_BTR_TS2_SHIFT) | ((j - 1u) << BXCAN_BTR_SJW_SHIFT);
+                best = ((uint32_t)(brp - 1u) & BXCAN_BTR_BRP_MASK) |
+                       ((ts1 - 1u) << BXCAN_BTR_TS1_SHIFT) | ((ts2 - 1u) << BXCAN_BTR_TS2_SHIFT) |
+                       ((j - 1u) << BXCAN_BTR_SJW_SHIFT);
             }
         }
     }
@@ -72,21 +75,26 @@ int bxcan_bit_timing(uint32_t pclk_hz, uint32_t bitrate, uint16_t sample_permill
     return FW_OK;
 }
 
-static uint32_t btr_tq(uint32_t btr) {
-    return 1u + (((btr >> BXCAN_BTR_TS1_SHIFT) & 0xFu) + 1u) + (((btr >> BXCAN_BTR_TS2_SHIFT) & 0x7u) + 1u);
+static uint32_t btr_tq(uint32_t btr)
+{
+    return 1u + (((btr >> BXCAN_BTR_TS1_SHIFT) & 0xFu) + 1u) +
+           (((btr >> BXCAN_BTR_TS2_SHIFT) & 0x7u) + 1u);
 }
 
-uint16_t bxcan_btr_sample_permille(uint32_t btr) {
+uint16_t bxcan_btr_sample_permille(uint32_t btr)
+{
     uint32_t ts1 = ((btr >> BXCAN_BTR_TS1_SHIFT) & 0xFu) + 1u;
     return (uint16_t)((1000u * (1u + ts1)) / btr_tq(btr));
 }
 
-uint32_t bxcan_btr_bitrate(uint32_t pclk_hz, uint32_t btr) {
+uint32_t bxcan_btr_bitrate(uint32_t pclk_hz, uint32_t btr)
+{
     uint32_t brp = (btr & BXCAN_BTR_BRP_MASK) + 1u;
     return pclk_hz / (brp * btr_tq(btr));
 }
 
-int bxcan_init(bxcan_t *dev, volatile bxcan_regs_t *regs, const bxcan_config_t *cfg) {
+int bxcan_init(bxcan_t *dev, volatile bxcan_regs_t *regs, const bxcan_config_t *cfg)
+{
     if (dev == NULL || regs == NULL || cfg == NULL) {
         return FW_EFAULT;
     }
@@ -130,8 +138,8 @@ int bxcan_init(bxcan_t *dev, volatile bxcan_regs_t *regs, const bxcan_config_t *
     regs->IER = 0u;
 
     /* All 28 banks to this controller, all inactive, 32-bit mask, FIFO 0. */
-    regs->FMR = (regs->FMR & ~BXCAN_FMR_CAN2SB_MASK) | (BXCAN_FILTER_BANKS << BXCAN_FMR_CAN2SB_SHIFT) |
-                BXCAN_FMR_FINIT;
+    regs->FMR = (regs->FMR & ~BXCAN_FMR_CAN2SB_MASK) |
+                (BXCAN_FILTER_BANKS << BXCAN_FMR_CAN2SB_SHIFT) | BXCAN_FMR_FINIT;
     regs->FA1R = 0u;
     regs->FM1R = 0u;
     regs->FS1R = 0x0FFFFFFFu;
@@ -140,7 +148,8 @@ int bxcan_init(bxcan_t *dev, volatile bxcan_regs_t *regs, const bxcan_config_t *
     return FW_OK;
 }
 
-int hal_can_start(bxcan_t *dev) {
+int hal_can_start(bxcan_t *dev)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -150,7 +159,8 @@ int hal_can_start(bxcan_t *dev) {
     return rc;
 }
 
-int hal_can_stop(bxcan_t *dev) {
+int hal_can_stop(bxcan_t *dev)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -160,20 +170,24 @@ int hal_can_stop(bxcan_t *dev) {
 }
 
 /* Identifier in the TIR/RIR/filter register layout. */
-static uint32_t id_reg(uint32_t id, uint8_t flags) {
+static uint32_t id_reg(uint32_t id, uint8_t flags)
+{
     if (flags & HAL_CAN_FLAG_EXT) {
-        return (id << BXCAN_ID_EXID_SHIFT) | BXCAN_ID_IDE | ((flags & HAL_CAN_FLAG_RTR) ? BXCAN_ID_RTR : 0u);
+        return (id << BXCAN_ID_EXID_SHIFT) | BXCAN_ID_IDE |
+               ((flags & HAL_CAN_FLAG_RTR) ? BXCAN_ID_RTR : 0u);
     }
     return (id << BXCAN_ID_STID_SHIFT) | ((flags & HAL_CAN_FLAG_RTR) ? BXCAN_ID_RTR : 0u);
 }
 
-static bool id_fits(uint32_t id, uint8_t flags) {
+static bool id_fits(uint32_t id, uint8_t flags)
+{
     return id <= ((flags & HAL_CAN_FLAG_EXT) ? HAL_CAN_EXT_ID_MAX : HAL_CAN_STD_ID_MAX);
 }
 
 /* Writes one bank under FINIT, with the bank inactive while it changes. */
-static void filter_write(volatile bxcan_regs_t *r, uint8_t bank, bool list, uint8_t fifo, uint32_t fr1,
-                         uint32_t fr2) {
+static void filter_write(volatile bxcan_regs_t *r, uint8_t bank, bool list, uint8_t fifo,
+                         uint32_t fr1, uint32_t fr2)
+{
     uint32_t bit = 1u << bank;
     r->FMR |= BXCAN_FMR_FINIT;
     r->FA1R &= ~bit;
@@ -195,12 +209,14 @@ static void filter_write(volatile bxcan_regs_t *r, uint8_t bank, bool list, uint
 }
 
 int hal_can_filter_mask(bxcan_t *dev, uint8_t bank, uint32_t id, uint32_t mask, uint8_t flags,
-                        bool match_rtr, uint8_t fifo) {
+                        bool match_rtr, uint8_t fifo)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
-    if (bank >= BXCAN_FILTER_BANKS || fifo >= BXCAN_RX_FIFOS || (flags & ~(HAL_CAN_FLAG_EXT | HAL_CAN_FLAG_RTR)) ||
-        !id_fits(id, flags) || !id_fits(mask, flags)) {
+    if (bank >= BXCAN_FILTER_BANKS || fifo >= BXCAN_RX_FIFOS ||
+        (flags & ~(HAL_CAN_FLAG_EXT | HAL_CAN_FLAG_RTR)) || !id_fits(id, flags) ||
+        !id_fits(mask, flags)) {
         return FW_EINVAL;
     }
     uint32_t fr1 = id_reg(id, flags);
@@ -210,7 +226,9 @@ int hal_can_filter_mask(bxcan_t *dev, uint8_t bank, uint32_t id, uint32_t mask, 
     return FW_OK;
 }
 
-int hal_can_filter_list(bxcan_t *dev, uint8_t bank, uint32_t id1, uint32_t id2, uint8_t flags, uint8_t fifo) {
+int hal_can_filter_list(bxcan_t *dev, uint8_t bank, uint32_t id1, uint32_t id2, uint8_t flags,
+                        uint8_t fifo)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -222,7 +240,8 @@ int hal_can_filter_list(bxcan_t *dev, uint8_t bank, uint32_t id1, uint32_t id2, 
     return FW_OK;
 }
 
-int hal_can_filter_disable(bxcan_t *dev, uint8_t bank) {
+int hal_can_filter_disable(bxcan_t *dev, uint8_t bank)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -235,7 +254,8 @@ int hal_can_filter_disable(bxcan_t *dev, uint8_t bank) {
     return FW_OK;
 }
 
-int bxcan_fmi_to_bank(const bxcan_t *dev, uint8_t fifo, uint8_t fmi, uint8_t *bank, uint8_t *entry) {
+int bxcan_fmi_to_bank(const bxcan_t *dev, uint8_t fifo, uint8_t fmi, uint8_t *bank, uint8_t *entry)
+{
     if (dev == NULL || dev->regs == NULL || bank == NULL || entry == NULL) {
         return FW_EFAULT;
     }
@@ -268,7 +288,8 @@ int bxcan_fmi_to_bank(const bxcan_t *dev, uint8_t fifo, uint8_t fmi, uint8_t *ba
     return FW_ENOENT;
 }
 
-int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox) {
+int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox)
+{
     if (dev == NULL || dev->regs == NULL || frame == NULL) {
         return FW_EFAULT;
     }
@@ -293,8 +314,10 @@ int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox) {
     }
     const uint8_t *d = frame->data;
     r->tx[m].TDTR = frame->dlc;
-    r->tx[m].TDLR = (uint32_t)d[0] | ((uint32_t)d[1] << 8) | ((uint32_t)d[2] << 16) | ((uint32_t)d[3] << 24);
-    r->tx[m].TDHR = (uint32_t)d[4] | ((uint32_t)d[5] << 8) | ((uint32_t)d[6] << 16) | ((uint32_t)d[7] << 24);
+    r->tx[m].TDLR =
+        (uint32_t)d[0] | ((uint32_t)d[1] << 8) | ((uint32_t)d[2] << 16) | ((uint32_t)d[3] << 24);
+    r->tx[m].TDHR =
+        (uint32_t)d[4] | ((uint32_t)d[5] << 8) | ((uint32_t)d[6] << 16) | ((uint32_t)d[7] << 24);
     /* The request bit goes last, with the identifier, in one write. */
     r->tx[m].TIR = id_reg(frame->id, frame->flags) | BXCAN_ID_TXRQ;
     if (mailbox != NULL) {
@@ -303,7 +326,8 @@ int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox) {
     return FW_OK;
 }
 
-int hal_can_tx_poll(bxcan_t *dev, uint8_t *done_mask, uint8_t *failed_mask) {
+int hal_can_tx_poll(bxcan_t *dev, uint8_t *done_mask, uint8_t *failed_mask)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -336,7 +360,8 @@ int hal_can_tx_poll(bxcan_t *dev, uint8_t *done_mask, uint8_t *failed_mask) {
     return FW_OK;
 }
 
-int hal_can_tx_abort(bxcan_t *dev, uint8_t mailbox) {
+int hal_can_tx_abort(bxcan_t *dev, uint8_t mailbox)
+{
     if (dev == NULL || dev->regs == NULL) {
         return FW_EFAULT;
     }
@@ -350,7 +375,8 @@ int hal_can_tx_abort(bxcan_t *dev, uint8_t mailbox) {
     return FW_OK;
 }
 
-int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *filter_index) {
+int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *filter_index)
+{
     if (dev == NULL || dev->regs == NULL || frame == NULL) {
         return FW_EFAULT;
     }
@@ -402,7 +428,8 @@ int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *fi
     return FW_OK;
 }
 
-int hal_can_status(bxcan_t *dev, hal_can_status_t *status) {
+int hal_can_status(bxcan_t *dev, hal_can_status_t *status)
+{
     if (dev == NULL || dev->regs == NULL || status == NULL) {
         return FW_EFAULT;
     }

@@ -57,19 +57,19 @@ typedef struct {
 
 /** The bxCAN register block, laid out as in RM0090 table 184. */
 typedef struct {
-    volatile uint32_t MCR;  /**< 0x000 master control */
-    volatile uint32_t MSR;  /**< 0x004 master status */
-    volatile uint32_t TSR;  /**< 0x008 transmit status */
-    volatile uint32_t RFR[BXCAN_RX_FIFOS]; /**< 0x00C RF0R, 0x010 RF1R */
-    volatile uint32_t IER;  /**< 0x014 interrupt enable */
-    volatile uint32_t ESR;  /**< 0x018 error status */
-    volatile uint32_t BTR;  /**< 0x01C bit timing */
-    uint32_t reserved0[88]; /**< 0x020..0x17F */
+    volatile uint32_t MCR;                     /**< 0x000 master control */
+    volatile uint32_t MSR;                     /**< 0x004 master status */
+    volatile uint32_t TSR;                     /**< 0x008 transmit status */
+    volatile uint32_t RFR[BXCAN_RX_FIFOS];     /**< 0x00C RF0R, 0x010 RF1R */
+    volatile uint32_t IER;                     /**< 0x014 interrupt enable */
+    volatile uint32_t ESR;                     /**< 0x018 error status */
+    volatile uint32_t BTR;                     /**< 0x01C bit timing */
+    uint32_t reserved0[88];                    /**< 0x020..0x17F */
     bxcan_tx_mailbox_t tx[BXCAN_TX_MAILBOXES]; /**< 0x180..0x1AF */
     bxcan_rx_mailbox_t rx[BXCAN_RX_FIFOS];     /**< 0x1B0..0x1CF */
-    uint32_t reserved1[12]; /**< 0x1D0..0x1FF */
-    volatile uint32_t FMR;  /**< 0x200 filter master */
-    volatile uint32_t FM1R; /**< 0x204 filter mode: 1 = list */
+    uint32_t reserved1[12];                    /**< 0x1D0..0x1FF */
+    volatile uint32_t FMR;                     /**< 0x200 filter master */
+    volatile uint32_t FM1R;                    /**< 0x204 filter mode: 1 = list */
     uint32_t reserved2;
     volatile uint32_t FS1R; /**< 0x20C filter scale: 1 = single 32-bit */
     uint32_t reserved3;
@@ -159,18 +159,19 @@ typedef void (*bxcan_poll_fn)(void *ctx);
 
 /** Settings for bxcan_init(). */
 typedef struct {
-    uint32_t pclk_hz;          /**< APB1 clock feeding the controller. */
-    uint32_t bitrate;          /**< Bits per second, e.g. 500000. */
-    uint16_t sample_permille;  /**< Desired sample point, 500..900 (875 = 87.5 %). */
-    uint8_t sjw;               /**< Resynchronisation jump width 1..4 (0 means 1). */
-    uint8_t loopback;          /**< Non-zero: internal loopback (BTR.LBKM). */
-    uint8_t silent;            /**< Non-zero: listen-only (BTR.SILM). */
-    uint8_t auto_bus_off;      /**< Non-zero: hardware leaves bus-off by itself (MCR.ABOM). */
-    uint8_t no_retransmit;     /**< Non-zero: one attempt per frame (MCR.NART). */
-    uint8_t tx_fifo_order;     /**< Non-zero: send in request order, not by identifier (MCR.TXFP). */
-    uint32_t timeout_polls;    /**< Bound of every wait, in polls of the status register (0: 100000). */
-    bxcan_poll_fn poll;        /**< Optional; e.g. a watchdog kick. NULL for none. */
-    void *poll_ctx;            /**< Passed to poll. */
+    uint32_t pclk_hz;         /**< APB1 clock feeding the controller. */
+    uint32_t bitrate;         /**< Bits per second, e.g. 500000. */
+    uint16_t sample_permille; /**< Desired sample point, 500..900 (875 = 87.5 %). */
+    uint8_t sjw;              /**< Resynchronisation jump width 1..4 (0 means 1). */
+    uint8_t loopback;         /**< Non-zero: internal loopback (BTR.LBKM). */
+    uint8_t silent;           /**< Non-zero: listen-only (BTR.SILM). */
+    uint8_t auto_bus_off;     /**< Non-zero: hardware leaves bus-off by itself (MCR.ABOM). */
+    uint8_t no_retransmit;    /**< Non-zero: one attempt per frame (MCR.NART). */
+    uint8_t tx_fifo_order;    /**< Non-zero: send in request order, not by identifier (MCR.TXFP). */
+    uint32_t
+        timeout_polls;  /**< Bound of every wait, in polls of the status register (0: 100000). */
+    bxcan_poll_fn poll; /**< Optional; e.g. a watchdog kick. NULL for none. */
+    void *poll_ctx;     /**< Passed to poll. */
 } bxcan_config_t;
 
 /** One controller instance. */
@@ -179,11 +180,11 @@ typedef struct {
     uint32_t timeout_polls;      /**< Bound of every wait. */
     bxcan_poll_fn poll;          /**< See bxcan_config_t. */
     void *poll_ctx;
-    uint32_t tx_ok;              /**< Completed transmissions. */
-    uint32_t tx_failed;          /**< Lost arbitration, error or aborted. */
-    uint32_t rx_frames;          /**< Frames read out. */
-    uint32_t rx_overruns;        /**< FIFO overruns seen (both FIFOs). */
-    uint8_t started;             /**< 1 between hal_can_start() and hal_can_stop(). */
+    uint32_t tx_ok;       /**< Completed transmissions. */
+    uint32_t tx_failed;   /**< Lost arbitration, error or aborted. */
+    uint32_t rx_frames;   /**< Frames read out. */
+    uint32_t rx_overruns; /**< FIFO overruns seen (both FIFOs). */
+    uint8_t started;      /**< 1 between hal_can_start() and hal_can_stop(). */
 } bxcan_t;
 
 typedef bxcan_t hal_can_t;
@@ -273,7 +274,8 @@ int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox);
  */
 int hal_can_tx_poll(bxcan_t *dev, uint8_t *done_mask, uint8_t *failed_mask);
 
-/** Requests abort of a pending mailbox. FW_OK, FW_EFAULT, FW_EINVAL (m > 2) or FW_EALREADY (empty). */
+/** Requests abort of a pending mailbox. FW_OK, FW_EFAULT, FW_EINVAL (m > 2) or FW_EALREADY (empty).
+ */
 int hal_can_tx_abort(bxcan_t *dev, uint8_t mailbox);
 
 /**

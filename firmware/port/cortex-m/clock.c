@@ -3,7 +3,8 @@
 #include "fw_err.h"
 #include "stm32f4.h"
 
-static int wait_set(volatile const uint32_t *reg, uint32_t mask, uint32_t want) {
+static int wait_set(volatile const uint32_t *reg, uint32_t mask, uint32_t want)
+{
     for (uint32_t i = 0; i < CLOCK_READY_POLLS; i++) {
         if ((*reg & mask) == want) {
             return FW_OK;
@@ -12,7 +13,8 @@ static int wait_set(volatile const uint32_t *reg, uint32_t mask, uint32_t want) 
     return FW_ETIMEDOUT;
 }
 
-int clock_init(clock_info_t *info) {
+int clock_init(clock_info_t *info)
+{
     stm32_rcc_t *rcc = STM32_RCC;
     info->sysclk_hz = CLOCK_HSI_HZ;
     info->pclk1_hz = CLOCK_HSI_HZ;
@@ -43,13 +45,15 @@ int clock_init(clock_info_t *info) {
     return FW_OK;
 }
 
-void clock_enable_can1(void) {
+void clock_enable_can1(void)
+{
     stm32_rcc_t *rcc = STM32_RCC;
     rcc->AHB1ENR |= RCC_AHB1ENR_GPIOBEN;
     rcc->APB1ENR |= RCC_APB1ENR_CAN1EN;
     rcc->APB1RSTR |= RCC_APB1RSTR_CAN1RST;
     rcc->APB1RSTR &= ~RCC_APB1RSTR_CAN1RST;
     stm32_gpio_t *gpio = STM32_GPIOB;
-    gpio->MODER = (gpio->MODER & ~((3u << 16) | (3u << 18))) | (GPIO_MODE_AF << 16) | (GPIO_MODE_AF << 18);
+    gpio->MODER =
+        (gpio->MODER & ~((3u << 16) | (3u << 18))) | (GPIO_MODE_AF << 16) | (GPIO_MODE_AF << 18);
     gpio->AFR[1] = (gpio->AFR[1] & ~0xFFu) | GPIO_AF9_CAN1 | (GPIO_AF9_CAN1 << 4);
 }

@@ -9,14 +9,14 @@
 #include <stdint.h>
 
 typedef struct {
-    volatile uint32_t CPUID; /* 0x00 */
-    volatile uint32_t ICSR;  /* 0x04 */
-    volatile uint32_t VTOR;  /* 0x08 */
-    volatile uint32_t AIRCR; /* 0x0C */
-    volatile uint32_t SCR;   /* 0x10 */
-    volatile uint32_t CCR;   /* 0x14 */
+    volatile uint32_t CPUID;   /* 0x00 */
+    volatile uint32_t ICSR;    /* 0x04 */
+    volatile uint32_t VTOR;    /* 0x08 */
+    volatile uint32_t AIRCR;   /* 0x0C */
+    volatile uint32_t SCR;     /* 0x10 */
+    volatile uint32_t CCR;     /* 0x14 */
     volatile uint8_t SHPR[12]; /* 0x18: system handler priorities, exceptions 4..15 */
-    volatile uint32_t SHCSR; /* 0x24 */
+    volatile uint32_t SHCSR;   /* 0x24 */
 } scb_regs_t;
 
 typedef struct {
@@ -51,7 +51,13 @@ typedef struct {
 /* Exception 15 (SysTick) priority sits in SHPR[15 - 4]. */
 #define SCB_SHPR_SYSTICK 11
 
-static inline void nvic_enable_irq(uint32_t irqn) { NVIC->ISER[irqn >> 5] = 1u << (irqn & 31u); }
-static inline void nvic_set_priority(uint32_t irqn, uint8_t prio) { NVIC->IPR[irqn] = prio; }
+static inline void nvic_enable_irq(uint32_t irqn)
+{
+    NVIC->ISER[irqn >> 5] = 1u << (irqn & 31u);
+}
+static inline void nvic_set_priority(uint32_t irqn, uint8_t prio)
+{
+    NVIC->IPR[irqn] = prio;
+}
 
 #endif /* OWMR_CORTEX_M4_H */

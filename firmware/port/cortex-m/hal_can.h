@@ -23,10 +23,10 @@
 
 /** One classic CAN frame. */
 typedef struct {
-    uint32_t id;      /**< 11-bit or, with HAL_CAN_FLAG_EXT, 29-bit identifier. */
-    uint8_t dlc;      /**< 0..8 data bytes. */
-    uint8_t flags;    /**< HAL_CAN_FLAG_* bits. */
-    uint8_t data[8];  /**< Payload; bytes past dlc are 0 on receive. */
+    uint32_t id;     /**< 11-bit or, with HAL_CAN_FLAG_EXT, 29-bit identifier. */
+    uint8_t dlc;     /**< 0..8 data bytes. */
+    uint8_t flags;   /**< HAL_CAN_FLAG_* bits. */
+    uint8_t data[8]; /**< Payload; bytes past dlc are 0 on receive. */
 } hal_can_frame_t;
 
 /** Fault confinement state (ISO 11898-1). */

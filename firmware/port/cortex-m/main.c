@@ -42,7 +42,8 @@ static volatile uint32_t control_steps;
 static bxcan_t can;
 static uint8_t can_up;
 
-static void control_step(void) {
+static void control_step(void)
+{
     motion_telemetry_t tm;
     motion_step(&motion, &pose, &target, NULL, wheels, &tm);
     fx_t vx = 0, vy = 0, wz = 0, sn = 0, cs = 0;
@@ -54,7 +55,8 @@ static void control_step(void) {
     control_steps = control_steps + 1u;
 }
 
-void SysTick_Handler(void) {
+void SysTick_Handler(void)
+{
     uint32_t t = ticks + 1u;
     ticks = t;
     if (motion_divider != 0u && t % motion_divider == 0u) {
@@ -62,7 +64,8 @@ void SysTick_Handler(void) {
     }
 }
 
-static int can_setup(const clock_info_t *clk) {
+static int can_setup(const clock_info_t *clk)
+{
     clock_enable_can1();
     const bxcan_config_t cfg = {
         .pclk_hz = clk->pclk1_hz,
@@ -91,7 +94,8 @@ static int can_setup(const clock_info_t *clk) {
     return rc;
 }
 
-int main(void) {
+int main(void)
+{
     clock_info_t clk;
     (void)clock_init(&clk); /* on FW_ETIMEDOUT clk describes the HSI fallback */
     can_up = can_setup(&clk) == FW_OK;

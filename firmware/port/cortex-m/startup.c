@@ -70,7 +70,8 @@ typedef void (*vector_t)(void);
  * the named ones override it; reserved system entries (7..10, 13) stay 0. */
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Woverride-init"
-__attribute__((section(".isr_vector"), used)) const vector_t owmr_vector_table[16 + STM32F40X_IRQ_COUNT] = {
+__attribute__((section(".isr_vector"), used))
+const vector_t owmr_vector_table[16 + STM32F40X_IRQ_COUNT] = {
     [16 ... 16 + STM32F40X_IRQ_COUNT - 1] = Default_Handler,
     [0] = (vector_t)(uintptr_t)_estack,
     [1] = Reset_Handler,
@@ -90,7 +91,8 @@ __attribute__((section(".isr_vector"), used)) const vector_t owmr_vector_table[1
 };
 #pragma GCC diagnostic pop
 
-__attribute__((noreturn)) void Reset_Handler(void) {
+__attribute__((noreturn)) void Reset_Handler(void)
+{
     /* The linker's section bounds are distinct symbols: count words by address. */
     const uint32_t n_data = (uint32_t)((uintptr_t)_edata - (uintptr_t)_sdata) / 4u;
     const uint32_t n_bss = (uint32_t)((uintptr_t)_ebss - (uintptr_t)_sbss) / 4u;
@@ -114,7 +116,8 @@ __attribute__((noreturn)) void Reset_Handler(void) {
 #endif
 }
 
-void Default_Handler(void) {
+void Default_Handler(void)
+{
 #ifdef OWMR_SEMIHOST
     uint32_t ipsr;
     __asm volatile("mrs %0, ipsr" : "=r"(ipsr));

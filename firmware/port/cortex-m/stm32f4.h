@@ -20,12 +20,12 @@ typedef struct {
     volatile uint32_t APB1RSTR; /* 0x20 */
     volatile uint32_t APB2RSTR; /* 0x24 */
     uint32_t reserved1[2];
-    volatile uint32_t AHB1ENR;  /* 0x30 */
-    volatile uint32_t AHB2ENR;  /* 0x34 */
-    volatile uint32_t AHB3ENR;  /* 0x38 */
+    volatile uint32_t AHB1ENR; /* 0x30 */
+    volatile uint32_t AHB2ENR; /* 0x34 */
+    volatile uint32_t AHB3ENR; /* 0x38 */
     uint32_t reserved2;
-    volatile uint32_t APB1ENR;  /* 0x40 */
-    volatile uint32_t APB2ENR;  /* 0x44 */
+    volatile uint32_t APB1ENR; /* 0x40 */
+    volatile uint32_t APB2ENR; /* 0x44 */
 } stm32_rcc_t;
 
 typedef struct {

@@ -28,12 +28,17 @@
 static const cli_opt_t options[] = {
     {'c', "channel", "IFACE", "CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)"},
     {'n', "node-id", "N", "node id = robot, 1..15 (default 1); every identifier follows it"},
-    {'m', "mode", "MODE", "lockstep (one step per received SYNC) or realtime\n(own timer, SYNC producer) (default realtime)"},
+    {'m', "mode", "MODE",
+     "lockstep (one step per received SYNC) or realtime\n(own timer, SYNC producer) (default "
+     "realtime)"},
     {'r', "rate", "HZ", "control rate, 1..1000 (default 100); dt = 1/HZ in both modes"},
     {0, "controller", "C", "bls or pid (default bls)"},
     {'a', "autostart", NULL, "enter OPERATIONAL at boot, without an NMT start"},
-    {0, "cmd-timeout", "MS", "T_cmd: commander heartbeat/setpoint timeout, wall clock (default 500)"},
-    {0, "fb-timeout", "MS", "T_fb: feedback timeout, counted in control periods of\n1/rate (default 200 ms = 20 periods at 100 Hz)"},
+    {0, "cmd-timeout", "MS",
+     "T_cmd: commander heartbeat/setpoint timeout, wall clock (default 500)"},
+    {0, "fb-timeout", "MS",
+     "T_fb: feedback timeout, counted in control periods of\n1/rate (default 200 ms = 20 periods "
+     "at 100 Hz)"},
     {0, "heartbeat", "MS", "heartbeat period (default 100)"},
     {0, "e2e-resync", "MS", "E2E resynchronisation after silence, 0 = never (default 1000)"},
     {0, "stop-decel", "RADS2", "controlled-stop ramp of the fastest wheel, rad/s^2 (default 40)"},
@@ -101,7 +106,8 @@ static void flush(node_t *n, sock_t *s, int *fatal)
         if (rc == -ENOBUFS) {
             node_tx_dropped(n, 1);
         } else if (rc < 0) {
-            fprintf(stderr, "owmr-fw: error: write to CAN interface '%s': %s\n", s->ifname, strerror(-rc));
+            fprintf(stderr, "owmr-fw: error: write to CAN interface '%s': %s\n", s->ifname,
+                    strerror(-rc));
             *fatal = 1;
             return;
         }
@@ -118,8 +124,16 @@ int main(int argc, char **argv)
     int64_t fb_timeout_ms = 200, status_every = -1, telemetry_every = -1;
     int verbose = 0;
 
-    enum { OPT_CONTROLLER = 256, OPT_CMD_TO, OPT_FB_TO, OPT_HB, OPT_RESYNC, OPT_DECEL, OPT_TELEM,
-           OPT_STATUS };
+    enum {
+        OPT_CONTROLLER = 256,
+        OPT_CMD_TO,
+        OPT_FB_TO,
+        OPT_HB,
+        OPT_RESYNC,
+        OPT_DECEL,
+        OPT_TELEM,
+        OPT_STATUS
+    };
     static const struct option opts[] = {
         {"channel", required_argument, NULL, 'c'},
         {"node-id", required_argument, NULL, 'n'},
@@ -155,7 +169,8 @@ int main(int argc, char **argv)
             }
             break;
         case 'n':
-            bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0, what = "--node-id must be 1..15";
+            bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0,
+            what = "--node-id must be 1..15";
             cfg.node_id = (uint8_t)v;
             break;
         case 'm':
@@ -184,28 +199,35 @@ int main(int argc, char **argv)
             cfg.autostart = true;
             break;
         case OPT_CMD_TO:
-            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0, what = "--cmd-timeout must be 1..3600000 ms";
+            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0,
+            what = "--cmd-timeout must be 1..3600000 ms";
             cfg.cmd_timeout_ms = (uint32_t)v;
             break;
         case OPT_FB_TO:
-            bad = cli_parse_i64(optarg, 1, 3600000, &fb_timeout_ms) != 0, what = "--fb-timeout must be 1..3600000 ms";
+            bad = cli_parse_i64(optarg, 1, 3600000, &fb_timeout_ms) != 0,
+            what = "--fb-timeout must be 1..3600000 ms";
             break;
         case OPT_HB:
-            bad = cli_parse_i64(optarg, 1, 65535, &v) != 0, what = "--heartbeat must be 1..65535 ms";
+            bad = cli_parse_i64(optarg, 1, 65535, &v) != 0,
+            what = "--heartbeat must be 1..65535 ms";
             cfg.heartbeat_ms = (uint32_t)v;
             break;
         case OPT_RESYNC:
-            bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0, what = "--e2e-resync must be 0..3600000 ms";
+            bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0,
+            what = "--e2e-resync must be 0..3600000 ms";
             cfg.e2e_resync_ms = (uint32_t)v;
             break;
         case OPT_DECEL:
-            bad = cli_parse_q16(optarg, 1000, &cfg.stop_decel) != 0, what = "--stop-decel must be a number in (0, 1000] rad/s^2";
+            bad = cli_parse_q16(optarg, 1000, &cfg.stop_decel) != 0,
+            what = "--stop-decel must be a number in (0, 1000] rad/s^2";
             break;
         case OPT_TELEM:
-            bad = cli_parse_i64(optarg, 0, 1000, &telemetry_every) != 0, what = "--telemetry-every must be 0..1000";
+            bad = cli_parse_i64(optarg, 0, 1000, &telemetry_every) != 0,
+            what = "--telemetry-every must be 0..1000";
             break;
         case OPT_STATUS:
-            bad = cli_parse_i64(optarg, 1, 1000, &status_every) != 0, what = "--status-every must be 1..1000";
+            bad = cli_parse_i64(optarg, 1, 1000, &status_every) != 0,
+            what = "--status-every must be 1..1000";
             break;
         case 'v':
             verbose = 1;
@@ -269,8 +291,8 @@ int main(int argc, char **argv)
         epoll_ctl(ep, EPOLL_CTL_ADD, ctl, &ev);
     }
     fprintf(stderr, "%s: node %u on %s, %s, %u Hz, %s, %s\n", prog, cfg.node_id, channel,
-            cfg.lockstep ? "lockstep" : "realtime", cfg.rate_hz, cfg.motion.ctrl == MOTION_CTRL_PID ? "pid" : "bls",
-            node_state_name(node.state));
+            cfg.lockstep ? "lockstep" : "realtime", cfg.rate_hz,
+            cfg.motion.ctrl == MOTION_CTRL_PID ? "pid" : "bls", node_state_name(node.state));
 
     int fatal = 0;
     node_state_t logged = node.state;
@@ -296,8 +318,8 @@ int main(int argc, char **argv)
                         break;
                     }
                     if (r < 0) {
-                        fprintf(stderr, "%s: error: read from CAN interface '%s': %s\n", prog, channel,
-                                strerror(-r));
+                        fprintf(stderr, "%s: error: read from CAN interface '%s': %s\n", prog,
+                                channel, strerror(-r));
                         fatal = 1;
                         break;
                     }
@@ -333,9 +355,10 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "%s: exit: %u steps, state %s, faults 0x%02X, overruns %u, tx drops %u (retries %u), "
             "rejected crc %u repeat %u jump %u dlc %u invalid %u, can errors %u\n",
-            prog, node.steps, node_state_name(node.state), node.faults, node.overruns, node.tx_drops,
-            sock.tx_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT], node.rej[NODE_REJ_JUMP],
-            node.rej[NODE_REJ_DLC], node.rej[NODE_REJ_INVALID], node.can_errors);
+            prog, node.steps, node_state_name(node.state), node.faults, node.overruns,
+            node.tx_drops, sock.tx_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT],
+            node.rej[NODE_REJ_JUMP], node.rej[NODE_REJ_DLC], node.rej[NODE_REJ_INVALID],
+            node.can_errors);
     if (ctl >= 0) {
         close(ctl);
     }

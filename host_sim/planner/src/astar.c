@@ -104,8 +104,8 @@ static inline uint64_t pack8(const uint8_t *p)
     uint64_t x;
     memcpy(&x, p, sizeof x);
     const uint64_t lo7 = 0x7f7f7f7f7f7f7f7full;
-    x = (((x & lo7) + lo7) | x) & ~lo7;               /* high bit of each non-zero byte */
-    return ((x >> 7) * 0x0102040810204080ull) >> 56;  /* byte i's bit -> bit i */
+    x = (((x & lo7) + lo7) | x) & ~lo7;              /* high bit of each non-zero byte */
+    return ((x >> 7) * 0x0102040810204080ull) >> 56; /* byte i's bit -> bit i */
 }
 
 /* In-place transpose of a 64 x 64 bit matrix: bit j of a[i] <-> bit i of a[j]. */
@@ -468,8 +468,8 @@ int astar_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *
     return rc;
 }
 
-int astar_plan_world(const grid_t *g, double sx, double sy, double gx, double gy,
-                     plan_ws_t *ws, plan_path_t *out)
+int astar_plan_world(const grid_t *g, double sx, double sy, double gx, double gy, plan_ws_t *ws,
+                     plan_path_t *out)
 {
     grid_cell_t s, t;
     if (g == NULL || out == NULL) {

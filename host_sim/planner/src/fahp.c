@@ -183,8 +183,10 @@ void fahp_explain(int err, const fahp_params_t *p, const fahp_result_t *r, char 
                  p->d, p->a, p->b, p->c);
         break;
     default:
-        if (!isfinite(p->a) || p->a <= 0.0 || !isfinite(p->b) || p->b <= 0.0 || !isfinite(p->c) || p->c <= 0.0) {
-            snprintf(buf, size, "a, b and c must be finite numbers > 0 (a=%g b=%g c=%g)", p->a, p->b, p->c);
+        if (!isfinite(p->a) || p->a <= 0.0 || !isfinite(p->b) || p->b <= 0.0 || !isfinite(p->c) ||
+            p->c <= 0.0) {
+            snprintf(buf, size, "a, b and c must be finite numbers > 0 (a=%g b=%g c=%g)", p->a,
+                     p->b, p->c);
         } else if (!isfinite(p->d) || p->d < 0.0) {
             snprintf(buf, size, "d must be a finite number >= 0 (d=%g)", p->d);
         } else if (!isfinite(p->cr_max) || p->cr_max < 0.0) {

@@ -84,8 +84,7 @@ int grid_copy(grid_t *dst, const grid_t *src)
     if (src == NULL || src->cells == NULL) {
         return PLAN_EINVAL;
     }
-    int rc = grid_init(dst, src->width, src->height, src->resolution, src->origin_x,
-                       src->origin_y);
+    int rc = grid_init(dst, src->width, src->height, src->resolution, src->origin_x, src->origin_y);
     if (rc == PLAN_OK) {
         memcpy(dst->cells, src->cells, (size_t)src->width * (size_t)src->height);
     }
@@ -152,8 +151,7 @@ static void edt_1d(const double *f, double *d, int32_t n, int32_t *v, double *z)
 
 int grid_inflate(grid_t *dst, const grid_t *src, double radius_m)
 {
-    if (dst == NULL || src == NULL || src->cells == NULL || !isfinite(radius_m) ||
-        radius_m < 0.0) {
+    if (dst == NULL || src == NULL || src->cells == NULL || !isfinite(radius_m) || radius_m < 0.0) {
         return PLAN_EINVAL;
     }
     int rc = grid_copy(dst, src);
@@ -184,7 +182,7 @@ int grid_inflate(grid_t *dst, const grid_t *src, double radius_m)
     }
     const double r = radius_m / src->resolution;
     const double r2 = r * r * (1.0 + 1e-12) + 1e-9; /* cells exactly at r are inside */
-    for (int32_t y = 0; y < h; y++) { /* rows */
+    for (int32_t y = 0; y < h; y++) {               /* rows */
         double *row = dist + (size_t)y * w;
         edt_1d(row, d, w, v, z);
         for (int32_t x = 0; x < w; x++) {

@@ -25,26 +25,26 @@ typedef struct {
 
 struct hyb_planner {
     hyb_params_t p;
-    grid_t map;          /* static map */
-    grid_t infl;         /* static map inflated by the robot radius */
-    grid_t known;        /* configuration space as now known: infl | cnt > 0 */
-    uint8_t *obs;        /* observed obstacle cells (not in the static map) */
-    uint16_t *cnt;       /* observed cells within the robot radius of each cell */
-    uint32_t *hit;       /* scan number that last returned from each cell */
+    grid_t map;    /* static map */
+    grid_t infl;   /* static map inflated by the robot radius */
+    grid_t known;  /* configuration space as now known: infl | cnt > 0 */
+    uint8_t *obs;  /* observed obstacle cells (not in the static map) */
+    uint16_t *cnt; /* observed cells within the robot radius of each cell */
+    uint32_t *hit; /* scan number that last returned from each cell */
     uint32_t scan_no;
-    hyb_offset_t *disk;  /* cell offsets within the robot radius */
+    hyb_offset_t *disk; /* cell offsets within the robot radius */
     size_t n_disk;
-    hyb_offset_t *ring;  /* cell offsets within r_s, by distance */
+    hyb_offset_t *ring; /* cell offsets within r_s, by distance */
     size_t n_ring;
     double gx, gy;
     grid_cell_t goal_cell;
     plan_ws_t *ws;
     plan_path_t path;
     bool has_path;
-    bool dirty;          /* known map changed since the path was checked */
-    size_t prog;         /* path index reached */
+    bool dirty;  /* known map changed since the path was checked */
+    size_t prog; /* path index reached */
     bool has_dir;
-    double last_dir;     /* FAHP alone: direction of the last step */
+    double last_dir; /* FAHP alone: direction of the last step */
     hyb_plan_t *plans;
     size_t n_plans, cap_plans;
     cand_t cand[CAND_MAX];
@@ -138,7 +138,8 @@ static bool params_ok(const hyb_params_t *p)
     }
     if (!isfinite(p->robot_radius) || p->robot_radius < 0.0 || !isfinite(p->safety_margin) ||
         p->safety_margin < 0.0 || !isfinite(p->r_s) || p->r_s <= 0.0 || !isfinite(p->goal_tol) ||
-        p->goal_tol <= 0.0 || !isfinite(p->dtheta_deg) || p->dtheta_deg < 0.25 || p->dtheta_deg > 180.0) {
+        p->goal_tol <= 0.0 || !isfinite(p->dtheta_deg) || p->dtheta_deg < 0.25 ||
+        p->dtheta_deg > 180.0) {
         return false;
     }
     double sum = 0.0;
@@ -206,7 +207,8 @@ int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, h
     h->disk = make_offsets(p->robot_radius / map->resolution, &h->n_disk);
     h->ring = make_offsets(p->r_s / map->resolution, &h->n_ring);
     h->ws = plan_ws_create();
-    if (h->obs == NULL || h->cnt == NULL || h->hit == NULL || h->disk == NULL || h->ring == NULL || h->ws == NULL) {
+    if (h->obs == NULL || h->cnt == NULL || h->hit == NULL || h->disk == NULL || h->ring == NULL ||
+        h->ws == NULL) {
         st = PLAN_ENOMEM;
     } else if (grid_world_to_cell(map, gx, gy, &h->goal_cell) != PLAN_OK) {
         st = PLAN_EGOAL_OUTSIDE;
@@ -351,7 +353,8 @@ size_t hyb_observe(hyb_planner_t *h, double x, double y, const double *ranges, s
 
 /* True when the segment, sampled every half cell, crosses no obstacle cell
  * (static or observed; not the inflation around them). */
-static bool segment_crosses_nothing(const hyb_planner_t *h, double x0, double y0, double x1, double y1)
+static bool segment_crosses_nothing(const hyb_planner_t *h, double x0, double y0, double x1,
+                                    double y1)
 {
     const grid_t *g = &h->map;
     double len = hypot(x1 - x0, y1 - y0);
@@ -441,7 +444,8 @@ static bool coarse_free(const grid_t *g, int32_t k, int32_t x, int32_t y)
 /* The nearest cell to `from` (within r_s) usable as a search endpoint:
  * its coarse cell free and, when `line` is set, reachable in a straight
  * move from `from` in the known configuration space. */
-static bool alt_cell(const hyb_planner_t *h, grid_cell_t from, bool line, int skip, grid_cell_t *out)
+static bool alt_cell(const hyb_planner_t *h, grid_cell_t from, bool line, int skip,
+                     grid_cell_t *out)
 {
     const grid_t *g = &h->known;
     int found = 0;

@@ -73,7 +73,7 @@ typedef struct {
     const uint64_t *R; /* rows */
     const uint64_t *T; /* columns */
     int32_t wr, wt, pw;
-    int32_t tx, ty, t;   /* goal, padded */
+    int32_t tx, ty, t; /* goal, padded */
 } jps_map_t;
 
 static inline int blocked_at(const jps_map_t *m, int32_t x, int32_t y)
@@ -108,8 +108,7 @@ static inline int32_t jump_line(const jps_map_t *m, int32_t x, int32_t y, int32_
 static int32_t jump_diag(const jps_map_t *m, int32_t x, int32_t y, int32_t dx, int32_t dy)
 {
     for (;;) {
-        if (blocked_at(m, x + dx, y) || blocked_at(m, x, y + dy) ||
-            blocked_at(m, x + dx, y + dy)) {
+        if (blocked_at(m, x + dx, y) || blocked_at(m, x, y + dy) || blocked_at(m, x + dx, y + dy)) {
             return JPS_NONE;
         }
         x += dx;
@@ -146,8 +145,7 @@ static inline int relax(plan_ws_t *ws, int32_t cur, int32_t j, int32_t t)
     return plan_heap_push_or_decrease(ws, j, ng + plan_octile(ws->pw, j, t), ng);
 }
 
-int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws,
-             plan_path_t *out)
+int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws, plan_path_t *out)
 {
     if (g == NULL || g->cells == NULL || out == NULL) {
         return PLAN_EINVAL;
@@ -175,8 +173,8 @@ int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws
         return rc;
     }
     const int32_t pw = ws->pw;
-    const jps_map_t m = {ws->rbits, ws->tbits, ws->wr, ws->wt, pw,
-                         goal.x + 1, goal.y + 1, (goal.y + 1) * pw + goal.x + 1};
+    const jps_map_t m = {ws->rbits, ws->tbits,  ws->wr,     ws->wt,
+                         pw,        goal.x + 1, goal.y + 1, (goal.y + 1) * pw + goal.x + 1};
     const int32_t t = m.t;
     const int32_t s = (start.y + 1) * pw + start.x + 1;
     plan_node_t *node = ws->node;
@@ -220,8 +218,8 @@ int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws
             const int32_t bx = sx - dx, by = sy - dy;
             if (!blocked_at(&m, sx, sy) && blocked_at(&m, bx, by)) {
                 rc |= relax(ws, cur, jump_line(&m, cx, cy, sx - cx, sy - cy), t);
-                rc |= relax(ws, cur, jump_diag(&m, cx, cy, dx != 0 ? dx : side,
-                                               dy != 0 ? dy : side), t);
+                rc |= relax(ws, cur,
+                            jump_diag(&m, cx, cy, dx != 0 ? dx : side, dy != 0 ? dy : side), t);
             }
         }
     }

@@ -40,8 +40,10 @@ double world_clearance(const world_t *w, double x, double y, double cap)
     best = fmin(best, fmin(fmin(x - mx0, mx1 - x), fmin(y - my0, my1 - y)));
     double gx = (x - mx0) / res, gy = (y - my0) / res;
     double rc = best / res + 1.0;
-    int32_t cx0 = (int32_t)fmax(0.0, floor(gx - rc)), cx1 = (int32_t)fmin(g->width - 1, floor(gx + rc));
-    int32_t cy0 = (int32_t)fmax(0.0, floor(gy - rc)), cy1 = (int32_t)fmin(g->height - 1, floor(gy + rc));
+    int32_t cx0 = (int32_t)fmax(0.0, floor(gx - rc)),
+            cx1 = (int32_t)fmin(g->width - 1, floor(gx + rc));
+    int32_t cy0 = (int32_t)fmax(0.0, floor(gy - rc)),
+            cy1 = (int32_t)fmin(g->height - 1, floor(gy + rc));
     for (int32_t cy = cy0; cy <= cy1; cy++) {
         for (int32_t cx = cx0; cx <= cx1; cx++) {
             if (g->cells[(size_t)cy * (size_t)g->width + (size_t)cx] == 0) {
@@ -64,7 +66,8 @@ double world_clearance(const world_t *w, double x, double y, double cap)
         if (o->shape == WORLD_CIRCLE) {
             d = fmax(0.0, hypot(x - ox, y - oy) - o->radius);
         } else {
-            d = box_distance(x, y, ox - o->w / 2.0, oy - o->h / 2.0, ox + o->w / 2.0, oy + o->h / 2.0);
+            d = box_distance(x, y, ox - o->w / 2.0, oy - o->h / 2.0, ox + o->w / 2.0,
+                             oy + o->h / 2.0);
         }
         best = fmin(best, d);
     }

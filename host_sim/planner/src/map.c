@@ -26,8 +26,8 @@ static int is_regular(FILE *f)
 
 typedef struct {
     int32_t w, h;
-    uint8_t *grey;   /* w*h */
-    uint8_t *alpha;  /* w*h or NULL */
+    uint8_t *grey;  /* w*h */
+    uint8_t *alpha; /* w*h or NULL */
 } image_t;
 
 static void image_free(image_t *im)
@@ -146,8 +146,8 @@ static void png_on_warning(png_structp png, png_const_charp msg)
 static int read_png(FILE *f, const char *path, image_t *im, char *err)
 {
     png_ctx_t ctx = {err, path};
-    png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, png_on_error,
-                                             png_on_warning);
+    png_structp png =
+        png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, png_on_error, png_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
     /* Locals changed after setjmp are volatile. */
     uint8_t *volatile rgba = NULL;
@@ -206,8 +206,8 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
     return PLAN_OK;
 }
 
-int map_load_image(const char *image_path, double occupied_thresh, double free_thresh,
-                   int negate, grid_t *g, char err[PLAN_DETAIL_LEN])
+int map_load_image(const char *image_path, double occupied_thresh, double free_thresh, int negate,
+                   grid_t *g, char err[PLAN_DETAIL_LEN])
 {
     if (g != NULL) {
         memset(g, 0, sizeof *g);
@@ -218,8 +218,7 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
     }
     if (!(occupied_thresh >= 0.0 && occupied_thresh <= 1.0 && free_thresh >= 0.0 &&
           free_thresh <= 1.0 && free_thresh <= occupied_thresh)) {
-        plan_set_detail(err,
-                        "%s: thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1",
+        plan_set_detail(err, "%s: thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1",
                         image_path);
         return PLAN_EMAP;
     }
@@ -363,8 +362,8 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
                         yaml_path);
         goto out;
     }
-    for (yaml_node_pair_t *pr = root->data.mapping.pairs.start;
-         pr < root->data.mapping.pairs.top; pr++) {
+    for (yaml_node_pair_t *pr = root->data.mapping.pairs.start; pr < root->data.mapping.pairs.top;
+         pr++) {
         const yaml_node_t *k = yaml_document_get_node(&doc, pr->key);
         const yaml_node_t *v = yaml_document_get_node(&doc, pr->value);
         if (k == NULL || k->type != YAML_SCALAR_NODE) {
@@ -400,8 +399,7 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
         origin->data.sequence.items.top - origin->data.sequence.items.start != 3 ||
         scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[0]), &ox) ||
         scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[1]), &oy) ||
-        scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[2]),
-                      &oyaw)) {
+        scalar_double(yaml_document_get_node(&doc, origin->data.sequence.items.start[2]), &oyaw)) {
         plan_set_detail(err, "%s: 'origin' must be a list [x, y, yaw] of numbers", yaml_path);
         goto out;
     }
@@ -457,8 +455,8 @@ int map_write_png(const char *png_path, const grid_t *g, const uint8_t *overlay,
         return PLAN_EMAP;
     }
     png_ctx_t ctx = {err, png_path};
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, png_on_error,
-                                              png_on_warning);
+    png_structp png =
+        png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, png_on_error, png_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
     uint8_t *volatile row = NULL;
     if (png == NULL || info == NULL) {

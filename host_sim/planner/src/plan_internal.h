@@ -9,10 +9,10 @@
 
 /* Per-cell search state, one array of these for the padded grid. */
 typedef struct {
-    double g;        /* cost from start, valid when stamp == ws->gen */
-    int32_t parent;  /* padded index of the parent, -1 for the start */
-    int32_t hpos;    /* position in the heap, or -1 once closed */
-    uint32_t stamp;  /* generation that last touched this cell */
+    double g;       /* cost from start, valid when stamp == ws->gen */
+    int32_t parent; /* padded index of the parent, -1 for the start */
+    int32_t hpos;   /* position in the heap, or -1 once closed */
+    uint32_t stamp; /* generation that last touched this cell */
 } plan_node_t;
 
 /* One open-list entry: ordered by f, then larger g first. */
@@ -26,27 +26,27 @@ typedef struct {
  * searches never test bounds), the node array and the heap, all flat and
  * grown only when a bigger grid comes. */
 struct plan_ws {
-    uint8_t *pad;         /* (w+2)*(h+2): 1 blocked / border, 0 free */
-    plan_node_t *node;    /* same size */
-    size_t cap;           /* allocated cells of pad/node */
+    uint8_t *pad;      /* (w+2)*(h+2): 1 blocked / border, 0 free */
+    plan_node_t *node; /* same size */
+    size_t cap;        /* allocated cells of pad/node */
     plan_heap_t *heap;
     size_t heap_n;
     size_t heap_cap;
-    int32_t *tmp;         /* scratch for path reconstruction, `cap` entries */
-    uint64_t *rbits;      /* blocked bits by rows: ph lines of wr words (JPS) */
-    uint64_t *tbits;      /* blocked bits by columns: pw lines of wt words (JPS) */
-    size_t rbits_cap;     /* allocated words of rbits */
-    size_t tbits_cap;     /* allocated words of tbits */
-    int32_t wr;           /* words per row line: pw/64 + 2 (the last all ones) */
-    int32_t wt;           /* words per column line: ph/64 + 2 */
+    int32_t *tmp;     /* scratch for path reconstruction, `cap` entries */
+    uint64_t *rbits;  /* blocked bits by rows: ph lines of wr words (JPS) */
+    uint64_t *tbits;  /* blocked bits by columns: pw lines of wt words (JPS) */
+    size_t rbits_cap; /* allocated words of rbits */
+    size_t tbits_cap; /* allocated words of tbits */
+    int32_t wr;       /* words per row line: pw/64 + 2 (the last all ones) */
+    int32_t wt;       /* words per column line: ph/64 + 2 */
     uint32_t gen;
-    int32_t pw;           /* padded width of the prepared grid */
-    int32_t ph;           /* padded height */
+    int32_t pw; /* padded width of the prepared grid */
+    int32_t ph; /* padded height */
 };
 
 /* What plan_ws_prepare builds besides the node array and the heap. */
-#define PLAN_PREP_PAD 1u   /* the padded byte map `pad` (A*) */
-#define PLAN_PREP_BITS 2u  /* the row and column bit maps (JPS) */
+#define PLAN_PREP_PAD 1u  /* the padded byte map `pad` (A*) */
+#define PLAN_PREP_BITS 2u /* the row and column bit maps (JPS) */
 
 /* Sizes the workspace for g, builds the maps asked for in `what` (padded:
  * cell (x, y) of g is (x+1, y+1), the border is blocked), starts a new

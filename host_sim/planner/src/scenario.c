@@ -94,11 +94,12 @@ static int get_vec(scn_ctx_t *c, yaml_node_t *n, const char *key, size_t nmin, s
     return PLAN_OK;
 }
 
-static int check_range(scn_ctx_t *c, yaml_node_t *n, const char *key, double v, double lo, double hi,
-                       int lo_open)
+static int check_range(scn_ctx_t *c, yaml_node_t *n, const char *key, double v, double lo,
+                       double hi, int lo_open)
 {
     if ((lo_open ? !(v > lo) : !(v >= lo)) || !(v <= hi)) {
-        return fail(c, n, "'%s' = %g is out of range (%s%g .. %g)", key, v, lo_open ? ">" : "", lo, hi);
+        return fail(c, n, "'%s' = %g is out of range (%s%g .. %g)", key, v, lo_open ? ">" : "", lo,
+                    hi);
     }
     return PLAN_OK;
 }
@@ -140,7 +141,9 @@ static int parse_sensor(scn_ctx_t *c, yaml_node_t *m, scenario_t *s, int *has_li
             }
             s->lidar_rays = (size_t)r;
         } else {
-            return fail(c, k, "unknown key 'sensor.%s' (range, resolution_deg, lidar_range, lidar_rays)", key);
+            return fail(c, k,
+                        "unknown key 'sensor.%s' (range, resolution_deg, lidar_range, lidar_rays)",
+                        key);
         }
     }
     return PLAN_OK;
@@ -205,12 +208,16 @@ static int parse_planner(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
             s->planner.scale = (int32_t)k2;
         } else if (strcmp(key, "safety_margin") == 0) {
             TRY(get_number(c, v, "planner.safety_margin", &s->planner.safety_margin));
-            TRY(check_range(c, v, "planner.safety_margin", s->planner.safety_margin, 0.0, 100.0, 0));
+            TRY(check_range(c, v, "planner.safety_margin", s->planner.safety_margin, 0.0, 100.0,
+                            0));
         } else if (strcmp(key, "goal_tolerance") == 0) {
             TRY(get_number(c, v, "planner.goal_tolerance", &s->planner.goal_tol));
             TRY(check_range(c, v, "planner.goal_tolerance", s->planner.goal_tol, 0.0, 100.0, 1));
         } else {
-            return fail(c, k, "unknown key 'planner.%s' (method, scale, search, safety_margin, goal_tolerance)", key);
+            return fail(
+                c, k,
+                "unknown key 'planner.%s' (method, scale, search, safety_margin, goal_tolerance)",
+                key);
         }
     }
     return PLAN_OK;
@@ -265,7 +272,10 @@ static int parse_obstacle(scn_ctx_t *c, yaml_node_t *m, world_obstacle_t *o)
         } else if (strcmp(key, "vanish") == 0) {
             TRY(get_number(c, v, "vanish", &o->vanish));
         } else {
-            return fail(c, k, "unknown obstacle key '%s' (shape, center, radius, size, velocity, appear, vanish)", key);
+            return fail(
+                c, k,
+                "unknown obstacle key '%s' (shape, center, radius, size, velocity, appear, vanish)",
+                key);
         }
     }
     if (!has_shape || !has_center) {
@@ -293,7 +303,8 @@ static int resolve_map(scn_ctx_t *c, yaml_node_t *v, const char *rel, scenario_t
     if (rel[0] == '/' || slash == NULL) {
         n = snprintf(s->map_path, sizeof(s->map_path), "%s", rel);
     } else {
-        n = snprintf(s->map_path, sizeof(s->map_path), "%.*s/%s", (int)(slash - c->path), c->path, rel);
+        n = snprintf(s->map_path, sizeof(s->map_path), "%.*s/%s", (int)(slash - c->path), c->path,
+                     rel);
     }
     if (n < 0 || (size_t)n >= sizeof(s->map_path)) {
         return fail(c, v, "'map' path is too long");
@@ -304,8 +315,9 @@ static int resolve_map(scn_ctx_t *c, yaml_node_t *v, const char *rel, scenario_t
 /* Keys of the closed-loop run (`owmr run`) that a planner scenario may share. */
 static int is_run_key(const char *key)
 {
-    static const char *const keys[] = {"name", "controller", "duration_s", "dt_s", "mode", "seed",
-                                       "localisation_noise", "plant_args", "firmware_args"};
+    static const char *const keys[] = {
+        "name", "controller",         "duration_s", "dt_s",         "mode",
+        "seed", "localisation_noise", "plant_args", "firmware_args"};
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
         if (strcmp(key, keys[i]) == 0) {
             return 1;
@@ -323,7 +335,8 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
     if (root->type != YAML_MAPPING_NODE) {
         return fail(c, root, "a scenario must be a mapping of keys (map, start, goal, ...)");
     }
-    for (yaml_node_pair_t *p = root->data.mapping.pairs.start; p < root->data.mapping.pairs.top; p++) {
+    for (yaml_node_pair_t *p = root->data.mapping.pairs.start; p < root->data.mapping.pairs.top;
+         p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
         if (k->type != YAML_SCALAR_NODE) {
             return fail(c, k, "keys must be plain words");
@@ -378,8 +391,10 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
         } else if (is_run_key(key)) {
             continue; /* read by `owmr run` (firmware, plant), not by the planner */
         } else {
-            return fail(c, k, "unknown key '%s' (map, start, goal, robot_radius, sensor, fahp, "
-                              "planner, speed, time_step, max_time, obstacles)", key);
+            return fail(c, k,
+                        "unknown key '%s' (map, start, goal, robot_radius, sensor, fahp, "
+                        "planner, speed, time_step, max_time, obstacles)",
+                        key);
         }
     }
     if (!has_map || !has_start || !has_goal) {
@@ -470,7 +485,8 @@ void scenario_free(scenario_t *s)
 
 /* ---- the run ------------------------------------------------------------- */
 
-static const char *const outcome_names[RUN_OUTCOME_COUNT] = {"reached", "blocked", "no_path", "timeout"};
+static const char *const outcome_names[RUN_OUTCOME_COUNT] = {"reached", "blocked", "no_path",
+                                                             "timeout"};
 
 const char *run_outcome_name(run_outcome_t o)
 {
@@ -499,8 +515,7 @@ static int push_subgoal(run_report_t *r, size_t *cap, double t, double x, double
     return PLAN_OK;
 }
 
-int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r,
-                 char err[PLAN_DETAIL_LEN])
+int scenario_run(const scenario_t *s, const grid_t *map, run_report_t *r, char err[PLAN_DETAIL_LEN])
 {
     if (r == NULL) {
         plan_set_detail(err, "no run report given");

@@ -10,24 +10,23 @@
 
 static void print_usage(FILE *f)
 {
-    fprintf(f,
-            "Usage: owmr-fahp [options]\n"
-            "Prints the crisp relative importance matrix, lambda_max, CI, CR, the fuzzy\n"
-            "extents and the weights of O1 (closeness to the path), O2 (safety) and\n"
-            "O3 (rotation to the target).\n\n"
-            "Options:\n"
-            "  --a A          importance of O1 over O2 (default 2)\n"
-            "  --b B          importance of O1 over O3 (default 3)\n"
-            "  --c C          importance of O2 over O3 (default 2)\n"
-            "  --d D          fuzzy spread, 0 <= d < min(a, b, c) (default 1)\n"
-            "  --method M     chang (default) or buckley\n"
-            "  --cr-max X     largest accepted consistency ratio (default 0.1)\n"
-            "  --json         print one JSON object\n"
-            "  -h, --help     this text\n\n"
-            "Exit status: 0 ok, 1 matrix refused (CR too large, d too large), 2 bad usage.\n\n"
-            "Examples:\n"
-            "  owmr-fahp --a 2 --b 3 --c 2 --d 1 --json\n"
-            "  owmr-fahp --a 3 --b 9 --c 3 --d 1 --method buckley\n");
+    fprintf(f, "Usage: owmr-fahp [options]\n"
+               "Prints the crisp relative importance matrix, lambda_max, CI, CR, the fuzzy\n"
+               "extents and the weights of O1 (closeness to the path), O2 (safety) and\n"
+               "O3 (rotation to the target).\n\n"
+               "Options:\n"
+               "  --a A          importance of O1 over O2 (default 2)\n"
+               "  --b B          importance of O1 over O3 (default 3)\n"
+               "  --c C          importance of O2 over O3 (default 2)\n"
+               "  --d D          fuzzy spread, 0 <= d < min(a, b, c) (default 1)\n"
+               "  --method M     chang (default) or buckley\n"
+               "  --cr-max X     largest accepted consistency ratio (default 0.1)\n"
+               "  --json         print one JSON object\n"
+               "  -h, --help     this text\n\n"
+               "Exit status: 0 ok, 1 matrix refused (CR too large, d too large), 2 bad usage.\n\n"
+               "Examples:\n"
+               "  owmr-fahp --a 2 --b 3 --c 2 --d 1 --json\n"
+               "  owmr-fahp --a 3 --b 9 --c 3 --d 1 --method buckley\n");
 }
 
 static int parse_double(const char *opt, const char *s, double *out)
@@ -57,9 +56,11 @@ static void print_json(const fahp_params_t *p, const fahp_result_t *r)
     for (int i = 0; i < AHP_N; i++) {
         printf("%s[%.17g, %.17g, %.17g]", i ? ", " : "", a->rm[i][0], a->rm[i][1], a->rm[i][2]);
     }
-    printf("],\n \"lambda_max\": %.17g, \"ci\": %.17g, \"ri\": %.17g, \"cr\": %.17g, \"cr_max\": %.17g,\n",
+    printf("],\n \"lambda_max\": %.17g, \"ci\": %.17g, \"ri\": %.17g, \"cr\": %.17g, \"cr_max\": "
+           "%.17g,\n",
            a->lambda_max, a->ci, a->ri, a->cr, p->cr_max);
-    printf(" \"eigen_weights\": [%.17g, %.17g, %.17g],\n", a->eigvec[0], a->eigvec[1], a->eigvec[2]);
+    printf(" \"eigen_weights\": [%.17g, %.17g, %.17g],\n", a->eigvec[0], a->eigvec[1],
+           a->eigvec[2]);
     printf(" \"fuzzy_matrix\": [");
     for (int i = 0; i < AHP_N; i++) {
         printf("%s[", i ? ", " : "");
@@ -93,7 +94,8 @@ static void print_text(const fahp_params_t *p, const fahp_result_t *r)
     }
     printf("lambda_max %.6f  CI %.6f  RI %.2f  CR %.6f (limit %.2f)\n", a->lambda_max, a->ci, a->ri,
            a->cr, p->cr_max);
-    printf("%s extents (d=%g):\n", p->method == FAHP_CHANG ? "Chang synthetic" : "Buckley fuzzy weight", p->d);
+    printf("%s extents (d=%g):\n",
+           p->method == FAHP_CHANG ? "Chang synthetic" : "Buckley fuzzy weight", p->d);
     static const char *const names[AHP_N] = {"O1 closeness", "O2 safety   ", "O3 rotation "};
     for (int i = 0; i < AHP_N; i++) {
         printf("  %s (%.4f, %.4f, %.4f)  weight %.4f\n", names[i], r->extent[i].l, r->extent[i].m,
@@ -102,7 +104,8 @@ static void print_text(const fahp_params_t *p, const fahp_result_t *r)
     for (int i = 0; i < AHP_N; i++) {
         if (r->weights[i] == 0.0) {
             printf("note: %s has weight 0: its extent does not overlap the largest one "
-                   "(Chang's degenerate case); try --method buckley or a larger d\n", names[i]);
+                   "(Chang's degenerate case); try --method buckley or a larger d\n",
+                   names[i]);
         }
     }
 }
@@ -137,7 +140,8 @@ int main(int argc, char **argv)
                 return 2;
             }
             if (fahp_method_parse(argv[++i], &p.method) != PLAN_OK) {
-                fprintf(stderr, "owmr-fahp: error: unknown method '%s' (chang or buckley)\n", argv[i]);
+                fprintf(stderr, "owmr-fahp: error: unknown method '%s' (chang or buckley)\n",
+                        argv[i]);
                 return 2;
             }
             continue;

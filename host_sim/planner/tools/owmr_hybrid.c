@@ -17,28 +17,34 @@
 #include "owmr_planner/map.h"
 #include "owmr_planner/scenario.h"
 
-enum { EXIT_INTERNAL = 1, EXIT_USAGE = 2, EXIT_INPUT = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
-       EXIT_BLOCKED = 7, EXIT_TIMEOUT = 8 };
+enum {
+    EXIT_INTERNAL = 1,
+    EXIT_USAGE = 2,
+    EXIT_INPUT = 3,
+    EXIT_ENDPOINT = 4,
+    EXIT_NOPATH = 5,
+    EXIT_BLOCKED = 7,
+    EXIT_TIMEOUT = 8
+};
 
 static void print_usage(FILE *f)
 {
-    fprintf(f,
-            "Usage: owmr-hybrid SCENARIO.yaml [options]\n"
-            "Runs the scenario with an ideal kinematic robot and reports every plan and\n"
-            "replan (time, expansions), the sub-goals, the travel distance and the\n"
-            "minimum clearance (robot centre to the nearest obstacle).\n\n"
-            "Options:\n"
-            "  --method M     hybrid, fahp or astar (default: the scenario's)\n"
-            "  --scale K      A* downscaling factor (default: the scenario's)\n"
-            "  --search S     astar or jps (default: the scenario's)\n"
-            "  --json         print one JSON object\n"
-            "  --png FILE     draw the map, the known obstacles and the travelled route\n"
-            "  -h, --help     this text\n\n"
-            "Exit status: 0 reached, 2 usage, 3 bad scenario/map, 4 bad start/goal,\n"
-            "5 unreachable, 7 stopped (all candidates blocked), 8 timed out.\n\n"
-            "Examples:\n"
-            "  owmr-hybrid host_sim/scenarios/warehouse_dynamic.yaml --json\n"
-            "  owmr-hybrid host_sim/scenarios/warehouse_static.yaml --method astar --scale 1\n");
+    fprintf(f, "Usage: owmr-hybrid SCENARIO.yaml [options]\n"
+               "Runs the scenario with an ideal kinematic robot and reports every plan and\n"
+               "replan (time, expansions), the sub-goals, the travel distance and the\n"
+               "minimum clearance (robot centre to the nearest obstacle).\n\n"
+               "Options:\n"
+               "  --method M     hybrid, fahp or astar (default: the scenario's)\n"
+               "  --scale K      A* downscaling factor (default: the scenario's)\n"
+               "  --search S     astar or jps (default: the scenario's)\n"
+               "  --json         print one JSON object\n"
+               "  --png FILE     draw the map, the known obstacles and the travelled route\n"
+               "  -h, --help     this text\n\n"
+               "Exit status: 0 reached, 2 usage, 3 bad scenario/map, 4 bad start/goal,\n"
+               "5 unreachable, 7 stopped (all candidates blocked), 8 timed out.\n\n"
+               "Examples:\n"
+               "  owmr-hybrid host_sim/scenarios/warehouse_dynamic.yaml --json\n"
+               "  owmr-hybrid host_sim/scenarios/warehouse_static.yaml --method astar --scale 1\n");
 }
 
 static void json_string(const char *s)
@@ -62,7 +68,8 @@ static void print_json(const char *path, const scenario_t *s, const run_report_t
            hyb_method_name(s->planner.method), hyb_search_name(s->planner.search), s->planner.scale,
            s->planner.robot_radius, s->planner.r_s, s->planner.dtheta_deg, s->planner.weights[0],
            s->planner.weights[1], s->planner.weights[2]);
-    printf(" \"outcome\": \"%s\", \"reached\": %s, \"start\": [%.17g, %.17g], \"goal\": [%.17g, %.17g],"
+    printf(" \"outcome\": \"%s\", \"reached\": %s, \"start\": [%.17g, %.17g], \"goal\": [%.17g, "
+           "%.17g],"
            " \"final\": [%.17g, %.17g],\n",
            run_outcome_name(r->outcome), r->outcome == RUN_REACHED ? "true" : "false", s->start[0],
            s->start[1], s->goal[0], s->goal[1], r->final_x, r->final_y);
@@ -73,12 +80,13 @@ static void print_json(const char *path, const scenario_t *s, const run_report_t
     printf(" \"plans\": [");
     for (size_t i = 0; i < r->n_plans; i++) {
         const hyb_plan_t *p = &r->plans[i];
-        printf("%s\n  {\"t\": %.17g, \"x\": %.17g, \"y\": %.17g, \"why\": \"%s\", \"status\": \"%s\","
-               " \"expanded\": %llu, \"time_ms\": %.6f, \"wall_ms\": %.6f, \"length_m\": %.17g,"
-               " \"cells\": %zu}",
-               i ? "," : "", p->t, p->x, p->y, hyb_why_name(p->why),
-               p->status == PLAN_OK ? "ok" : plan_strerror(p->status), (unsigned long long)p->expanded,
-               p->time_ms, p->wall_ms, p->length_m, p->n_cells);
+        printf(
+            "%s\n  {\"t\": %.17g, \"x\": %.17g, \"y\": %.17g, \"why\": \"%s\", \"status\": \"%s\","
+            " \"expanded\": %llu, \"time_ms\": %.6f, \"wall_ms\": %.6f, \"length_m\": %.17g,"
+            " \"cells\": %zu}",
+            i ? "," : "", p->t, p->x, p->y, hyb_why_name(p->why),
+            p->status == PLAN_OK ? "ok" : plan_strerror(p->status), (unsigned long long)p->expanded,
+            p->time_ms, p->wall_ms, p->length_m, p->n_cells);
     }
     printf("],\n \"subgoals\": [");
     for (size_t i = 0; i < r->n_subgoals; i++) {
@@ -91,15 +99,17 @@ static void print_json(const char *path, const scenario_t *s, const run_report_t
 static void print_text(const char *path, const scenario_t *s, const run_report_t *r)
 {
     printf("%s: %s, %s after %.2f m in %.1f s (simulated), %zu sub-goals\n", path,
-           hyb_method_name(s->planner.method), run_outcome_name(r->outcome), r->travel_m, r->sim_time_s,
-           r->n_subgoals);
-    printf("minimum clearance %.3f m (robot radius %.3f m)\n", r->min_clearance_m, s->planner.robot_radius);
+           hyb_method_name(s->planner.method), run_outcome_name(r->outcome), r->travel_m,
+           r->sim_time_s, r->n_subgoals);
+    printf("minimum clearance %.3f m (robot radius %.3f m)\n", r->min_clearance_m,
+           s->planner.robot_radius);
     for (size_t i = 0; i < r->n_plans; i++) {
         const hyb_plan_t *p = &r->plans[i];
         printf("  plan %zu at t=%.2f s (%.2f, %.2f) %-9s %s: %.3f ms search, %.3f ms total, "
                "%llu expanded, %.2f m\n",
-               i, p->t, p->x, p->y, hyb_why_name(p->why), p->status == PLAN_OK ? "ok" : plan_strerror(p->status),
-               p->time_ms, p->wall_ms, (unsigned long long)p->expanded, p->length_m);
+               i, p->t, p->x, p->y, hyb_why_name(p->why),
+               p->status == PLAN_OK ? "ok" : plan_strerror(p->status), p->time_ms, p->wall_ms,
+               (unsigned long long)p->expanded, p->length_m);
     }
     printf("planning time %.3f ms in %zu plans\n", r->plan_ms_total, r->n_plans);
 }
@@ -134,7 +144,8 @@ static int draw(const char *png, const grid_t *map, const run_report_t *r, const
             for (int32_t dy = -2; dy <= 2; dy++) {
                 for (int32_t dx = -2; dx <= 2; dx++) {
                     if (grid_in_bounds(map, c.x + dx, c.y + dy)) {
-                        ov[(size_t)(c.y + dy) * (size_t)map->width + (size_t)(c.x + dx)] = (uint8_t)(3 + k);
+                        ov[(size_t)(c.y + dy) * (size_t)map->width + (size_t)(c.x + dx)] =
+                            (uint8_t)(3 + k);
                     }
                 }
             }
@@ -175,9 +186,12 @@ static int draw(const char *png, const grid_t *map, const run_report_t *r, const
 int main(int argc, char **argv)
 {
     static const struct option opts[] = {
-        {"method", required_argument, NULL, 'm'}, {"scale", required_argument, NULL, 'k'},
-        {"search", required_argument, NULL, 's'}, {"json", no_argument, NULL, 'j'},
-        {"png", required_argument, NULL, 'p'},    {"help", no_argument, NULL, 'h'},
+        {"method", required_argument, NULL, 'm'},
+        {"scale", required_argument, NULL, 'k'},
+        {"search", required_argument, NULL, 's'},
+        {"json", no_argument, NULL, 'j'},
+        {"png", required_argument, NULL, 'p'},
+        {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *method_s = NULL, *search_s = NULL, *png = NULL;
@@ -187,28 +201,42 @@ int main(int argc, char **argv)
     opterr = 0;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
-        case 'm': method_s = optarg; break;
-        case 's': search_s = optarg; break;
-        case 'j': json = 1; break;
-        case 'p': png = optarg; break;
+        case 'm':
+            method_s = optarg;
+            break;
+        case 's':
+            search_s = optarg;
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'p':
+            png = optarg;
+            break;
         case 'k':
             errno = 0;
             scale = strtol(optarg, &end, 10);
             if (errno || end == optarg || *end || scale < 1 || scale > 1000) {
-                fprintf(stderr, "owmr-hybrid: error: --scale must be an integer in 1..1000, not '%s'\n", optarg);
+                fprintf(stderr,
+                        "owmr-hybrid: error: --scale must be an integer in 1..1000, not '%s'\n",
+                        optarg);
                 return EXIT_USAGE;
             }
             break;
-        case 'h': print_usage(stdout); return 0;
+        case 'h':
+            print_usage(stdout);
+            return 0;
         default:
             print_usage(stderr);
-            fprintf(stderr, "owmr-hybrid: error: unknown or incomplete option '%s'\n", argv[optind - 1]);
+            fprintf(stderr, "owmr-hybrid: error: unknown or incomplete option '%s'\n",
+                    argv[optind - 1]);
             return EXIT_USAGE;
         }
     }
     if (optind != argc - 1) {
         print_usage(stderr);
-        fprintf(stderr, "owmr-hybrid: error: %s\n", optind >= argc ? "no scenario given" : "more than one scenario given");
+        fprintf(stderr, "owmr-hybrid: error: %s\n",
+                optind >= argc ? "no scenario given" : "more than one scenario given");
         return EXIT_USAGE;
     }
     const char *path = argv[optind];
@@ -219,7 +247,8 @@ int main(int argc, char **argv)
         return EXIT_INPUT;
     }
     if (method_s != NULL && hyb_method_parse(method_s, &s.planner.method) != PLAN_OK) {
-        fprintf(stderr, "owmr-hybrid: error: unknown --method '%s' (hybrid, fahp or astar)\n", method_s);
+        fprintf(stderr, "owmr-hybrid: error: unknown --method '%s' (hybrid, fahp or astar)\n",
+                method_s);
         scenario_free(&s);
         return EXIT_USAGE;
     }
@@ -243,7 +272,8 @@ int main(int argc, char **argv)
     int status = 0;
     if (rc != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: %s: %s\n", path, err);
-        status = rc == PLAN_ENOMEM ? EXIT_INTERNAL : (rc == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT);
+        status =
+            rc == PLAN_ENOMEM ? EXIT_INTERNAL : (rc == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT);
     } else {
         if (json) {
             print_json(path, &s, &r);
@@ -254,19 +284,25 @@ int main(int argc, char **argv)
             status = EXIT_INTERNAL;
         }
         switch (r.outcome) {
-        case RUN_REACHED: break;
+        case RUN_REACHED:
+            break;
         case RUN_NOPATH:
-            fprintf(stderr, "owmr-hybrid: error: %s: goal (%g, %g) is unreachable from (%g, %g) on the map as known\n",
+            fprintf(stderr,
+                    "owmr-hybrid: error: %s: goal (%g, %g) is unreachable from (%g, %g) on the map "
+                    "as known\n",
                     path, s.goal[0], s.goal[1], r.final_x, r.final_y);
             status = EXIT_NOPATH;
             break;
         case RUN_BLOCKED:
-            fprintf(stderr, "owmr-hybrid: error: %s: stopped at (%g, %g): every candidate is blocked\n", path,
-                    r.final_x, r.final_y);
+            fprintf(stderr,
+                    "owmr-hybrid: error: %s: stopped at (%g, %g): every candidate is blocked\n",
+                    path, r.final_x, r.final_y);
             status = EXIT_BLOCKED;
             break;
         default:
-            fprintf(stderr, "owmr-hybrid: error: %s: goal not reached within max_time %g s (stopped at %g, %g)\n",
+            fprintf(stderr,
+                    "owmr-hybrid: error: %s: goal not reached within max_time %g s (stopped at %g, "
+                    "%g)\n",
                     path, s.max_time, r.final_x, r.final_y);
             status = EXIT_TIMEOUT;
             break;

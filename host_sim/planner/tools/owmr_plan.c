@@ -14,34 +14,39 @@
 #include "owmr_planner/map.h"
 #include "owmr_planner/plan.h"
 
-enum { EXIT_INTERNAL = 1, EXIT_USAGE = 2, EXIT_MAP = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
-       EXIT_NOSYS = 6 };
+enum {
+    EXIT_INTERNAL = 1,
+    EXIT_USAGE = 2,
+    EXIT_MAP = 3,
+    EXIT_ENDPOINT = 4,
+    EXIT_NOPATH = 5,
+    EXIT_NOSYS = 6
+};
 
 static void print_usage(FILE *f)
 {
-    fprintf(f,
-            "Usage: owmr-plan MAP.yaml --start X,Y --goal X,Y [options]\n"
-            "Plans a path on a ROS map_server map (YAML + PGM/PNG). Coordinates are\n"
-            "metres in the map frame: origin is the lower-left pixel, y points up.\n"
-            "\n"
-            "Options:\n"
-            "  --method NAME        planning method (default astar):\n");
+    fprintf(f, "Usage: owmr-plan MAP.yaml --start X,Y --goal X,Y [options]\n"
+               "Plans a path on a ROS map_server map (YAML + PGM/PNG). Coordinates are\n"
+               "metres in the map frame: origin is the lower-left pixel, y points up.\n"
+               "\n"
+               "Options:\n"
+               "  --method NAME        planning method (default astar):\n");
     for (const plan_method_t *m = plan_methods; m->name != NULL; m++) {
         fprintf(f, "                         %-7s %s\n", m->name, m->summary);
     }
-    fprintf(f,
-            "  --scale K            downscale the grid by the integer K >= 1 (default 1)\n"
-            "  --robot-radius R     inflate obstacles by R metres (default 0)\n"
-            "  --scenario FILE      scenario YAML for the fahp and hybrid methods\n"
-            "  --json               print one JSON object instead of a summary\n"
-            "  --no-path            leave the path out of the JSON (benchmarks)\n"
-            "  --png FILE           draw the map and the path into FILE\n"
-            "  --repeat N           plan N times, report the median time (default 1)\n"
-            "  -h, --help           this text\n"
-            "\n"
-            "Examples:\n"
-            "  owmr-plan host_sim/maps/warehouse.yaml --start 5,5 --goal 75,55\n"
-            "  owmr-plan host_sim/maps/warehouse.yaml --start 5,5 --goal 75,55 --scale 15 --json\n");
+    fprintf(
+        f, "  --scale K            downscale the grid by the integer K >= 1 (default 1)\n"
+           "  --robot-radius R     inflate obstacles by R metres (default 0)\n"
+           "  --scenario FILE      scenario YAML for the fahp and hybrid methods\n"
+           "  --json               print one JSON object instead of a summary\n"
+           "  --no-path            leave the path out of the JSON (benchmarks)\n"
+           "  --png FILE           draw the map and the path into FILE\n"
+           "  --repeat N           plan N times, report the median time (default 1)\n"
+           "  -h, --help           this text\n"
+           "\n"
+           "Examples:\n"
+           "  owmr-plan host_sim/maps/warehouse.yaml --start 5,5 --goal 75,55\n"
+           "  owmr-plan host_sim/maps/warehouse.yaml --start 5,5 --goal 75,55 --scale 15 --json\n");
 }
 
 static int fail(int code, const char *fmt, const char *a, const char *b)
@@ -86,8 +91,8 @@ static void mark(uint8_t *ov, const grid_t *g, grid_cell_t c, int32_t r, uint8_t
     }
 }
 
-static int draw_png(const char *file, const grid_t *map, const grid_t *cs,
-                    const plan_path_t *p, grid_cell_t s, grid_cell_t t, int have_path)
+static int draw_png(const char *file, const grid_t *map, const grid_t *cs, const plan_path_t *p,
+                    grid_cell_t s, grid_cell_t t, int have_path)
 {
     const size_t n = (size_t)map->width * (size_t)map->height;
     uint8_t *ov = calloc(n, 1);
@@ -113,16 +118,20 @@ static int draw_png(const char *file, const grid_t *map, const grid_t *cs,
 int main(int argc, char **argv)
 {
     static const struct option opts[] = {
-        {"start", required_argument, NULL, 's'},   {"goal", required_argument, NULL, 'g'},
-        {"method", required_argument, NULL, 'm'},  {"scale", required_argument, NULL, 'k'},
+        {"start", required_argument, NULL, 's'},
+        {"goal", required_argument, NULL, 'g'},
+        {"method", required_argument, NULL, 'm'},
+        {"scale", required_argument, NULL, 'k'},
         {"robot-radius", required_argument, NULL, 'r'},
-        {"scenario", required_argument, NULL, 'S'}, {"json", no_argument, NULL, 'j'},
-        {"no-path", no_argument, NULL, 'n'},       {"png", required_argument, NULL, 'p'},
-        {"repeat", required_argument, NULL, 'R'},  {"help", no_argument, NULL, 'h'},
+        {"scenario", required_argument, NULL, 'S'},
+        {"json", no_argument, NULL, 'j'},
+        {"no-path", no_argument, NULL, 'n'},
+        {"png", required_argument, NULL, 'p'},
+        {"repeat", required_argument, NULL, 'R'},
+        {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    const char *start_s = NULL, *goal_s = NULL, *method_s = "astar", *png = NULL,
-               *scenario = NULL;
+    const char *start_s = NULL, *goal_s = NULL, *method_s = "astar", *png = NULL, *scenario = NULL;
     long scale = 1, repeat = 1;
     double radius = 0.0;
     int json = 0, no_path = 0, c;
@@ -130,13 +139,27 @@ int main(int argc, char **argv)
     opterr = 0;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
-        case 's': start_s = optarg; break;
-        case 'g': goal_s = optarg; break;
-        case 'm': method_s = optarg; break;
-        case 'S': scenario = optarg; break;
-        case 'j': json = 1; break;
-        case 'n': no_path = 1; break;
-        case 'p': png = optarg; break;
+        case 's':
+            start_s = optarg;
+            break;
+        case 'g':
+            goal_s = optarg;
+            break;
+        case 'm':
+            method_s = optarg;
+            break;
+        case 'S':
+            scenario = optarg;
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'n':
+            no_path = 1;
+            break;
+        case 'p':
+            png = optarg;
+            break;
         case 'k':
             errno = 0;
             scale = strtol(optarg, &end, 10);
@@ -160,16 +183,18 @@ int main(int argc, char **argv)
                             optarg, "");
             }
             break;
-        case 'h': print_usage(stdout); return 0;
+        case 'h':
+            print_usage(stdout);
+            return 0;
         default:
             print_usage(stderr);
-            return fail(EXIT_USAGE, "unknown or incomplete option '%s'%s",
-                        argv[optind - 1], "");
+            return fail(EXIT_USAGE, "unknown or incomplete option '%s'%s", argv[optind - 1], "");
         }
     }
     if (optind != argc - 1) {
         print_usage(stderr);
-        return fail(EXIT_USAGE, "%s%s", optind >= argc ? "no map YAML given" : "more than one map given", "");
+        return fail(EXIT_USAGE, "%s%s",
+                    optind >= argc ? "no map YAML given" : "more than one map given", "");
     }
     const char *map_path = argv[optind];
     double sx, sy, gx, gy;
@@ -198,8 +223,15 @@ int main(int argc, char **argv)
         return fail(EXIT_INTERNAL, "inflating the map: %s%s", plan_strerror(rc), "");
     }
     plan_request_t rq = {
-        .map = &map, .cspace = &cs, .start_x = sx, .start_y = sy, .goal_x = gx, .goal_y = gy,
-        .scale = (int32_t)scale, .robot_radius = radius, .ws = plan_ws_create(),
+        .map = &map,
+        .cspace = &cs,
+        .start_x = sx,
+        .start_y = sy,
+        .goal_x = gx,
+        .goal_y = gy,
+        .scale = (int32_t)scale,
+        .robot_radius = radius,
+        .ws = plan_ws_create(),
         .scenario = scenario,
     };
     plan_path_t path;
@@ -273,8 +305,8 @@ int main(int argc, char **argv)
         goto done;
     }
     qsort(times, (size_t)repeat, sizeof *times, cmp_double);
-    const double median = repeat % 2 ? times[repeat / 2]
-                                     : 0.5 * (times[repeat / 2 - 1] + times[repeat / 2]);
+    const double median =
+        repeat % 2 ? times[repeat / 2] : 0.5 * (times[repeat / 2 - 1] + times[repeat / 2]);
     if (json) {
         printf("{\"method\": \"%s\", \"map\": \"", method->name);
         for (const char *q = map_path; *q; q++) {
@@ -283,15 +315,16 @@ int main(int argc, char **argv)
             }
             putchar(*q);
         }
-        printf("\", \"width\": %d, \"height\": %d, \"resolution\": %.17g, \"origin\": [%.17g, %.17g],"
-               " \"start\": [%.17g, %.17g], \"goal\": [%.17g, %.17g],"
-               " \"start_cell\": [%d, %d], \"goal_cell\": [%d, %d],"
-               " \"scale\": %ld, \"robot_radius\": %.17g,"
-               " \"length_m\": %.17g, \"cost_cells\": %.17g, \"n_points\": %zu,"
-               " \"expanded\": %llu, \"time_ms\": %.6f, \"repeat\": %ld",
-               map.width, map.height, map.resolution, map.origin_x, map.origin_y, sx, sy, gx, gy,
-               rq.start.x, rq.start.y, rq.goal.x, rq.goal.y, scale, radius, path.length_m,
-               path.cost, path.n, (unsigned long long)path.expanded, median, repeat);
+        printf(
+            "\", \"width\": %d, \"height\": %d, \"resolution\": %.17g, \"origin\": [%.17g, %.17g],"
+            " \"start\": [%.17g, %.17g], \"goal\": [%.17g, %.17g],"
+            " \"start_cell\": [%d, %d], \"goal_cell\": [%d, %d],"
+            " \"scale\": %ld, \"robot_radius\": %.17g,"
+            " \"length_m\": %.17g, \"cost_cells\": %.17g, \"n_points\": %zu,"
+            " \"expanded\": %llu, \"time_ms\": %.6f, \"repeat\": %ld",
+            map.width, map.height, map.resolution, map.origin_x, map.origin_y, sx, sy, gx, gy,
+            rq.start.x, rq.start.y, rq.goal.x, rq.goal.y, scale, radius, path.length_m, path.cost,
+            path.n, (unsigned long long)path.expanded, median, repeat);
         if (!no_path) {
             printf(", \"path\": [");
             for (size_t i = 0; i < path.n; i++) {

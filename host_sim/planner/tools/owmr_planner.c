@@ -46,8 +46,16 @@
 #include "signals.h"
 #include "socketcan.h"
 
-enum { EXIT_RUNTIME = 1, EXIT_USAGE = CLI_EXIT_USAGE, EXIT_INPUT = 3, EXIT_ENDPOINT = 4, EXIT_NOPATH = 5,
-       EXIT_BLOCKED = 7, EXIT_TIMEOUT = 8, EXIT_INTR = 130 };
+enum {
+    EXIT_RUNTIME = 1,
+    EXIT_USAGE = CLI_EXIT_USAGE,
+    EXIT_INPUT = 3,
+    EXIT_ENDPOINT = 4,
+    EXIT_NOPATH = 5,
+    EXIT_BLOCKED = 7,
+    EXIT_TIMEOUT = 8,
+    EXIT_INTR = 130
+};
 
 /* The robot this commander drives (its firmware node id). */
 #define NODE_FW OWMR_NODE_ID_FW
@@ -58,8 +66,9 @@ static const cli_opt_t options[] = {
     {0, "controller", "C", "bls (default) or pid"},
     {0, "lockstep", NULL, "decide on the plant's Sync; simulated time = Syncs x --dt"},
     {0, "dt", "S", "lockstep step, s (default 0.01)"},
-    {0, "ack", NULL, "lockstep: acknowledge every Sync (CmdAck) after deciding on it,\n"
-                     "for a plant run with --wait-commander"},
+    {0, "ack", NULL,
+     "lockstep: acknowledge every Sync (CmdAck) after deciding on it,\n"
+     "for a plant run with --wait-commander"},
     {0, "rate", "HZ", "setpoint repeat and heartbeat rate (default 10)"},
     {0, "reach", "M", "distance at which a sub-goal counts as reached (default r_s / 3)"},
     {0, "timeout", "S", "give up after S seconds of wall time (default 600)"},
@@ -177,16 +186,18 @@ static void send_setpoint(cmd_t *c)
 {
     uint8_t d[8] = {0};
     struct owmr_pose_sp_pos_t mp = {
-        .x = to_raw(c->sp[0], OWMR_POSE_SP_POS_X_SCALE, OWMR_POSE_SP_POS_X_RAW_MIN, OWMR_POSE_SP_POS_X_RAW_MAX),
-        .y = to_raw(c->sp[1], OWMR_POSE_SP_POS_Y_SCALE, OWMR_POSE_SP_POS_Y_RAW_MIN, OWMR_POSE_SP_POS_Y_RAW_MAX),
+        .x = to_raw(c->sp[0], OWMR_POSE_SP_POS_X_SCALE, OWMR_POSE_SP_POS_X_RAW_MIN,
+                    OWMR_POSE_SP_POS_X_RAW_MAX),
+        .y = to_raw(c->sp[1], OWMR_POSE_SP_POS_Y_SCALE, OWMR_POSE_SP_POS_Y_RAW_MIN,
+                    OWMR_POSE_SP_POS_Y_RAW_MAX),
         .setpoint_id = c->setpoint_id,
     };
     (void)owmr_pose_sp_pos_pack(d, &mp, sizeof(d));
     tx_send(c, &c->sp_pos, OWMR_POSE_SP_POS_ID(NODE_FW), d, OWMR_POSE_SP_POS_LENGTH);
     uint8_t h[8] = {0};
     struct owmr_pose_sp_head_t mh = {
-        .theta = (int16_t)to_raw(wrap(c->sp[2]), OWMR_POSE_SP_HEAD_THETA_SCALE, OWMR_POSE_SP_HEAD_THETA_RAW_MIN,
-                                 OWMR_POSE_SP_HEAD_THETA_RAW_MAX),
+        .theta = (int16_t)to_raw(wrap(c->sp[2]), OWMR_POSE_SP_HEAD_THETA_SCALE,
+                                 OWMR_POSE_SP_HEAD_THETA_RAW_MIN, OWMR_POSE_SP_HEAD_THETA_RAW_MAX),
         .setpoint_id = c->setpoint_id,
     };
     (void)owmr_pose_sp_head_pack(h, &mh, sizeof(h));
@@ -223,12 +234,18 @@ static void publish_plan(lcm_t *lcm, const hyb_planner_t *h, const hyb_plan_t *p
         sg[k++] = (owmr_subgoal_t){path->xy[2 * i], path->xy[2 * i + 1], goal[2], 0.0, 0.0};
     }
     if (n > 0 && k < m) {
-        sg[k++] = (owmr_subgoal_t){path->xy[2 * (n - 1)], path->xy[2 * (n - 1) + 1], goal[2], 0.0, 0.0};
+        sg[k++] =
+            (owmr_subgoal_t){path->xy[2 * (n - 1)], path->xy[2 * (n - 1) + 1], goal[2], 0.0, 0.0};
     }
     owmr_plan_t msg = {
-        .seq = seq, .t = p->t, .start = {p->x, p->y, 0.0}, .goal = {goal[0], goal[1], goal[2]},
+        .seq = seq,
+        .t = p->t,
+        .start = {p->x, p->y, 0.0},
+        .goal = {goal[0], goal[1], goal[2]},
         .status = (int8_t)(p->status == PLAN_OK ? 0 : (p->status == PLAN_ENOPATH ? 1 : 2)),
-        .cost = p->length_m, .n = (int32_t)k, .subgoals = sg,
+        .cost = p->length_m,
+        .n = (int32_t)k,
+        .subgoals = sg,
     };
     (void)owmr_plan_t_publish(lcm, "OWMR_PLAN", &msg);
     free(sg);
@@ -245,18 +262,24 @@ static void publish_subgoal(lcm_t *lcm, double x, double y, double theta, double
 int main(int argc, char **argv)
 {
     static const struct option opts[] = {
-        {"channel", required_argument, NULL, 'c'}, {"scenario", required_argument, NULL, 's'},
-        {"controller", required_argument, NULL, 'C'}, {"lockstep", no_argument, NULL, 'L'},
-        {"dt", required_argument, NULL, 'd'},      {"rate", required_argument, NULL, 'r'},
+        {"channel", required_argument, NULL, 'c'},
+        {"scenario", required_argument, NULL, 's'},
+        {"controller", required_argument, NULL, 'C'},
+        {"lockstep", no_argument, NULL, 'L'},
+        {"dt", required_argument, NULL, 'd'},
+        {"rate", required_argument, NULL, 'r'},
         {"ack", no_argument, NULL, 'A'},
-        {"reach", required_argument, NULL, 'R'},   {"timeout", required_argument, NULL, 'T'},
-        {"lcm-url", required_argument, NULL, 'u'}, {"quiet", no_argument, NULL, 'q'},
-        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0},
+        {"reach", required_argument, NULL, 'R'},
+        {"timeout", required_argument, NULL, 'T'},
+        {"lcm-url", required_argument, NULL, 'u'},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
     };
     char env_channel[SOCK_IFNAME_LEN + 1];
     const char *channel = cli_default_channel(env_channel, sizeof(env_channel));
     const char *scenario_path = NULL, *lcm_url = NULL;
-    double dt = 0.01, rate = 10.0, reach = -1.0, timeout = 600.0;
+    double dt = 0.01, rate = 1000.0 / OWMR_HB_CMD_CYCLE_MS, reach = -1.0, timeout = 600.0;
     int lockstep = 0, ack = 0, quiet = 0, c;
     uint8_t controller = 0;
     opterr = 0;
@@ -264,12 +287,24 @@ int main(int argc, char **argv)
         double *num = NULL;
         const char *name = NULL;
         switch (c) {
-        case 'c': channel = optarg; break;
-        case 's': scenario_path = optarg; break;
-        case 'u': lcm_url = optarg; break;
-        case 'L': lockstep = 1; break;
-        case 'A': ack = 1; break;
-        case 'q': quiet = 1; break;
+        case 'c':
+            channel = optarg;
+            break;
+        case 's':
+            scenario_path = optarg;
+            break;
+        case 'u':
+            lcm_url = optarg;
+            break;
+        case 'L':
+            lockstep = 1;
+            break;
+        case 'A':
+            ack = 1;
+            break;
+        case 'q':
+            quiet = 1;
+            break;
         case 'C':
             if (strcmp(optarg, "bls") == 0) {
                 controller = 0;
@@ -279,11 +314,25 @@ int main(int argc, char **argv)
                 return cli_usage_error(&usage, "--controller must be bls or pid, not '%s'", optarg);
             }
             break;
-        case 'd': num = &dt; name = "--dt"; break;
-        case 'r': num = &rate; name = "--rate"; break;
-        case 'R': num = &reach; name = "--reach"; break;
-        case 'T': num = &timeout; name = "--timeout"; break;
-        case 'h': cli_print_usage(stdout, &usage); return 0;
+        case 'd':
+            num = &dt;
+            name = "--dt";
+            break;
+        case 'r':
+            num = &rate;
+            name = "--rate";
+            break;
+        case 'R':
+            num = &reach;
+            name = "--reach";
+            break;
+        case 'T':
+            num = &timeout;
+            name = "--timeout";
+            break;
+        case 'h':
+            cli_print_usage(stdout, &usage);
+            return 0;
         default:
             return cli_usage_error(&usage, "unknown or incomplete option '%s'", argv[optind - 1]);
         }
@@ -301,7 +350,8 @@ int main(int argc, char **argv)
         return cli_usage_error(&usage, "--ack needs --lockstep");
     }
     if (channel[0] == '\0' || strlen(channel) >= SOCK_IFNAME_LEN) {
-        return cli_usage_error(&usage, "--channel needs an interface name of 1..%d characters, not '%s'",
+        return cli_usage_error(&usage,
+                               "--channel needs an interface name of 1..%d characters, not '%s'",
                                SOCK_IFNAME_LEN - 1, channel);
     }
 
@@ -325,14 +375,14 @@ int main(int argc, char **argv)
     hyb_planner_t *h;
     int st = hyb_create(&map, &s.planner, s.goal[0], s.goal[1], &h);
     if (st != PLAN_OK) {
-        fprintf(stderr, "owmr-planner: error: %s: goal (%g, %g): %s\n", scenario_path, s.goal[0], s.goal[1],
-                plan_strerror(st));
+        fprintf(stderr, "owmr-planner: error: %s: goal (%g, %g): %s\n", scenario_path, s.goal[0],
+                s.goal[1], plan_strerror(st));
         grid_free(&map);
         scenario_free(&s);
         return st == PLAN_EINVAL ? EXIT_INPUT : EXIT_ENDPOINT;
     }
-    const uint16_t ids[] = {OWMR_SYNC_ID, OWMR_POSE_FB_POS_ID(NODE_FW), OWMR_POSE_FB_HEAD_ID(NODE_FW),
-                            OWMR_HB_FW_ID(NODE_FW)};
+    const uint16_t ids[] = {OWMR_SYNC_ID, OWMR_POSE_FB_POS_ID(NODE_FW),
+                            OWMR_POSE_FB_HEAD_ID(NODE_FW), OWMR_HB_FW_ID(NODE_FW)};
     sock_t can;
     char cmsg[SOCK_MSG_LEN];
     if (sock_open(&can, channel, ids, sizeof(ids) / sizeof(ids[0]), cmsg, sizeof(cmsg)) != 0) {
@@ -349,7 +399,8 @@ int main(int argc, char **argv)
     if (lcm_url == NULL || strcmp(lcm_url, "none") != 0) {
         lcm = lcm_create(lcm_url);
         if (lcm == NULL) {
-            fprintf(stderr, "owmr-planner: error: cannot open LCM '%s'\n", lcm_url ? lcm_url : "(default)");
+            fprintf(stderr, "owmr-planner: error: cannot open LCM '%s'\n",
+                    lcm_url ? lcm_url : "(default)");
             sock_close(&can);
             hyb_destroy(h);
             grid_free(&map);
@@ -360,8 +411,8 @@ int main(int argc, char **argv)
     (void)sig_install();
 
     e2e_rx_t rx_pos, rx_head, rx_hb;
-    e2e_cfg_t cfg = {OWMR_POSE_FB_POS_DATA_ID(NODE_FW), OWMR_POSE_FB_POS_LENGTH,
-                     OWMR_E2E_MAX_DELTA, OWMR_E2E_RESYNC_MS};
+    e2e_cfg_t cfg = {OWMR_POSE_FB_POS_DATA_ID(NODE_FW), OWMR_POSE_FB_POS_LENGTH, OWMR_E2E_MAX_DELTA,
+                     OWMR_E2E_RESYNC_MS};
     (void)e2e_rx_init(&rx_pos, &cfg);
     cfg.data_id = OWMR_POSE_FB_HEAD_DATA_ID(NODE_FW);
     cfg.dlc = OWMR_POSE_FB_HEAD_LENGTH;
@@ -388,8 +439,8 @@ int main(int argc, char **argv)
     while (sig_running && !done) {
         double now = mono_s();
         if (now - t0 > timeout) {
-            fprintf(stderr, "owmr-planner: error: %s after %.0f s (%s)\n", fw_seen ? "goal not reached" : "no firmware heartbeat",
-                    timeout, channel);
+            fprintf(stderr, "owmr-planner: error: %s after %.0f s (%s)\n",
+                    fw_seen ? "goal not reached" : "no firmware heartbeat", timeout, channel);
             status = EXIT_TIMEOUT;
             break;
         }
@@ -478,7 +529,8 @@ int main(int argc, char **argv)
             hyb_observe(h, pose[0], pose[1], ranges, s.lidar_rays, s.lidar_range);
             double gx, gy;
             hyb_next_t nx;
-            st = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &nx, &gx, &gy);
+            st = hyb_next(h, pose[0], pose[1], t, ranges, s.lidar_rays, s.lidar_range, &nx, &gx,
+                          &gy);
             const hyb_plan_t *plans = hyb_plans(h, &n_plans);
             for (; plans_published < n_plans; plans_published++) {
                 publish_plan(lcm, h, &plans[plans_published], (int64_t)plans_published, s.goal);
@@ -487,32 +539,37 @@ int main(int argc, char **argv)
                 fprintf(stderr, "owmr-planner: error: planning failed: %s\n", plan_strerror(st));
                 status = EXIT_RUNTIME;
                 done = 1;
-            } else switch (nx) {
-            case HYB_NEXT_AT_GOAL:
-                done = 1;
-                break;
-            case HYB_NEXT_OK:
-                if (cmd.have_sp && cmd.sp[0] == gx && cmd.sp[1] == gy) {
-                    break; /* the goal itself, already sent */
+            } else
+                switch (nx) {
+                case HYB_NEXT_AT_GOAL:
+                    done = 1;
+                    break;
+                case HYB_NEXT_OK:
+                    if (cmd.have_sp && cmd.sp[0] == gx && cmd.sp[1] == gy) {
+                        break; /* the goal itself, already sent */
+                    }
+                    new_setpoint(&cmd, gx, gy, s.goal[2]);
+                    next_rep = now + period;
+                    publish_subgoal(lcm, gx, gy, s.goal[2], reach);
+                    n_subgoals++;
+                    break;
+                case HYB_NEXT_BLOCKED:
+                    fprintf(
+                        stderr,
+                        "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n",
+                        pose[0], pose[1]);
+                    status = EXIT_BLOCKED;
+                    done = 1;
+                    break;
+                default:
+                    fprintf(stderr,
+                            "owmr-planner: error: goal (%g, %g) is unreachable from (%g, %g) on "
+                            "the map as known\n",
+                            s.goal[0], s.goal[1], pose[0], pose[1]);
+                    status = EXIT_NOPATH;
+                    done = 1;
+                    break;
                 }
-                new_setpoint(&cmd, gx, gy, s.goal[2]);
-                next_rep = now + period;
-                publish_subgoal(lcm, gx, gy, s.goal[2], reach);
-                n_subgoals++;
-                break;
-            case HYB_NEXT_BLOCKED:
-                fprintf(stderr, "owmr-planner: error: stopped at (%g, %g): every candidate is blocked\n", pose[0],
-                        pose[1]);
-                status = EXIT_BLOCKED;
-                done = 1;
-                break;
-            default:
-                fprintf(stderr, "owmr-planner: error: goal (%g, %g) is unreachable from (%g, %g) on the map as known\n",
-                        s.goal[0], s.goal[1], pose[0], pose[1]);
-                status = EXIT_NOPATH;
-                done = 1;
-                break;
-            }
         }
         if (ack_counter != 0) {
             send_ack(&cmd, ack_counter, done);
@@ -536,10 +593,11 @@ int main(int argc, char **argv)
             n_lost += rxs[i]->n_lost;
         }
         fprintf(stderr,
-                "owmr-planner: %s at (%.3f, %.3f) after %u syncs, %zu sub-goals, %zu plans, %u rejected frames "
+                "owmr-planner: %s at (%.3f, %.3f) after %u syncs, %zu sub-goals, %zu plans, %u "
+                "rejected frames "
                 "(crc %u, dlc %u, repeated %u, jump %u), %u lost\n",
-                status == 0 ? "goal reached" : "stopped", pose[0], pose[1], syncs, n_subgoals, n_plans, rejected,
-                n_crc, n_dlc, n_rep, n_jump, n_lost);
+                status == 0 ? "goal reached" : "stopped", pose[0], pose[1], syncs, n_subgoals,
+                n_plans, rejected, n_crc, n_dlc, n_rep, n_jump, n_lost);
     }
     free(ranges);
     if (lcm != NULL) {

@@ -24,8 +24,8 @@
 
 #include "owmr_planner/grid.h"
 
-#define AHP_N 3             /**< Number of objectives (O1, O2, O3). */
-#define AHP_CR_MAX 0.1      /**< Saaty's acceptance limit for CR. */
+#define AHP_N 3        /**< Number of objectives (O1, O2, O3). */
+#define AHP_CR_MAX 0.1 /**< Saaty's acceptance limit for CR. */
 
 /** Result of the crisp consistency check. */
 typedef struct {

@@ -40,14 +40,14 @@ extern "C" {
 
 /** A planned path: cells from the start cell to the goal cell, both included. */
 typedef struct {
-    grid_cell_t *cells;   /**< n cells, each an 8-neighbour of the previous one */
-    double *xy;           /**< 2*n doubles: map-frame cell centres, metres (x0,y0,x1,y1,...) */
-    size_t n;             /**< number of cells (1 when start == goal) */
-    size_t cap;           /**< allocated capacity of cells/xy, in cells */
-    double cost;          /**< path cost in cells: straight steps + sqrt(2) * diagonal steps */
-    double length_m;      /**< cost * resolution of the grid searched at full resolution */
-    uint64_t expanded;    /**< nodes taken off the open list and expanded */
-    double time_ms;       /**< wall time of the search (monotonic clock), ms */
+    grid_cell_t *cells; /**< n cells, each an 8-neighbour of the previous one */
+    double *xy;         /**< 2*n doubles: map-frame cell centres, metres (x0,y0,x1,y1,...) */
+    size_t n;           /**< number of cells (1 when start == goal) */
+    size_t cap;         /**< allocated capacity of cells/xy, in cells */
+    double cost;        /**< path cost in cells: straight steps + sqrt(2) * diagonal steps */
+    double length_m;    /**< cost * resolution of the grid searched at full resolution */
+    uint64_t expanded;  /**< nodes taken off the open list and expanded */
+    double time_ms;     /**< wall time of the search (monotonic clock), ms */
 } plan_path_t;
 
 /** Zeroes a path (no allocation). */
@@ -100,12 +100,12 @@ int astar_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *
  * @return as astar_plan(); a point outside the grid gives PLAN_ESTART_OUTSIDE
  *         / PLAN_EGOAL_OUTSIDE.
  */
-int astar_plan_world(const grid_t *g, double sx, double sy, double gx, double gy,
-                     plan_ws_t *ws, plan_path_t *out);
+int astar_plan_world(const grid_t *g, double sx, double sy, double gx, double gy, plan_ws_t *ws,
+                     plan_path_t *out);
 
 /** Signature shared by the optimal grid searches (astar_plan, jps_plan). */
-typedef int (*plan_search_fn)(const grid_t *g, grid_cell_t start, grid_cell_t goal,
-                              plan_ws_t *ws, plan_path_t *out);
+typedef int (*plan_search_fn)(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws,
+                              plan_path_t *out);
 
 /**
  * The paper's downscaled planning: coarse = grid_downscale(g, k), search the

@@ -43,13 +43,13 @@
 
 /** One candidate and its scores. */
 typedef struct {
-    double x;               /**< Map-frame position, m. */
-    double y;               /**< Map-frame position, m. */
-    double angle;           /**< P_n, rad, map frame. */
-    bool blocked;           /**< Unreachable: outside the map or the swept robot hits an obstacle. */
-    double raw[AHP_N];      /**< Raw O1 (m), O2 (0..1), O3 (rad). */
-    double score[AHP_N];    /**< Normalised scores, 0..1, higher is better. */
-    double total;           /**< Weighted sum of the scores (Eq. 20). */
+    double x;            /**< Map-frame position, m. */
+    double y;            /**< Map-frame position, m. */
+    double angle;        /**< P_n, rad, map frame. */
+    bool blocked;        /**< Unreachable: outside the map or the swept robot hits an obstacle. */
+    double raw[AHP_N];   /**< Raw O1 (m), O2 (0..1), O3 (rad). */
+    double score[AHP_N]; /**< Normalised scores, 0..1, higher is better. */
+    double total;        /**< Weighted sum of the scores (Eq. 20). */
 } cand_t;
 
 /**

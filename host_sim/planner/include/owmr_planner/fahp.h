@@ -61,12 +61,12 @@ typedef struct {
 
 /** Everything the weighting computed, for reports and tests. */
 typedef struct {
-    ahp_result_t ahp;                     /**< Crisp matrix and consistency. */
-    fahp_tfn_t frm[AHP_N][AHP_N];         /**< Fuzzified matrix, Eq. 16. */
-    fahp_tfn_t extent[AHP_N];             /**< Chang: S_i (Eq. 17); Buckley: fuzzy weight w_i. */
-    double possibility[AHP_N][AHP_N];     /**< Chang: V(S_i >= S_j) (1 on the diagonal); Buckley: 0. */
-    double dprime[AHP_N];                 /**< Chang: d'(O_i); Buckley: centroid of w_i. */
-    double weights[AHP_N];                /**< Normalised weights, sum 1, order O1, O2, O3. */
+    ahp_result_t ahp;                 /**< Crisp matrix and consistency. */
+    fahp_tfn_t frm[AHP_N][AHP_N];     /**< Fuzzified matrix, Eq. 16. */
+    fahp_tfn_t extent[AHP_N];         /**< Chang: S_i (Eq. 17); Buckley: fuzzy weight w_i. */
+    double possibility[AHP_N][AHP_N]; /**< Chang: V(S_i >= S_j) (1 on the diagonal); Buckley: 0. */
+    double dprime[AHP_N];             /**< Chang: d'(O_i); Buckley: centroid of w_i. */
+    double weights[AHP_N];            /**< Normalised weights, sum 1, order O1, O2, O3. */
 } fahp_result_t;
 
 /** "chang" or "buckley"; NULL for an out-of-range value. */

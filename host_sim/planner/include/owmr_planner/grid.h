@@ -37,20 +37,20 @@ extern "C" {
 /** Status codes of the planner library: 0 or negative. */
 typedef enum {
     PLAN_OK = 0,
-    PLAN_EINVAL = -1,          /**< bad argument (NULL, size <= 0, k < 1 ...) */
-    PLAN_ENOMEM = -2,          /**< allocation failed or grid too large */
-    PLAN_EMAP = -3,            /**< map file unreadable or malformed */
-    PLAN_ESTART_OUTSIDE = -4,  /**< start is outside the map */
-    PLAN_ESTART_BLOCKED = -5,  /**< start cell is an obstacle (after inflation) */
-    PLAN_EGOAL_OUTSIDE = -6,   /**< goal is outside the map */
-    PLAN_EGOAL_BLOCKED = -7,   /**< goal cell is an obstacle (after inflation) */
-    PLAN_ENOPATH = -8,         /**< goal unreachable from start */
-    PLAN_ENOSYS = -9,          /**< method not available in this build */
-    PLAN_EINCONSISTENT = -10,  /**< AHP judgements refused: consistency ratio above the limit */
-    PLAN_ESPREAD = -11,        /**< fuzzy spread d not smaller than every judgement */
-    PLAN_EBLOCKED = -12,       /**< every FAHP candidate is blocked */
-    PLAN_ESCENARIO = -13,      /**< scenario file unreadable or malformed */
-    PLAN_ESTATUS_COUNT = 14    /**< number of codes (sentinel, not a status) */
+    PLAN_EINVAL = -1,         /**< bad argument (NULL, size <= 0, k < 1 ...) */
+    PLAN_ENOMEM = -2,         /**< allocation failed or grid too large */
+    PLAN_EMAP = -3,           /**< map file unreadable or malformed */
+    PLAN_ESTART_OUTSIDE = -4, /**< start is outside the map */
+    PLAN_ESTART_BLOCKED = -5, /**< start cell is an obstacle (after inflation) */
+    PLAN_EGOAL_OUTSIDE = -6,  /**< goal is outside the map */
+    PLAN_EGOAL_BLOCKED = -7,  /**< goal cell is an obstacle (after inflation) */
+    PLAN_ENOPATH = -8,        /**< goal unreachable from start */
+    PLAN_ENOSYS = -9,         /**< method not available in this build */
+    PLAN_EINCONSISTENT = -10, /**< AHP judgements refused: consistency ratio above the limit */
+    PLAN_ESPREAD = -11,       /**< fuzzy spread d not smaller than every judgement */
+    PLAN_EBLOCKED = -12,      /**< every FAHP candidate is blocked */
+    PLAN_ESCENARIO = -13,     /**< scenario file unreadable or malformed */
+    PLAN_ESTATUS_COUNT = 14   /**< number of codes (sentinel, not a status) */
 } plan_status_t;
 
 /** Message for a status code ("unknown status" for anything else). */
@@ -67,12 +67,12 @@ typedef struct {
 
 /** Occupancy grid. `cells` is owned by the grid (grid_free releases it). */
 typedef struct {
-    int32_t width;      /**< cells along x */
-    int32_t height;     /**< cells along y */
-    double resolution;  /**< metres per cell side, > 0 */
-    double origin_x;    /**< map-frame x of the lower-left corner of cell (0,0), m */
-    double origin_y;    /**< map-frame y of the lower-left corner of cell (0,0), m */
-    uint8_t *cells;     /**< width*height bytes, index y*width + x; 0 free, 1 blocked */
+    int32_t width;     /**< cells along x */
+    int32_t height;    /**< cells along y */
+    double resolution; /**< metres per cell side, > 0 */
+    double origin_x;   /**< map-frame x of the lower-left corner of cell (0,0), m */
+    double origin_y;   /**< map-frame y of the lower-left corner of cell (0,0), m */
+    uint8_t *cells;    /**< width*height bytes, index y*width + x; 0 free, 1 blocked */
 } grid_t;
 
 /** Largest accepted width*height (2^28 cells = 256 MiB of cells). */
@@ -83,8 +83,8 @@ typedef struct {
  * @return PLAN_OK, PLAN_EINVAL (size <= 0, resolution not finite/positive),
  *         PLAN_ENOMEM (too large or out of memory). On error *g is zeroed.
  */
-int grid_init(grid_t *g, int32_t width, int32_t height, double resolution,
-              double origin_x, double origin_y);
+int grid_init(grid_t *g, int32_t width, int32_t height, double resolution, double origin_x,
+              double origin_y);
 
 /** Releases the cells; safe on a zeroed grid and twice. */
 void grid_free(grid_t *g);

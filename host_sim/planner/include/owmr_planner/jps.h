@@ -23,8 +23,7 @@ extern "C" {
  * astar_plan() (equal up to floating-point rounding of the sums).
  * Returns as astar_plan().
  */
-int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws,
-             plan_path_t *out);
+int jps_plan(const grid_t *g, grid_cell_t start, grid_cell_t goal, plan_ws_t *ws, plan_path_t *out);
 
 #ifdef __cplusplus
 }

@@ -43,10 +43,10 @@ typedef struct {
 
 /** The true world at time t. */
 typedef struct {
-    const grid_t *map;               /**< Static map (not inflated). */
-    const world_obstacle_t *obs;     /**< Obstacles, may be NULL when n_obs == 0. */
-    size_t n_obs;                    /**< Number of obstacles. */
-    double t;                        /**< Current time, s. */
+    const grid_t *map;           /**< Static map (not inflated). */
+    const world_obstacle_t *obs; /**< Obstacles, may be NULL when n_obs == 0. */
+    size_t n_obs;                /**< Number of obstacles. */
+    double t;                    /**< Current time, s. */
 } world_t;
 
 /** True when obstacle o exists at time t; its centre then goes to (*x, *y). */

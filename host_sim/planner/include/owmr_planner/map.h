@@ -41,8 +41,8 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN]);
  * @return as map_load() (PLAN_EMAP also for thresholds outside
  *         0 <= free_thresh <= occupied_thresh <= 1).
  */
-int map_load_image(const char *image_path, double occupied_thresh, double free_thresh,
-                   int negate, grid_t *g, char err[PLAN_DETAIL_LEN]);
+int map_load_image(const char *image_path, double occupied_thresh, double free_thresh, int negate,
+                   grid_t *g, char err[PLAN_DETAIL_LEN]);
 
 /**
  * Writes an 8-bit RGB PNG of grid g (free white, blocked black), with cells of

@@ -25,18 +25,18 @@ extern "C" {
 
 /** Everything one plan needs. */
 typedef struct {
-    const grid_t *map;      /**< the map as loaded (obstacles not inflated) */
-    const grid_t *cspace;   /**< map inflated by robot_radius: what the searches use */
-    double start_x;         /**< start, map frame, m */
+    const grid_t *map;    /**< the map as loaded (obstacles not inflated) */
+    const grid_t *cspace; /**< map inflated by robot_radius: what the searches use */
+    double start_x;       /**< start, map frame, m */
     double start_y;
-    double goal_x;          /**< goal, map frame, m */
+    double goal_x; /**< goal, map frame, m */
     double goal_y;
-    grid_cell_t start;      /**< cell of cspace holding the start */
-    grid_cell_t goal;       /**< cell of cspace holding the goal */
-    int32_t scale;          /**< downscaling factor for the grid search, >= 1 */
-    double robot_radius;    /**< m, >= 0 (already applied in cspace) */
-    plan_ws_t *ws;          /**< search workspace, reused between plans */
-    const char *scenario;   /**< scenario YAML for methods that need one, or NULL */
+    grid_cell_t start;    /**< cell of cspace holding the start */
+    grid_cell_t goal;     /**< cell of cspace holding the goal */
+    int32_t scale;        /**< downscaling factor for the grid search, >= 1 */
+    double robot_radius;  /**< m, >= 0 (already applied in cspace) */
+    plan_ws_t *ws;        /**< search workspace, reused between plans */
+    const char *scenario; /**< scenario YAML for methods that need one, or NULL */
 } plan_request_t;
 
 /**
@@ -48,9 +48,9 @@ typedef int (*plan_method_fn)(const plan_request_t *rq, plan_path_t *out,
 
 /** One row of the method table. */
 typedef struct {
-    const char *name;     /**< the --method value */
+    const char *name; /**< the --method value */
     plan_method_fn run;
-    const char *summary;  /**< one line for the usage text */
+    const char *summary; /**< one line for the usage text */
 } plan_method_t;
 
 /** The methods, ending with a row whose name is NULL. */

@@ -106,17 +106,18 @@ typedef struct {
 /** Report of a run. */
 typedef struct {
     run_outcome_t outcome;
-    hyb_plan_t *plans;        /**< Every plan and replan. */
+    hyb_plan_t *plans; /**< Every plan and replan. */
     size_t n_plans;
-    run_subgoal_t *subgoals;  /**< Every sub-goal, in order. */
+    run_subgoal_t *subgoals; /**< Every sub-goal, in order. */
     size_t n_subgoals;
-    double travel_m;          /**< Distance travelled. */
-    double min_clearance_m;   /**< Least distance from the robot centre to any obstacle of the true world. */
-    double sim_time_s;        /**< Simulated time at the end. */
-    double plan_ms_total;     /**< Sum of the plans' time_ms. */
-    double wall_ms;           /**< Wall time of the whole run. */
-    double final_x, final_y;  /**< Where the robot ended. */
-    size_t scans;             /**< LiDAR scans taken. */
+    double travel_m;         /**< Distance travelled. */
+    double min_clearance_m;  /**< Least distance from the robot centre to any obstacle of the true
+                                world. */
+    double sim_time_s;       /**< Simulated time at the end. */
+    double plan_ms_total;    /**< Sum of the plans' time_ms. */
+    double wall_ms;          /**< Wall time of the whole run. */
+    double final_x, final_y; /**< Where the robot ended. */
+    size_t scans;            /**< LiDAR scans taken. */
 } run_report_t;
 
 /** Outcome names ("reached", "blocked", "no_path", "timeout"). */
