@@ -97,9 +97,14 @@ def run_map_scenario(sc, channel, out_dir, quiet=False, wall_timeout=1800.0):
                 if plant_status is None:
                     plant_status = group.wait("plant", 0.0)
                 if plant_status is not None and planner_status is None:
-                    # The plant ran out of steps (duration_s) or failed: the planner is done too.
-                    planner_status = group.terminate("planner")
-                    out_of_time = plant_status == 0
+                    # The plant stops on the planner's finish ack, on its step limit
+                    # (duration_s) or on an error. After a finish the planner exits by
+                    # itself, possibly a moment after the plant: wait for that before
+                    # deciding that the steps ran out.
+                    planner_status = group.wait("planner", 10.0)
+                    if planner_status is None:
+                        planner_status = group.terminate("planner")
+                        out_of_time = plant_status == 0
                 if planner_status is not None and plant_status is None:
                     plant_status = group.wait("plant", 10.0)  # its finish ack ends the plant
                     if plant_status is None:
