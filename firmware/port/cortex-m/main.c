@@ -79,14 +79,11 @@ static int can_setup(const clock_info_t *clk)
     if (rc != FW_OK) {
         return rc;
     }
-    /* FIFO 0: NMT (0x000) and SYNC (0x080); commands 0x100..0x11F.
-     * FIFO 1: plant feedback 0x130..0x13F. */
-    rc = hal_can_filter_list(&can, 0, 0x000u, 0x080u, 0u, 0u);
+    /* FIFO 0: NMT and SYNC, to every node. FIFO 1: every frame of this robot,
+     * whose node id is in the identifier's low bits (docs/can-protocol.md). */
+    rc = hal_can_filter_list(&can, 0, OWMR_NMT_ID, OWMR_SYNC_ID, 0u, 0u);
     if (rc == FW_OK) {
-        rc = hal_can_filter_mask(&can, 1, 0x100u, 0x7E0u, 0u, false, 0u);
-    }
-    if (rc == FW_OK) {
-        rc = hal_can_filter_mask(&can, 2, 0x130u, 0x7F0u, 0u, false, 1u);
+        rc = hal_can_filter_mask(&can, 1, OWMR_NODE_ID_FW, OWMR_NODE_ID_MASK, 0u, false, 1u);
     }
     if (rc == FW_OK) {
         rc = hal_can_start(&can);
