@@ -594,7 +594,9 @@ static int run_lockstep(run_t *r)
         if (send_feedback(r, true) < 0) {
             return 1;
         }
-        r->sync_counter = (uint8_t)(r->sync_counter >= 240 ? 1 : r->sync_counter + 1);
+        r->sync_counter =
+            (uint8_t)(r->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX ? OWMR_SYNC_COUNTER_RAW_MIN
+                                                                   : r->sync_counter + 1);
         proto_frame_t sync;
         proto_pack_sync(r->sync_counter, &sync);
         if (send_frame(r, &sync) < 0) {

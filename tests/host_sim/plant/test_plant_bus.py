@@ -234,7 +234,7 @@ def test_waits_for_firmware_heartbeat(tmp_path):
                           peer=peer, name="hb")
     assert proc.returncode == 0, proc.stderr
     s = lcmlog.read_states(str(log))
-    assert (s["fw_nmt_state"] == 5).all() and (s["fw_state"] == 2).all()
+    assert (s["fw_nmt_state"] == p.NmtState.OPERATIONAL).all() and (s["fw_state"] == p.NodeState.OPERATIONAL).all()
     assert peer.heartbeats >= 1
 
 
