@@ -733,6 +733,21 @@ static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
 
 static void step(node_t *n);
 
+/* T_cmd watches the commander while a setpoint is latched in OPERATIONAL. */
+static bool cmd_watch_armed(const node_t *n)
+{
+    return n->state == NODE_OPERATIONAL && n->sp_valid && !n->stopping;
+}
+
+/* T_cmd expired: controlled stop, setpoint discarded, EMCY. */
+static void cmd_timeout(node_t *n)
+{
+    n->stopping = true;
+    n->faults |= NODE_FAULT_CMD_TIMEOUT;
+    discard_setpoint(n);
+    send_emcy(n, NODE_EMCY_HEARTBEAT);
+}
+
 static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
 {
     if (dlc != OWMR_SYNC_LENGTH) {
@@ -894,6 +909,13 @@ static void check_feedback(node_t *n)
 static void step(node_t *n)
 {
     n->steps = sat_inc(n->steps);
+    /* Consumer heartbeat, lockstep: T_cmd in control periods of simulated
+     * time, checked at the step itself, so the step it trips on depends on the
+     * frames received, never on the wall clock. */
+    if (n->cfg.lockstep && cmd_watch_armed(n) &&
+        n->steps - n->last_cmd_step >= n->cmd_timeout_steps) {
+        cmd_timeout(n);
+    }
     check_feedback(n);
     const bool all_fb = n->pose_valid && n->wheel_seen == (uint8_t)((1u << KIN_NUM_WHEELS) - 1u);
     const bool drive =
@@ -963,16 +985,11 @@ void node_poll(node_t *n, uint32_t now_ms)
     if ((uint32_t)(now_ms - n->last_diag_ms) >= n->cfg.diag_ms) {
         send_diag(n, now_ms);
     }
-    /* Consumer heartbeat: a latched setpoint needs the commander alive. In
-     * lockstep T_cmd must also have passed in simulated time, so a run starved
-     * together with its commander does not stop spuriously. */
-    if (n->state == NODE_OPERATIONAL && n->sp_valid && !n->stopping &&
-        (uint32_t)(now_ms - n->last_cmd_ms) >= n->cfg.cmd_timeout_ms &&
-        (!n->cfg.lockstep || n->steps - n->last_cmd_step >= n->cmd_timeout_steps)) {
-        n->stopping = true;
-        n->faults |= NODE_FAULT_CMD_TIMEOUT;
-        discard_setpoint(n);
-        send_emcy(n, NODE_EMCY_HEARTBEAT);
+    /* Consumer heartbeat, real-time mode: a latched setpoint needs the
+     * commander alive on the wall clock. Lockstep counts steps instead (step()). */
+    if (!n->cfg.lockstep && cmd_watch_armed(n) &&
+        (uint32_t)(now_ms - n->last_cmd_ms) >= n->cfg.cmd_timeout_ms) {
+        cmd_timeout(n);
     }
 }
 

@@ -33,6 +33,8 @@
 
 #define EXIT_USAGE CLI_EXIT_USAGE
 #define EXIT_TIMEOUT 3
+/* Half the SYNC counter's period: within the window every counter is unique. */
+#define ACK_WINDOW_MAX ((OWMR_SYNC_COUNTER_RAW_MAX - OWMR_SYNC_COUNTER_RAW_MIN + 1) / 2)
 #define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
 #define STATE_CHANNEL "OWMR_PLANT_STATE"
 #define HEARTBEAT_PERIOD (OWMR_HB_PLANT_CYCLE_MS / 1000.0) /* s, the DBC's cycle time */
@@ -52,6 +54,9 @@ typedef struct {
     int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
     bool wait_commander;  /* lockstep: also wait for the commander's CmdAck of each Sync */
+    int ack_window; /* lockstep: Syncs the commander's CmdAcks may lag behind, 1..ACK_WINDOW_MAX */
+    bool wait_status; /* lockstep: a step also waits for the firmware's FwStatus after its commands
+                       */
     int commander_timeout_ms;
     int64_t pose_every; /* pose feedback every N steps */
     wait_t wait;
@@ -76,6 +81,13 @@ static const cli_opt_t options[] = {
     {0, "wait-commander", NULL,
      "lockstep: each step also waits for the commander's CmdAck of its\n"
      "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
+    {0, "wait-status", NULL,
+     "lockstep: each step also waits for the firmware's FwStatus, sent after\n"
+     "its wheel commands, so the logged firmware state is that step's"},
+    {0, "ack-window", "N",
+     "with --wait-commander: SYNC k is sent once SYNC k-N is acknowledged\n"
+     "(default 1: every step waits for its own CmdAck; at most half\n"
+     "the SYNC counter's period, 120)"},
     {0, "commander-timeout", "MS", "wait for a CmdAck at most MS ms, then exit 3 (default 5000)"},
     {0, "pose-every", "N", "send the pose feedback every N steps (default 1; e.g. 10 at 1 kHz)"},
     {0, "wait", "WHAT",
@@ -140,6 +152,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->lcm_url = DEFAULT_LCM_URL;
     o->timeout_ms = 1000;
     o->commander_timeout_ms = 5000;
+    o->ack_window = 1;
     o->pose_every = 1;
     o->wait = WAIT_FW;
     o->wait_timeout = 10.0;
@@ -171,6 +184,8 @@ static int parse_args(int argc, char **argv, options_t *o)
         O_POSE_EVERY,
         O_WAIT_COMMANDER,
         O_COMMANDER_TIMEOUT,
+        O_ACK_WINDOW,
+        O_WAIT_STATUS,
     };
     static const struct option longopts[] = {
         {"channel", required_argument, NULL, O_CHANNEL},
@@ -183,6 +198,8 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"pose-every", required_argument, NULL, O_POSE_EVERY},
         {"wait-commander", no_argument, NULL, O_WAIT_COMMANDER},
         {"commander-timeout", required_argument, NULL, O_COMMANDER_TIMEOUT},
+        {"ack-window", required_argument, NULL, O_ACK_WINDOW},
+        {"wait-status", no_argument, NULL, O_WAIT_STATUS},
         {"wait", required_argument, NULL, O_WAIT},
         {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
         {"seed", required_argument, NULL, O_SEED},
@@ -257,6 +274,15 @@ static int parse_args(int argc, char **argv, options_t *o)
             break;
         case O_WAIT_COMMANDER:
             o->wait_commander = true;
+            break;
+        case O_WAIT_STATUS:
+            o->wait_status = true;
+            break;
+        case O_ACK_WINDOW:
+            if (cli_parse_i64(optarg, 1, ACK_WINDOW_MAX, &i64) != 0) {
+                return bad_arg("ack-window", optarg);
+            }
+            o->ack_window = (int)i64;
             break;
         case O_COMMANDER_TIMEOUT:
             if (cli_parse_i64(optarg, 1, 3600000, &i64) != 0) {
@@ -408,7 +434,10 @@ typedef struct {
     int32_t encoder[PLANT_NUM_WHEELS];
     double wheel_actual[PLANT_NUM_WHEELS];
     uint32_t tx_errors;
-    bool finished; /* the commander's CmdAck asked to end the run */
+    bool finished;                     /* the commander's CmdAck asked to end the run */
+    uint8_t step_sync[ACK_WINDOW_MAX]; /* the SYNC counter of step k, at k % ACK_WINDOW_MAX */
+    int64_t acked;                     /* last step the commander acknowledged, -1 before any */
+    int64_t finish_step; /* the step after which a CmdAck finish ends the run, -1: none */
 } run_t;
 
 static int send_frame(run_t *r, const proto_frame_t *f)
@@ -582,6 +611,24 @@ static int wait_for_firmware(run_t *r)
     }
 }
 
+/* A CmdAck arrived while the plant is at step k: the step it acknowledges is
+ * the one in the window whose SYNC counter it names. A finish ends the run
+ * after the last step the window lets through before it, so the end does not
+ * depend on when the ack arrives. */
+static void note_ack(run_t *r, int64_t k)
+{
+    for (int64_t j = r->acked + 1; j <= k; j++) {
+        if (j >= 0 && k - j < ACK_WINDOW_MAX &&
+            r->step_sync[j % ACK_WINDOW_MAX] == r->proto.bus.cmd_ack_sync) {
+            r->acked = j;
+            if (r->proto.bus.cmd_ack_finish && r->finish_step < 0) {
+                r->finish_step = j + r->o->ack_window - 1;
+            }
+            return;
+        }
+    }
+}
+
 static int run_lockstep(run_t *r)
 {
     const options_t *o = r->o;
@@ -603,18 +650,24 @@ static int run_lockstep(run_t *r)
             return 1;
         }
         /* Collect the four commands answering this SYNC and, with
-         * --wait-commander, the commander's acknowledgement of it. */
+         * --wait-commander, the commander's acknowledgement of SYNC k-N+1
+         * (N = --ack-window): every wait is for a frame, and a wall-clock
+         * limit only ends the run with an error. */
+        r->step_sync[k % ACK_WINDOW_MAX] = r->sync_counter;
+        /* have: bits 0..3 the wheel commands, bit 4 the FwStatus after them. */
+        const unsigned all = o->wait_status ? 0x1Fu : 0xFu;
         unsigned have = 0;
-        bool acked = !o->wait_commander, finish = false;
+        const int64_t need = k - o->ack_window + 1;
+        bool acked = !o->wait_commander || r->acked >= need;
         const double t_sync = mono_s();
         const double deadline = t_sync + o->timeout_ms * 1e-3;
         const double deadline_ack = t_sync + o->commander_timeout_ms * 1e-3;
-        while ((have != 0xFu || !acked) && sig_running) {
+        while ((have != all || !acked) && sig_running) {
             const double now = mono_s();
-            if ((have != 0xFu && now >= deadline) || (!acked && now >= deadline_ack)) {
+            if ((have != all && now >= deadline) || (!acked && now >= deadline_ack)) {
                 break;
             }
-            double until = have != 0xFu ? deadline : deadline_ack;
+            double until = have != all ? deadline : deadline_ack;
             if (!acked && deadline_ack < until) {
                 until = deadline_ack;
             }
@@ -627,24 +680,27 @@ static int run_lockstep(run_t *r)
                 r->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
                 have |= 1u << wheel;
                 cmd[wheel] = r->proto.bus.wheel_cmd[wheel];
-            } else if (got > 0 && kind == PROTO_RX_CMD_ACK &&
-                       r->proto.bus.cmd_ack_sync == r->sync_counter) {
-                acked = true;
-                finish = r->proto.bus.cmd_ack_finish;
+            } else if (got > 0 && kind == PROTO_RX_FW_STATUS && (have & 0xFu) == 0xFu) {
+                have |= 0x10u;
+            } else if (got > 0 && kind == PROTO_RX_CMD_ACK) {
+                note_ack(r, k);
+                acked = !o->wait_commander || r->acked >= need;
             }
         }
         if (!sig_running) {
             break;
         }
-        if (have == 0xFu && !acked) {
+        if (have == all && !acked) {
             fprintf(stderr,
                     "owmr-plant: step %lld: no commander acknowledgement (CmdAck) of SYNC %u "
-                    "within %d ms on '%s' "
+                    "from node %u within %d ms on '%s' "
                     "(is the commander running in lockstep with acknowledgements?)\n",
-                    (long long)k, r->sync_counter, o->commander_timeout_ms, o->channel);
+                    (long long)need, r->step_sync[need % ACK_WINDOW_MAX],
+                    (unsigned)(r->proto.node + OWMR_COMMANDER_NODE_OFFSET), o->commander_timeout_ms,
+                    o->channel);
             return EXIT_TIMEOUT;
         }
-        if (have != 0xFu) {
+        if ((have & 0xFu) != 0xFu) {
             r->cmd_missing++;
             if (r->cmd_missing > o->max_missing) {
                 char missing[16] = "";
@@ -663,12 +719,19 @@ static int run_lockstep(run_t *r)
                 return EXIT_TIMEOUT;
             }
             /* held: the missing channels keep their last command */
+        } else if (have != all) {
+            fprintf(stderr,
+                    "owmr-plant: step %lld: no FwStatus from node %u after the wheel commands of "
+                    "SYNC %u within %d ms on '%s' (--wait-status needs the firmware in lockstep)\n",
+                    (long long)k, (unsigned)r->proto.node, r->sync_counter, o->timeout_ms,
+                    o->channel);
+            return EXIT_TIMEOUT;
         }
         if (publish_state(r, cmd) < 0) {
             return 1;
         }
         plant_step(s, cmd);
-        if (finish) {
+        if (r->finish_step >= 0 && k >= r->finish_step) {
             r->finished = true;
             break;
         }
@@ -801,6 +864,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "owmr-plant: E2E set-up failed\n");
         return 1;
     }
+    r.acked = -1;
+    r.finish_step = -1;
     r.hb_every = llround(HEARTBEAT_PERIOD / o.plant.dt);
     if (r.hb_every < 1) {
         r.hb_every = 1;

@@ -86,6 +86,10 @@ class Commander:
     def send_heartbeat(self):
         self._send(p.HB_CMD, {"nmt_state": int(p.NmtState.OPERATIONAL), "node_state": 0})
 
+    def ack(self, sync_counter, finish=False):
+        """CmdAck of a lockstep SYNC: the plant (--wait-commander) may step on."""
+        self._send(p.CMD_ACK, {"sync_counter": int(sync_counter), "finish": int(finish)})
+
     def heartbeat(self, period_s=0.1):
         """Starts the heartbeat thread; use as a context manager to stop it."""
         self._stop.clear()

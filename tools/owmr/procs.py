@@ -20,10 +20,6 @@ from .errors import OwmrError
 from .scenario import steps
 
 _PR_SET_PDEATHSIG = 1
-# A simulated run must not stop because its commander was starved for a
-# moment on a loaded machine (the QEMU guest): T_cmd of 3 s instead of 0.5 s
-# in lockstep. A commander that dies still stops the robot.
-LOCKSTEP_CMD_TIMEOUT_MS = 3000
 
 
 def require_built(*programs, make):
@@ -38,8 +34,6 @@ def firmware_command(sc, channel):
     dt = float(sc["dt_s"])
     cmd = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"], "--controller", sc["controller"],
            "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"]
-    if sc["mode"] == "lockstep":
-        cmd += ["--cmd-timeout", str(LOCKSTEP_CMD_TIMEOUT_MS)]
     return cmd + list(sc["firmware_args"])
 
 
@@ -52,6 +46,9 @@ def plant_command(sc, channel, log, *extra):
             "--noise", f"{float(sc['localisation_noise']):g}",
             "--start", ",".join(f"{v:g}" for v in sc["start"]),
             "--wait", "setpoint", "--wait-timeout", "60", "--lcm-url", "none", "--log", log,
+            # lockstep: the logged firmware state is the one of each step, not of whichever
+            # FwStatus happened to arrive first
+            *(("--wait-status",) if sc["mode"] == "lockstep" else ()),
             *extra, *sc["plant_args"]]
 
 

@@ -36,6 +36,11 @@ from .progress import Progress
 
 # For scenarios built in code: {**DEFAULTS, "goal": [x, y, theta], ...}.
 DEFAULTS = scenario.POINT_TO_POINT_DEFAULTS
+# Lockstep: SYNCs the plant may run ahead of this commander's acknowledgements
+# (keeps the run fast while a Python commander is scheduled late), and how
+# long it waits for one before ending the run with an error.
+ACK_WINDOW = 10
+COMMANDER_TIMEOUT_MS = 30000
 
 
 def add_subparser(subparsers):
@@ -71,18 +76,33 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     if os.path.exists(log):
         os.remove(log)
     fw = firmware_command(sc, channel)
-    plant = plant_command(sc, channel, log, "-q")
+    lockstep = sc["mode"] == "lockstep"
+    # In lockstep this commander acknowledges every SYNC and heartbeats in
+    # simulated time; the plant runs at most ACK_WINDOW SYNCs ahead of the
+    # acknowledgements, so no wait of the run depends on the wall clock
+    # (docs/lockstep.md).
+    plant = plant_command(sc, channel, log, "-q",
+                          *(("--wait-commander", "--ack-window", str(ACK_WINDOW),
+                             "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()))
     syncs = 0
     proto = p.Protocol()
     status_id = proto.frame_id(p.FW_STATUS)
+    hb_steps = max(1, round(p.GEN_CYCLE_MS[p.HB_CMD] * 1e-3 / float(sc["dt_s"])))
 
     plant_hb = p.heartbeat_id(p.NODE_PLANT)
     seen = {"plant": False}
+    commander = None
 
     def on_frame(msg):
         nonlocal syncs
-        # In lockstep the firmware sends one FwStatus per control step.
-        if msg.arbitration_id == status_id:
+        if msg.arbitration_id == p.SYNC_ID and lockstep and len(msg.data) == 1:
+            # Heartbeat, then the ack: both reach the firmware before a SYNC
+            # the window holds back.
+            if syncs % hb_steps == 0:
+                commander.send_heartbeat()
+            commander.ack(msg.data[0])
+            syncs += 1
+        elif msg.arbitration_id == status_id and not lockstep:
             syncs += 1
         elif msg.arbitration_id == plant_hb:
             seen["plant"] = True
@@ -92,9 +112,11 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
         # Only what the commander reads reaches this process (kernel filters):
         # the control traffic itself stays between firmware and plant.
         bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in
-                         (status_id, proto.frame_id(p.TELEM_ERR), p.heartbeat_id(p.NODE_FW), plant_hb)])
+                         (p.SYNC_ID if lockstep else status_id, proto.frame_id(p.TELEM_ERR),
+                          p.heartbeat_id(p.NODE_FW), plant_hb)])
         with ProcessGroup(out_dir) as group, Commander(bus, proto, on_frame=on_frame) as cmd, \
                 Progress(scenario.steps(sc), quiet=quiet) as progress:
+            commander = cmd
             group.start("firmware", fw)
             group.start("plant", plant)
             cmd.heartbeat(0.1)

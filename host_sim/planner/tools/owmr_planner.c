@@ -435,6 +435,9 @@ int main(int argc, char **argv)
     size_t plans_published = 0, n_subgoals = 0;
     double t0 = mono_s(), next_hb = t0, next_rep = t0;
     const double period = 1.0 / rate;
+    /* Syncs per heartbeat in lockstep: the DBC's cycle time in simulated time. */
+    const long hb_steps = lround(OWMR_HB_CMD_CYCLE_MS * 1e-3 / dt);
+    const uint32_t hb_syncs = hb_steps < 1 ? 1u : (uint32_t)hb_steps;
     size_t n_plans;
     while (sig_running && !done) {
         double now = mono_s();
@@ -444,9 +447,11 @@ int main(int argc, char **argv)
             status = EXIT_TIMEOUT;
             break;
         }
-        if (now >= next_hb) {
+        /* The heartbeat: in lockstep, once the Syncs run, in simulated time
+         * (below), so the firmware's T_cmd never depends on the wall clock. */
+        if (!(lockstep && syncs > 0) && now >= next_hb) {
             send_hb(&cmd);
-            next_hb = now + 0.1;
+            next_hb = now + OWMR_HB_CMD_CYCLE_MS * 1e-3;
         }
         /* With --ack the setpoint goes out on decisions only (and is repeated
          * until the plant's first Sync, for a plant that started late). */
@@ -504,6 +509,9 @@ int main(int argc, char **argv)
             pend_th = m.theta * OWMR_POSE_FB_HEAD_THETA_SCALE;
             head_id = m.sample_id;
         } else if (id == OWMR_SYNC_ID) {
+            if (lockstep && syncs % hb_syncs == 0u) {
+                send_hb(&cmd); /* before this Sync's ack, so before the next Sync */
+            }
             syncs++;
             decide = lockstep;
             if (ack && f.dlc == OWMR_SYNC_LENGTH) {

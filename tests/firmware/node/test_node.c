@@ -24,8 +24,8 @@ static const uint16_t WHEEL_CMD_FC[4] = {OWMR_WHEEL_CMD1_FC, OWMR_WHEEL_CMD2_FC,
 
 static uint16_t wheel_fb_id(uint8_t node, uint16_t i)
 {
-    const uint16_t ids[4] = {OWMR_WHEEL_FB1_ID(node), OWMR_WHEEL_FB2_ID(node), OWMR_WHEEL_FB3_ID(node),
-                             OWMR_WHEEL_FB4_ID(node)};
+    const uint16_t ids[4] = {OWMR_WHEEL_FB1_ID(node), OWMR_WHEEL_FB2_ID(node),
+                             OWMR_WHEEL_FB3_ID(node), OWMR_WHEEL_FB4_ID(node)};
     return ids[i];
 }
 
@@ -42,13 +42,16 @@ typedef struct {
     e2e_tx_t nmt, mode, config, sp_pos, sp_head, ff, wfb[4], pfb_pos, pfb_head, hb;
     uint8_t sync;
     uint8_t sample;
-    uint8_t node; /* the robot the peer's frames are for */
+    uint8_t node;      /* the robot the peer's frames are for */
+    uint32_t syncs;    /* Syncs sent */
+    uint32_t hb_every; /* a lockstep commander's heartbeat, every N Syncs (0: none) */
 } peer_t;
 
 static void peer_init_node(peer_t *p, uint8_t node)
 {
     memset(p, 0, sizeof *p);
     p->node = node;
+    p->hb_every = 10; /* 100 ms of simulated time at 100 Hz, as a lockstep commander sends it */
     (void)e2e_tx_init(&p->nmt, OWMR_NMT_DATA_ID, OWMR_NMT_LENGTH);
     (void)e2e_tx_init(&p->mode, OWMR_MODE_CMD_DATA_ID(node), OWMR_MODE_CMD_LENGTH);
     (void)e2e_tx_init(&p->config, OWMR_CONFIG_CMD_DATA_ID(node), OWMR_CONFIG_CMD_LENGTH);
@@ -114,15 +117,18 @@ static void send_nmt(node_t *n, peer_t *p, uint8_t cmd, uint8_t node, uint32_t n
     send(n, &p->nmt, OWMR_NMT_ID, b, now);
 }
 
-static void send_mode(node_t *n, peer_t *p, uint8_t ctrl, uint8_t enable, uint8_t estop, uint8_t reset, uint32_t now)
+static void send_mode(node_t *n, peer_t *p, uint8_t ctrl, uint8_t enable, uint8_t estop,
+                      uint8_t reset, uint32_t now)
 {
-    struct owmr_mode_cmd_t m = {.controller = ctrl, .enable = enable, .estop = estop, .reset = reset};
+    struct owmr_mode_cmd_t m = {
+        .controller = ctrl, .enable = enable, .estop = estop, .reset = reset};
     uint8_t b[8];
     (void)owmr_mode_cmd_pack(b, &m, sizeof b);
     send(n, &p->mode, OWMR_MODE_CMD_ID(p->node), b, now);
 }
 
-static void send_setpoint(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16_t th_mrad, uint8_t id, uint32_t now)
+static void send_setpoint(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16_t th_mrad,
+                          uint8_t id, uint32_t now)
 {
     struct owmr_pose_sp_pos_t a = {.x = x_mm, .y = y_mm, .setpoint_id = id};
     struct owmr_pose_sp_head_t h = {.theta = th_mrad, .setpoint_id = id};
@@ -165,6 +171,10 @@ static void send_pose_fb(node_t *n, peer_t *p, int32_t x_mm, int32_t y_mm, int16
 
 static void send_sync(node_t *n, peer_t *p)
 {
+    if (p->hb_every != 0u && p->syncs % p->hb_every == 0u) {
+        send_hb(n, p, 0);
+    }
+    p->syncs++;
     p->sync = p->sync >= 240 ? 1 : (uint8_t)(p->sync + 1);
     node_rx(n, OWMR_SYNC_ID, 1, &p->sync, 0);
 }
@@ -195,10 +205,12 @@ static int wheel_cmds(int16_t speed[4], uint8_t *sync, uint8_t *state)
         }
         if (ch >= 0) {
             const uint8_t node = OWMR_FRAME_NODE(f->id);
-            const uint16_t data_id[4] = {OWMR_WHEEL_CMD1_DATA_ID(node), OWMR_WHEEL_CMD2_DATA_ID(node),
-                                         OWMR_WHEEL_CMD3_DATA_ID(node), OWMR_WHEEL_CMD4_DATA_ID(node)};
+            const uint16_t data_id[4] = {
+                OWMR_WHEEL_CMD1_DATA_ID(node), OWMR_WHEEL_CMD2_DATA_ID(node),
+                OWMR_WHEEL_CMD3_DATA_ID(node), OWMR_WHEEL_CMD4_DATA_ID(node)};
             TEST_ASSERT_EQUAL_UINT8(OWMR_WHEEL_CMD1_LENGTH, f->dlc);
-            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(data_id[ch], f->data, f->dlc), f->data[f->dlc - 1]);
+            TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(data_id[ch], f->data, f->dlc),
+                                   f->data[f->dlc - 1]);
             struct owmr_wheel_cmd4_t m;
             TEST_ASSERT_EQUAL_INT(0, owmr_wheel_cmd4_unpack(&m, f->data, f->dlc));
             speed[ch] = m.speed;
@@ -372,7 +384,8 @@ static void test_drives_towards_setpoint_like_the_motion_controller(void)
         int32_t expect = (int32_t)(((int64_t)w[i] * 500 + (w[i] >= 0 ? 32768 : -32768)) / 65536);
         TEST_ASSERT_INT32_WITHIN(1, expect, s[i]);
     }
-    /* A few steps on: +x in the body frame gives wheels 1, 2 < 0 and 3, 4 > 0 (alpha 45..315 deg). */
+    /* A few steps on: +x in the body frame gives wheels 1, 2 < 0 and 3, 4 > 0 (alpha 45..315 deg).
+     */
     for (int k = 0; k < 30; k++) {
         plant_step(&n, &p, true, true, 0);
     }
@@ -428,32 +441,28 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     node_t n;
     peer_t p;
     start_driving(&n, &p, c);
-    /* Fast lockstep: many steps with no wall time passing never stop the robot. */
-    for (int k = 0; k < 500; k++) {
-        plant_step(&n, &p, true, true, 0);
-        node_poll(&n, 0);
+    /* Lockstep: a commander heartbeating in simulated time keeps the robot
+     * going however much (or little) wall time passes between the steps. */
+    for (uint32_t k = 0; k < 500; k++) {
+        plant_step(&n, &p, true, true, k * 1000u);
+        node_poll(&n, k * 1000u);
     }
     TEST_ASSERT_FALSE(n.stopping);
-    /* The heartbeat keeps the setpoint alive past T_cmd... */
-    send_hb(&n, &p, 400);
-    for (int k = 0; k < 60; k++) {
-        plant_step(&n, &p, true, true, 400);
-    }
-    node_poll(&n, 899);
-    TEST_ASSERT_FALSE(n.stopping);
-    /* ...its absence for T_cmd in wall time, but less than T_cmd (50 periods)
-     * in simulated time (a starved run), does not stop the robot... */
-    send_hb(&n, &p, 900);
+    /* Without it, T_cmd counts control periods: ceil(500 ms * 100 Hz) = 50. */
+    TEST_ASSERT_EQUAL_UINT32(50, n.cmd_timeout_steps);
+    p.hb_every = 0;
+    send_hb(&n, &p, 0);
+    const uint32_t last = n.steps;
     for (int k = 0; k < 49; k++) {
-        plant_step(&n, &p, true, true, 900);
+        plant_step(&n, &p, true, true, 0);
+        node_poll(&n, 1000000u); /* the wall clock never trips it in lockstep */
+        TEST_ASSERT_FALSE(n.stopping);
     }
-    node_poll(&n, 2000);
-    TEST_ASSERT_FALSE(n.stopping);
-    /* ...in both clocks it stops the robot, under control. */
-    plant_step(&n, &p, true, true, 2000);
-    node_poll(&n, 2000);
+    /* The 50th period without a refresh stops the robot, under control, at
+     * that very step. */
+    plant_step(&n, &p, true, true, 0);
     TEST_ASSERT_TRUE(n.stopping);
-    drain(&n);
+    TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
     const node_frame_t *em = find_id(OWMR_EMCY_FW_ID(N1));
     TEST_ASSERT_NOT_NULL(em);
     struct owmr_emcy_fw_t e;
@@ -497,6 +506,28 @@ static void test_commander_timeout_ramps_wheels_to_zero(void)
     TEST_ASSERT_TRUE(peak_abs(s) > 0);
     TEST_ASSERT_FALSE(n.stopping);
     TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CMD_TIMEOUT) == 0);
+}
+
+static void test_realtime_commander_timeout_is_wall_clock(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 100);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    /* Real time: steps do not count, the wall clock does (T_cmd 500 ms). */
+    for (int k = 0; k < 200; k++) {
+        (void)node_tick(&n, 100);
+    }
+    node_poll(&n, 599);
+    TEST_ASSERT_FALSE(n.stopping);
+    node_poll(&n, 600);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CMD_TIMEOUT) != 0);
 }
 
 static void test_feedback_timeout_faults_with_zero_wheels(void)
@@ -826,7 +857,8 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     struct owmr_fw_status_t st = last_status();
     TEST_ASSERT_EQUAL_UINT16(3, st.overruns);
     TEST_ASSERT_EQUAL_UINT8(2, st.tx_drops);
-    TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP | NODE_FAULT_CAN_ERROR, st.faults);
+    TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP | NODE_FAULT_CAN_ERROR,
+                            st.faults);
     TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
     TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_EMCY_FW_ID(5))); /* EMCY of node 5 */
     /* A reset clears the sticky report bits (the counters stay). */
@@ -846,7 +878,8 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     for (int i = 0; i < k; i++) {
         seen += ids[i] == OWMR_HB_CMD_ID(5);
         TEST_ASSERT_NOT_EQUAL(OWMR_HB_CMD_ID(N1), ids[i]);
-        TEST_ASSERT_TRUE(ids[i] == OWMR_SYNC_ID || ids[i] == OWMR_NMT_ID || OWMR_FRAME_NODE(ids[i]) == 5u);
+        TEST_ASSERT_TRUE(ids[i] == OWMR_SYNC_ID || ids[i] == OWMR_NMT_ID ||
+                         OWMR_FRAME_NODE(ids[i]) == 5u);
     }
     TEST_ASSERT_EQUAL_INT(1, seen);
 }
@@ -876,7 +909,8 @@ static void closed_loop(motion_ctrl_t ctrl, double *pos_err, double *head_err)
     peer_t p;
     peer_init(&p);
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
-    const double r = n.cfg.motion.kin.wheel_radius_m / 65536.0, R = n.cfg.motion.kin.mount_radius_m / 65536.0;
+    const double r = n.cfg.motion.kin.wheel_radius_m / 65536.0,
+                 R = n.cfg.motion.kin.mount_radius_m / 65536.0;
     double al[4];
     for (int i = 0; i < 4; i++) {
         al[i] = n.cfg.motion.kin.alpha[i] / 65536.0;
@@ -905,12 +939,14 @@ static void closed_loop(motion_ctrl_t ctrl, double *pos_err, double *head_err)
         y += (sin(th) * vxb + cos(th) * vyb) * dt;
         th += wz * dt;
     }
-    printf("closed loop %s: final (%.4f, %.4f, %.4f)\n", ctrl == MOTION_CTRL_BLS ? "bls" : "pid", x, y, th);
+    printf("closed loop %s: final (%.4f, %.4f, %.4f)\n", ctrl == MOTION_CTRL_BLS ? "bls" : "pid", x,
+           y, th);
     *pos_err = hypot(12.0 - x, 11.0 - y);
     *head_err = fabs(atan2(sin(2.0943951 - th), cos(2.0943951 - th)));
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
-    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_CRC] + n.rej[NODE_REJ_REPEAT] + n.rej[NODE_REJ_JUMP] +
-                                    n.rej[NODE_REJ_DLC] + n.rej[NODE_REJ_INVALID]);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_CRC] + n.rej[NODE_REJ_REPEAT] +
+                                    n.rej[NODE_REJ_JUMP] + n.rej[NODE_REJ_DLC] +
+                                    n.rej[NODE_REJ_INVALID]);
 }
 
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
@@ -938,6 +974,7 @@ int main(void)
     RUN_TEST(test_drives_towards_setpoint_like_the_motion_controller);
     RUN_TEST(test_setpoint_latched_only_when_both_halves_match);
     RUN_TEST(test_commander_timeout_ramps_wheels_to_zero);
+    RUN_TEST(test_realtime_commander_timeout_is_wall_clock);
     RUN_TEST(test_feedback_timeout_faults_with_zero_wheels);
     RUN_TEST(test_estop_zero_at_once_and_latched_until_reset);
     RUN_TEST(test_estop_is_fail_safe_on_a_rejected_counter);

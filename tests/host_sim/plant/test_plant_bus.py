@@ -36,13 +36,21 @@ FB_NAMES = ["WheelFb1", "WheelFb2", "WheelFb3", "WheelFb4", "PoseFbPos", "PoseFb
 class Peer(threading.Thread):
     """Answers SYNC with wheel commands ``speeds(step)`` (rad/s, 4 values)."""
 
-    def __init__(self, speeds, answer=lambda step: True, heartbeat=False):
+    def __init__(self, speeds, answer=lambda step: True, heartbeat=False, ack_every=0, finish_at=None,
+                 status=False):
+        """ack_every N > 0: also the commander, acknowledging the SYNCs in batches of N
+        (CmdAck with finish on the SYNC of step finish_at)."""
         super().__init__(daemon=True)
+        self.ack_every, self.finish_at, self.status = ack_every, finish_at, status
+        self.unacked = []  # (step, counter) of SYNCs not acknowledged yet
+        self.acked = -1
+        self.lead = []     # per SYNC: how many steps it is ahead of the last acknowledged one
         self.proto = p.Protocol()
         self.speeds = speeds
         self.answer = answer
         self.heartbeat = heartbeat
-        self.tx = {n: p.E2ETx(self.proto, n) for n in ["WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4", "HbFw"]}
+        self.tx = {n: p.E2ETx(self.proto, n) for n in ["WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4", "HbFw",
+                                                      "CmdAck", "FwStatus"]}
         self.rx = p.E2EReceiver(self.proto)
         self.bus = can.Bus(interface="socketcan", channel=CHANNEL)
         self.stop = threading.Event()
@@ -72,6 +80,20 @@ class Peer(threading.Thread):
                         for i in range(4):
                             self.bus.send(self.tx[f"WheelCmd{i + 1}"].message(
                                 {"speed": float(w[i]), "sync_counter": counter, "node_state": 2}))
+                    if self.status and self.answer(step):  # the firmware's FwStatus, after its commands
+                        self.bus.send(self.tx["FwStatus"].message(
+                            {"node_state": 2, "controller": 1, "enabled": 1, "setpoint_valid": 1,
+                             "faults": step % 7, "overruns": 0, "tx_drops": 0, "version_minor": 0,
+                             "version_major": 1, "stopping": 0, "lockstep": 1}))
+                    if self.ack_every:
+                        self.lead.append(step - self.acked)
+                        self.unacked.append((step, counter))
+                        if len(self.unacked) == self.ack_every:
+                            for s, c in self.unacked:
+                                self.bus.send(self.tx["CmdAck"].message(
+                                    {"sync_counter": c, "finish": int(s == self.finish_at)}))
+                            self.acked = self.unacked[-1][0]
+                            self.unacked = []
                     step += 1
                     continue
                 name, values, status = self.rx.feed(msg.arbitration_id, msg.data)
@@ -222,6 +244,59 @@ def test_missing_commands_can_be_held(tmp_path):
     s = lcmlog.read_states(str(log))
     assert s["cmd_missing"][-1] == 5
     np.testing.assert_allclose(s["wheel_cmd"][-1], w)  # held
+
+
+def test_ack_window_bounds_the_lead_and_ends_on_a_fixed_step(tmp_path):
+    """--ack-window 5: the plant never runs more than 5 SYNCs ahead of the CmdAcks, however
+    late they come, and a finish in the ack of step 20 ends the run after step 20 + 5 - 1."""
+    w = quantised(J @ np.array([0.2, 0.0, 0.0]))
+    peer = Peer(lambda step: w, ack_every=5, finish_at=20)
+    proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "200", "--wait-commander",
+                          "--ack-window", "5", "--commander-timeout", "30000", peer=peer)
+    assert proc.returncode == 0, proc.stderr
+    assert "finished by the commander" in proc.stderr
+    assert len(lcmlog.read_states(str(log))["t"]) == 25
+    assert max(peer.lead) == 5 and peer.lead.count(5) >= 4
+
+
+def test_ack_window_of_one_waits_for_every_ack(tmp_path):
+    peer = Peer(lambda step: np.zeros(4), ack_every=1, finish_at=7)
+    proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "100", "--wait-commander", peer=peer)
+    assert proc.returncode == 0, proc.stderr
+    assert len(lcmlog.read_states(str(log))["t"]) == 8
+    assert max(peer.lead) == 1
+
+
+def test_a_missing_ack_ends_the_run_with_an_error_naming_the_step(tmp_path):
+    peer = Peer(lambda step: np.zeros(4), ack_every=0)
+    proc, _ = run_plant(tmp_path, "--wait", "none", "--steps", "100", "--wait-commander",
+                        "--ack-window", "3", "--commander-timeout", "500", peer=peer)
+    assert proc.returncode == 3
+    assert "step 0: no commander acknowledgement (CmdAck) of SYNC 1 from node 17" in proc.stderr
+
+
+@pytest.mark.parametrize("bad", ["0", "121", "x"])
+def test_ack_window_out_of_range_is_a_usage_error(tmp_path, bad):
+    proc, _ = run_plant(tmp_path, "--ack-window", bad)
+    assert proc.returncode == 2 and "ack-window" in proc.stderr
+
+
+def test_wait_status_logs_the_status_of_each_step(tmp_path):
+    """--wait-status: the state of step k carries the FwStatus sent after the commands of SYNC k."""
+    peer = Peer(lambda step: np.zeros(4), status=True)
+    proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "40", "--wait-status", peer=peer)
+    assert proc.returncode == 0, proc.stderr
+    s = lcmlog.read_states(str(log))
+    assert (s["fw_controller"] == 1).all()
+    assert list(s["fw_faults"]) == [k % 7 for k in range(40)]
+
+
+def test_wait_status_without_a_status_is_an_error(tmp_path):
+    peer = Peer(lambda step: np.zeros(4))
+    proc, _ = run_plant(tmp_path, "--wait", "none", "--steps", "40", "--wait-status", "--timeout", "500",
+                        peer=peer)
+    assert proc.returncode == 3
+    assert "step 0: no FwStatus from node 1 after the wheel commands of SYNC 1" in proc.stderr
 
 
 def test_waits_for_firmware_heartbeat(tmp_path):
