@@ -34,6 +34,7 @@ help:
 	@echo "  make setup          install everything (apt as root, .venv, Unity)"
 	@echo "  make test           build and run every test suite (make lint among them)"
 	@echo "  make lint           clang-format check and cppcheck over the C sources"
+	@echo "  make test-under-load  the bus suites beside one busy loop per core"
 	@echo "  make format         format the C sources with .clang-format"
 	@echo "  make demo           the paper's point-to-point task over CAN, BLS vs PID"
 	@echo "  make firmware       cross-compile build/target/owmr-fw.elf"

@@ -15,5 +15,12 @@ suite-loop: $(LOOP_BINS) | setup-venv
 demo: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(OWMR) demo --out $(OUT)/demo
 
+# The bus suites with one busy loop per core beside them (docs/lockstep.md):
+# the lockstep tests must pass there as they do on an idle machine.
+BUS_SUITES := plant-bus loop vcan
+.PHONY: test-under-load
+test-under-load: setup
+	@$(PY) tools/under_load.py -- $(PY) tests/run_suites.py $(BUS_SUITES)
+
 bench-loop: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(PY) tools/bench_loop.py --out $(OUT)/bench-loop

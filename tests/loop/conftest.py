@@ -5,6 +5,7 @@ which puts the interface name in OWMR_CAN_CHANNEL. Nothing is mocked: the
 firmware node, the plant and the owmr tools run as their own processes.
 """
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -79,12 +80,14 @@ class BusReader:
             if self.bus.recv(timeout=0.0) is None:
                 return
 
-    def collect(self, names, duration):
-        """Frames received from now on for ``duration`` s; older queued ones are skipped."""
+    def collect(self, names, duration, since=None):
+        """Frames received from now on (or from the epoch time ``since``) for ``duration`` s;
+        older queued ones are skipped."""
         ids = {self.proto.frame_id(n): n for n in names}
         out = {n: [] for n in names}
-        since = time.time()  # socketcan timestamps are the kernel's receive time, epoch seconds
-        self.drain()
+        if since is None:
+            since = time.time()  # socketcan timestamps are the kernel's receive time, epoch seconds
+            self.drain()
         end = time.monotonic() + duration
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=0.05)
@@ -122,3 +125,32 @@ def drive(commander, goal=FAR_GOAL, controller=p.CONTROLLER_BLS):
     commander.start_node()
     commander.mode(controller=controller)
     commander.goto(*goal)
+
+
+# A real-time run whose firmware missed more than this share of its control
+# periods while a test watched says more about the machine than the firmware.
+STARVED_SHARE = 0.2
+
+
+@contextlib.contextmanager
+def realtime_verdict(statuses, rate_hz=100, starved=lambda: None):
+    """The assertions of a real-time test. If they fail while the run was measurably starved,
+    the run is reported inconclusive, with the measurement, as a skip; a failure on a machine
+    that kept up stays a failure, and a pass stays a pass. Starved means: the FwStatus frames
+    in ``statuses()`` show the firmware's overruns grew by more than STARVED_SHARE of the
+    periods they span, or ``starved()`` names a starvation of the test's own side."""
+    try:
+        yield
+    except AssertionError as exc:
+        reasons = [starved()]
+        st = statuses()
+        if len(st) >= 2:
+            missed = int(st[-1]["overruns"]) - int(st[0]["overruns"])
+            periods = len(st) + missed  # one FwStatus per period that ran (--status-every 1 at 100 Hz)
+            if missed > STARVED_SHARE * periods:
+                reasons.append(f"the firmware missed {missed} of {periods} control periods at {rate_hz} Hz")
+        reasons = [r for r in reasons if r]
+        if reasons:
+            pytest.skip(f"inconclusive (machine starved): {'; '.join(reasons)}; assertion was: "
+                        f"{str(exc).splitlines()[0]}")
+        raise

@@ -38,11 +38,13 @@ def test_goto_reaches_and_holds(controller, channel, tmp_path):
 
 
 def test_lockstep_runs_are_deterministic(channel, tmp_path):
-    """Same seed and inputs: identical state sequences, byte for byte; another seed differs."""
-    sc = scenario(duration_s=4.0, localisation_noise=0.03, seed=7)
+    """Same seed and inputs: identical state sequences over the whole point-to-point task
+    (2000 steps), byte for byte; another seed differs."""
+    sc = scenario(duration_s=20.0, localisation_noise=0.03, seed=7)
     a = state_payloads(run_scenario(sc, channel, str(tmp_path / "a"), quiet=True))
     b = state_payloads(run_scenario(sc, channel, str(tmp_path / "b"), quiet=True))
-    c = state_payloads(run_scenario({**sc, "seed": 8}, channel, str(tmp_path / "c"), quiet=True))
-    assert len(a) == 400
+    c = state_payloads(run_scenario({**sc, "seed": 8, "duration_s": 4.0}, channel, str(tmp_path / "c"),
+                                    quiet=True))
+    assert len(a) == 2000 and len(c) == 400
     assert a == b
-    assert a != c
+    assert a[:400] != c

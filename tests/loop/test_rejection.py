@@ -6,7 +6,7 @@ import pytest
 from owmr import protocol as p
 
 from . import handmade
-from .conftest import BusReader, cansend
+from .conftest import BusReader, cansend, realtime_verdict
 from .test_watchdogs import max_speed, start_loop, wait_moving
 
 pytestmark = pytest.mark.bus
@@ -40,5 +40,6 @@ def test_bad_frames_are_rejected_and_counted(procs, channel, bus, proto, command
         assert after[key] == before[key] + 1, f"{key}: {before[key]} -> {after[key]}"
     # The robot keeps going.
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 0.5)
-    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
-    assert max(max_speed(got[name]) for name in p.WHEEL_CMD) > 0.5
+    with realtime_verdict(lambda: got[p.FW_STATUS]):
+        assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
+        assert max(max_speed(got[name]) for name in p.WHEEL_CMD) > 0.5

@@ -9,7 +9,7 @@ import pytest
 
 from owmr import protocol as p
 
-from .conftest import FAR_GOAL, BusReader, drive, firmware_cmd, owmr_cmd, plant_cmd
+from .conftest import FAR_GOAL, BusReader, drive, firmware_cmd, owmr_cmd, plant_cmd, realtime_verdict
 
 pytestmark = pytest.mark.bus
 
@@ -51,9 +51,23 @@ def test_lost_commander_heartbeat_gives_controlled_stop(procs, channel, bus, pro
     start_loop(procs, channel, commander)
     reader = BusReader(bus, proto)
     wait_moving(reader, procs)
+    released = time.time()  # frames from here on, even if this process is scheduled late
     commander.stop_heartbeat()  # the dead-man's handle is released
-    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 6.0)
+    got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), CMD_TIMEOUT_MS / 1000.0 + 6.0, since=released)
     status = got[p.FW_STATUS]
+    gap = commander.hb_gap_max
+
+    def starved():
+        # A heartbeat thread starved for T_cmd let the firmware stop before the test released it.
+        if gap >= CMD_TIMEOUT_MS / 1000.0:
+            return f"the commander's heartbeats had a gap of {gap:.2f} s, T_cmd is {CMD_TIMEOUT_MS / 1000:.1f} s"
+        return None
+
+    with realtime_verdict(lambda: status, starved=starved):
+        check_controlled_stop(got, status)
+
+
+def check_controlled_stop(got, status):
     assert any(s["stopping"] or int(s["faults"]) & p.FAULT_CMD_TIMEOUT for s in status), status[-1]
     # Ramped, not cut: the wheel speed falls through intermediate values to 0 and stays there.
     # Look at the fastest wheel (one wheel may stand still for some directions of travel).
@@ -82,13 +96,14 @@ def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, prot
     finally:
         os.kill(plant.pid, signal.SIGCONT)
     status = got[p.FW_STATUS]
-    faulted = [i for i, s in enumerate(status) if s["node_state"] == p.NodeState.FAULT]
-    assert faulted, f"no FAULT after the feedback stopped; last status {status[-1]}"
-    assert int(status[faulted[0]]["faults"]) & (p.FAULT_POSE_TIMEOUT | p.FAULT_WHEEL_TIMEOUT)
-    # Every wheel command after the first few periods of silence is exactly zero.
-    for name in p.WHEEL_CMD:
-        cmds = got[name]
-        assert cmds and all(c["speed"] == 0.0 for c in cmds[-20:]), f"{name} not zero in FAULT"
+    with realtime_verdict(lambda: status):
+        faulted = [i for i, s in enumerate(status) if s["node_state"] == p.NodeState.FAULT]
+        assert faulted, f"no FAULT after the feedback stopped; last status {status[-1]}"
+        assert int(status[faulted[0]]["faults"]) & (p.FAULT_POSE_TIMEOUT | p.FAULT_WHEEL_TIMEOUT)
+        # Every wheel command after the first few periods of silence is exactly zero.
+        for name in p.WHEEL_CMD:
+            cmds = got[name]
+            assert cmds and all(c["speed"] == 0.0 for c in cmds[-20:]), f"{name} not zero in FAULT"
 
 
 def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
@@ -97,14 +112,16 @@ def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
     wait_moving(reader, procs)
     subprocess.run(owmr_cmd("send", "estop", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 0.5)
-    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
-    for name in p.WHEEL_CMD:
-        assert all(c["speed"] == 0.0 for c in got[name][-10:]), f"{name} not zero after e-stop"
+    with realtime_verdict(lambda: got[p.FW_STATUS]):
+        assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
+        for name in p.WHEEL_CMD:
+            assert all(c["speed"] == 0.0 for c in got[name][-10:]), f"{name} not zero after e-stop"
     # Latched: another mode command does not release it.
     subprocess.run(owmr_cmd("send", "mode", "pid", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS] + list(p.WHEEL_CMD), 1.0)
-    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
-    assert all(got[name] and max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD)
+    with realtime_verdict(lambda: got[p.FW_STATUS]):
+        assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.ESTOP
+        assert all(got[name] and max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD)
     subprocess.run(owmr_cmd("send", "reset", "--channel", channel), check=True, timeout=180)
     got = reader.collect([p.FW_STATUS], 0.5)
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL

@@ -32,6 +32,7 @@ class Commander:
         self.diag = None       # latest FwDiag values
         self._stop = threading.Event()
         self._hb_thread = None
+        self.hb_gap_max = 0.0  # longest gap between two heartbeats sent (s): how starved this process was
         self._lock = threading.Lock()
         # A fresh setpoint id, different from a previous run's with high probability.
         self._setpoint_id = random.SystemRandom().randrange(1, 256)
@@ -95,11 +96,16 @@ class Commander:
         self._stop.clear()
 
         def beat():
+            last = None
             while not self._stop.is_set():
                 try:
                     self.send_heartbeat()
                 except Exception:  # a full TX queue must not end the handle silently
                     pass
+                now = time.monotonic()
+                if last is not None:
+                    self.hb_gap_max = max(self.hb_gap_max, now - last)
+                last = now
                 self._stop.wait(period_s)
 
         self._hb_thread = threading.Thread(target=beat, name="owmr-heartbeat", daemon=True)
