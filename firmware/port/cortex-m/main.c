@@ -8,8 +8,8 @@
  *    motion_step() towards a fixed target and integrates its own wheel
  *    command through the forward kinematics as the pose estimate (the board
  *    has no encoder input in this port);
- *  - bxCAN is brought up at 500 kbit/s with filters for the DBC's command
- *    and feedback identifiers; the main loop drains both FIFOs and counts
+ *  - bxCAN is brought up at the DBC's bit rate with filters for NMT, SYNC
+ *    and every identifier of its node id; the main loop drains both FIFOs and counts
  *    frames, and collects finished transmissions. The CAN protocol itself
  *    (decoding setpoints, sending wheel commands) is the node's job and is
  *    not in this image;
