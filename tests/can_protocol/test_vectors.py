@@ -85,17 +85,21 @@ def test_vector_rejections(proto, v):
 
 def test_dbc_e2e_layout(proto):
     """Every message but Sync: crc is the last byte, counter the low nibble of the one before,
-    Data ID = 0x1000 | default id, unique; DLC <= 8, 11-bit ids."""
-    seen = set()
+    the Data ID one offset from the identifier for every message and robot (the vectors, packed
+    independently, pin its value), unique; DLC <= 8, 11-bit ids."""
+    seen, offsets = set(), set()
     for m in proto.db.messages:
         assert m.frame_id < 0x800 and not m.is_extended_frame and 1 <= m.length <= 8
         sig = {s.name: s for s in m.signals}
         if m.name == p.SYNC:
             assert m.frame_id == p.SYNC_ID and m.length == 1 and proto.data_id(m.name) is None
             continue
-        assert proto.data_id(m.name) == 0x1000 | m.frame_id
-        assert proto.data_id(m.name) not in seen
-        seen.add(proto.data_id(m.name))
+        nodes = range(p.NODE_ID_MIN, p.NODE_ID_MAX + 1) if proto.is_node_addressed(m.name) else [p.NODE_FW]
+        for node in nodes:
+            data_id = proto.data_id(m.name, node)
+            offsets.add(data_id - proto.frame_id(m.name, node))
+            assert data_id not in seen, (m.name, node)
+            seen.add(data_id)
         assert (sig["crc"].start, sig["crc"].length) == (8 * (m.length - 1), 8)
         assert (sig["counter"].start, sig["counter"].length) == (8 * (m.length - 2), 4)
         for s in m.signals:
@@ -107,6 +111,7 @@ def test_dbc_e2e_layout(proto):
     assert proto.frame_id(p.HB_PLANT) == p.heartbeat_id(p.NODE_PLANT)
     assert proto.frame_id(p.EMCY_FW) == p.emcy_id(p.NODE_FW)
     assert proto.frame_id(p.NMT) == p.NMT_ID
+    assert len(offsets) == 1, offsets
 
 
 def test_setpoint_resolution_and_range(proto):
