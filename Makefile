@@ -18,6 +18,7 @@ PY           := $(VENV)/bin/python
 VENV_STAMP   := $(VENV)/.owmr-stamp
 UNITY_DIR    ?= $(BUILD)/unity
 UNITY_STAMP  := $(BUILD)/unity/.owmr-stamp
+TEST_LOGS    := $(BUILD)/test-logs
 
 HOST_CC      ?= cc
 HOST_WARN    := -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion
@@ -25,6 +26,9 @@ HOST_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit
 HOST_CFLAGS  ?= -std=c11 -O1 -g $(HOST_WARN) $(HOST_SAN)
 
 SUITES       :=
+# A suite's pytest run writes its JUnit report: $(call PYTEST_REPORT,NAME) names
+# it, and tests/suites.toml lists NAME among the suite's reports.
+PYTEST_REPORT = --junitxml=$(TEST_LOGS)/$(1).xml -o junit_family=xunit2
 HOST_TOOLS   :=
 
 .PHONY: help setup setup-apt setup-venv setup-unity setup-tools test clean distclean
@@ -82,7 +86,14 @@ setup-tools: $(HOST_TOOLS)
 
 # ---- tests -----------------------------------------------------------------
 test: setup
-	@$(PY) tests/run_suites.py $(SUITES)
+	@$(PY) tests/run_suites.py --logs $(TEST_LOGS) --all $(SUITES)
+
+# The suites `make test` runs, and any variable's value (`make print-SUITES`).
+.PHONY: list-suites
+list-suites:
+	@echo $(SUITES)
+print-%:
+	@echo $($*)
 
 clean:
 	rm -rf $(BUILD) $(OUT)
@@ -96,7 +107,7 @@ distclean: clean
 SUITES += pytest
 .PHONY: suite-pytest
 suite-pytest: $(PYTEST_DEPS) | setup-venv
-	@$(PY) -m pytest -q -m "not bus and not lint" $(PYTEST_ARGS)
+	@$(PY) -m pytest -q -m "not bus and not lint" $(call PYTEST_REPORT,pytest) $(PYTEST_ARGS)
 
 # ---- lint: formatting and static analysis of every C source -------------------
 # One list for `make format` and `make lint`; the generated headers must exist
@@ -110,7 +121,7 @@ SUITES += lint
 lint: suite-lint
 suite-lint: $(CAN_PROTO_H) $(CAN_GEN_H) | setup-venv
 	@OWMR_LINT_FILES="$(LINT_FILES)" OWMR_CPPCHECK_FLAGS="$(LINT_CPPCHECK)" \
-	  $(PY) -m pytest -q -m lint tests/lint $(PYTEST_ARGS)
+	  $(PY) -m pytest -q -m lint tests/lint $(call PYTEST_REPORT,lint) $(PYTEST_ARGS)
 
 format:
 	clang-format -i $(LINT_FILES)

@@ -46,7 +46,7 @@ $(FW_NODE_TEST): tests/firmware/node/test_node.c $(FW_NODE_LINK) $(FW_NODE_HDRS)
 	  $< $(FW_NODE_LINK) $(UNITY_SRC) -lm
 
 suite-firmware-node: $(FW_NODE_TEST)
-	@$(FW_NODE_TEST)
+	@echo "--- $(FW_NODE_TEST)"; $(FW_NODE_TEST)
 
 HOST_TOOLS += $(FW_POSIX_BIN)
 

@@ -127,6 +127,7 @@ test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) | setup-
 	echo "--- host checksums: $(CHECKSUM_HOST)"; \
 	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || { cat $(TGT_DIR)/logs/test_checksum.host.log; fail=1; }; \
 	$(TGT_TOOL) checksums $(TGT_DIR)/logs/test_checksum.host.log $(TGT_DIR)/logs/test_checksum.log || fail=1; \
+	echo "--- no soft float: $(FW_ELF)"; \
 	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(FW_ELF) $(TGT_CORE_OBJ) || fail=1; \
 	echo "--- firmware image on qemu netduinoplus2: $(FW_ELF)"; \
 	$(TGT_TOOL) smoke --qemu "$(QEMU_F405)" --nm $(ARM_NM) --elf $(FW_ELF) --work $(TGT_DIR)/smoke || fail=1; \
@@ -147,7 +148,7 @@ $(FW_PORT_TEST_BIN): tests/firmware/port/cortex-m/test_bxcan.c $(FW_PORT_DIR)/bx
 	  -o $@ $< $(FW_PORT_DIR)/bxcan.c $(UNITY_SRC)
 
 test-firmware-port: $(FW_PORT_TEST_BIN)
-	@$(FW_PORT_TEST_BIN)
+	@echo "--- $(FW_PORT_TEST_BIN)"; $(FW_PORT_TEST_BIN)
 
 suite-firmware-port: test-firmware-port
 

@@ -25,4 +25,4 @@ $(HOSTRT_TEST): tests/host_runtime/test_host_runtime.c $(HOSTRT_SRC) $(HOSTRT_HD
 	$(HOST_CC) $(HOST_CFLAGS) $(HOSTRT_CFLAGS) $(UNITY_CFLAGS) -o $@ $< $(HOSTRT_SRC) $(UNITY_SRC) -lm
 
 suite-host-runtime: $(HOSTRT_TEST)
-	@$(HOSTRT_TEST)
+	@echo "--- $(HOSTRT_TEST)"; $(HOSTRT_TEST)

@@ -97,7 +97,7 @@ PYTEST_DEPS += $(PLANT_BIN)
 .PHONY: suite-plant-bus
 SUITES += plant-bus
 suite-plant-bus: $(PLANT_BIN) $(LCM_PY_STAMP) | setup-venv
-	@$(VENV)/bin/owmr vcan --timeout 600 -- $(PY) -m pytest -q -m bus tests/host_sim/plant $(PYTEST_ARGS)
+	@$(VENV)/bin/owmr vcan --timeout 600 -- $(PY) -m pytest -q -m bus tests/host_sim/plant $(call PYTEST_REPORT,plant-bus) $(PYTEST_ARGS)
 
 # The plant's protocol layer as a shared library, for the vector checks in pytest.
 PLANT_PROTO_LIB := $(PLANT_BUILD)/libowmr_plant_proto.so

@@ -10,7 +10,7 @@ SUITES += loop
 
 # One runner (one guest boot) serves the whole loop suite.
 suite-loop: $(LOOP_BINS) | setup-venv
-	@$(OWMR) vcan --timeout 1500 -- $(PY) -m pytest -q -m bus tests/loop $(PYTEST_ARGS)
+	@$(OWMR) vcan --timeout 1500 -- $(PY) -m pytest -q -m bus tests/loop tests/firmware/port/posix $(call PYTEST_REPORT,loop) $(PYTEST_ARGS)
 
 demo: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(OWMR) demo --out $(OUT)/demo
@@ -20,7 +20,7 @@ demo: setup $(LOOP_BINS)
 BUS_SUITES := plant-bus loop vcan
 .PHONY: test-under-load
 test-under-load: setup
-	@$(PY) tools/under_load.py -- $(PY) tests/run_suites.py $(BUS_SUITES)
+	@$(PY) tools/under_load.py -- $(PY) tests/run_suites.py --logs $(TEST_LOGS) $(BUS_SUITES)
 
 bench-loop: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(PY) tools/bench_loop.py --out $(OUT)/bench-loop
