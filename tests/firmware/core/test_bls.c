@@ -307,6 +307,111 @@ static void test_drives_integrator_to_zero(void)
     TEST_ASSERT_INT32_WITHIN(FX(0.001), 0, e);
 }
 
+/* OFC learning, paper Eq. 7 and 8, over three steps worked out by hand.
+ *
+ * Parameters: err_norm 3, error 1 (so rho = 1/3 and SI = sin(pi/6) = 1/2),
+ * alpha 1/4, beta 1/2, G_A(0) 1, G_OFC(0) 1/2, rew_max 10, dt 1 s,
+ * out_gain 2, out_max and both gain bounds 10 (never reached). Per step,
+ * with the gains learnt so far and the integral I of the steps before:
+ *   A = G_A SI, OFC = G_OFC SI, MO = A - OFC, u = 2 MO,
+ *   Rew = min(SI + 1 / (SI I), rew_max)                             Eq. 11
+ *   G_A   += alpha SI max(0, Rew - A)   = 1/8 max(0, Rew - A)       Eq. 7
+ *   G_OFC += beta SI (A - OFC - Rew)    = 1/4 (MO - Rew)            Eq. 8
+ *   I     += MO dt
+ *
+ * Step 1: A = 1/2, OFC = 1/4, MO = 1/4, u = 1/2; I = 0, so Rew = rew_max = 10;
+ *   G_A   = 1     + (10 - 1/2) / 8    = 2.1875
+ *   G_OFC = 1/2   + (1/4 - 10) / 4    = -1.9375
+ *   I     = 1/4.
+ * Step 2: A = 1.09375, OFC = -0.96875, MO = 2.0625, u = 4.125;
+ *   Rew   = 1/2 + 1 / (1/2 * 1/4)     = 8.5 (below 10)
+ *   G_A   = 2.1875 + (8.5 - 1.09375) / 8 = 3.11328125
+ *   G_OFC = -1.9375 + (2.0625 - 8.5) / 4 = -3.546875
+ *   I     = 2.3125.
+ * Step 3: A = 1.556640625, OFC = -1.7734375, MO = 3.330078125, u = 6.66015625;
+ *   Rew   = 1/2 + 1 / (1/2 * 2.3125)  = 1.3648649 (= 1/2 + 32/37)
+ *   Rew - A = -0.1917758 < 0, so Eq. 7's max(0, .) keeps G_A = 3.11328125
+ *   (without it G_A would drop by 0.0239720);
+ *   G_OFC = -3.546875 + (3.330078125 - 1.3648649) / 4 = -3.0555717: the
+ *   OFC gain moves up now, Eq. 8 is not monotonic.
+ *
+ * Tolerance, in LSB of Q16.16 (2^-16):
+ * - SI is exactly 1/2 = 32768 LSB: inv_norm = round(2^16 / 3) = 21845, so rho =
+ *   21845; the sine's argument is round(102944 * 21845 / 2^16) = 34314 (pi/6 is
+ *   34314.57), whose sine is 32767.507 LSB, and fx_sin is within 0.501 LSB
+ *   (FX_ERR_SIN_MLSB), so the only integer it can return is 32768.
+ * - With SI = 1/2, every value of steps 1 and 2 is a multiple of 2^-8, so every
+ *   rounded product there is exact; the one inexact operation is the reward's
+ *   reciprocal at step 2, < 1 LSB (bls.c), which reaches G_A by 1/8 and G_OFC
+ *   by 1/4, each rounded once more: G_A <= 0.625, G_OFC <= 0.75 LSB after step 2.
+ * - Step 3: A and OFC take half of that plus 0.5 LSB each, so MO <= 1.69 and
+ *   u = 2 MO <= 3.38 LSB; Rew3 <= 1 LSB (reciprocal; I is exact); G_OFC <= 0.75 +
+ *   (1.69 + 1) / 4 + 0.5 = 1.92 LSB; the hand values given to FX() round by at
+ *   most 0.5 LSB more. The largest, u at step 3, is below 3.9 LSB: 4 LSB.
+ * A wrong rule moves a value by far more: Eq. 7 without max(0, .) by 1571 LSB,
+ * Eq. 8 with OFC's sign flipped by 8192 LSB at step 1, learning before the
+ * output by 237568 LSB in u at step 1. */
+#define OFC_TOL_LSB 4
+
+static bls_params_t ofc_case_params(void)
+{
+    bls_params_t p;
+    bls_default_params(&p, BLS_CH_TRANS);
+    p.dt = FX(1.0);
+    p.err_norm = FX(3.0);
+    p.alpha = FX(0.25);
+    p.beta = FX(0.5);
+    p.g_a_init = FX(1.0);
+    p.g_ofc_init = FX(0.5);
+    p.g_a_max = FX(10.0);
+    p.g_ofc_max = FX(10.0);
+    p.rew_max = FX(10.0);
+    p.rew_zero = FX(1.0);
+    p.int_max = FX(100.0);
+    p.out_gain = FX(2.0);
+    p.out_max = FX(10.0);
+    return p;
+}
+
+/* The three steps above; e_sign = -1 runs them on the error -1. */
+static void check_ofc_steps(bls_t *s, int e_sign)
+{
+    /* Per step: u, MO, Rew, G_A, G_OFC after the step, I after the step. */
+    const fx_t want[3][6] = {
+        {FX(0.5), FX(0.25), FX(10.0), FX(2.1875), FX(-1.9375), FX(0.25)},
+        {FX(4.125), FX(2.0625), FX(8.5), FX(3.11328125), FX(-3.546875), FX(2.3125)},
+        {FX(6.66015625), FX(3.330078125), FX(1.3648649), FX(3.11328125), FX(-3.0555717),
+         FX(5.642578125)},
+    };
+    for (int k = 0; k < 3; k++) {
+        fx_t u = bls_step(s, e_sign * FX(1.0));
+        TEST_ASSERT_EQUAL_INT32(FX_HALF, s->si);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, e_sign * want[k][0], u);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, want[k][1], s->mo);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, want[k][2], s->rew);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, want[k][3], s->g_a);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, want[k][4], s->g_ofc);
+        TEST_ASSERT_INT32_WITHIN(OFC_TOL_LSB, want[k][5], s->mo_int);
+    }
+}
+
+static void test_ofc_learning_by_hand(void)
+{
+    bls_params_t p = ofc_case_params();
+    bls_t s;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    TEST_ASSERT_EQUAL_INT32(21845, s.inv_norm);
+    check_ofc_steps(&s, 1);
+    /* A reset restores G_OFC(0) = 1/2 (not 0) and the empty integral: the same
+     * three steps again. */
+    bls_reset(&s);
+    check_ofc_steps(&s, 1);
+    /* A negative error learns the same (through |err|); only u changes sign. */
+    bls_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&n, &p));
+    check_ofc_steps(&n, -1);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -323,5 +428,6 @@ int main(void)
     RUN_TEST(test_sign_symmetry);
     RUN_TEST(test_reset_restores_initial_state);
     RUN_TEST(test_drives_integrator_to_zero);
+    RUN_TEST(test_ofc_learning_by_hand);
     return UNITY_END();
 }
