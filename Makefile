@@ -48,6 +48,7 @@ help:
 	@echo "  make bench-loop     closed-loop speed, latency and bus load"
 	@echo "  make bench-planner  A* against peers, the paper's Table 2"
 	@echo "  make bench-hybrid   hybrid replanning time against full-resolution A*"
+	@echo "  make mutate         mutation score of the firmware C (MUTATE_BUDGET=s, MUTATE_FILES=...)"
 	@echo "  make clean          remove build/ and out/"
 
 # ---- setup ---------------------------------------------------------------
@@ -79,7 +80,7 @@ LAYERS := can_protocol/can_protocol.mk \
           host_runtime/host_runtime.mk \
           firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
           host_sim/plant.mk host_sim/planner.mk host_sim/fahp.mk \
-          tools/tools.mk tools/vcan.mk
+          tools/tools.mk tools/vcan.mk tools/mutate.mk
 include $(LAYERS)
 
 setup-tools: $(HOST_TOOLS)
