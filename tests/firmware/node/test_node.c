@@ -1,6 +1,7 @@
 /* Unity tests of the firmware node's logic (firmware/node/node.c), without a bus:
  * frames are built with the generated codec and E2E-protected like a peer's. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -812,6 +813,247 @@ static void test_config_and_controller_switch(void)
     TEST_ASSERT_UINT32_WITHIN(1, 1000, e.dist);
 }
 
+/* ---- ConfigCmd: every parameter of the DBC's value table ConfigParam ------------ */
+
+/* One row per parameter of VAL_TABLE_ ConfigParam in can_protocol/owmr.dbc. id is
+ * the number typed from the DBC, gen the generated name (checked to agree). value
+ * is the physical value sent and raw its Q16.16 worked out by hand: the DBC's
+ * scale of ConfigCmd.value is 1.52587890625E-005 = 2^-16, so raw = round(value *
+ * 65536). Every value differs from its default and from every other row's, so a
+ * frame applied to the wrong field changes one that must stay.
+ * lo_ok is the lowest value the controller accepts, lo_bad the highest below it
+ * that it refuses; hi_ok / hi_bad the same at the top (hi_bad 0: no top). The
+ * edges are those of motion.h, pid.h and bls.h against the defaults: PID gains
+ * in [0, 1000]; BLS alpha in [0, beta), beta 0.1 = 6554 LSB; beta in (alpha, 1],
+ * alpha 0.05 = 3277 LSB; err_norm and the five limits > 0; out_gain >= 0. */
+typedef struct {
+    uint8_t id;       /* the DBC's number */
+    unsigned gen;     /* OWMR_CONFIG_PARAM_* */
+    const char *name; /* the DBC's name */
+    double value;     /* physical value sent */
+    int32_t raw;      /* round(value * 2^16), by hand */
+    size_t off;       /* the field it names in motion_params_t */
+    int32_t lo_ok, lo_bad, hi_ok, hi_bad;
+} cfg_case_t;
+
+#define MP_OFF(field) offsetof(motion_params_t, field)
+#define PID_MAX_RAW 65536000 /* 1000.0 */
+
+static const cfg_case_t CFG_CASES[] = {
+    {1, OWMR_CONFIG_PARAM_PID_TRANS_KP, "pid_trans_kp", 0.8, 52429, MP_OFF(pid[0].kp), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {2, OWMR_CONFIG_PARAM_PID_TRANS_KI, "pid_trans_ki", 0.125, 8192, MP_OFF(pid[0].ki), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {3, OWMR_CONFIG_PARAM_PID_TRANS_KD, "pid_trans_kd", 0.3, 19661, MP_OFF(pid[0].kd), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {4, OWMR_CONFIG_PARAM_PID_ROT_KP, "pid_rot_kp", 3.0, 196608, MP_OFF(pid[1].kp), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {5, OWMR_CONFIG_PARAM_PID_ROT_KI, "pid_rot_ki", 0.6, 39322, MP_OFF(pid[1].ki), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {6, OWMR_CONFIG_PARAM_PID_ROT_KD, "pid_rot_kd", 0.45, 29491, MP_OFF(pid[1].kd), 0, -1,
+     PID_MAX_RAW, PID_MAX_RAW + 1},
+    {16, OWMR_CONFIG_PARAM_BLS_TRANS_ALPHA, "bls_trans_alpha", 0.03125, 2048, MP_OFF(bls[0].alpha),
+     0, -1, 6553, 6554},
+    {17, OWMR_CONFIG_PARAM_BLS_TRANS_BETA, "bls_trans_beta", 0.375, 24576, MP_OFF(bls[0].beta),
+     3278, 3277, 65536, 65537},
+    {18, OWMR_CONFIG_PARAM_BLS_TRANS_OUT_GAIN, "bls_trans_out_gain", 1.2, 78643,
+     MP_OFF(bls[0].out_gain), 0, -1, 0, 0},
+    {19, OWMR_CONFIG_PARAM_BLS_TRANS_ERR_NORM, "bls_trans_err_norm", 4.5, 294912,
+     MP_OFF(bls[0].err_norm), 1, 0, 0, 0},
+    {20, OWMR_CONFIG_PARAM_BLS_ROT_ALPHA, "bls_rot_alpha", 0.0625, 4096, MP_OFF(bls[1].alpha), 0,
+     -1, 6553, 6554},
+    {21, OWMR_CONFIG_PARAM_BLS_ROT_BETA, "bls_rot_beta", 0.5, 32768, MP_OFF(bls[1].beta), 3278,
+     3277, 65536, 65537},
+    {22, OWMR_CONFIG_PARAM_BLS_ROT_OUT_GAIN, "bls_rot_out_gain", 1.1, 72090,
+     MP_OFF(bls[1].out_gain), 0, -1, 0, 0},
+    {23, OWMR_CONFIG_PARAM_BLS_ROT_ERR_NORM, "bls_rot_err_norm", 2.75, 180224,
+     MP_OFF(bls[1].err_norm), 1, 0, 0, 0},
+    {32, OWMR_CONFIG_PARAM_V_MAX, "v_max", 1.25, 81920, MP_OFF(v_max), 1, 0, 0, 0},
+    {33, OWMR_CONFIG_PARAM_W_MAX, "w_max", 0.875, 57344, MP_OFF(w_max), 1, 0, 0, 0},
+    {34, OWMR_CONFIG_PARAM_A_MAX, "a_max", 1.5, 98304, MP_OFF(a_max), 1, 0, 0, 0},
+    {35, OWMR_CONFIG_PARAM_ALPHA_MAX, "alpha_max", 3.25, 212992, MP_OFF(alpha_max), 1, 0, 0, 0},
+    {36, OWMR_CONFIG_PARAM_WHEEL_MAX, "wheel_max", 40.5, 2654208, MP_OFF(wheel_max), 1, 0, 0, 0},
+};
+#define N_CFG_CASES (sizeof CFG_CASES / sizeof CFG_CASES[0])
+
+/* Every member of motion_params_t is a 4-byte fx_t or enum, so it has no padding
+ * and compares word by word. */
+_Static_assert(sizeof(motion_ctrl_t) == sizeof(fx_t), "motion_ctrl_t is not 4 bytes");
+_Static_assert(sizeof(motion_params_t) % sizeof(fx_t) == 0, "motion_params_t has padding");
+#define MP_WORDS (sizeof(motion_params_t) / sizeof(fx_t))
+
+/* got must equal base with the word at byte offset off replaced by raw. */
+static void assert_params_but(const char *what, const char *name, const motion_params_t *base,
+                              size_t off, int32_t raw, const motion_params_t *got)
+{
+    int32_t want[MP_WORDS];
+    int32_t have[MP_WORDS];
+    memcpy(want, base, sizeof want);
+    memcpy(have, got, sizeof have);
+    want[off / sizeof(fx_t)] = raw;
+    for (size_t w = 0; w < MP_WORDS; w++) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "%s %s: word %u (byte %u)", name, what, (unsigned)w,
+                 (unsigned)(w * sizeof(fx_t)));
+        TEST_ASSERT_EQUAL_INT32_MESSAGE(want[w], have[w], msg);
+    }
+}
+
+static void send_config(node_t *n, peer_t *p, uint8_t param, int32_t raw)
+{
+    struct owmr_config_cmd_t m = {.param = param, .value = raw};
+    uint8_t b[8];
+    TEST_ASSERT_EQUAL_INT(OWMR_CONFIG_CMD_LENGTH, owmr_config_cmd_pack(b, &m, sizeof b));
+    send(n, &p->config, OWMR_CONFIG_CMD_ID(p->node), b, 0);
+}
+
+/* FwDiag.rej_invalid as the commander reads it on the bus. */
+static uint8_t diag_rej_invalid(node_t *n, uint32_t *now)
+{
+    *now += OWMR_FW_DIAG_CYCLE_MS;
+    node_poll(n, *now);
+    drain(n);
+    const node_frame_t *d = find_id(OWMR_FW_DIAG_ID(N1));
+    TEST_ASSERT_NOT_NULL(d);
+    TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(OWMR_FW_DIAG_DATA_ID(N1), d->data, d->dlc),
+                           d->data[d->dlc - 1]);
+    struct owmr_fw_diag_t dg;
+    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&dg, d->data, d->dlc));
+    return dg.rej_invalid;
+}
+
+/* A value the controller refuses: counted as rej_invalid, reported by FwDiag,
+ * and nothing changes, not even the controllers' learnt state. */
+static void assert_config_refused(node_t *n, peer_t *p, const cfg_case_t *c, int32_t raw,
+                                  uint32_t *now)
+{
+    static motion_t before_motion;
+    static motion_params_t before_cfg;
+    memcpy(&before_motion, &n->motion, sizeof before_motion);
+    memcpy(&before_cfg, &n->cfg.motion, sizeof before_cfg);
+    const uint32_t rej = n->rej[NODE_REJ_INVALID];
+    send_config(n, p, c->id, raw);
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(rej + 1u, n->rej[NODE_REJ_INVALID], c->name);
+    TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&before_cfg, &n->cfg.motion, sizeof before_cfg, c->name);
+    TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&before_motion, &n->motion, sizeof before_motion, c->name);
+    TEST_ASSERT_EQUAL_UINT8_MESSAGE(rej + 1u, diag_rej_invalid(n, now), c->name);
+}
+
+/* A value the controller accepts: exactly the named field changes, in the stored
+ * configuration, in the running controller's copy and in the channel's own
+ * controller, and the controllers restart (motion_init). */
+static void assert_config_applied(node_t *n, peer_t *p, const cfg_case_t *c, int32_t raw,
+                                  uint32_t *now)
+{
+    motion_params_t before_cfg, before_run;
+    memcpy(&before_cfg, &n->cfg.motion, sizeof before_cfg);
+    memcpy(&before_run, &n->motion.p, sizeof before_run);
+    const uint32_t rej = n->rej[NODE_REJ_INVALID];
+    send_config(n, p, c->id, raw);
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(rej, n->rej[NODE_REJ_INVALID], c->name);
+    assert_params_but("stored", c->name, &before_cfg, c->off, raw, &n->cfg.motion);
+    assert_params_but("running", c->name, &before_run, c->off, raw, &n->motion.p);
+    for (int ch = 0; ch < (int)MOTION_CH_COUNT; ch++) {
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&n->motion.p.bls[ch], &n->motion.bls[ch].p,
+                                         sizeof(bls_params_t), c->name);
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&n->motion.p.pid[ch], &n->motion.pid[ch].p,
+                                         sizeof(pidc_params_t), c->name);
+        TEST_ASSERT_EQUAL_INT32_MESSAGE(0, n->motion.bls[ch].mo_int, c->name);
+        TEST_ASSERT_EQUAL_INT32_MESSAGE(n->motion.bls[ch].p.g_a_init, n->motion.bls[ch].g_a,
+                                        c->name);
+    }
+    TEST_ASSERT_EQUAL_UINT8_MESSAGE(rej, diag_rej_invalid(n, now), c->name);
+}
+
+static void test_config_every_parameter_sets_its_field(void)
+{
+    TEST_ASSERT_EQUAL_UINT(19, N_CFG_CASES);
+    for (size_t i = 0; i < N_CFG_CASES; i++) {
+        const cfg_case_t *c = &CFG_CASES[i];
+        /* The table against the generated names and the DBC's scale. */
+        TEST_ASSERT_EQUAL_UINT_MESSAGE(c->id, c->gen, c->name);
+        TEST_ASSERT_EQUAL_INT32_MESSAGE((int32_t)lround(c->value / OWMR_CONFIG_CMD_VALUE_SCALE),
+                                        c->raw, c->name);
+        for (size_t j = 0; j < i; j++) {
+            TEST_ASSERT_TRUE_MESSAGE(CFG_CASES[j].off != c->off, c->name);
+            TEST_ASSERT_TRUE_MESSAGE(CFG_CASES[j].raw != c->raw, c->name);
+        }
+        /* A node that has been driving, so its controllers have learnt something. */
+        node_t n;
+        peer_t p;
+        start_driving(&n, &p, cfg_lockstep());
+        TEST_ASSERT_TRUE(n.motion.bls[MOTION_CH_TRANS].mo_int > 0);
+        int32_t def;
+        memcpy(&def, (const char *)&n.cfg.motion + c->off, sizeof def);
+        TEST_ASSERT_TRUE_MESSAGE(def != c->raw, c->name);
+        uint32_t now = 0;
+        assert_config_applied(&n, &p, c, c->raw, &now);
+        /* Out of range: refused, counted, reported, and the value above stays. */
+        plant_step(&n, &p, true, true, 0); /* learn again, so a restart would show */
+        assert_config_refused(&n, &p, c, c->lo_bad, &now);
+        if (c->hi_bad != 0) {
+            assert_config_refused(&n, &p, c, c->hi_bad, &now);
+        }
+        int32_t kept;
+        memcpy(&kept, (const char *)&n.cfg.motion + c->off, sizeof kept);
+        TEST_ASSERT_EQUAL_INT32_MESSAGE(c->raw, kept, c->name);
+        /* The edges themselves are accepted. */
+        const uint32_t refused = n.rej[NODE_REJ_INVALID];
+        assert_config_applied(&n, &p, c, c->lo_ok, &now);
+        if (c->hi_bad != 0) {
+            assert_config_applied(&n, &p, c, c->hi_ok, &now);
+        }
+        TEST_ASSERT_EQUAL_UINT32(refused, n.rej[NODE_REJ_INVALID]);
+        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    }
+}
+
+static void test_config_unknown_parameter_is_refused(void)
+{
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, cfg_lockstep());
+    static motion_t before_motion;
+    motion_params_t before_cfg;
+    memcpy(&before_motion, &n.motion, sizeof before_motion);
+    memcpy(&before_cfg, &n.cfg.motion, sizeof before_cfg);
+    /* Every id outside the value table, 0 and 255 included, with a value that any
+     * parameter would accept (0.0625). */
+    uint32_t unknown = 0;
+    for (unsigned id = 0; id < 256u; id++) {
+        bool known = false;
+        for (size_t i = 0; i < N_CFG_CASES; i++) {
+            known = known || CFG_CASES[i].id == id;
+        }
+        if (known) {
+            continue;
+        }
+        send_config(&n, &p, (uint8_t)id, 4096);
+        unknown++;
+        TEST_ASSERT_EQUAL_UINT32(unknown, n.rej[NODE_REJ_INVALID]);
+    }
+    TEST_ASSERT_EQUAL_UINT32(256u - 19u, unknown);
+    TEST_ASSERT_EQUAL_MEMORY(&before_cfg, &n.cfg.motion, sizeof before_cfg);
+    TEST_ASSERT_EQUAL_MEMORY(&before_motion, &n.motion, sizeof before_motion);
+    uint32_t now = 0;
+    TEST_ASSERT_EQUAL_UINT8(unknown, diag_rej_invalid(&n, &now));
+    /* A known parameter in a frame with a bad CRC is not applied either. */
+    struct owmr_config_cmd_t m = {.param = OWMR_CONFIG_PARAM_V_MAX, .value = 81920};
+    uint8_t b[8];
+    (void)owmr_config_cmd_pack(b, &m, sizeof b);
+    (void)e2e_tx_protect(&p.config, b);
+    b[OWMR_CONFIG_CMD_LENGTH - 1u] ^= 0x01u;
+    node_rx(&n, OWMR_CONFIG_CMD_ID(N1), OWMR_CONFIG_CMD_LENGTH, b, 0);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
+    TEST_ASSERT_EQUAL_MEMORY(&before_cfg, &n.cfg.motion, sizeof before_cfg);
+    /* The robot keeps going. */
+    plant_step(&n, &p, true, true, 0);
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_TRUE(peak_abs(s) > 0);
+}
+
 static void test_nmt_reset_node_clears_estop(void)
 {
     node_config_t c = cfg_lockstep();
@@ -980,6 +1222,8 @@ int main(void)
     RUN_TEST(test_estop_is_fail_safe_on_a_rejected_counter);
     RUN_TEST(test_rejected_frames_are_counted_and_the_robot_keeps_going);
     RUN_TEST(test_config_and_controller_switch);
+    RUN_TEST(test_config_every_parameter_sets_its_field);
+    RUN_TEST(test_config_unknown_parameter_is_refused);
     RUN_TEST(test_nmt_reset_node_clears_estop);
     RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
     RUN_TEST(test_outbox_overflow_is_counted);
