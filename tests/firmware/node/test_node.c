@@ -1054,6 +1054,264 @@ static void test_config_unknown_parameter_is_refused(void)
     TEST_ASSERT_TRUE(peak_abs(s) > 0);
 }
 
+/* ---- VelFf: feed-forward latch and the commander timeout ---------------------- */
+
+static void pack_vel_ff(uint8_t b[8], int16_t vx, int16_t vy, int16_t omega)
+{
+    struct owmr_vel_ff_t m = {.vx = vx, .vy = vy, .omega = omega};
+    TEST_ASSERT_EQUAL_INT(OWMR_VEL_FF_LENGTH, owmr_vel_ff_pack(b, &m, 8));
+}
+
+/* Raw units of the DBC: 0.001 m/s and 0.001 rad/s. */
+static void send_vel_ff(node_t *n, peer_t *p, int16_t vx, int16_t vy, int16_t omega, uint32_t now)
+{
+    uint8_t b[8];
+    pack_vel_ff(b, vx, vy, omega);
+    send(n, &p->ff, OWMR_VEL_FF_ID(p->node), b, now);
+}
+
+static void assert_ff(fx_t vx, fx_t vy, fx_t wz, const node_t *n)
+{
+    TEST_ASSERT_EQUAL_INT32(vx, n->ff.vx);
+    TEST_ASSERT_EQUAL_INT32(vy, n->ff.vy);
+    TEST_ASSERT_EQUAL_INT32(wz, n->ff.wz);
+}
+
+/* With the setpoint at the pose (0, 0, 0) the controllers output 0, so the wheels
+ * carry the feed-forward vx = 0.25 m/s alone. The default layout has the wheels at
+ * 45, 135, 225, 315 degrees, r = 0.05 m: w_i = -sin(alpha_i) vx / r =
+ * -+0.70711 * 5 = -+3.5355 rad/s = -+1767.8 raw of 0.002 rad/s. Within 2 raw: the
+ * Q16.16 kinematics (MOTION_WHEEL_ERR_BOUND allows 10) and the WheelCmd rounding. */
+static void assert_wheels_carry_ff(const char *when)
+{
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    const int16_t want[4] = {-1768, -1768, 1768, 1768};
+    for (int i = 0; i < 4; i++) {
+        TEST_ASSERT_INT16_WITHIN_MESSAGE(2, want[i], s[i], when);
+    }
+}
+
+static void assert_wheels_zero(const char *when)
+{
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT_MESSAGE(0, peak_abs(s), when);
+}
+
+static void steps(node_t *n, peer_t *p, int k)
+{
+    for (int i = 0; i < k; i++) {
+        plant_step(n, p, true, true, 0);
+    }
+}
+
+/* docs/can-protocol.md: "Latched until replaced, zeroed by a commander timeout".
+ * So it stays through an NMT stop and start, a disable and enable and a new
+ * setpoint, and goes only when a VelFf replaces it. */
+static void test_vel_ff_latched_until_replaced(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 0, 0, 0, 1, 0);
+    /* World units to Q16.16 by the DBC's scale 0.001: 250 -> 0.25 * 65536 = 16384;
+     * -100 -> -6553.6 -> -6554; 300 -> 19660.8 -> 19661 (rounded half away). */
+    send_vel_ff(&n, &p, 250, -100, 300, 0);
+    assert_ff(16384, -6554, 19661, &n);
+    send_vel_ff(&n, &p, 250, 0, 0, 0);
+    assert_ff(16384, 0, 0, &n);
+    steps(&n, &p, 40); /* 13 steps of the 2 m/s^2 limit to 0.25 m/s */
+    assert_wheels_carry_ff("driving");
+    /* NMT stop: wheels ramped to 0, the feed-forward stays latched... */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
+    steps(&n, &p, 100);
+    TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+    assert_wheels_zero("stopped");
+    assert_ff(16384, 0, 0, &n);
+    /* ...and is in force again after NMT start, without a new VelFf. */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START, N1, 0);
+    steps(&n, &p, 40);
+    assert_wheels_carry_ff("after NMT start");
+    /* The same across a disable and enable. */
+    send_mode(&n, &p, 0, 0, 0, 0, 0);
+    steps(&n, &p, 100);
+    assert_wheels_zero("disabled");
+    send_mode(&n, &p, 0, 1, 0, 0, 0);
+    steps(&n, &p, 40);
+    assert_wheels_carry_ff("enabled again");
+    /* A new setpoint does not replace it. */
+    send_setpoint(&n, &p, 0, 0, 0, 2, 0);
+    steps(&n, &p, 5);
+    assert_ff(16384, 0, 0, &n);
+    assert_wheels_carry_ff("new setpoint");
+    /* A VelFf does. */
+    send_vel_ff(&n, &p, 0, 0, 0, 0);
+    assert_ff(0, 0, 0, &n);
+    steps(&n, &p, 40);
+    assert_wheels_zero("replaced by 0");
+    TEST_ASSERT_FALSE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_INVALID]);
+}
+
+/* The commander timeout discards the feed-forward with the setpoint; the new
+ * setpoint that resumes does not bring it back. */
+static void test_vel_ff_zeroed_by_commander_timeout(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 0, 0, 0, 1, 0);
+    send_vel_ff(&n, &p, 250, 0, 0, 0);
+    steps(&n, &p, 40);
+    assert_wheels_carry_ff("driving");
+    p.hb_every = 0;
+    int k = 0;
+    while (!n.stopping) {
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_TRUE(++k <= 50);
+    }
+    assert_ff(0, 0, 0, &n);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    steps(&n, &p, 100);
+    assert_wheels_zero("controlled stop");
+    send_setpoint(&n, &p, 0, 0, 0, 2, 0);
+    TEST_ASSERT_FALSE(n.stopping);
+    steps(&n, &p, 40);
+    assert_ff(0, 0, 0, &n);
+    assert_wheels_zero("resumed without the old feed-forward");
+}
+
+/* Lockstep: a valid VelFf refreshes T_cmd (50 control periods) like a heartbeat. */
+static void test_vel_ff_refreshes_the_commander_timeout(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    /* 300 periods without a heartbeat or setpoint, a VelFf every 49. */
+    for (int k = 0; k < 300; k++) {
+        if (k % 49 == 0) {
+            send_vel_ff(&n, &p, 0, 0, 0, 0);
+        }
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    send_vel_ff(&n, &p, 0, 0, 0, 0);
+    const uint32_t last = n.steps;
+    for (int k = 0; k < 49; k++) {
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
+}
+
+/* Lockstep: VelFf frames with a bad CRC, a repeated counter, a wrong DLC, a jump
+ * and each value out of the DBC's range (-32768 raw, below -32.767) are refused,
+ * counted, change no feed-forward and do not refresh T_cmd: it trips exactly 50
+ * periods after the last valid frame. */
+static void test_invalid_vel_ff_is_refused_and_does_not_refresh(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    uint8_t good[8];
+    pack_vel_ff(good, 100, 0, 0);
+    (void)e2e_tx_protect(&p.ff, good);
+    node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH, good, 0);
+    const uint32_t last = n.steps;
+    const uint8_t c0 = (uint8_t)((p.ff.counter + 15u) % 16u); /* the accepted counter */
+    const fx_t ff_vx = 6554;                                  /* 100 * 65.536 = 6553.6 */
+    assert_ff(ff_vx, 0, 0, &n);
+    uint8_t b[8];
+    for (int k = 1; k < 50; k++) {
+        switch (k) {
+        case 5: /* bad CRC */
+            pack_vel_ff(b, 2000, 0, 0);
+            (void)e2e_tx_protect(&p.ff, b);
+            b[OWMR_VEL_FF_LENGTH - 1u] ^= 0x10u;
+            node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH, b, 0);
+            break;
+        case 10: /* the accepted frame again */
+            node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH, good, 0);
+            break;
+        case 15: /* a valid frame cut to 7 bytes */
+            pack_vel_ff(b, 2000, 0, 0);
+            (void)e2e_tx_protect(&p.ff, b);
+            node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH - 1u, b, 0);
+            break;
+        case 20: /* counter 5 past the accepted one */
+            p.ff.counter = (uint8_t)((c0 + 5u) % 16u);
+            send_vel_ff(&n, &p, 2000, 0, 0, 0);
+            break;
+        case 25: /* E2E valid (consecutive to the jump), values out of range */
+            send_vel_ff(&n, &p, -32768, 0, 0, 0);
+            break;
+        case 30:
+            send_vel_ff(&n, &p, 0, -32768, 0, 0);
+            break;
+        case 35:
+            send_vel_ff(&n, &p, 0, 0, -32768, 0);
+            break;
+        default:
+            break;
+        }
+        assert_ff(ff_vx, 0, 0, &n);
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_JUMP]);
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]);
+}
+
+/* Real time: T_cmd (500 ms of wall clock) runs from the last valid VelFf; a
+ * VelFf with a bad CRC or a value out of range later does not move it. */
+static void test_realtime_vel_ff_refreshes_the_commander_timeout(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 100);
+    send_vel_ff(&n, &p, 100, 0, 0, 300); /* without it the stop would come at 600 */
+    node_poll(&n, 600);
+    TEST_ASSERT_FALSE(n.stopping);
+    uint8_t b[8];
+    pack_vel_ff(b, 100, 0, 0);
+    (void)e2e_tx_protect(&p.ff, b);
+    b[OWMR_VEL_FF_LENGTH - 1u] ^= 0x01u;
+    node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH, b, 700);
+    p.ff.counter = (uint8_t)((p.ff.counter + 15u) % 16u); /* the next valid counter */
+    send_vel_ff(&n, &p, 0, -32768, 0, 750);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    node_poll(&n, 799);
+    TEST_ASSERT_FALSE(n.stopping);
+    node_poll(&n, 800);
+    TEST_ASSERT_TRUE(n.stopping);
+    assert_ff(0, 0, 0, &n);
+}
+
 static void test_nmt_reset_node_clears_estop(void)
 {
     node_config_t c = cfg_lockstep();
@@ -1224,6 +1482,11 @@ int main(void)
     RUN_TEST(test_config_and_controller_switch);
     RUN_TEST(test_config_every_parameter_sets_its_field);
     RUN_TEST(test_config_unknown_parameter_is_refused);
+    RUN_TEST(test_vel_ff_latched_until_replaced);
+    RUN_TEST(test_vel_ff_zeroed_by_commander_timeout);
+    RUN_TEST(test_vel_ff_refreshes_the_commander_timeout);
+    RUN_TEST(test_invalid_vel_ff_is_refused_and_does_not_refresh);
+    RUN_TEST(test_realtime_vel_ff_refreshes_the_commander_timeout);
     RUN_TEST(test_nmt_reset_node_clears_estop);
     RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
     RUN_TEST(test_outbox_overflow_is_counted);
