@@ -673,7 +673,8 @@ static void handle_config(node_t *n, const uint8_t *data)
     n->motion = trial;
 }
 
-static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data,
+/* Stores one half in l. @return false if it was refused (counted). */
+static bool handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data,
                              bool setpoint)
 {
     if (pos) {
@@ -682,7 +683,7 @@ static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
             (setpoint &&
              !(owmr_pose_sp_pos_x_is_in_range(m.x) && owmr_pose_sp_pos_y_is_in_range(m.y)))) {
             reject(n, NODE_REJ_INVALID);
-            return;
+            return false;
         }
         l->have_pos = true;
         l->pos_id = m.setpoint_id;
@@ -693,12 +694,13 @@ static void handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
         if (owmr_pose_sp_head_unpack(&m, data, OWMR_POSE_SP_HEAD_LENGTH) != 0 ||
             !owmr_pose_sp_head_theta_is_in_range(m.theta)) {
             reject(n, NODE_REJ_INVALID);
-            return;
+            return false;
         }
         l->have_head = true;
         l->head_id = m.setpoint_id;
         l->theta = raw_to_fx(m.theta, OWMR_POSE_SP_HEAD_THETA_PER_UNIT);
     }
+    return true;
 }
 
 static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
@@ -809,7 +811,9 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         break;
     case NODE_RX_SP_POS:
     case NODE_RX_SP_HEAD:
-        handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true);
+        if (!handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true)) {
+            break; /* a refused half changes nothing, T_cmd included */
+        }
         n->last_cmd_ms = now_ms;
         n->last_cmd_step = n->steps;
         if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL ||
@@ -830,8 +834,9 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         break;
     case NODE_RX_POSE_POS:
     case NODE_RX_POSE_HEAD:
-        handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false);
-        latch_pose(n);
+        if (handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false)) {
+            latch_pose(n);
+        }
         break;
     case NODE_RX_HB_CMD:
         n->last_cmd_ms = now_ms;

@@ -1159,7 +1159,7 @@ static void test_vel_ff_latched_until_replaced(void)
 }
 
 /* The commander timeout discards the feed-forward with the setpoint; the new
- * setpoint that resumes does not bring it back. */
+ * setpoint that resumes does not bring it back. So does an e-stop. */
 static void test_vel_ff_zeroed_by_commander_timeout(void)
 {
     node_config_t c = cfg_lockstep();
@@ -1186,6 +1186,18 @@ static void test_vel_ff_zeroed_by_commander_timeout(void)
     steps(&n, &p, 40);
     assert_ff(0, 0, 0, &n);
     assert_wheels_zero("resumed without the old feed-forward");
+    /* An e-stop discards it too; after the reset a new setpoint drives without it. */
+    p.hb_every = 10;
+    send_vel_ff(&n, &p, 250, 0, 0, 0);
+    steps(&n, &p, 40);
+    assert_wheels_carry_ff("before the e-stop");
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    assert_ff(0, 0, 0, &n);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    send_setpoint(&n, &p, 0, 0, 0, 3, 0);
+    steps(&n, &p, 40);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    assert_wheels_zero("after e-stop and reset");
 }
 
 /* Lockstep: a valid VelFf refreshes T_cmd (50 control periods) like a heartbeat. */
@@ -1310,6 +1322,34 @@ static void test_realtime_vel_ff_refreshes_the_commander_timeout(void)
     node_poll(&n, 800);
     TEST_ASSERT_TRUE(n.stopping);
     assert_ff(0, 0, 0, &n);
+}
+
+/* docs/firmware-node.md: T_cmd is refreshed by a *valid* setpoint half, and a
+ * rejected frame changes nothing. A half with x out of the DBC's range (301 m)
+ * is refused and must not keep the watchdog alive. */
+static void test_refused_setpoint_half_does_not_refresh(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    send_hb(&n, &p, 0);
+    const uint32_t last = n.steps;
+    struct owmr_pose_sp_pos_t a = {.x = 301000, .y = 0, .setpoint_id = 5};
+    uint8_t b[8];
+    for (int k = 1; k < 50; k++) {
+        if (k % 10 == 0) {
+            (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+            send(&n, &p.sp_pos, OWMR_POSE_SP_POS_ID(N1), b, 0);
+        }
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    TEST_ASSERT_EQUAL_UINT32(4, n.rej[NODE_REJ_INVALID]);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
 }
 
 static void test_nmt_reset_node_clears_estop(void)
@@ -1487,6 +1527,7 @@ int main(void)
     RUN_TEST(test_vel_ff_refreshes_the_commander_timeout);
     RUN_TEST(test_invalid_vel_ff_is_refused_and_does_not_refresh);
     RUN_TEST(test_realtime_vel_ff_refreshes_the_commander_timeout);
+    RUN_TEST(test_refused_setpoint_half_does_not_refresh);
     RUN_TEST(test_nmt_reset_node_clears_estop);
     RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
     RUN_TEST(test_outbox_overflow_is_counted);
