@@ -61,8 +61,9 @@ typedef enum {
     BLS_CH_COUNT
 } bls_channel_t;
 
-/** Largest |SI| difference to the double model: 3 LSB (measured 1.01 LSB). */
-#define BLS_SI_ERR_BOUND FX(0.0000458)
+/** Largest |SI| difference to the double model: 2 LSB, the whole LSB above the 1.29 LSB
+ * of the sine branch (pi/2 rounded, one product, fx_sin); measured 1.01 LSB. */
+#define BLS_SI_ERR_BOUND FX(0.0000305)
 /** Largest |u| difference to the double model over 2000-step sequences, output units
  * (measured 3.8e-4: the gains drift apart by the learning products' rounding, <= 6.4e-4). */
 #define BLS_OUT_ERR_BOUND FX(0.002)

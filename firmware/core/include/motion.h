@@ -56,9 +56,10 @@
 /** Largest position [m] and heading [rad] difference along a closed-loop run to the
  * double run (measured 1.8e-4 m, 3.0e-5 rad). */
 #define MOTION_TRAJ_ERR_BOUND FX(0.002)
-/** Largest final position [m] and heading [rad] error of the closed-loop runs after 20 s
- * (measured 3.5e-5 m fixed point, 1.7e-4 m for the double PID). */
-#define MOTION_FINAL_ERR_BOUND FX(0.001)
+/** Largest final position [m] and heading [rad] error of the closed-loop runs after 20 s:
+ * the PID's dither around the target, i_max dt / ((1 - kp dt) 0.9) = 2.24e-4 m (measured
+ * 3.3e-5 m fixed point, 1.7e-4 m for the double PID). */
+#define MOTION_FINAL_ERR_BOUND FX(0.000225)
 
 /** The controllers, in the order of the dispatch table. */
 typedef enum {
