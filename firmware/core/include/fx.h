@@ -48,8 +48,9 @@ typedef int32_t fx_t; /**< Q16.16 value. */
  * docs/fixed-point.md), every input with |a| <= 32 (2^21 LSB), 4 million
  * random inputs or pairs, and the edges (INT32_MIN, INT32_MAX, +-1, ...).
  * A reference the type cannot hold is taken as the saturated value. The
- * Unity suite (tests/firmware/core/test_fx.c) and the pytest comparison
- * (tests/firmware/core/test_fx_reference.py) assert these numbers.
+ * Unity suite (tests/firmware/core/test_fx.c) asserts these numbers; the pytest
+ * comparison (tests/firmware/core/test_fx_reference.py) asserts bounds derived from
+ * the formats and operation counts of fx.c and checks that these are no looser.
  * 500 means correctly rounded; 0 means exact.
  */
 #define FX_ERR_CONV_MLSB 0      /**< from_int, to_int, from_q, to_q, add, sub, neg, abs: exact. */

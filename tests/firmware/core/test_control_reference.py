@@ -50,7 +50,7 @@ def header_bound(header, name):
 #
 # Error sources used below (1 LSB = 2^-16):
 # - every rounded Q16.16 product or quotient: 0.5 LSB;
-# - fx_sin, fx_sigmoid: 0.5 LSB + 3e-4 LSB (0.50029 and 0.50055 LSB, derived
+# - fx_sin, fx_sigmoid: 0.5 LSB + 3e-4 LSB (0.50029 and 0.50033 LSB, derived
 #   in test_fx_reference.py); written 0.501;
 # - FX_HALF_PI = 102944 / 65536 is pi/2 + 0.2919 LSB.
 

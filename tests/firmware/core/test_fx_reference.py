@@ -1,9 +1,10 @@
 """The Q16.16 library (fx.c) against independent references.
 
 Exact functions are compared with Python integer arithmetic (big integers,
-fractions), the others with numpy/libm in double precision. The bounds are
-read from the FX_ERR_* constants of fx.h, so the header stays the single
-place where they are written.
+fractions), the others with numpy/libm in double precision. Each tolerance is
+a number written here and derived below from the Q formats and the operation
+counts of fx.c; a separate test checks that the FX_ERR_* constants of fx.h are
+no looser than these numbers, instead of reading them as the tolerances.
 """
 
 import ctypes
@@ -23,13 +24,72 @@ HEADER = corelib.ROOT / "firmware" / "core" / "include" / "fx.h"
 I32 = ctypes.c_int32
 
 
-def bounds():
+# ---- tolerances, in LSB (1 LSB = 2^-16) ------------------------------------
+#
+# Each function computes in a wider format and rounds once to Q16.16 at the
+# end (0.5 LSB); the tolerance is that plus the wider format's error, added
+# up from: Q30 products mul30 rounded to 2^-31; Q46 reductions; the
+# polynomial errors that fx.c states for its quantised coefficients (sin
+# 2.5e-9, cos 3e-10, atan 9e-8, exp 3e-9 relative); the reciprocal
+# recip_q30, relative error below 2^-28 (three Newton steps from a 1/17 seed,
+# as bls.c states for the same routine). Q30 = 2^-30 = 9.31e-10,
+# 2^-31 = 4.66e-10.
+Q31 = 2.0**-31
+
+# sin, cos: |a| = k pi/2 + r, r rounded from Q46 to Q30 (2^-31) and k pi/2
+# off by k * 2^-47 (PIO2_Q46 to half a unit, k <= 32768 / (pi/2) = 20861):
+# 4.66e-10 + 1.48e-10 = 6.14e-10 in r, carried with slope <= 1.
+# sin_poly, |r| <= pi/4 + 0.002 = 0.7874, s = r^2 <= 0.62: the three rounded
+# products of the Horner chain reach the result through s^2, s, 1 and then r:
+# 0.7874 (0.384 + 0.62 + 1) 2^-31 = 7.35e-10, the last product 4.66e-10, the
+# rounding of s through dp/ds ~ -1/6 and r: 0.61e-10; 1.26e-9.
+# cos_poly: four products through s^3, s^2, s, 1: 2.242 * 2^-31 = 1.04e-9, s's
+# rounding through dp/ds ~ -1/2: 2.3e-10; 1.28e-9.
+# Q30 result: max(2.5e-9 + 1.26e-9, 3e-10 + 1.28e-9) + 6.14e-10 = 4.37e-9.
+SINCOS_Q30_TOL = 4.37e-9  # absolute, of the Q2.30 outputs
+SIN_TOL = 0.5 + 4.37e-9 * 65536  # 0.50029 LSB
+
+# atan2: t = lo / hi as lo * recip_q30(hi), t <= 1: 2^-28 relative and the
+# product's truncation 2^-30: 4.66e-9, slope of atan <= 1. atan_poly: 9e-8;
+# its Horner chain of seven products and the last one, each 2^-31 through
+# factors <= 1: 8 * 4.66e-10 = 3.73e-9, s's rounding through t dp/ds ~ t/3:
+# 1.6e-10. To Q29 with rounding: 2^-30; pi/2 and pi in Q29: half a unit each,
+# 2 * 2^-30. Sum 9e-8 + 3.89e-9 + 4.66e-9 + 2.79e-9 = 1.0134e-7 = 0.00664 LSB.
+ATAN2_TOL = 0.5 + 1.0134e-7 * 65536  # 0.50664 LSB
+
+# exp: a = k ln2 + r, |r| <= ln2/2 + a hair = 0.3466, r rounded to Q30 (2^-31,
+# and k * 2^-47 for LN2_Q46, k <= 24: 2e-13): relative 4.66e-10 in exp(r).
+# exp_parts: 3e-9 relative; its six Horner products through |r|^j:
+# 2^-31 / (1 - 0.3466) = 7.13e-10 absolute, over exp(r) >= exp(-0.3466) =
+# 0.707: 1.01e-9 relative. So m = exp(r) within 4.47e-9 relative; the result
+# m 2^(k-30) is shifted exactly (left) or rounded once (right, 0.5 LSB).
+EXP_REL_TOL = 4.47e-9
+# a <= 0: exp(a) <= 1, so 0.5 LSB + 4.47e-9 = 0.5 + 0.00029 LSB.
+EXP_TOL = 0.5 + 4.47e-9 * 65536  # 0.50029 LSB
+
+# sigmoid(|a|) = 1 / (1 + e), e = exp(-|a|) <= 1 from exp_parts (4.47e-9 e)
+# rounded to Q31 (2^-32), through |d/de| = 1/(1+e)^2: at most
+# max e / (1+e)^2 * 4.47e-9 + 2.3e-10 = 1.12e-9 + 2.3e-10 = 1.35e-9;
+# recip_q30 of D = (1+e)/2: 2^-28 relative of a result <= 1: 3.73e-9. Sum
+# 5.08e-9 = 0.00033 LSB. Beyond exp(-|a|) < 2^-24 the result is 1: off by
+# < 2^-24 = 0.004 LSB. sigmoid(-a) = 1 - sigmoid(a) is exact.
+SIGMOID_TOL = 0.5 + 5.08e-9 * 65536  # 0.50033 LSB
+
+# wrap: k 2 pi is off by k * 2^-47 (TWO_PI_Q46 to half a unit,
+# k <= 32768 / (2 pi) = 5215): 3.7e-11 = 2.4e-6 LSB; then one rounding.
+WRAP_TOL = 0.5 + 5215 * 2.0**-47 * 65536  # 0.5000024 LSB
+
+# mul, div, sqrt, hypot are checked for equality with the correctly rounded
+# value (0.5 LSB); the conversions, add, sub, neg and abs for exactness.
+ROUNDED_TOL = 0.5
+EXACT_TOL = 0.0
+
+
+def header_bounds():
+    """The FX_ERR_* constants of fx.h."""
     text = HEADER.read_text()
     return {m.group(1): int(m.group(2))
             for m in re.finditer(r"#define FX_ERR_(\w+)\s+(\d+)", text)}
-
-
-B = bounds()
 
 
 @pytest.fixture(scope="module")
@@ -87,11 +147,19 @@ def worst_lsb(got, ref):
     return float(err.max()), int(err.argmax())
 
 
-def test_header_lists_every_bound():
-    for key in ("CONV_MLSB", "MUL_MLSB", "DIV_MLSB", "SQRT_MLSB", "HYPOT_MLSB", "SIN_MLSB",
-                "ATAN2_MLSB", "EXP_MLSB", "EXP_REL_PPB", "SIGMOID_MLSB", "WRAP_MLSB",
-                "SINCOS_Q30_PPB"):
-        assert key in B
+def test_header_bounds_no_looser_than_derived():
+    """fx.h's bounds are whole thousandths of an LSB (or whole 1e-9): each is at
+    most the derived tolerance rounded up to that unit."""
+    derived = {"CONV_MLSB": EXACT_TOL, "MUL_MLSB": ROUNDED_TOL, "DIV_MLSB": ROUNDED_TOL,
+               "SQRT_MLSB": ROUNDED_TOL, "HYPOT_MLSB": ROUNDED_TOL, "SIN_MLSB": SIN_TOL,
+               "ATAN2_MLSB": ATAN2_TOL, "EXP_MLSB": EXP_TOL, "SIGMOID_MLSB": SIGMOID_TOL,
+               "WRAP_MLSB": WRAP_TOL}
+    header = header_bounds()
+    assert set(derived) | {"EXP_REL_PPB", "SINCOS_Q30_PPB"} == set(header)
+    for key, tol in derived.items():
+        assert header[key] <= math.ceil(tol * 1000 - 1e-9), key
+    assert header["EXP_REL_PPB"] <= math.ceil(EXP_REL_TOL * 1e9 - 1e-9)
+    assert header["SINCOS_Q30_PPB"] <= math.ceil(SINCOS_Q30_TOL * 1e9 - 1e-9)
 
 
 def test_conversions_exact(lib):
@@ -124,7 +192,6 @@ def test_mul_and_div_correctly_rounded(lib):
             assert lib.fx_div(a, b) == sat(round_half_away(Fraction(a * 65536, b)))
         else:
             assert lib.fx_div(a, b) == (FX_MAX if a > 0 else FX_MIN if a < 0 else 0)
-    assert B["MUL_MLSB"] == 500 and B["DIV_MLSB"] == 500
 
 
 def test_div_exact_on_digit_boundaries(lib):
@@ -162,7 +229,6 @@ def test_sqrt_and_hypot_correctly_rounded(lib):
         a, b = max(FX_MIN, int(a)), max(FX_MIN, int(b))
         assert lib.fx_hypot(a, b) == sat(isqrt_round(a * a + b * b))
         assert lib.fx_hypot(a, b & 0xFFFF) == sat(isqrt_round(a * a + (b & 0xFFFF) ** 2))
-    assert B["SQRT_MLSB"] == 500 and B["HYPOT_MLSB"] == 500
 
 
 def test_sin_cos_within_bound(lib):
@@ -181,8 +247,8 @@ def test_sin_cos_within_bound(lib):
     es, i = worst_lsb(got_s, np.sin(x))
     ec, j = worst_lsb(got_c, np.cos(x))
     print(f"sin {es:.5f} LSB at {xs[i]}, cos {ec:.5f} LSB at {xs[j]}, q30 {q30:.3e}")
-    assert es <= B["SIN_MLSB"] / 1000 and ec <= B["SIN_MLSB"] / 1000
-    assert q30 <= B["SINCOS_Q30_PPB"] * 1e-9
+    assert es <= SIN_TOL and ec <= SIN_TOL
+    assert q30 <= SINCOS_Q30_TOL
     assert max(map(abs, got_s + got_c)) <= 65536
 
 
@@ -192,7 +258,7 @@ def test_atan2_within_bound(lib):
     ref = [0.0 if (x == 0 and y == 0) else math.atan2(y * LSB, x * LSB) for y, x in ps]
     e, i = worst_lsb(got, ref)
     print(f"atan2 {e:.5f} LSB at {ps[i]}")
-    assert e <= B["ATAN2_MLSB"] / 1000
+    assert e <= ATAN2_TOL
     assert max(map(abs, got)) <= 205887
 
 
@@ -205,8 +271,8 @@ def test_exp_within_bound(lib):
     refc = np.clip(ref, 0, FX_MAX * LSB)
     err = np.abs(got - refc)
     neg = x <= 0
-    assert err[neg].max() / LSB <= B["EXP_MLSB"] / 1000
-    bound = 0.5 * LSB + B["EXP_REL_PPB"] * 1e-9 * refc
+    assert err[neg].max() / LSB <= EXP_TOL
+    bound = 0.5 * LSB + EXP_REL_TOL * refc
     assert np.all(err <= bound + 1e-12)
     assert lib.fx_exp(681392) == FX_MAX and lib.fx_exp(681391) < FX_MAX
     assert lib.fx_exp(-772244) == 0 and lib.fx_exp(-772243) == 1
@@ -219,7 +285,7 @@ def test_sigmoid_within_bound(lib):
     with np.errstate(over="ignore"):
         e, i = worst_lsb(got, 1.0 / (1.0 + np.exp(-x)))
     print(f"sigmoid {e:.5f} LSB at {xs[i]}")
-    assert e <= B["SIGMOID_MLSB"] / 1000
+    assert e <= SIGMOID_TOL
     for a, g in zip(xs, got):
         if a != FX_MIN:
             assert lib.fx_sigmoid(-a) == 65536 - g
@@ -237,4 +303,4 @@ def test_wrap_angle_within_bound(lib):
         r = x - 2 * pi * k
         worst = max(worst, float(abs(Fraction(g, 65536) - r)) / LSB)
         assert -205887 <= g <= 205887
-    assert worst <= B["WRAP_MLSB"] / 1000 + 1e-9
+    assert worst <= WRAP_TOL
