@@ -108,40 +108,48 @@ BLS_OUT_TOL = {"trans": 0.062, "rot": 0.0502}
 PID_OUT_TOL = {"trans": 0.0075, "rot": 0.0119}
 
 # Wheel speeds after 40 steps from a fresh state at a still pose (budget).
+# Controller inputs: d = fx_hypot(dx, dy) and the wrapped heading error are
+# rounded (0.5 LSB), which moves rho by 0.1 LSB (err_norm 5) and 0.16 LSB (pi)
+# and SI by pi/2 times that: SI within 6.2 LSB (trans) and 4.85 LSB (rot).
 # Controllers over 40 steps: BLS gains 40 * 0.5 LSB = 20 LSB, so (as for
-# BLS_OUT_TOL) s within 1.8 (2 * 20 + 40 * 6.0 + 1) + 0.5 = 506 LSB and w within
-# 1.5 (2 * 20 + 40 * 4.6 + 1) + 0.5 = 338 LSB; PID with dy = 0 (still pose,
-# D = 0): P and I, 1 LSB each channel.
-# Velocity pipeline, per step and component: the direction dx s/d (d rounded,
-# 0.5 LSB relative to d; the product rounded) 1 LSB, the v_max scaling 1 LSB,
-# the acceleration limit (dv_max = round(a_max dt), the norm, the scaling) 1.5
-# LSB; the acceleration limit hands the previous command's difference on
-# unchanged, so 40 steps add up: 40 * 3.5 = 140 LSB per component, |dv| <=
-# sqrt 2 * 140 = 198 LSB; the yaw-rate limit adds dw_max's 0.5 LSB a step:
-# 20 LSB.
+# BLS_OUT_TOL) s within 1.8 (2 * 20 + 40 * 6.2 + 1) + 0.5 = 521 LSB and w within
+# 1.5 (2 * 20 + 40 * 4.85 + 1) + 0.5 = 353 LSB; PID with dy = 0 (still pose,
+# D = 0): the roundings of P and I (1 LSB) and kp times the input's 0.5 LSB:
+# 1.5 LSB (trans), 2 LSB (rot), and I's share of it, ki 40 * 0.5 * 0.01 LSB:
+# 0.2 LSB.
+# Velocity pipeline, per step and component: the direction dx s / d (d's
+# 0.5 LSB rounding is s 0.5 / d LSB, <= 1 LSB for d >= 0.9 m; the product
+# rounded) 1.5 LSB, the v_max scaling 1 LSB, the acceleration limit
+# (dv_max = round(a_max dt), the norm, the scaling) 1.5 LSB; the acceleration
+# limit hands the previous command's difference on unchanged, so 40 steps add
+# up: 40 * 4 = 160 LSB per component, |dv| <= sqrt 2 * 160 = 226 LSB; the
+# yaw-rate limit adds dw_max's 0.5 LSB a step: 20 LSB.
 # Body frame: fx_sincos 0.501 LSB each on |v| <= 2 m/s and one rounding per
 # component: 3 LSB each. Kinematics (default layout, r 0.05, R 0.2):
-# |dw_i| <= 0.707/r (|dbx| + |dby|) + (R/r) |dw| + 0.56 LSB (kin_inverse, see
-# test_kin_reference.py) <= 20 |dv| + 14.14 * 6 + 4 |dw| + 0.56, and the wheel
+# |dw_i| <= 0.707/r (|dbx| + |dby|) + (R/r) |dw| + 0.539 LSB (kin_inverse,
+# test_kin_reference.py) <= 20 |dv| + 14.14 * 6 + 4 |dw| + 0.54, and the wheel
 # scaling 1 LSB.
-# BLS: 20 (506 + 198) + 85 + 4 (338 + 20) + 1.6 = 15599 LSB = 0.238 rad/s
-# PID: 20 (1 + 198) + 85 + 4 (1 + 20) + 1.6 = 4151 LSB = 0.0633 rad/s
-MOTION_WHEEL_TOL = {"bls": 0.2381, "pid": 0.0634}
+# BLS: 20 (521 + 226) + 85 + 4 (353 + 20) + 1.6 = 16459 LSB = 0.2512 rad/s
+# PID: 20 (1.5 + 226) + 85 + 4 (2.2 + 20) + 1.6 = 4724 LSB = 0.0721 rad/s
+MOTION_WHEEL_TOL = {"bls": 0.2512, "pid": 0.0721}
 
 # Closed loop, 20 s on the same double plant (budget). During the run the
 # speed is the cruise bound or the acceleration limit, or (at the end) a
-# proportional approach that pulls both runs to the same target, so the
-# position difference is the integral of the velocity pipeline's rounding:
-# per step and component the direction 1 LSB, the acceleration limit 1.5 LSB,
-# the body rotation 3 LSB, the wheels' 0.56 LSB carried back by J+ (4 * 0.0177
-# * 0.56 = 0.04 LSB): 5.5 LSB, |dv| <= sqrt 2 * 5.5 = 7.8 LSB = 1.19e-4 m/s,
-# over 20 s: 2.4e-3 m. The heading: the yaw-rate limit's 0.5 LSB and the wheels'
-# 0.56 LSB carried back by J+ (4 * 0.0625 * 0.56 = 0.14 LSB) a step, over 20 s:
-# 20 * 0.64 LSB = 1.95e-4 rad, and the rotation controller's one-step error
-# (<= 24 LSB, test below) divided by its loop gain near the target
-# (1.5 * 40 * (pi/2) / pi = 30 1/s): 0.8 LSB: 2.1e-4 rad.
-TRAJ_POS_TOL = 0.0024
-TRAJ_HEADING_TOL = 2.1e-4
+# proportional approach that pulls both runs to the same target.
+# Position: the integral of the velocity pipeline's rounding, per step and
+# component the direction 1.5 LSB, the acceleration limit 1.5 LSB, the body
+# rotation 3 LSB, the wheels' 0.54 LSB carried back by J+ (4 * 0.0177 * 0.54 =
+# 0.04 LSB): 6 LSB, |dv| <= sqrt 2 * 6 = 8.5 LSB = 1.3e-4 m/s, over 20 s:
+# 2.6e-3 m; plus the controller's one-step error (test_bls_one_step's bound
+# near the target, 1.8 (40 * 6.2 + 1) + 0.5 = 449 LSB) over the loop gain
+# there, 1.8 * 40 * (pi/2) / 5 = 22.6 1/s: 20 LSB = 3.0e-4 m. 2.9e-3 m.
+# Heading: the yaw-rate limit's 0.5 LSB and the wheels' 0.54 LSB carried back
+# by J+ (4 * 0.0625 * 0.54 = 0.135 LSB) a step, over 20 s: 20 * 0.635 LSB =
+# 1.94e-4 rad, plus the rotation controller's one-step bound
+# 1.5 (40 * 4.85 + 1) + 0.5 = 293 LSB over its loop gain
+# 1.5 * 40 * (pi/2) / pi = 30 1/s: 9.8 LSB = 1.5e-4 rad. 3.4e-4 rad.
+TRAJ_POS_TOL = 0.0029
+TRAJ_HEADING_TOL = 3.4e-4
 
 # Final errors after 20 s.
 # Fixed-point BLS: the robot stops where rho rounds to 0. d = fx_hypot of
@@ -459,11 +467,13 @@ def test_closed_loop_point_to_point(lib, ctrl):
         assert 9.0 <= m["settling_s"] <= 13.0
     # Settling is read in whole steps. A position difference of TRAJ_POS_TOL
     # moves the crossing of the 2 % band (0.33 m from the target) by
-    # TRAJ_POS_TOL over the speed there (> 0.33 m/s under either controller):
-    # under 8 ms, so at most one step; the heading band likewise.
+    # TRAJ_POS_TOL over the speed there (0.3 m/s or more: the PID's kp d =
+    # 0.33 m/s less D's tenth, the BLS faster): under 9.7 ms, less than a step,
+    # so the count moves by one step at most; the heading band likewise
+    # (3.4e-4 rad over the PID's 2 * 0.042 rad/s: 4 ms).
     assert abs(mf["settling_s"] - md["settling_s"]) <= 0.01 + 1e-9
     # RMS over 2000 steps of trajectories within TRAJ_POS_TOL of each other
-    # differs by at most TRAJ_POS_TOL: 0.0024 / 6.78 m = 3.5e-4 relative.
+    # differs by at most TRAJ_POS_TOL (the triangle inequality).
     assert abs(mf["rms_m"] - md["rms_m"]) <= TRAJ_POS_TOL
 
 

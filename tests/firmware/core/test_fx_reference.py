@@ -34,7 +34,6 @@ I32 = ctypes.c_int32
 # recip_q30, relative error below 2^-28 (three Newton steps from a 1/17 seed,
 # as bls.c states for the same routine). Q30 = 2^-30 = 9.31e-10,
 # 2^-31 = 4.66e-10.
-Q31 = 2.0**-31
 
 # sin, cos: |a| = k pi/2 + r, r rounded from Q46 to Q30 (2^-31) and k pi/2
 # off by k * 2^-47 (PIO2_Q46 to half a unit, k <= 32768 / (pi/2) = 20861):
