@@ -7,8 +7,8 @@
 #   make mutate MUTATE_BUDGET=600 MUTATE_SEED=7        a shorter seeded sample
 #   make mutate MUTATE_RERUN=1           only the last run's survivors again
 #
-# Each area is NAME;MUTATED;TEST MAINS;LINKED SOURCES;CFLAGS;LIBS, the same
-# sources and flags as the suites' own rules (firmware.mk, posix.mk,
+# Each area is NAME;MUTATED;TEST MAINS;HARNESS;LINKED SOURCES;CFLAGS;LIBS, the
+# same sources and flags as the suites' own rules (firmware.mk, posix.mk,
 # can_protocol.mk); the mutant takes its original's place in the link.
 
 MUTATE_BUDGET ?= 1800
@@ -22,9 +22,9 @@ MUTATE_EQUIV  := tests/mutate/equivalent.toml
 MUTATE_STAMP  := $(VENV)/.owmr-mutate-stamp
 
 MUTATE_AREAS := \
-  --area "core;$(FW_CORE_SRC);$(FW_CORE_TESTS);$(FW_CORE_SRC) $(CAN_E2E_SRC) $(UNITY_SRC);-I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core $(UNITY_CFLAGS);-lm" \
-  --area "node;$(FW_NODE_SRC);tests/firmware/node/test_node.c;$(FW_NODE_LINK) $(UNITY_SRC);$(FW_NODE_CFLAGS) $(UNITY_CFLAGS);-lm" \
-  --area "e2e;$(CAN_E2E_SRC);$(CAN_TESTS:$(CAN_TEST_DIR)/%=tests/can_protocol/%.c);$(CAN_GEN_C) $(CAN_E2E_SRC) $(UNITY_SRC);-Ifirmware/core/include $(CAN_CFLAGS) $(UNITY_CFLAGS);"
+  --area "core;$(FW_CORE_SRC);$(FW_CORE_TESTS);$(UNITY_SRC);$(FW_CORE_SRC) $(CAN_E2E_SRC);-I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core $(UNITY_CFLAGS);-lm" \
+  --area "node;$(FW_NODE_SRC);tests/firmware/node/test_node.c;$(UNITY_SRC);$(FW_NODE_LINK);$(FW_NODE_CFLAGS) $(UNITY_CFLAGS);-lm" \
+  --area "e2e;$(CAN_E2E_SRC);$(CAN_TESTS:$(CAN_TEST_DIR)/%=tests/can_protocol/%.c);$(UNITY_SRC);$(CAN_GEN_C) $(CAN_E2E_SRC);-Ifirmware/core/include $(CAN_CFLAGS) $(UNITY_CFLAGS);"
 
 .PHONY: mutate
 $(MUTATE_STAMP): requirements-mutate.txt | setup-venv

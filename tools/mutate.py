@@ -6,13 +6,14 @@ one changed line each, and drops those that do not compile (its --cmd check,
 a -fsyntax-only compile with the host warnings). Each remaining mutant is then
 judged in a scratch directory, the tracked source never being touched:
 
-  1. compiled at -O2 beside the original; an identical object is trivially
-     compiler-equivalent (TCE), reported apart and not run;
-  2. compiled with the host flags (warnings as errors, ASan/UBSan) in place of
-     the original and linked into each of its area's Unity binaries; a mutant
-     that does not build is invalid;
-  3. the binaries run one after the other until one fails, crashes or times
-     out: the mutant is killed. One that all of them pass survives.
+  1. compiled with the host flags (warnings as errors, ASan/UBSan) in place of
+     the original and linked with the rest of its area's sources into the
+     library its Unity binaries run on; a mutant that does not build is invalid;
+  2. the binaries run one after the other until one fails, crashes or times
+     out: the mutant is killed;
+  3. one that all of them pass is compiled at -O2 beside the original: an
+     identical object is trivially compiler-equivalent (TCE), reported apart;
+     any other survives.
 
 A survivor listed in the equivalents file (file, function, the line's text and
 the mutant's, with the reason) is reported apart and left out of the score's
@@ -22,7 +23,7 @@ When the budget cannot cover every mutant, the mutants are taken in an order
 shuffled by the seed until it runs out, which is a random sample of them.
 Everything runs at nice 19 with at most two jobs.
 
-Usage: mutate.py --area 'NAME;MUTATE;TESTS;LINK;CFLAGS;LIBS' ... [--budget S] [--files F...]
+Usage: mutate.py --area 'NAME;MUTATE;TESTS;HARNESS;LINK;CFLAGS;LIBS' ... [--budget S] [--files F...]
 """
 
 import argparse
@@ -52,7 +53,7 @@ MAX_JOBS = 2
 TOOL = "universalmutator==1.14.1"
 # A test binary is given this many times its unmutated run time, at least MIN_TIMEOUT_S.
 TIMEOUT_FACTOR = 20
-MIN_TIMEOUT_S = 5.0
+MIN_TIMEOUT_S = 3.0
 # The compile that tells a trivially equivalent mutant: same object at -O2.
 TCE_CFLAGS = ["-std=c11", "-O2", "-g0", "-w"]
 FUNC_RE = re.compile(r"^[A-Za-z_][\w \t\*]*?\b(\w+)\s*\(")
@@ -63,14 +64,15 @@ class Area:
 
     def __init__(self, spec):
         parts = spec.split(";")
-        if len(parts) != 6:
-            raise SystemExit(f"error: --area wants NAME;MUTATE;TESTS;LINK;CFLAGS;LIBS, got {spec!r}")
+        if len(parts) != 7:
+            raise SystemExit(f"error: --area wants NAME;MUTATE;TESTS;HARNESS;LINK;CFLAGS;LIBS, got {spec!r}")
         self.name = parts[0].strip()
         self.mutate = parts[1].split()
         self.tests = parts[2].split()
-        self.link = parts[3].split()
-        self.cflags = shlex.split(parts[4])
-        self.libs = shlex.split(parts[5])
+        self.harness = parts[3].split()
+        self.link = parts[4].split()
+        self.cflags = shlex.split(parts[5])
+        self.libs = shlex.split(parts[6])
 
 
 def run(cmd, cwd=None, timeout=None, out=subprocess.DEVNULL):
@@ -231,7 +233,21 @@ class Equivalents:
 
 
 class Judge:
-    """Builds and runs each mutant's test binaries in a scratch directory of its own."""
+    """Builds and runs each mutant's test binaries in a scratch directory of its own.
+
+    An area's sources are linked into one shared library, and its test mains
+    (with the harness, Unity) are linked once against it: a mutant costs one
+    compile and one link of the library, whatever the number of binaries.
+    The library has a fixed soname; each run finds the mutant's by
+    LD_LIBRARY_PATH. Objects are position-independent without semantic
+    interposition (calls inside the library bind as in a static link) and
+    without debug information; the other flags are the suites'.
+    """
+
+    LIB = "libowmr_mut.so"
+    # The dynamic loader's status when a symbol is missing (LD_BIND_NOW):
+    # the mutant removed a definition, so it is invalid, not killed.
+    LOADER_FAILED = 127
 
     def __init__(self, args, areas):
         self.args = args
@@ -240,35 +256,62 @@ class Judge:
         self.slots = []
         self.lock = threading.Lock()
         self.baseline = {}
+        self.cflags = [f for f in args.cflags if not (f.startswith("-g") and f[2:3] in ("", "1", "2", "3"))]
+        self.cflags += ["-g0", "-fPIC", "-fno-semantic-interposition"]
+
+    def bin_dir(self, area):
+        return os.path.abspath(os.path.join(self.args.build, "bin", area.name))
 
     def obj_path(self, area, src):
-        return os.path.join(self.args.build, "obj", area.name, src.replace("/", "_") + ".o")
+        return os.path.abspath(os.path.join(self.args.build, "obj", area.name, src.replace("/", "_") + ".o"))
 
-    def cc(self, area, src, obj, extra=(), cwd=None):
-        return run([self.args.cc, *self.args.cflags, *area.cflags, *extra, "-c", src, "-o", obj], cwd=cwd)
+    def exe_path(self, area, test):
+        return os.path.join(self.bin_dir(area), os.path.splitext(os.path.basename(test))[0])
+
+    def link_lib(self, area, objs, lib, out=subprocess.DEVNULL):
+        return run([self.args.cc, *self.cflags, "-shared", "-Wl,--no-undefined", f"-Wl,-soname,{self.LIB}",
+                    "-o", lib, *objs, *area.libs], out=out)
+
+    def run_test(self, exe, libdir, timeout, out=subprocess.DEVNULL):
+        env = dict(os.environ, LD_LIBRARY_PATH=libdir, LD_BIND_NOW="1")
+        p = subprocess.Popen([exe], stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
+        try:
+            return p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+            return None
+        except BaseException:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+            raise
 
     def prepare(self):
         """The unmutated objects and binaries; every test must pass before a mutant is judged."""
         for area in self.areas.values():
             os.makedirs(os.path.join(self.args.build, "obj", area.name), exist_ok=True)
-            for src in dict.fromkeys(area.link + area.tests):
-                # Rebuilt every run: a few seconds, and no header is missed.
+            bdir = self.bin_dir(area)
+            os.makedirs(bdir, exist_ok=True)
+            # Rebuilt every run: a few seconds, and no header is missed.
+            for src in dict.fromkeys(area.link + area.harness + area.tests):
                 obj = self.obj_path(area, src)
                 log = obj + ".log"
                 with open(log, "w") as out:
-                    st = run([self.args.cc, *self.args.cflags, *area.cflags, "-c", src, "-o", obj], out=out)
+                    st = run([self.args.cc, *self.cflags, *area.cflags, "-c", src, "-o", obj], out=out)
                 if st != 0:
                     raise SystemExit(f"error: {src} does not compile unmutated (see {log})")
+            lib = os.path.join(bdir, self.LIB)
+            if self.link_lib(area, [self.obj_path(area, s) for s in area.link], lib) != 0:
+                raise SystemExit(f"error: the {area.name} sources do not link unmutated")
             for test in area.tests:
-                exe = os.path.join(self.args.build, "bin", area.name, os.path.splitext(os.path.basename(test))[0])
-                os.makedirs(os.path.dirname(exe), exist_ok=True)
-                objs = [self.obj_path(area, s) for s in [test, *area.link]]
-                if run([self.args.cc, *self.args.cflags, "-o", exe, *objs, *area.libs]) != 0:
+                exe = self.exe_path(area, test)
+                objs = [self.obj_path(area, s) for s in [test, *area.harness]]
+                if run([self.args.cc, *self.cflags, "-o", exe, *objs, lib, *area.libs]) != 0:
                     raise SystemExit(f"error: {test} does not link unmutated")
                 t0 = time.monotonic()
                 log = exe + ".log"
                 with open(log, "w") as out:
-                    st = run([exe], out=out, timeout=120)
+                    st = self.run_test(exe, bdir, 120, out=out)
                 if st != 0:
                     raise SystemExit(f"error: {exe} fails unmutated (see {log}); fix the tests first")
                 self.baseline[test] = time.monotonic() - t0
@@ -307,32 +350,37 @@ class Judge:
         base = os.path.basename(m["file"])
         shutil.copy(m["path"], os.path.join(wdir, base))
         t0 = time.monotonic()
-        if not self.args.no_tce:
-            st = run([self.args.cc, *TCE_CFLAGS, *Generator.abs_flags(area), "-c", base, "-o", base + ".o"], cwd=wdir)
-            orig = os.path.join(self.args.build, "tce", area.name, base + ".o")
-            if st == 0 and os.path.exists(orig):
-                with open(orig, "rb") as a, open(os.path.join(wdir, base + ".o"), "rb") as b:
-                    if a.read() == b.read():
-                        return {"status": "tce", "seconds": time.monotonic() - t0}
         obj = os.path.join(wdir, "mutant.o")
-        if run([self.args.cc, *self.args.cflags, *Generator.abs_flags(area), "-c", base, "-o", obj],
-               cwd=wdir) != 0:
+        if run([self.args.cc, *self.cflags, *Generator.abs_flags(area), "-c", base, "-o", obj], cwd=wdir) != 0:
             return {"status": "invalid", "seconds": time.monotonic() - t0, "why": "does not compile"}
+        objs = [obj if s == m["file"] else self.obj_path(area, s) for s in area.link]
+        if self.link_lib(area, objs, os.path.join(wdir, self.LIB)) != 0:
+            return {"status": "invalid", "seconds": time.monotonic() - t0, "why": "does not link"}
         # The mutated module's own test first: it is the likeliest to kill.
         stem = os.path.splitext(base)[0]
         tests = sorted(area.tests, key=lambda t: 0 if stem in os.path.basename(t) else 1)
         for test in tests:
-            objs = [obj if s == m["file"] else os.path.abspath(self.obj_path(area, s)) for s in [test, *area.link]]
-            exe = os.path.join(wdir, os.path.splitext(os.path.basename(test))[0])
-            if run([self.args.cc, *self.args.cflags, "-o", exe, *objs, *area.libs]) != 0:
-                return {"status": "invalid", "seconds": time.monotonic() - t0, "why": "does not link"}
             timeout = max(MIN_TIMEOUT_S, TIMEOUT_FACTOR * self.baseline[test])
-            st = run([exe], timeout=timeout)
+            st = self.run_test(self.exe_path(area, test), wdir, timeout)
+            if st == self.LOADER_FAILED:
+                return {"status": "invalid", "seconds": time.monotonic() - t0, "why": "does not load"}
             if st != 0:
                 how = "timeout" if st is None else (f"signal {-st}" if st < 0 else f"exit {st}")
                 return {"status": "killed", "seconds": time.monotonic() - t0,
-                        "by": os.path.basename(exe), "how": how}
+                        "by": os.path.basename(test), "how": how}
+        # Only a survivor can be TCE (same object, same behaviour), so only
+        # survivors pay for the -O2 compile.
+        if not self.args.no_tce and self.tce(area, base, wdir):
+            return {"status": "tce", "seconds": time.monotonic() - t0}
         return {"status": "survived", "seconds": time.monotonic() - t0}
+
+    def tce(self, area, base, wdir):
+        st = run([self.args.cc, *TCE_CFLAGS, *Generator.abs_flags(area), "-c", base, "-o", base + ".o"], cwd=wdir)
+        orig = os.path.join(self.args.build, "tce", area.name, base + ".o")
+        if st != 0 or not os.path.exists(orig):
+            return False
+        with open(orig, "rb") as a, open(os.path.join(wdir, base + ".o"), "rb") as b:
+            return a.read() == b.read()
 
 
 def diff_of(m):
@@ -416,7 +464,7 @@ def report(args, areas, selected, results, gens, equivalents, elapsed, total_val
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--area", action="append", required=True,
-                        help="NAME;MUTATE;TESTS;LINK;CFLAGS;LIBS (space-separated lists)")
+                        help="NAME;MUTATE;TESTS;HARNESS;LINK;CFLAGS;LIBS (space-separated lists)")
     parser.add_argument("--cc", default="cc")
     parser.add_argument("--cflags", default="", help="the host flags every object is built with")
     parser.add_argument("--build", default="build/mutate")
@@ -434,6 +482,9 @@ def main(argv):
     if not 1 <= args.jobs <= MAX_JOBS:
         parser.error(f"--jobs must be 1 to {MAX_JOBS}")
     os.nice(max(0, 19 - os.nice(0)))
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     t_start = time.monotonic()
     areas = [Area(s) for s in args.area]
     only = args.files.split()

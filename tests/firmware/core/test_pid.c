@@ -31,6 +31,33 @@ static pidc_params_t params(fx_t kp, fx_t ki, fx_t kd, fx_t lo, fx_t hi)
     return p;
 }
 
+/* The defaults are docs/controller.md's PID table. */
+static void test_default_params(void)
+{
+    pidc_params_t t;
+    pidc_params_t r;
+    pidc_default_params(&t, PIDC_CH_TRANS);
+    pidc_default_params(&r, PIDC_CH_ROT);
+    TEST_ASSERT_EQUAL_INT32(FX(0.01), t.dt);
+    TEST_ASSERT_EQUAL_INT32(FX(0.01), r.dt);
+    TEST_ASSERT_EQUAL_INT32(FX(0.05), t.d_tf);
+    TEST_ASSERT_EQUAL_INT32(FX(0.05), r.d_tf);
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), t.kp);
+    TEST_ASSERT_EQUAL_INT32(FX(0.05), t.ki);
+    TEST_ASSERT_EQUAL_INT32(FX(0.1), t.kd);
+    TEST_ASSERT_EQUAL_INT32(FX(0.02), t.i_max);
+    TEST_ASSERT_EQUAL_INT32(0, t.out_min);
+    TEST_ASSERT_EQUAL_INT32(FX(1.8), t.out_max);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), r.kp);
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), r.ki);
+    TEST_ASSERT_EQUAL_INT32(FX(0.2), r.kd);
+    TEST_ASSERT_EQUAL_INT32(FX(0.3), r.i_max);
+    TEST_ASSERT_EQUAL_INT32(FX(-1.5), r.out_min);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), r.out_max);
+    /* No channel is written through a NULL pointer. */
+    pidc_default_params(NULL, PIDC_CH_ROT);
+}
+
 static void test_init_rejects_bad_params(void)
 {
     pidc_params_t p;
@@ -194,6 +221,7 @@ static void test_drives_integrator_to_zero(void)
 int main(void)
 {
     UNITY_BEGIN();
+    RUN_TEST(test_default_params);
     RUN_TEST(test_init_rejects_bad_params);
     RUN_TEST(test_proportional);
     RUN_TEST(test_integral_of_small_errors);
