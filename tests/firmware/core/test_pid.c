@@ -85,6 +85,174 @@ static void test_init_rejects_bad_params(void)
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, pidc_init(&c, &q));
 }
 
+/* Each limit of pid.h's parameter ranges: the bound itself is accepted,
+ * one LSB beyond it is rejected, and out_min == out_max is allowed. */
+static void test_init_parameter_bounds(void)
+{
+    pidc_params_t p;
+    pidc_t c;
+    pidc_default_params(&p, PIDC_CH_ROT);
+    pidc_params_t q;
+    q = p;
+    q.dt = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &q));
+    q.dt = FX_ONE;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &q));
+    q.dt = FX_ONE + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, pidc_init(&c, &q));
+    fx_t *gains[] = {&q.kp, &q.ki, &q.kd, &q.i_max, &q.d_tf};
+    for (unsigned i = 0; i < sizeof gains / sizeof gains[0]; i++) {
+        q = p;
+        fx_t *g = gains[i];
+        *g = 0;
+        TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &q));
+        *g = PIDC_PARAM_MAX;
+        TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &q));
+        *g = PIDC_PARAM_MAX + 1;
+        TEST_ASSERT_EQUAL_INT(FW_EINVAL, pidc_init(&c, &q));
+        *g = -1;
+        TEST_ASSERT_EQUAL_INT(FW_EINVAL, pidc_init(&c, &q));
+    }
+    q = p;
+    q.out_min = FX(0.5);
+    q.out_max = FX(0.5);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &q));
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), pidc_step(&c, FX(-3.0), 0));
+}
+
+/* P and I are rounded to nearest, not truncated: kp = 0.5 times one LSB is
+ * half an LSB, which rounds up; with ki = 1 one step of e = 100 LSB adds
+ * I = 100 * 655 / 65536 = 0.9995 LSB, which rounds to 1, and 49 LSB give
+ * 0.4897 LSB, which rounds to 0. */
+static void test_terms_round_to_nearest(void)
+{
+    pidc_params_t p = params(FX(0.5), 0, 0, FX(-100.0), FX(100.0));
+    pidc_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(1, pidc_step(&c, 1, 0));
+    TEST_ASSERT_EQUAL_INT32(1, c.p_term);
+    TEST_ASSERT_EQUAL_INT32(1, c.u);
+
+    p = params(0, FX(1.0), 0, FX(-100.0), FX(100.0));
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(1, pidc_step(&c, 100, 0));
+    TEST_ASSERT_EQUAL_INT32(1, c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(0, pidc_step(&c, 49, 0));
+}
+
+/* The smallest integral gain, one LSB, still integrates: 100 steps of
+ * e = 100 give ie = 100 * 100 * 2^16 * 655 in Q32, so I = 100 * 655 / 65536
+ * = 0.9995 LSB, rounded 1. */
+static void test_smallest_integral_gain(void)
+{
+    pidc_params_t p = params(0, 1, 0, FX(-100.0), FX(100.0));
+    pidc_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    fx_t u = 0;
+    for (int i = 0; i < 100; i++) {
+        u = pidc_step(&c, FX(100.0), 0);
+    }
+    TEST_ASSERT_EQUAL_INT32(100, u);
+}
+
+/* The stored D saturates to Q16.16 (kd / dt = 1000, dy = +-100 m per step)
+ * and the output stays within its limits. */
+static void test_derivative_saturates(void)
+{
+    pidc_params_t p = params(0, 0, FX(10.0), FX(-100.0), FX(100.0));
+    pidc_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(FX(-100.0), pidc_step(&c, 0, FX(100.0)));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, c.d_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(FX(100.0), pidc_step(&c, 0, FX(-100.0)));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, c.d_term);
+}
+
+/* The hold looks at P + I + D before the limit. With kd = 0.1 and dy =
+ * -+0.2 per 10 ms step, D = +-2 alone is past the limits +-1. */
+static void test_hold_counts_every_term(void)
+{
+    pidc_params_t p = params(0, FX(1.0), FX(0.1), FX(-1.0), FX(1.0));
+    pidc_t c;
+    /* D pushes past out_max and e > 0 pushes further: I holds at 0, even
+     * for the smallest e. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 100; i++) {
+        TEST_ASSERT_EQUAL_INT32(FX(1.0), pidc_step(&c, FX(1.0), FX(-0.2)));
+    }
+    TEST_ASSERT_EQUAL_INT32(0, c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 1000; i++) {
+        pidc_step(&c, 1, FX(-0.2));
+    }
+    TEST_ASSERT_TRUE(c.ie == 0);
+    /* The same below out_min. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 100; i++) {
+        TEST_ASSERT_EQUAL_INT32(FX(-1.0), pidc_step(&c, FX(-1.0), FX(0.2)));
+    }
+    TEST_ASSERT_EQUAL_INT32(0, c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 1000; i++) {
+        pidc_step(&c, -1, FX(0.2));
+    }
+    TEST_ASSERT_TRUE(c.ie == 0);
+    /* Past a limit with e pulling back inside: 10 steps of e = -+0.5
+     * integrate to I = -+0.5 * 0.01 * 10 = -+0.05. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 10; i++) {
+        pidc_step(&c, FX(-0.5), FX(-0.2));
+    }
+    TEST_ASSERT_INT32_WITHIN(2, FX(-0.05), c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 10; i++) {
+        pidc_step(&c, FX(0.5), FX(0.2));
+    }
+    TEST_ASSERT_INT32_WITHIN(2, FX(0.05), c.i_term);
+
+    /* I alone past out_max holds too: kp = kd = 0, ki = 1, e = 5. I stops
+     * at the first step past 1.0, which is at most 1.0 + 5 * 0.01. */
+    p = params(0, FX(1.0), 0, FX(-1.0), FX(1.0));
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 1000; i++) {
+        pidc_step(&c, FX(5.0), 0);
+    }
+    TEST_ASSERT_TRUE(c.i_term > FX(1.0) && c.i_term <= FX(1.05) + 1);
+}
+
+/* Exactly at a limit the output is not past it, so the integral moves:
+ * P = 1 * 1 = out_max and one step of e = 1 adds I = 0.01. */
+static void test_integrates_at_the_limit(void)
+{
+    pidc_params_t p = params(FX(1.0), FX(1.0), 0, FX(-1.0), FX(1.0));
+    pidc_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), pidc_step(&c, FX(1.0), 0));
+    TEST_ASSERT_INT32_WITHIN(1, FX(0.01), c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(FX(-1.0), pidc_step(&c, FX(-1.0), 0));
+    TEST_ASSERT_INT32_WITHIN(1, FX(-0.01), c.i_term);
+}
+
+/* |I| <= i_max on the negative side too. */
+static void test_integral_bound_below(void)
+{
+    pidc_params_t p = params(FX(1.0), FX(2.0), 0, FX(-100.0), FX(100.0));
+    p.i_max = FX(0.2);
+    pidc_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    for (int i = 0; i < 1000; i++) {
+        pidc_step(&c, FX(-5.0), 0);
+    }
+    TEST_ASSERT_INT32_WITHIN(1, FX(-0.2), c.i_term);
+    /* And the integral leaves the bound at once when e turns: by
+     * ki e dt = 2 * 5 * dt, dt being 655 LSB. */
+    pidc_step(&c, FX(5.0), 0);
+    TEST_ASSERT_INT32_WITHIN(1, FX(-0.2) + 10 * p.dt, c.i_term);
+}
+
 static void test_proportional(void)
 {
     pidc_params_t p = params(FX(2.5), 0, 0, FX(-100.0), FX(100.0));
@@ -193,7 +361,10 @@ static void test_reset(void)
     TEST_ASSERT_NOT_EQUAL(0, c.ie);
     pidc_reset(&c);
     TEST_ASSERT_TRUE(c.ie == 0);
+    TEST_ASSERT_EQUAL_INT32(0, c.p_term);
+    TEST_ASSERT_EQUAL_INT32(0, c.i_term);
     TEST_ASSERT_EQUAL_INT32(0, c.d_term);
+    TEST_ASSERT_EQUAL_INT32(0, c.u);
     TEST_ASSERT_INT32_WITHIN(1, fx_mul(p.kp, FX(0.3)) + (fx_t)(((int64_t)FX(0.3) * p.dt * p.ki + ((int64_t)1 << 31)) >> 32),
                              pidc_step(&c, FX(0.3), 0));
     pidc_reset(NULL);
@@ -223,6 +394,13 @@ int main(void)
     UNITY_BEGIN();
     RUN_TEST(test_default_params);
     RUN_TEST(test_init_rejects_bad_params);
+    RUN_TEST(test_init_parameter_bounds);
+    RUN_TEST(test_terms_round_to_nearest);
+    RUN_TEST(test_smallest_integral_gain);
+    RUN_TEST(test_derivative_saturates);
+    RUN_TEST(test_hold_counts_every_term);
+    RUN_TEST(test_integrates_at_the_limit);
+    RUN_TEST(test_integral_bound_below);
     RUN_TEST(test_proportional);
     RUN_TEST(test_integral_of_small_errors);
     RUN_TEST(test_output_limits_and_extremes);
