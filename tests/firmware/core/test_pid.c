@@ -122,8 +122,9 @@ static void test_init_parameter_bounds(void)
 
 /* P and I are rounded to nearest, not truncated: kp = 0.5 times one LSB is
  * half an LSB, which rounds up; with ki = 1 one step of e = 100 LSB adds
- * I = 100 * 655 / 65536 = 0.9995 LSB, which rounds to 1, and 49 LSB give
- * 0.4897 LSB, which rounds to 0. */
+ * I = 100 * 655 / 65536 = 0.9995 LSB, which rounds to 1, 60 LSB give
+ * 0.5997 LSB, which rounds to 1 too, and 49 LSB give 0.4897 LSB, which
+ * rounds to 0. */
 static void test_terms_round_to_nearest(void)
 {
     pidc_params_t p = params(FX(0.5), 0, 0, FX(-100.0), FX(100.0));
@@ -137,6 +138,8 @@ static void test_terms_round_to_nearest(void)
     TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
     TEST_ASSERT_EQUAL_INT32(1, pidc_step(&c, 100, 0));
     TEST_ASSERT_EQUAL_INT32(1, c.i_term);
+    TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
+    TEST_ASSERT_EQUAL_INT32(1, pidc_step(&c, 60, 0));
     TEST_ASSERT_EQUAL_INT(FW_OK, pidc_init(&c, &p));
     TEST_ASSERT_EQUAL_INT32(0, pidc_step(&c, 49, 0));
 }
