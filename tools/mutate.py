@@ -435,8 +435,10 @@ def report(args, areas, selected, results, gens, equivalents, elapsed, total_val
     print()
     for m in wrong:
         print(f"warning: listed as equivalent but killed: {m['file']}:{m['line']}: {m['mutant'].strip()}")
-    unused = [e for e, n in zip(equivalents.entries, equivalents.used) if n == 0]
-    if unused and len(selected) == total_valid:
+    # Only a complete run of an entry's file can show the entry is stale.
+    complete = {src for src in gens if all(m["id"] in results for m in gens[src]["mutants"])}
+    unused = [e for e, n in zip(equivalents.entries, equivalents.used) if n == 0 and e["file"] in complete]
+    if unused:
         for e in unused:
             print(f"warning: {args.equivalent}: no mutant matches: {e['file']}: {e['line']} => {e['mutant']}")
     tce = sum(1 for r in results.values() if r["status"] == "tce")

@@ -223,6 +223,121 @@ static void test_rx_init_rejects_bad_config(void)
     TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(NULL, NULL, 0, 0));
 }
 
+/* The shortest frame (counter and CRC only) and the longest are valid;
+ * outside them, or without a frame, the CRC and the counter read as 0. */
+static void test_frame_crc_and_counter_at_the_dlc_limits(void)
+{
+    uint8_t f[16];
+    memset(f, 0x0F, sizeof f);
+    const uint8_t two[3] = {0x20, 0x11, 0x0F};
+    TEST_ASSERT_EQUAL_HEX8(e2e_crc8(two, sizeof two), e2e_frame_crc(0x1120u, f, 2));
+    TEST_ASSERT_EQUAL_UINT8(0x0F, e2e_frame_counter(f, 2));
+    TEST_ASSERT_EQUAL_UINT8(0x0F, e2e_frame_counter(f, 8));
+    TEST_ASSERT_EQUAL_UINT8(0, e2e_frame_counter(f + 1, 1));
+    TEST_ASSERT_EQUAL_UINT8(0, e2e_frame_counter(f, 9));
+    TEST_ASSERT_EQUAL_UINT8(0, e2e_frame_counter(NULL, 5));
+    TEST_ASSERT_EQUAL_HEX8(0, e2e_frame_crc(0x1120u, NULL, 5));
+
+    e2e_tx_t tx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_init(&tx, 0x1120u, 2));
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_init(&tx, 0x1120u, 8));
+    e2e_rx_t rx;
+    e2e_cfg_t c = CFG;
+    c.dlc = 2;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    c.dlc = 8;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    c.dlc = 9;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+}
+
+/* The counter replaces the whole low nibble, whatever the payload left
+ * there, and the sender's next counter stays in 0..15. */
+static void test_tx_counter_replaces_the_low_nibble(void)
+{
+    e2e_tx_t tx;
+    tx.counter = 9u; /* a sender set up again starts at 0 */
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_init(&tx, 0x1120u, 5));
+    uint8_t frame[5] = {0x34, 0x12, 0x07, 0x00, 0x00};
+    for (uint8_t i = 0; i < 40; i++) {
+        frame[3] = 0x5F;
+        TEST_ASSERT_EQUAL_INT(FW_OK, e2e_tx_protect(&tx, frame));
+        TEST_ASSERT_EQUAL_HEX8(0x50u | (i % 16u), frame[3]);
+        TEST_ASSERT_EQUAL_UINT8((i + 1u) % 16u, tx.counter);
+    }
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, e2e_tx_protect(NULL, frame));
+}
+
+/* max_delta 1 (no loss tolerated) and 15 are valid; anything above is not. */
+static void test_rx_init_max_delta_limits(void)
+{
+    e2e_rx_t rx;
+    e2e_cfg_t c = CFG;
+    c.max_delta = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    c.max_delta = 15;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    c.max_delta = 17;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    c.max_delta = 255;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    e2e_rx_resync(NULL);
+}
+
+/* Accepted frames refresh the silence timer: frames 600 ms apart never
+ * resynchronise with resync_ms = 1000, and a silence longer than
+ * resync_ms does. */
+static void test_rx_silence_timer(void)
+{
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t f[5];
+    make_frame(f, 0, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+    for (uint8_t i = 1; i <= 10; i++) {
+        make_frame(f, i, 0);
+        TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 600u * i));
+    }
+    make_frame(f, 11, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 6000u + 5000u));
+}
+
+/* The counts add up and saturate at UINT32_MAX instead of wrapping. */
+static void test_rx_counts_add_up_and_saturate(void)
+{
+    e2e_rx_t rx;
+    e2e_cfg_t c = CFG;
+    c.max_delta = 3;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    uint8_t f[5];
+    make_frame(f, 0, 0);
+    (void)e2e_rx_check(&rx, f, 5, 0);
+    make_frame(f, 2, 0); /* one lost */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 1));
+    make_frame(f, 5, 0); /* two lost */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 2));
+    TEST_ASSERT_EQUAL_UINT32(3, rx.n_lost);
+    make_frame(f, 7, 0); /* one lost */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 2));
+    TEST_ASSERT_EQUAL_UINT32(4, rx.n_lost);
+    TEST_ASSERT_EQUAL_UINT32(4, rx.n_ok);
+
+    rx.n_lost = UINT32_MAX - 1u;
+    make_frame(f, 10, 0); /* two more lost */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 3));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_lost);
+    make_frame(f, 12, 0); /* one more */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 4));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_lost);
+
+    rx.n_crc = UINT32_MAX - 1u;
+    f[4] ^= 1u;
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, f, 5, 5));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_crc);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, f, 5, 6));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_crc);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -238,5 +353,10 @@ int main(void)
     RUN_TEST(test_rx_resync_after_silence);
     RUN_TEST(test_rx_two_consecutive_always_get_through);
     RUN_TEST(test_rx_init_rejects_bad_config);
+    RUN_TEST(test_frame_crc_and_counter_at_the_dlc_limits);
+    RUN_TEST(test_tx_counter_replaces_the_low_nibble);
+    RUN_TEST(test_rx_init_max_delta_limits);
+    RUN_TEST(test_rx_silence_timer);
+    RUN_TEST(test_rx_counts_add_up_and_saturate);
     return UNITY_END();
 }
