@@ -71,6 +71,325 @@ static void test_init_rejects_bad_params(void)
     TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
 }
 
+/* The defaults are docs/controller.md's: the motion limits, and each
+ * channel's BLS and PID defaults. */
+static void test_default_params(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_BLS, p.ctrl);
+    TEST_ASSERT_EQUAL_INT32(FX(0.01), p.dt);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), p.v_max);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), p.w_max);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), p.a_max);
+    TEST_ASSERT_EQUAL_INT32(FX(4.0), p.alpha_max);
+    TEST_ASSERT_EQUAL_INT32(FX(50.0), p.wheel_max);
+    TEST_ASSERT_EQUAL_INT32(FX(1.8), p.bls[MOTION_CH_TRANS].out_max);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), p.bls[MOTION_CH_ROT].out_max);
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), p.pid[MOTION_CH_TRANS].kp);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), p.pid[MOTION_CH_ROT].kp);
+    motion_default_params(NULL);
+}
+
+/* Every limit must be positive (one LSB is enough), dt at most 1 s; dt is
+ * copied into both controllers of both channels, and the per-step limits
+ * are a_max dt and alpha_max dt. */
+static void test_init_limits_and_copies(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    motion_params_t q;
+    fx_t *lims[] = {&q.dt, &q.v_max, &q.w_max, &q.a_max, &q.alpha_max, &q.wheel_max};
+    for (unsigned i = 0; i < sizeof lims / sizeof lims[0]; i++) {
+        q = p;
+        *lims[i] = 0;
+        TEST_ASSERT_EQUAL_INT(FW_EINVAL, motion_init(&m, &q));
+        *lims[i] = -1;
+        TEST_ASSERT_EQUAL_INT(FW_EINVAL, motion_init(&m, &q));
+        *lims[i] = 1;
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &q));
+    }
+    q = p;
+    q.dt = FX_ONE;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &q));
+    q.dt = FX_ONE + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, motion_init(&m, &q));
+    q.dt = FX(0.02);
+    q.ctrl = MOTION_CTRL_PID;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &q));
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, m.ctrl);
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        TEST_ASSERT_EQUAL_INT32(FX(0.02), m.p.bls[c].dt);
+        TEST_ASSERT_EQUAL_INT32(FX(0.02), m.p.pid[c].dt);
+        TEST_ASSERT_EQUAL_INT32(FX(0.02), m.bls[c].p.dt);
+        TEST_ASSERT_EQUAL_INT32(FX(0.02), m.pid[c].p.dt);
+    }
+    /* 2 m/s^2 * 0.02 s and 4 rad/s^2 * 0.02 s. */
+    TEST_ASSERT_INT32_WITHIN(1, FX(0.04), m.dv_max);
+    TEST_ASSERT_INT32_WITHIN(1, FX(0.08), m.dw_max);
+}
+
+/* Reset forgets the previous pose and command and resets both controllers,
+ * the one not running too. */
+static void test_reset_forgets_everything(void)
+{
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t tgt = pose(FX(4.0), FX(3.0), FX(1.0));
+    init_default(MOTION_CTRL_BLS);
+    for (int i = 0; i < 50; i++) {
+        motion_pose_t at = pose(FX(0.01) * i, 0, 0);
+        motion_step(&m, &at, &tgt, NULL, w, &tm);
+    }
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_set_controller(&m, MOTION_CTRL_PID));
+    for (int i = 0; i < 50; i++) {
+        motion_pose_t at = pose(FX(0.5), FX(0.01) * i, FX(0.01) * i);
+        motion_step(&m, &at, &tgt, NULL, w, &tm);
+    }
+    TEST_ASSERT_TRUE(m.bls[MOTION_CH_TRANS].g_a > 0);
+    TEST_ASSERT_TRUE(m.pid[MOTION_CH_ROT].ie != 0);
+    motion_reset(&m);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, m.ctrl);
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        TEST_ASSERT_EQUAL_INT32(m.p.bls[c].g_a_init, m.bls[c].g_a);
+        TEST_ASSERT_EQUAL_INT32(m.p.bls[c].g_ofc_init, m.bls[c].g_ofc);
+        TEST_ASSERT_EQUAL_INT32(0, m.bls[c].mo_int);
+        TEST_ASSERT_TRUE(m.pid[c].ie == 0);
+        TEST_ASSERT_EQUAL_INT32(0, m.pid[c].d_term);
+    }
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_pose.x);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_pose.y);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_pose.theta);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.vx);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.vy);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.wz);
+    TEST_ASSERT_EQUAL_UINT8(0, m.have_prev);
+}
+
+/* The telemetry carries each BLS channel's SI, Rew and MO, and under PID
+ * zeros and the PID output. */
+static void test_telemetry_per_controller(void)
+{
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_pose_t tgt = pose(FX(4.0), FX(3.0), FX(1.0));
+    init_default(MOTION_CTRL_BLS);
+    for (int i = 0; i < 5; i++) {
+        motion_step(&m, &at, &tgt, NULL, w, &tm);
+    }
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        TEST_ASSERT_TRUE(m.bls[c].si > 0);
+        TEST_ASSERT_EQUAL_INT32(m.bls[c].si, tm.si[c]);
+        TEST_ASSERT_EQUAL_INT32(m.bls[c].rew, tm.rew[c]);
+        TEST_ASSERT_EQUAL_INT32(m.bls[c].mo, tm.mo[c]);
+    }
+    TEST_ASSERT_EQUAL_INT32(m.bls[MOTION_CH_TRANS].u, tm.cmd[MOTION_CH_TRANS]);
+    TEST_ASSERT_EQUAL_INT32(m.bls[MOTION_CH_ROT].u, tm.cmd[MOTION_CH_ROT]);
+    init_default(MOTION_CTRL_PID);
+    motion_step(&m, &at, &tgt, NULL, w, &tm);
+    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+        TEST_ASSERT_EQUAL_INT32(0, tm.si[c]);
+        TEST_ASSERT_EQUAL_INT32(0, tm.rew[c]);
+        TEST_ASSERT_EQUAL_INT32(m.pid[c].u, tm.mo[c]);
+        TEST_ASSERT_EQUAL_INT32(m.pid[c].u, tm.cmd[c]);
+    }
+}
+
+/* The PID's translation D is taken on the progress towards the target,
+ * (m . d) / |d| rounded to nearest. With kd = dt, kd / dt is exactly 1 and
+ * d_tf = 0 leaves D unfiltered, so D = -progress to the LSB. The target
+ * is (3 m, 4 m) away after each move, so |d| = 5 m and a move (mx, my) LSB
+ * makes progress (3 mx + 4 my) / 5 LSB. */
+static void test_pid_derivative_on_progress(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.ctrl = MOTION_CTRL_PID;
+    p.pid[MOTION_CH_TRANS].kp = 0;
+    p.pid[MOTION_CH_TRANS].ki = 0;
+    p.pid[MOTION_CH_TRANS].kd = p.dt;
+    p.pid[MOTION_CH_TRANS].d_tf = 0;
+    static const struct {
+        fx_t mx, my, d;
+    } moves[] = {
+        {1, 0, -1}, /* 3/5 = 0.6 rounds to 1 */
+        {-1, 1, 0}, /* 1/5 = 0.2 rounds to 0 */
+        {-1, 0, 1}, /* -0.6 rounds to -1 */
+        {1, -1, 0}, /* -0.2 rounds to 0 */
+        {7, 1, -5}, /* 25/5 = 5 exactly */
+        {0, 0, 0},  /* no move, no progress */
+    };
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    for (unsigned i = 0; i < sizeof moves / sizeof moves[0]; i++) {
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+        motion_pose_t a = pose(FX(1.0), FX(1.0), 0);
+        motion_pose_t b = pose(FX(1.0) + moves[i].mx, FX(1.0) + moves[i].my, 0);
+        motion_pose_t tgt = pose(b.x + FX(3.0), b.y + FX(4.0), 0);
+        motion_step(&m, &a, &tgt, NULL, w, &tm);
+        /* The first step has no previous pose: no progress. */
+        TEST_ASSERT_EQUAL_INT32(0, m.pid[MOTION_CH_TRANS].d_term);
+        TEST_ASSERT_EQUAL_INT32(0, m.pid[MOTION_CH_ROT].d_term);
+        motion_step(&m, &b, &tgt, NULL, w, &tm);
+        TEST_ASSERT_EQUAL_INT32(FX(5.0), tm.dist_err);
+        TEST_ASSERT_EQUAL_INT32(moves[i].d, m.pid[MOTION_CH_TRANS].d_term);
+    }
+}
+
+/* The speed s along (dx, dy) / d is exact to the rounding: with the
+ * translation PID's output at its limit 1.8 m/s (117965 LSB) and the target
+ * (3 m, 4 m) away, v = s (3, 4) / 5 = (70779, 94372) LSB exactly. */
+static void test_speed_along_the_direction(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.ctrl = MOTION_CTRL_PID;
+    p.a_max = FX(1000.0);
+    p.pid[MOTION_CH_TRANS].kp = FX(100.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    TEST_ASSERT_EQUAL_INT32(117965, FX(1.8));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(FX(1.0), FX(-2.0), 0);
+    motion_pose_t tgt = pose(FX(4.0), FX(2.0), 0);
+    motion_step(&m, &at, &tgt, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX(1.8), tm.cmd[MOTION_CH_TRANS]);
+    TEST_ASSERT_EQUAL_INT32(70779, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(94372, tm.body.vy);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    /* Away from the target, with the same vectors mirrored. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    tgt = pose(FX(-2.0), FX(-6.0), 0);
+    motion_step(&m, &at, &tgt, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(-70779, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(-94372, tm.body.vy);
+}
+
+/* Nothing commanded: the BLS's first step outputs 0 (its gains start at
+ * 0), so the command is the feed-forward alone, and exactly on a limit is
+ * not past it: no flag, nothing scaled. */
+static void test_limits_act_only_past_the_limit(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.a_max = FX(1000.0);
+    p.alpha_max = FX(1000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_pose_t tgt = pose(FX(5.0), 0, 0);
+    motion_step(&m, &at, &tgt, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(0, tm.cmd[MOTION_CH_TRANS]);
+    TEST_ASSERT_EQUAL_INT32(0, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(0, tm.body.vy);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+
+    /* |v| one hair above v_max rounds to v_max: kept as it is, flagged. */
+    motion_twist_t ff = {FX(2.0), 1, FX(1.5)};
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(1, tm.body.vy);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_VEL_LIMIT, tm.flags);
+    /* Exactly w_max, and v below v_max: no flag. */
+    ff.vx = FX(1.0);
+    ff.vy = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    /* Past w_max alone sets the flag too. */
+    ff.wz = FX(1.5) + 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_VEL_LIMIT, tm.flags);
+    /* Past v_max alone as well. */
+    ff.vx = FX(3.0);
+    ff.wz = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_VEL_LIMIT, tm.flags);
+
+    /* The yaw acceleration limit: a step of exactly -dw_max from rest is
+     * allowed, one LSB more is limited. */
+    motion_default_params(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    motion_twist_t turn = {0, 0, -m.dw_max};
+    motion_step(&m, &at, &at, &turn, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(-m.dw_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    turn.wz = -2 * m.dw_max - 1;
+    motion_step(&m, &at, &at, &turn, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(-2 * m.dw_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_ACC_LIMIT, tm.flags);
+}
+
+/* The acceleration limit scales the change as a vector, rounded to
+ * nearest: from rest towards (0.6, 0.8) m/s the first step is dv_max (3, 4) / 5,
+ * exact when dv_max is a multiple of 5 LSB. */
+static void test_acceleration_limit_scales_the_change(void)
+{
+    init_default(MOTION_CTRL_BLS);
+    TEST_ASSERT_EQUAL_INT32(0, m.dv_max % 5);
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_twist_t ff = {FX(0.6), FX(0.8), 0};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(m.dv_max / 5 * 3, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(m.dv_max / 5 * 4, tm.body.vy);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_ACC_LIMIT, tm.flags);
+}
+
+/* Wheel speeds past the Q16.16 range make the inverse kinematics fail: the
+ * step commands nothing, says so, and starts again from rest. */
+static void test_kinematics_error_stops(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.dt = FX_ONE;
+    p.v_max = FX(16000.0);
+    p.a_max = FX(32000.0);
+    p.alpha_max = FX(32000.0);
+    p.w_max = FX(16000.0);
+    p.wheel_max = FX(30000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_twist_t ff = {FX(15000.0), FX(-15000.0), FX(15000.0)};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_TRUE((tm.flags & MOTION_FLAG_KIN_ERROR) != 0);
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        TEST_ASSERT_EQUAL_INT32(0, w[i]);
+    }
+    TEST_ASSERT_EQUAL_INT32(0, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(0, tm.body.vy);
+    TEST_ASSERT_EQUAL_INT32(0, tm.body.wz);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.vx);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.vy);
+    TEST_ASSERT_EQUAL_INT32(0, m.prev_cmd.wz);
+}
+
+/* Differences beyond the Q16.16 range saturate instead of wrapping. */
+static void test_far_target_saturates(void)
+{
+    init_default(MOTION_CTRL_PID);
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(FX(30000.0), FX(30000.0), 0);
+    motion_pose_t tgt = pose(FX(-30000.0), FX(-30000.0), 0);
+    motion_step(&m, &at, &tgt, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, tm.dist_err);
+    TEST_ASSERT_TRUE(tm.body.vx < 0 && tm.body.vy < 0);
+    motion_step(&m, &tgt, &at, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, tm.dist_err);
+}
+
 /* The speed points at the target, rotated into the body frame by -theta. */
 static void test_direction_in_body_frame(void)
 {
@@ -304,6 +623,16 @@ int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_init_rejects_bad_params);
+    RUN_TEST(test_default_params);
+    RUN_TEST(test_init_limits_and_copies);
+    RUN_TEST(test_reset_forgets_everything);
+    RUN_TEST(test_telemetry_per_controller);
+    RUN_TEST(test_pid_derivative_on_progress);
+    RUN_TEST(test_speed_along_the_direction);
+    RUN_TEST(test_limits_act_only_past_the_limit);
+    RUN_TEST(test_acceleration_limit_scales_the_change);
+    RUN_TEST(test_kinematics_error_stops);
+    RUN_TEST(test_far_target_saturates);
     RUN_TEST(test_direction_in_body_frame);
     RUN_TEST(test_velocity_and_acceleration_limits);
     RUN_TEST(test_wheel_scaling_keeps_direction);
