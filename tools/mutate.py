@@ -539,6 +539,10 @@ def main(argv):
     counts = {"killed": 0, "survived": 0}
     done = 0
     interrupted = False
+    # Each verdict as it comes, one JSON line each: survivors can be read
+    # while a long run goes on.
+    os.makedirs(args.out, exist_ok=True)
+    live = open(os.path.join(args.out, "judged.jsonl"), "w")
     with Progress(total=len(order), unit="mutant") as progress, \
             concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         it = iter(order)
@@ -563,6 +567,8 @@ def main(argv):
                             r["status"] = "equivalent"
                             r["reason"] = e["reason"]
                     results[m["id"]] = r
+                    live.write(json.dumps(dict(m, **r)) + "\n")
+                    live.flush()
                     done += 1
                     if r["status"] in counts:
                         counts[r["status"]] += 1
@@ -572,6 +578,7 @@ def main(argv):
             for fut in running:
                 fut.cancel()
             print("\nmutate: interrupted; reporting what was judged", file=sys.stderr)
+    live.close()
     if not args.rerun_survivors:
         judged = {m["id"] for m in order if m["id"] in results}
         selected = [m for m in mutants if m["id"] in judged]
