@@ -1489,6 +1489,252 @@ static void closed_loop(motion_ctrl_t ctrl, double *pos_err, double *head_err)
                                     n.rej[NODE_REJ_INVALID]);
 }
 
+/* ---- the API's edges ----------------------------------------------------------- */
+
+static const struct owmr_emcy_fw_t *last_emcy(struct owmr_emcy_fw_t *e)
+{
+    const node_frame_t *em = NULL;
+    for (int i = 0; i < nout; i++) {
+        em = out[i].id == OWMR_EMCY_FW_ID(N1) ? &out[i] : em;
+    }
+    TEST_ASSERT_NOT_NULL(em);
+    TEST_ASSERT_EQUAL_INT(0, owmr_emcy_fw_unpack(e, em->data, em->dlc));
+    return e;
+}
+
+/* Every bound of node.h's configuration: one past it is refused, the bound
+ * itself accepted. */
+static void test_config_bounds(void)
+{
+    node_t n;
+    node_config_t c;
+    uint32_t *u32[] = {&c.cmd_timeout_ms, &c.heartbeat_ms, &c.diag_ms};
+    for (unsigned i = 0; i < sizeof u32 / sizeof u32[0]; i++) {
+        node_default_config(&c);
+        *u32[i] = 0;
+        TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+        *u32[i] = 1;
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    }
+    node_default_config(&c);
+    c.fb_timeout_steps = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.rate_hz = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, n.cfg.motion.dt);
+    node_default_config(&c);
+    c.status_every = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    c.status_every = 1000;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    c.status_every = 1001;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.telemetry_every = 1000;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    c.telemetry_every = 1001;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.stop_decel = 0;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+    c.stop_decel = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_init(&n, NULL, 0));
+    /* T_cmd in control periods rounds up: 500 ms at 100 Hz is 50, 1 ms one
+     * period, 15 ms two. */
+    node_default_config(&c);
+    c.cmd_timeout_ms = 500;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_UINT32(50, n.cmd_timeout_steps);
+    c.cmd_timeout_ms = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_UINT32(1, n.cmd_timeout_steps);
+    c.cmd_timeout_ms = 15;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_UINT32(2, n.cmd_timeout_steps);
+    /* FwStatus every N steps, forced to every step in lockstep only. */
+    c.status_every = 5;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_UINT16(5, n.cfg.status_every);
+    c.lockstep = true;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_UINT16(1, n.cfg.status_every);
+}
+
+/* In real time, FwStatus and the telemetry come every status_every and
+ * telemetry_every steps, and each tick sends a Sync counting 1..240. */
+static void test_realtime_status_and_telemetry_periods(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    c.status_every = 5;
+    c.telemetry_every = 3;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    for (uint32_t k = 1; k <= 30; k++) {
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 10u * k));
+        drain(&n);
+        TEST_ASSERT_EQUAL_INT(k % 5u == 0u ? 1 : 0, count_id(OWMR_FW_STATUS_ID(N1)));
+        TEST_ASSERT_EQUAL_INT(k % 3u == 0u ? 1 : 0, count_id(OWMR_TELEM_ERR_ID(N1)));
+        const node_frame_t *sy = find_id(OWMR_SYNC_ID);
+        TEST_ASSERT_NOT_NULL(sy);
+        TEST_ASSERT_EQUAL_UINT8(k, sy->data[0]);
+    }
+    /* The Sync counter wraps from 240 to 1. */
+    n.sync_counter = OWMR_SYNC_COUNTER_RAW_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 400));
+    drain(&n);
+    TEST_ASSERT_EQUAL_UINT8(OWMR_SYNC_COUNTER_RAW_MIN, find_id(OWMR_SYNC_ID)->data[0]);
+    /* No telemetry when telemetry_every is 0. */
+    c.telemetry_every = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    for (uint32_t k = 1; k <= 10; k++) {
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 10u * k));
+    }
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_TELEM_ERR_ID(N1)));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_tick(NULL, 0));
+    c.lockstep = true;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT(FW_EPERM, node_tick(&n, 0));
+}
+
+/* FwDiag goes out every diag_ms, the heartbeat every heartbeat_ms, both
+ * on the wall clock of node_poll. */
+static void test_poll_diag_and_heartbeat_periods(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.diag_ms = 200;
+    c.heartbeat_ms = 300;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 1000));
+    drain(&n);
+    node_poll(&n, 1199);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_FW_DIAG_ID(N1)));
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_HB_FW_ID(N1)));
+    node_poll(&n, 1200);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_DIAG_ID(N1)));
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_HB_FW_ID(N1)));
+    node_poll(&n, 1300);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_FW_DIAG_ID(N1)));
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_HB_FW_ID(N1)));
+    node_poll(&n, 1400);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_DIAG_ID(N1)));
+    node_poll(NULL, 0);
+}
+
+/* CANopen's error register: generic for every error, plus the
+ * communication bit for the 0x8xxx codes, nothing for the reset. */
+static void test_emcy_error_register(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    struct owmr_emcy_fw_t e;
+    node_can_error(&n, NODE_CANERR_PASSIVE, 1);
+    drain(&n);
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0x8120, e.error_code);
+    TEST_ASSERT_EQUAL_HEX8(OWMR_ERROR_REGISTER_BIT_GENERIC | OWMR_ERROR_REGISTER_BIT_COMMUNICATION,
+                           e.error_register);
+    TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CAN_ERROR) != 0);
+    node_can_error(&n, NODE_CANERR_BUSOFF | NODE_CANERR_PASSIVE, 2);
+    drain(&n);
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0x8140, e.error_code);
+    node_can_error(&n, NODE_CANERR_OTHER, 3);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
+    TEST_ASSERT_EQUAL_UINT32(3, n.can_errors);
+    /* No flags: nothing happened. */
+    node_can_error(&n, 0, 4);
+    TEST_ASSERT_EQUAL_UINT32(3, n.can_errors);
+    node_can_error(NULL, NODE_CANERR_BUSOFF, 5);
+
+    /* An e-stop (0xFF20) is a generic error only; its reset is 0x0000 with
+     * an empty register. */
+    peer_t p;
+    peer_init(&p);
+    send_mode(&n, &p, 0, 1, 1, 0, 6);
+    drain(&n);
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0xFF20, e.error_code);
+    TEST_ASSERT_EQUAL_HEX8(OWMR_ERROR_REGISTER_BIT_GENERIC, e.error_register);
+    send_mode(&n, &p, 0, 1, 0, 1, 7);
+    drain(&n);
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0x0000, e.error_code);
+    TEST_ASSERT_EQUAL_HEX8(0, e.error_register);
+}
+
+/* What the node listens to: Sync first, then each receive slot's
+ * identifier, cut at max; no counts without a node or a buffer. */
+static void test_rx_ids(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    uint16_t ids[NODE_RX_COUNT + 4];
+    memset(ids, 0, sizeof ids);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u,
+                            node_rx_ids(&n, ids, (uint8_t)(NODE_RX_COUNT + 4u)));
+    TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_ID, ids[0]);
+    for (unsigned i = 0; i < NODE_RX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_HEX16(n.rx_id[i], ids[i + 1u]);
+    }
+    TEST_ASSERT_EQUAL_HEX16(0, ids[NODE_RX_COUNT + 1u]);
+    TEST_ASSERT_EQUAL_UINT8(1, node_rx_ids(&n, ids, 1));
+    TEST_ASSERT_EQUAL_UINT8(0, node_rx_ids(&n, ids, 0));
+    TEST_ASSERT_EQUAL_UINT8(0, node_rx_ids(NULL, ids, 8));
+    TEST_ASSERT_EQUAL_UINT8(0, node_rx_ids(&n, NULL, 8));
+    /* Frames to no node are ignored without a crash. */
+    const uint8_t sync = 1;
+    node_rx(NULL, OWMR_SYNC_ID, 1, &sync, 0);
+}
+
+/* The state names of docs/firmware-node.md's table. */
+static void test_state_names(void)
+{
+    TEST_ASSERT_EQUAL_STRING("BOOT", node_state_name(NODE_BOOT));
+    TEST_ASSERT_EQUAL_STRING("PRE-OPERATIONAL", node_state_name(NODE_PRE_OPERATIONAL));
+    TEST_ASSERT_EQUAL_STRING("OPERATIONAL", node_state_name(NODE_OPERATIONAL));
+    TEST_ASSERT_EQUAL_STRING("STOPPED", node_state_name(NODE_STOPPED));
+    TEST_ASSERT_EQUAL_STRING("FAULT", node_state_name(NODE_FAULT));
+    TEST_ASSERT_EQUAL_STRING("E-STOP", node_state_name(NODE_ESTOP));
+}
+
+/* FwStatus reports the enable flag as it is, and overruns or drops of
+ * zero change nothing. */
+static void test_status_reports_enable(void)
+{
+    node_t n;
+    peer_t p;
+    node_config_t c = cfg_lockstep();
+    start_driving(&n, &p, c);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_EQUAL_UINT8(1, last_status().enabled);
+    TEST_ASSERT_EQUAL_UINT8(1, last_status().setpoint_valid);
+    send_mode(&n, &p, 0, 0, 0, 0, 0);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_EQUAL_UINT8(0, last_status().enabled);
+    node_overrun(&n, 0);
+    node_tx_dropped(&n, 0);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & (NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP));
+}
+
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
 {
     double e, h;
@@ -1508,6 +1754,13 @@ static void test_closed_loop_reaches_the_paper_goal_pid(void)
 int main(void)
 {
     UNITY_BEGIN();
+    RUN_TEST(test_config_bounds);
+    RUN_TEST(test_realtime_status_and_telemetry_periods);
+    RUN_TEST(test_poll_diag_and_heartbeat_periods);
+    RUN_TEST(test_emcy_error_register);
+    RUN_TEST(test_rx_ids);
+    RUN_TEST(test_state_names);
+    RUN_TEST(test_status_reports_enable);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
