@@ -1735,6 +1735,257 @@ static void test_status_reports_enable(void)
     TEST_ASSERT_EQUAL_UINT8(0, n.faults & (NODE_FAULT_OVERRUN | NODE_FAULT_TX_DROP));
 }
 
+/* ---- latches, NMT and the step's conditions ------------------------------------------- */
+
+static void send_sp_pos(node_t *n, peer_t *p, int32_t x_mm, uint8_t id)
+{
+    struct owmr_pose_sp_pos_t a = {.x = x_mm, .y = 0, .setpoint_id = id};
+    uint8_t b[8];
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(n, &p->sp_pos, OWMR_POSE_SP_POS_ID(p->node), b, 0);
+}
+
+static void send_sp_head(node_t *n, peer_t *p, uint8_t id)
+{
+    struct owmr_pose_sp_head_t h = {.theta = 0, .setpoint_id = id};
+    uint8_t b[8];
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(n, &p->sp_head, OWMR_POSE_SP_HEAD_ID(p->node), b, 0);
+}
+
+/* A half is used once: after a setpoint latched, a lone half with the same
+ * id waits for its partner; a half pending when an e-stop discards the
+ * setpoint is gone with it. */
+static void test_setpoint_halves_are_used_once(void)
+{
+    node_t n;
+    peer_t p;
+    node_config_t c = cfg_lockstep();
+    start_driving(&n, &p, c);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), n.sp.x);
+    send_sp_pos(&n, &p, 2000, 1);
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), n.sp.x);
+    send_sp_head(&n, &p, 1);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), n.sp.x);
+
+    send_sp_pos(&n, &p, 3000, 2);
+    send_mode(&n, &p, 0, 1, 1, 0, 0); /* e-stop */
+    send_mode(&n, &p, 0, 1, 0, 1, 0); /* reset */
+    TEST_ASSERT_FALSE(n.sp_valid);
+    send_sp_head(&n, &p, 2);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    send_sp_head(&n, &p, 3);
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    send_sp_pos(&n, &p, 3000, 3);
+    TEST_ASSERT_FALSE(n.sp_valid);
+}
+
+/* The pose feedback latches only when both halves carry one sample id. */
+static void test_pose_feedback_needs_both_halves(void)
+{
+    node_t n;
+    node_config_t c = cfg_lockstep();
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    struct owmr_pose_fb_pos_t a = {.x = 1500, .y = -250, .sample_id = 7};
+    struct owmr_pose_fb_head_t h = {.theta = 100, .sample_id = 8};
+    uint8_t b[8];
+    (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
+    send(&n, &p.pfb_pos, OWMR_POSE_FB_POS_ID(N1), b, 0);
+    TEST_ASSERT_FALSE(n.pose_valid);
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_FALSE(n.pose_valid);
+    h.sample_id = 7;
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_TRUE(n.pose_valid);
+    TEST_ASSERT_INT32_WITHIN(1, FX(1.5), n.pose.x);
+    TEST_ASSERT_INT32_WITHIN(1, FX(-0.25), n.pose.y);
+    TEST_ASSERT_INT32_WITHIN(1, FX(0.1), n.pose.theta);
+    /* Wheel feedback keeps each channel's encoder count. */
+    send_wheel_fb(&n, &p, 0);
+    for (int i = 0; i < 4; i++) {
+        TEST_ASSERT_EQUAL_UINT32(100, n.encoder[i]);
+    }
+}
+
+/* NMT to another node id, lower or higher, is ignored; while latched,
+ * start, stop and pre-operational are refused. */
+static void test_nmt_addressing_and_latched_refusals(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.node_id = 5;
+    peer_t p;
+    peer_init_node(&p, 5);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 4, 1);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 6, 2);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 5, 3);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    send_mode(&n, &p, 0, 1, 1, 0, 4);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    const uint32_t before = n.rej[NODE_REJ_INVALID];
+    const uint8_t cmds[] = {OWMR_NMT_COMMAND_START_CHOICE, OWMR_NMT_COMMAND_STOP_CHOICE,
+                            OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE};
+    for (unsigned i = 0; i < sizeof cmds; i++) {
+        send_nmt(&n, &p, cmds[i], 5, 5u + i);
+        TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+        TEST_ASSERT_EQUAL_UINT32(before + i + 1u, n.rej[NODE_REJ_INVALID]);
+    }
+}
+
+/* NMT reset communication: a boot-up heartbeat, then OPERATIONAL with
+ * autostart and PRE-OPERATIONAL without; not a refusal. */
+static void test_nmt_reset_communication(void)
+{
+    for (int autostart = 0; autostart < 2; autostart++) {
+        node_t n;
+        node_config_t c;
+        node_default_config(&c);
+        c.autostart = autostart != 0;
+        peer_t p;
+        peer_init(&p);
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+        send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 1);
+        TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+        drain(&n);
+        send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 2);
+        drain(&n);
+        const node_frame_t *hb = find_id(OWMR_HB_FW_ID(N1));
+        TEST_ASSERT_NOT_NULL(hb);
+        TEST_ASSERT_EQUAL_HEX8(0x00, hb->data[0]);
+        TEST_ASSERT_EQUAL_INT(autostart ? NODE_OPERATIONAL : NODE_PRE_OPERATIONAL, n.state);
+        TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_INVALID]);
+    }
+}
+
+/* Frames lost between two accepted ones add up in lost_frames. */
+static void test_lost_frames_add_up(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_hb(&n, &p, 0);
+    p.hb.counter = (uint8_t)((p.hb.counter + 1u) % 16u); /* one lost */
+    send_hb(&n, &p, 1);
+    TEST_ASSERT_EQUAL_UINT32(1, n.lost_frames);
+    p.hb.counter = (uint8_t)((p.hb.counter + 1u) % 16u); /* one more */
+    send_hb(&n, &p, 2);
+    TEST_ASSERT_EQUAL_UINT32(2, n.lost_frames);
+}
+
+/* T_cmd is armed only in OPERATIONAL: a latched setpoint with a silent
+ * commander does not time out while STOPPED, and times out at the first
+ * step back in OPERATIONAL. */
+static void test_commander_timeout_only_in_operational(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 0);
+    for (uint32_t k = 0; k < 2u * n.cmd_timeout_steps; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_FALSE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_CMD_TIMEOUT);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE, 0, 0);
+    for (uint32_t k = 0; k < 2u * n.cmd_timeout_steps; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_FALSE(n.stopping);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CMD_TIMEOUT) != 0);
+    /* An e-stop while stopping ends the controlled stop: the wheels are 0. */
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    TEST_ASSERT_FALSE(n.stopping);
+    for (int i = 0; i < 4; i++) {
+        TEST_ASSERT_EQUAL_INT32(0, n.wheels[i]);
+    }
+}
+
+/* The node drives only in OPERATIONAL with every feedback source seen; a
+ * wheel never heard of, or PRE-OPERATIONAL, keeps the wheels at 0, and the
+ * controller's outputs are not reported then. */
+static void test_drives_only_operational_with_all_feedback(void)
+{
+    int16_t s[4];
+    uint8_t sync, state;
+    for (int mode = 0; mode < 2; mode++) {
+        node_config_t c = cfg_lockstep();
+        c.autostart = mode == 0;
+        node_t n;
+        peer_t p;
+        peer_init(&p);
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+        send_setpoint(&n, &p, 1000, 0, 0, 1, 0);
+        for (int k = 0; k < 20; k++) {
+            send_pose_fb(&n, &p, 0, 0, 0, 0);
+            for (uint16_t i = 0; i < (mode == 0 ? 3u : 4u); i++) {
+                struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 1};
+                uint8_t b[8];
+                (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
+                send(&n, &p.wfb[i], wheel_fb_id(N1, i), b, 0);
+            }
+            send_sync(&n, &p);
+            drain(&n);
+            TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+            TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+            TEST_ASSERT_EQUAL_INT32(0, n.tm.cmd[MOTION_CH_TRANS]);
+        }
+    }
+    /* Driving, then disabled: the outputs go back to 0 in the telemetry. */
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    TEST_ASSERT_TRUE(n.tm.cmd[MOTION_CH_TRANS] > 0);
+    /* NMT start while OPERATIONAL changes nothing: the feedback stays. */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    TEST_ASSERT_TRUE(n.pose_valid);
+    send_mode(&n, &p, 0, 0, 0, 0, 0);
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_EQUAL_INT32(0, n.tm.cmd[MOTION_CH_TRANS]);
+    TEST_ASSERT_EQUAL_INT32(0, n.tm.mo[MOTION_CH_TRANS]);
+    TEST_ASSERT_EQUAL_UINT32(0, n.tm.flags);
+}
+
+/* An e-stop needs a valid DLC: a short ModeCmd is refused, however it
+ * reads. The default configuration resynchronises E2E after the protocol's
+ * silence. */
+static void test_estop_needs_the_dlc(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_UINT32(OWMR_E2E_RESYNC_MS, c.e2e_resync_ms);
+    c.autostart = true;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    struct owmr_mode_cmd_t m = {.controller = 0, .enable = 1, .estop = 1, .reset = 0};
+    uint8_t b[8];
+    (void)owmr_mode_cmd_pack(b, &m, sizeof b);
+    (void)e2e_tx_protect(&p.mode, b);
+    node_rx(&n, OWMR_MODE_CMD_ID(N1), (uint8_t)(p.mode.dlc - 1u), b, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
+}
+
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
 {
     double e, h;
@@ -1761,6 +2012,14 @@ int main(void)
     RUN_TEST(test_rx_ids);
     RUN_TEST(test_state_names);
     RUN_TEST(test_status_reports_enable);
+    RUN_TEST(test_setpoint_halves_are_used_once);
+    RUN_TEST(test_pose_feedback_needs_both_halves);
+    RUN_TEST(test_nmt_addressing_and_latched_refusals);
+    RUN_TEST(test_nmt_reset_communication);
+    RUN_TEST(test_lost_frames_add_up);
+    RUN_TEST(test_commander_timeout_only_in_operational);
+    RUN_TEST(test_drives_only_operational_with_all_feedback);
+    RUN_TEST(test_estop_needs_the_dlc);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
