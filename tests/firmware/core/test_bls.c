@@ -128,6 +128,181 @@ static void test_init_rejects_bad_params(void)
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
 }
 
+/* The defaults are docs/controller.md's BLS table. */
+static void test_default_params(void)
+{
+    for (int ch = 0; ch < 2; ch++) {
+        bls_params_t p;
+        bls_default_params(&p, ch == 0 ? BLS_CH_TRANS : BLS_CH_ROT);
+        TEST_ASSERT_EQUAL_INT32(FX(0.01), p.dt);
+        TEST_ASSERT_EQUAL_INT32(FX(0.05), p.alpha);
+        TEST_ASSERT_EQUAL_INT32(FX(0.1), p.beta);
+        TEST_ASSERT_EQUAL_INT32(0, p.g_a_init);
+        TEST_ASSERT_EQUAL_INT32(0, p.g_ofc_init);
+        TEST_ASSERT_EQUAL_INT32(FX(20.0), p.g_a_max);
+        TEST_ASSERT_EQUAL_INT32(FX(20.0), p.g_ofc_max);
+        TEST_ASSERT_EQUAL_INT32(FX(10.0), p.rew_max);
+        TEST_ASSERT_EQUAL_INT32(FX(1.0), p.rew_zero);
+        TEST_ASSERT_EQUAL_INT32(FX(1000.0), p.int_max);
+        TEST_ASSERT_EQUAL_INT32(ch == 0 ? FX(5.0) : FX_PI, p.err_norm);
+        TEST_ASSERT_EQUAL_INT32(ch == 0 ? FX(1.8) : FX(1.5), p.out_gain);
+        TEST_ASSERT_EQUAL_INT32(ch == 0 ? FX(1.8) : FX(1.5), p.out_max);
+    }
+    bls_default_params(NULL, BLS_CH_ROT);
+}
+
+/* Each limit of bls.h's parameter ranges is accepted at the limit itself
+ * and refused one LSB beyond. */
+static void test_init_parameter_limits(void)
+{
+    bls_params_t p;
+    bls_t s;
+    bls_default_params(&p, BLS_CH_TRANS);
+    bls_params_t q;
+    q = p;
+    q.dt = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.dt = FX_ONE;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.dt = FX_ONE + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.err_norm = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q = p;
+    q.alpha = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.beta = FX_ONE;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q = p;
+    q.g_a_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_a_max = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.g_a_max = BLS_PARAM_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q = p;
+    q.g_ofc_init = 0;
+    q.g_ofc_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_ofc_max = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q.g_ofc_max = BLS_PARAM_MAX + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.g_a_init = q.g_a_max;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_a_init = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.g_ofc_init = -q.g_ofc_max;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_ofc_init = -FX(1.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_ofc_init = q.g_ofc_max;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.g_ofc_init = q.g_ofc_max + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.rew_max = 1;
+    q.rew_zero = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.rew_max = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.rew_max = BLS_PARAM_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.rew_max = BLS_PARAM_MAX + 1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.rew_zero = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q.rew_zero = q.rew_max;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q = p;
+    q.int_max = 1;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.int_max = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q = p;
+    q.out_gain = 0;
+    q.out_max = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.out_gain = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+}
+
+/* The smallest error that reaches rho = 1 LSB already gives SI > 0:
+ * sin(pi/2 / 65536) is 1.6 LSB. */
+static void test_smallest_error_is_sensed(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    bls_step(&s, 5); /* rho = 5 * 0.2 LSB = 1 LSB */
+    TEST_ASSERT_TRUE(s.si >= 1 && s.si <= 2);
+}
+
+/* With a tiny err_norm one LSB of error is a large rho: the output then
+ * carries the sign of the error, for -1 LSB as for any negative error. */
+static void test_sign_of_the_smallest_errors(void)
+{
+    bls_params_t p;
+    bls_default_params(&p, BLS_CH_TRANS);
+    p.err_norm = 4; /* rho = 1 LSB / 4 LSB = 0.25 */
+    bls_t pos;
+    bls_t neg;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&pos, &p));
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&neg, &p));
+    for (int i = 0; i < 20; i++) {
+        bls_step(&pos, 2);
+        bls_step(&neg, -2);
+    }
+    fx_t up = bls_step(&pos, 1);
+    fx_t un = bls_step(&neg, -1);
+    /* SI = sin(pi/2 * 0.25) = 0.382683, to the LSBs of fx_sin. */
+    TEST_ASSERT_INT32_WITHIN(2, FX(0.382683), pos.si);
+    TEST_ASSERT_EQUAL_INT32(pos.si, neg.si);
+    TEST_ASSERT_TRUE(up > 0);
+    TEST_ASSERT_EQUAL_INT32(-up, un);
+}
+
+/* The integral of MO never goes below 0: with an inhibiting G_OFC from the
+ * start, MO < 0 and I stays 0. */
+static void test_integral_floor(void)
+{
+    bls_params_t p;
+    bls_default_params(&p, BLS_CH_TRANS);
+    p.g_ofc_init = FX(5.0);
+    bls_t s;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    bls_step(&s, FX(2.0));
+    TEST_ASSERT_TRUE(s.mo < 0);
+    TEST_ASSERT_EQUAL_INT32(0, s.mo_int);
+}
+
+/* Eq. 11 with the bound of bls.h: whenever Rew < rew_max it is
+ * SI + 1/(SI I) with the reciprocal within one LSB of the exact quotient:
+ * |(Rew - SI) SI I - 2^48| < SI I in Q48. */
+static void test_reward_reciprocal_within_one_lsb(void)
+{
+    bls_t s = make(BLS_CH_TRANS);
+    rng_state = 99u;
+    int checked = 0;
+    for (int i = 0; i < 3000; i++) {
+        fx_t i_prev = s.mo_int;
+        bls_step(&s, rng_fx(FX(0.5), FX(5.0)));
+        if (s.rew < s.p.rew_max && s.si > 0 && i_prev > 0) {
+            int64_t q = (int64_t)s.si * i_prev;
+            int64_t lhs = (int64_t)(s.rew - s.si) * q;
+            int64_t one = (int64_t)1 << 48;
+            int64_t d = lhs > one ? lhs - one : one - lhs;
+            TEST_ASSERT_TRUE(d < q);
+            checked++;
+        }
+    }
+    TEST_ASSERT_TRUE(checked > 100);
+}
+
 /* First step: the integral of MO is 0, so 1/(SI I) is unbounded and the
  * reward takes its bound; no division by zero. */
 static void test_first_step_reward_is_bounded(void)
@@ -282,6 +457,10 @@ static void test_reset_restores_initial_state(void)
     TEST_ASSERT_EQUAL_INT32(fresh.g_a, s.g_a);
     TEST_ASSERT_EQUAL_INT32(fresh.g_ofc, s.g_ofc);
     TEST_ASSERT_EQUAL_INT32(0, s.mo_int);
+    TEST_ASSERT_EQUAL_INT32(0, s.si);
+    TEST_ASSERT_EQUAL_INT32(0, s.rew);
+    TEST_ASSERT_EQUAL_INT32(0, s.mo);
+    TEST_ASSERT_EQUAL_INT32(0, s.u);
     /* Same inputs after a reset give the same outputs. */
     bls_t t = fresh;
     for (int i = 0; i < 50; i++) {
@@ -418,6 +597,12 @@ int main(void)
     RUN_TEST(test_rho_c_is_the_crossing);
     RUN_TEST(test_si_shape_and_range);
     RUN_TEST(test_init_rejects_bad_params);
+    RUN_TEST(test_default_params);
+    RUN_TEST(test_init_parameter_limits);
+    RUN_TEST(test_smallest_error_is_sensed);
+    RUN_TEST(test_sign_of_the_smallest_errors);
+    RUN_TEST(test_integral_floor);
+    RUN_TEST(test_reward_reciprocal_within_one_lsb);
     RUN_TEST(test_first_step_reward_is_bounded);
     RUN_TEST(test_zero_error_keeps_gains);
     RUN_TEST(test_reward_formula);
