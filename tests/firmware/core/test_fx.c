@@ -480,6 +480,135 @@ static void test_sigmoid(void)
     }
 }
 
+/* ---- exact integer references ------------------------------------------- */
+
+/* The inline functions have external definitions too (fx.h): called through
+ * pointers they give what the inline ones give. */
+static void test_external_definitions(void)
+{
+    fx_t (*add)(fx_t, fx_t) = fx_add;
+    fx_t (*sub)(fx_t, fx_t) = fx_sub;
+    fx_t (*neg)(fx_t) = fx_neg;
+    fx_t (*abs_)(fx_t) = fx_abs;
+    fx_t (*mul)(fx_t, fx_t) = fx_mul;
+    fx_t (*min)(fx_t, fx_t) = fx_min;
+    fx_t (*max)(fx_t, fx_t) = fx_max;
+    fx_t (*clamp)(fx_t, fx_t, fx_t) = fx_clamp;
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, add(FX_MAX, 1));
+    TEST_ASSERT_EQUAL_INT32(FX_MIN, sub(FX_MIN, 1));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, neg(FX_MIN));
+    TEST_ASSERT_EQUAL_INT32(FX_ONE, abs_(-FX_ONE));
+    TEST_ASSERT_EQUAL_INT32(FX(6.0), mul(FX(2.0), FX(3.0)));
+    TEST_ASSERT_EQUAL_INT32(-2, min(-2, 3));
+    TEST_ASSERT_EQUAL_INT32(3, max(-2, 3));
+    TEST_ASSERT_EQUAL_INT32(5, clamp(9, 1, 5));
+}
+
+/* round(a 2^16 / b), ties away from zero, saturated: exact in 64 bits. */
+static fx_t div_ref(int32_t a, int32_t b)
+{
+    int64_t n = (int64_t)a * 65536;
+    int64_t m = b < 0 ? -(int64_t)b : b;
+    int64_t an = n < 0 ? -n : n;
+    int64_t q = (an + m / 2) / m; /* a half rounds up in magnitude */
+    int64_t r = (n < 0) != (b < 0) ? -q : q;
+    return r > INT32_MAX ? FX_MAX : (r < INT32_MIN ? FX_MIN : (fx_t)r);
+}
+
+/* Division against the exact quotient, over divisors whose leading 16-bit
+ * digit makes the quotient digit estimates of the long division too large
+ * (a digit 0xFFFF.. or 0x8000.., dividends just below the divisor's
+ * multiples) and over random pairs. */
+static void test_div_exact(void)
+{
+    static const uint32_t tops[] = {0x8000u, 0x8001u, 0xFFFFu, 0xFFFEu, 0xC000u, 0x0001u, 0x0100u};
+    for (int i = 0; i < 40000; i++) {
+        uint32_t bt = tops[(unsigned)i % (sizeof tops / sizeof tops[0])];
+        int sh = (int)(rng() % 16u);
+        int32_t b = (int32_t)(((bt << 15) | (rng() & 0x7FFFu)) >> sh);
+        if (b == 0) {
+            b = 1;
+        }
+        /* a close to a multiple of b below the saturation point */
+        int64_t k = (int64_t)(rng() % 32768u);
+        int64_t a64 = (k * b) / 65536 + (int64_t)(rng() % 5u) - 2;
+        int32_t a = (int32_t)(a64 > INT32_MAX ? INT32_MAX : a64);
+        if ((rng() & 1u) != 0) {
+            a = -a;
+        }
+        if ((rng() & 1u) != 0) {
+            b = -b;
+        }
+        TEST_ASSERT_EQUAL_INT32(div_ref(a, b), fx_div(a, b));
+    }
+    for (int i = 0; i < 40000; i++) {
+        int32_t a = (int32_t)rng();
+        int32_t b = rng_scaled();
+        if (b != 0) {
+            TEST_ASSERT_EQUAL_INT32(div_ref(a, b), fx_div(a, b));
+        }
+    }
+}
+
+/* Correctly rounded hypot checked exactly: r = round(sqrt(n)) iff
+ * r^2 - r < n <= r^2 + r, in 64 bits, over the whole range of the sum and
+ * every 1/8 octave of it (each seed interval of the square root). */
+static void test_hypot_exact(void)
+{
+    for (int i = 0; i < 60000; i++) {
+        int32_t a = (int32_t)rng() >> (rng() % 32u);
+        int32_t b = (i & 3) == 0 ? 0 : (int32_t)rng() >> (rng() % 32u);
+        uint64_t ua = a < 0 ? 0u - (uint64_t)(int64_t)a : (uint64_t)a;
+        uint64_t ub = b < 0 ? 0u - (uint64_t)(int64_t)b : (uint64_t)b;
+        uint64_t n = ua * ua + ub * ub;
+        fx_t r = fx_hypot(a, b);
+        if (r == FX_MAX) {
+            uint64_t m = (uint64_t)FX_MAX;
+            TEST_ASSERT_TRUE(n > m * m - m);
+            continue;
+        }
+        uint64_t u = (uint64_t)r;
+        TEST_ASSERT_TRUE(u * u - u < n || n == 0);
+        TEST_ASSERT_TRUE(n <= u * u + u);
+    }
+}
+
+/* Half-way rounding of the Q30 results: fx_sincos is fx_sincos_q30
+ * rounded half away from zero to 16 fraction bits, at every angle. */
+static void test_sincos_rounds_the_q30_result(void)
+{
+    for (int32_t a = -FX_TWO_PI; a <= FX_TWO_PI; a += 7) {
+        int32_t s30;
+        int32_t c30;
+        fx_sincos_q30(a, &s30, &c30);
+        fx_t s;
+        fx_t c;
+        fx_sincos(a, &s, &c);
+        int32_t rs = s30 >= 0 ? (s30 + 8192) / 16384 : -((-s30 + 8192) / 16384);
+        int32_t rc = c30 >= 0 ? (c30 + 8192) / 16384 : -((-c30 + 8192) / 16384);
+        TEST_ASSERT_EQUAL_INT32(rs, s);
+        TEST_ASSERT_EQUAL_INT32(rc, c);
+    }
+}
+
+/* Angles within a few LSB of an odd multiple of pi, where the estimate of
+ * the number of turns is the closest call: still correctly rounded, and in
+ * [-FX_PI, FX_PI]. */
+static void test_wrap_angle_near_half_turns(void)
+{
+    worst_t w = {0};
+    for (int k = -5000; k <= 5000; k++) {
+        double c = (2.0 * k + 1.0) * PI_D * 65536.0;
+        if (c >= 2147483640.0 || c <= -2147483640.0) {
+            continue;
+        }
+        for (int off = -3; off <= 3; off++) {
+            v_wrap(&w, (int32_t)lround(c) + off);
+        }
+    }
+    assert_bound(&w, FX_ERR_WRAP_MLSB, "wrap_angle near odd multiples of pi");
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -494,5 +623,10 @@ int main(void)
     RUN_TEST(test_wrap_angle);
     RUN_TEST(test_exp);
     RUN_TEST(test_sigmoid);
+    RUN_TEST(test_external_definitions);
+    RUN_TEST(test_div_exact);
+    RUN_TEST(test_hypot_exact);
+    RUN_TEST(test_sincos_rounds_the_q30_result);
+    RUN_TEST(test_wrap_angle_near_half_turns);
     return UNITY_END();
 }
