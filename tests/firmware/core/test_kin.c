@@ -337,6 +337,8 @@ static void test_bad_radii_and_null_rejected(void)
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_inverse(&k, 0, 0, 0, NULL));
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_forward(&k, NULL, &v, &v, &v));
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_forward(&k, w, NULL, &v, &v));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_forward(&k, w, &v, NULL, &v));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_forward(&k, w, &v, &v, NULL));
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, kin_forward(NULL, w, &v, &v, &v));
     kin_default_params(NULL); /* no crash */
 }
@@ -372,6 +374,50 @@ static void test_saturation_reported(void)
     TEST_ASSERT_EQUAL_INT32(FX_MAX, wz);
 }
 
+/* The largest magnitude of n entries. */
+static int64_t max_abs(const int32_t *x, int n)
+{
+    int64_t m = 0;
+    for (int i = 0; i < n; i++) {
+        int64_t a = x[i] < 0 ? -(int64_t)x[i] : x[i];
+        m = a > m ? a : m;
+    }
+    return m;
+}
+
+/* kin.h: j_frac and jp_frac are the most fraction bits (up to
+ * KIN_FRAC_MAX) that keep every entry below 2^30 - 1; one bit more would
+ * double the largest entry past it. Checked for the default layout and
+ * random ones, over J and J+ alike. */
+static void test_fraction_bits_are_the_most_that_fit(void)
+{
+    const int64_t lim = ((int64_t)1 << 30) - 1;
+    int checked = 0;
+    for (int t = 0; t < 200; t++) {
+        kin_params_t p;
+        kin_default_params(&p);
+        if (t > 0) {
+            for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+                p.alpha[i] = rng_fx(-8.0, 8.0);
+            }
+            p.mount_radius_m = rng_fx(0.02, 3.0);
+            p.wheel_radius_m = rng_fx(0.01, 0.5);
+        }
+        kin_t k;
+        if (kin_init(&k, &p) != FW_OK) {
+            continue;
+        }
+        int64_t mj = max_abs(&k.j[0][0], KIN_NUM_WHEELS * 3);
+        int64_t mp = max_abs(&k.jp[0][0], 3 * KIN_NUM_WHEELS);
+        TEST_ASSERT_TRUE(mj <= lim);
+        TEST_ASSERT_TRUE(mp <= lim);
+        TEST_ASSERT_TRUE(k.j_frac == KIN_FRAC_MAX || 2 * mj + 1 >= lim);
+        TEST_ASSERT_TRUE(k.jp_frac == KIN_FRAC_MAX || 2 * mp + 1 >= lim);
+        checked++;
+    }
+    TEST_ASSERT_TRUE(checked > 100);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -381,5 +427,6 @@ int main(void)
     RUN_TEST(test_rank_deficient_layouts_rejected);
     RUN_TEST(test_bad_radii_and_null_rejected);
     RUN_TEST(test_saturation_reported);
+    RUN_TEST(test_fraction_bits_are_the_most_that_fit);
     return UNITY_END();
 }
