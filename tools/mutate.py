@@ -392,7 +392,8 @@ def toml_str(s):
     return json.dumps(s)
 
 
-def report(args, areas, selected, results, gens, equivalents, elapsed, total_valid, rerun_note):
+def report(args, areas, selected, results, gens, equivalents, elapsed, total_valid, rerun_note,
+           interrupted=False):
     os.makedirs(args.out, exist_ok=True)
     rows, per_area = [], {}
     files = [src for a in areas for src in a.mutate if src in gens]
@@ -449,7 +450,8 @@ def report(args, areas, selected, results, gens, equivalents, elapsed, total_val
     print(f"excluded from the score: {len(equiv)} listed equivalent ({args.equivalent}), "
           f"{tce} trivially compiler-equivalent, {inv} invalid")
     if len(selected) < total_valid or untested:
-        print(f"sample: {len(selected) - untested} of {total_valid} mutants judged within {args.budget:.0f} s "
+        why = "before the interruption" if interrupted else f"within {args.budget:.0f} s"
+        print(f"sample: {len(selected) - untested} of {total_valid} mutants judged {why} "
               f"(seed {args.seed}); `make mutate MUTATE_BUDGET=...` for more")
     if rerun_note:
         print(rerun_note)
@@ -583,7 +585,8 @@ def main(argv):
         judged = {m["id"] for m in order if m["id"] in results}
         selected = [m for m in mutants if m["id"] in judged]
     shutil.rmtree(judge.root, ignore_errors=True)
-    report(args, areas, selected, results, gens, equivalents, time.monotonic() - t_start, total_valid, rerun_note)
+    report(args, areas, selected, results, gens, equivalents, time.monotonic() - t_start, total_valid, rerun_note,
+           interrupted)
     return 130 if interrupted else 0
 
 
