@@ -44,8 +44,6 @@ import time
 import tomllib
 from importlib import resources
 
-from tabulate import tabulate
-
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__))))
 from owmr.progress import Progress  # noqa: E402
 
@@ -394,6 +392,8 @@ def toml_str(s):
 
 def report(args, areas, selected, results, gens, equivalents, elapsed, total_valid, rerun_note,
            interrupted=False):
+    from tabulate import tabulate  # requirements-mutate.txt, like the tool itself
+
     os.makedirs(args.out, exist_ok=True)
     rows, per_area = [], {}
     files = [src for a in areas for src in a.mutate if src in gens]
