@@ -1986,6 +1986,160 @@ static void test_estop_needs_the_dlc(void)
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
 }
 
+/* ---- defaults, refusals and telemetry ------------------------------------------- */
+
+/* docs/firmware-node.md's defaults: node 1, 100 Hz, T_cmd 500 ms, T_fb
+ * 200 ms = 20 periods, heartbeat 100 ms, E2E resync 1000 ms, stop ramp
+ * 40 rad/s^2, status and telemetry every step, PRE-OPERATIONAL at boot. */
+static void test_default_config(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_UINT8(1, c.node_id);
+    TEST_ASSERT_FALSE(c.lockstep);
+    TEST_ASSERT_FALSE(c.autostart);
+    TEST_ASSERT_EQUAL_UINT32(100, c.rate_hz);
+    TEST_ASSERT_EQUAL_UINT32(500, c.cmd_timeout_ms);
+    TEST_ASSERT_EQUAL_UINT16(20, c.fb_timeout_steps);
+    TEST_ASSERT_EQUAL_UINT32(100, c.heartbeat_ms);
+    TEST_ASSERT_EQUAL_UINT32(1000, c.e2e_resync_ms);
+    TEST_ASSERT_EQUAL_UINT16(1, c.status_every);
+    TEST_ASSERT_EQUAL_UINT16(1, c.telemetry_every);
+    TEST_ASSERT_EQUAL_INT32(FX(40.0), c.stop_decel);
+    node_default_config(NULL);
+}
+
+/* A heading half out of its range, or a wheel speed of -32768 (outside
+ * +-32767), is refused and counted; the half does not latch. */
+static void test_out_of_range_halves_and_wheel_speeds_refused(void)
+{
+    node_t n;
+    node_config_t c = cfg_lockstep();
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_sp_pos(&n, &p, 1000, 4);
+    struct owmr_pose_sp_head_t h = {.theta = 4000, .setpoint_id = 4};
+    uint8_t b[8];
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(&n, &p.sp_head, OWMR_POSE_SP_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    struct owmr_pose_fb_head_t fh = {.theta = -4000, .sample_id = 0};
+    (void)owmr_pose_fb_head_pack(b, &fh, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_INVALID]);
+    struct owmr_wheel_fb1_t w = {.speed = -32768, .encoder = 5};
+    (void)owmr_wheel_fb1_pack(b, &w, sizeof b);
+    send(&n, &p.wfb[2], wheel_fb_id(N1, 2), b, 0);
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]);
+    TEST_ASSERT_EQUAL_UINT8(0, n.wheel_seen);
+    TEST_ASSERT_EQUAL_UINT32(0, n.encoder[2]);
+}
+
+/* In PRE-OPERATIONAL and STOPPED a setpoint latches too (to be driven
+ * after an NMT start); a ModeCmd reset outside FAULT/E-STOP keeps it and
+ * sends no EMCY. */
+static void test_setpoint_latches_before_start_and_survives_a_reset(void)
+{
+    node_t n;
+    node_config_t c = cfg_lockstep();
+    c.autostart = false;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    send_setpoint(&n, &p, 500, 0, 0, 1, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    drain(&n);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    drain(&n);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
+}
+
+/* A lone setpoint half refreshes T_cmd as a whole setpoint does: 40 periods
+ * after the latch a half arrives, and 49 more periods still drive. */
+static void test_lone_setpoint_half_refreshes_the_commander_timeout(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    send_setpoint(&n, &p, 1000, 0, 0, 2, 0);
+    for (int k = 0; k < 40; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    send_sp_pos(&n, &p, 1000, 9); /* no partner: nothing latches */
+    for (int k = 0; k < 49; k++) {
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+}
+
+/* A wheel channel going silent alone sends EMCY 0xFF11; a reset of
+ * communication leaves a latched FAULT as it is. */
+static void test_wheel_timeout_emcy_and_reset_communication_in_fault(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 5;
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    for (int k = 0; k < 10 && n.state == NODE_OPERATIONAL; k++) {
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        for (uint16_t i = 1; i < 4; i++) { /* channel 1 silent */
+            struct owmr_wheel_fb1_t m = {.speed = 0, .encoder = 1};
+            uint8_t b[8];
+            (void)owmr_wheel_fb1_pack(b, &m, sizeof b);
+            send(&n, &p.wfb[i], wheel_fb_id(N1, i), b, 0);
+        }
+        send_sync(&n, &p);
+        drain(&n);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    struct owmr_emcy_fw_t e;
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0xFF11, e.error_code);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+}
+
+/* TelemV carries the translation channel and TelemW the rotation: driving
+ * straight along x at heading 0, SI is 0 for rotation only. With no setpoint
+ * the errors read 0 even with a pose. */
+static void test_telemetry_channels(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    plant_step(&n, &p, true, true, 0);
+    const node_frame_t *v = find_id(OWMR_TELEM_V_ID(N1));
+    const node_frame_t *w = find_id(OWMR_TELEM_W_ID(N1));
+    TEST_ASSERT_NOT_NULL(v);
+    TEST_ASSERT_NOT_NULL(w);
+    struct owmr_telem_v_t tv;
+    struct owmr_telem_w_t tw;
+    TEST_ASSERT_EQUAL_INT(0, owmr_telem_v_unpack(&tv, v->data, v->dlc));
+    TEST_ASSERT_EQUAL_INT(0, owmr_telem_w_unpack(&tw, w->data, w->dlc));
+    TEST_ASSERT_TRUE(tv.si > 0);
+    TEST_ASSERT_EQUAL_UINT16(0, tw.si);
+
+    node_t q;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&q, &c, 0));
+    peer_init(&p);
+    send_pose_fb(&q, &p, 300, 400, 0, 0);
+    send_sync(&q, &p);
+    TEST_ASSERT_TRUE(q.pose_valid);
+    TEST_ASSERT_EQUAL_INT32(0, q.tm.dist_err);
+}
+
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
 {
     double e, h;
@@ -2020,6 +2174,12 @@ int main(void)
     RUN_TEST(test_commander_timeout_only_in_operational);
     RUN_TEST(test_drives_only_operational_with_all_feedback);
     RUN_TEST(test_estop_needs_the_dlc);
+    RUN_TEST(test_default_config);
+    RUN_TEST(test_out_of_range_halves_and_wheel_speeds_refused);
+    RUN_TEST(test_setpoint_latches_before_start_and_survives_a_reset);
+    RUN_TEST(test_lone_setpoint_half_refreshes_the_commander_timeout);
+    RUN_TEST(test_wheel_timeout_emcy_and_reset_communication_in_fault);
+    RUN_TEST(test_telemetry_channels);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
