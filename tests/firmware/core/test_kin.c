@@ -396,7 +396,9 @@ static void test_fraction_bits_are_the_most_that_fit(void)
     for (int t = 0; t < 200; t++) {
         kin_params_t p;
         kin_default_params(&p);
-        if (t > 0) {
+        if (t == 1) {
+            p.alpha[3] = 0;
+        } else if (t > 1) {
             for (int i = 0; i < KIN_NUM_WHEELS; i++) {
                 p.alpha[i] = rng_fx(-8.0, 8.0);
             }
@@ -408,6 +410,11 @@ static void test_fraction_bits_are_the_most_that_fit(void)
             continue;
         }
         int64_t mj = max_abs(&k.j[0][0], KIN_NUM_WHEELS * 3);
+        if (t == 1) {
+            /* Wheels 1 and 2 at 45 and 135 degrees, wheel 4 at 0: its
+             * 1/r = 20 is the largest entry, more than the others' 14.1. */
+            TEST_ASSERT_TRUE(mj > 0);
+        }
         int64_t mp = max_abs(&k.jp[0][0], 3 * KIN_NUM_WHEELS);
         TEST_ASSERT_TRUE(mj <= lim);
         TEST_ASSERT_TRUE(mp <= lim);

@@ -264,6 +264,19 @@ static void test_speed_along_the_direction(void)
     motion_step(&m, &at, &tgt, NULL, w, &tm);
     TEST_ASSERT_EQUAL_INT32(-70779, tm.body.vx);
     TEST_ASSERT_EQUAL_INT32(-94372, tm.body.vy);
+    /* Speeds whose exact components s 3/5 and s 4/5 end in .6 and .8 LSB
+     * (s = 1 mod 5), or in .8 and .4 LSB (s = 3 mod 5): each rounds to the
+     * nearest. */
+    static const fx_t speeds[] = {117966, 117968};
+    for (int i = 0; i < 2; i++) {
+        p.pid[MOTION_CH_TRANS].out_max = speeds[i];
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+        tgt = pose(FX(4.0), FX(2.0), 0);
+        motion_step(&m, &at, &tgt, NULL, w, &tm);
+        TEST_ASSERT_EQUAL_INT32(speeds[i], tm.cmd[MOTION_CH_TRANS]);
+        TEST_ASSERT_EQUAL_INT32((speeds[i] * 6 + 5) / 10, tm.body.vx);
+        TEST_ASSERT_EQUAL_INT32((speeds[i] * 8 + 5) / 10, tm.body.vy);
+    }
 }
 
 /* Nothing commanded: the BLS's first step outputs 0 (its gains start at
@@ -343,6 +356,47 @@ static void test_acceleration_limit_scales_the_change(void)
     TEST_ASSERT_EQUAL_INT32(m.dv_max / 5 * 3, tm.body.vx);
     TEST_ASSERT_EQUAL_INT32(m.dv_max / 5 * 4, tm.body.vy);
     TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_ACC_LIMIT, tm.flags);
+    /* A change whose scaled components are not whole LSBs: each is the
+     * integer nearest to dv_max a / |a|, checked exactly as
+     * (2 e - 1)^2 |a|^2 <= (2 dv_max a)^2 < (2 e + 1)^2 |a|^2. */
+    init_default(MOTION_CTRL_BLS);
+    motion_twist_t odd = {30133, 52429, 0};
+    motion_step(&m, &at, &at, &odd, w, &tm);
+    const int64_t n2 = (int64_t)odd.vx * odd.vx + (int64_t)odd.vy * odd.vy;
+    const fx_t comp[2] = {odd.vx, odd.vy};
+    const fx_t got[2] = {tm.body.vx, tm.body.vy};
+    for (int i = 0; i < 2; i++) {
+        int64_t e = got[i];
+        int64_t t = 2 * (int64_t)m.dv_max * comp[i];
+        TEST_ASSERT_TRUE((2 * e - 1) * (2 * e - 1) * n2 <= t * t);
+        TEST_ASSERT_TRUE(t * t < (2 * e + 1) * (2 * e + 1) * n2);
+    }
+}
+
+/* A wheel speed of exactly -32768 rad/s is not a saturation of the
+ * kinematics, and wheel scaling takes its magnitude as the largest: R / r =
+ * 4 and omega = -8192 rad/s give -32768 on every wheel. */
+static void test_wheel_at_the_bottom_of_the_range(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.kin.wheel_radius_m = FX(0.05);
+    p.kin.mount_radius_m = 4 * p.kin.wheel_radius_m; /* R / r exactly 4 */
+    p.dt = FX_ONE;
+    p.w_max = FX(10000.0);
+    p.alpha_max = FX(10000.0);
+    p.wheel_max = FX(30000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_twist_t spin = {0, 0, FX(-8192.0)};
+    motion_step(&m, &at, &at, &spin, w, &tm);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_WHEEL_SCALE, tm.flags);
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        TEST_ASSERT_TRUE(w[i] < 0 && w[i] >= -p.wheel_max);
+    }
+    TEST_ASSERT_INT32_WITHIN(1, p.wheel_max, max_abs4(w));
 }
 
 /* Wheel speeds past the Q16.16 range make the inverse kinematics fail: the
@@ -632,6 +686,7 @@ int main(void)
     RUN_TEST(test_limits_act_only_past_the_limit);
     RUN_TEST(test_acceleration_limit_scales_the_change);
     RUN_TEST(test_kinematics_error_stops);
+    RUN_TEST(test_wheel_at_the_bottom_of_the_range);
     RUN_TEST(test_far_target_saturates);
     RUN_TEST(test_direction_in_body_frame);
     RUN_TEST(test_velocity_and_acceleration_limits);
