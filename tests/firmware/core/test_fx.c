@@ -483,17 +483,18 @@ static void test_sigmoid(void)
 /* ---- exact integer references ------------------------------------------- */
 
 /* The inline functions have external definitions too (fx.h): called through
- * pointers they give what the inline ones give. */
+ * pointers they give what the inline ones give. The pointers are volatile
+ * so that the calls cannot be inlined back. */
 static void test_external_definitions(void)
 {
-    fx_t (*add)(fx_t, fx_t) = fx_add;
-    fx_t (*sub)(fx_t, fx_t) = fx_sub;
-    fx_t (*neg)(fx_t) = fx_neg;
-    fx_t (*abs_)(fx_t) = fx_abs;
-    fx_t (*mul)(fx_t, fx_t) = fx_mul;
-    fx_t (*min)(fx_t, fx_t) = fx_min;
-    fx_t (*max)(fx_t, fx_t) = fx_max;
-    fx_t (*clamp)(fx_t, fx_t, fx_t) = fx_clamp;
+    fx_t (*volatile add)(fx_t, fx_t) = fx_add;
+    fx_t (*volatile sub)(fx_t, fx_t) = fx_sub;
+    fx_t (*volatile neg)(fx_t) = fx_neg;
+    fx_t (*volatile abs_)(fx_t) = fx_abs;
+    fx_t (*volatile mul)(fx_t, fx_t) = fx_mul;
+    fx_t (*volatile min)(fx_t, fx_t) = fx_min;
+    fx_t (*volatile max)(fx_t, fx_t) = fx_max;
+    fx_t (*volatile clamp)(fx_t, fx_t, fx_t) = fx_clamp;
     TEST_ASSERT_EQUAL_INT32(FX_MAX, add(FX_MAX, 1));
     TEST_ASSERT_EQUAL_INT32(FX_MIN, sub(FX_MIN, 1));
     TEST_ASSERT_EQUAL_INT32(FX_MAX, neg(FX_MIN));
