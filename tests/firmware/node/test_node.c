@@ -2140,6 +2140,165 @@ static void test_telemetry_channels(void)
     TEST_ASSERT_EQUAL_INT32(0, q.tm.dist_err);
 }
 
+/* ---- reports, re-entries and the controlled stop ------------------------------------- */
+
+/* The heartbeat's NMT state in STOPPED is 0x04 (CANopen), the EMCY carries
+ * the node state, FwDiag the CAN error count, and the E-STOP fault bit is
+ * set with the others kept. */
+static void test_reports_carry_states_and_counts(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n); /* the boot-up message */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 1);
+    node_poll(&n, 1000);
+    drain(&n);
+    const node_frame_t *hb = find_id(OWMR_HB_FW_ID(N1));
+    TEST_ASSERT_NOT_NULL(hb);
+    TEST_ASSERT_EQUAL_HEX8(OWMR_NMT_STATE_STOPPED, hb->data[0]);
+    TEST_ASSERT_EQUAL_UINT8(NODE_STOPPED, hb->data[1]);
+    node_can_error(&n, NODE_CANERR_OTHER, 1001);
+    node_can_error(&n, NODE_CANERR_OTHER, 1002);
+    send_mode(&n, &p, 0, 1, 1, 0, 1003);
+    drain(&n);
+    struct owmr_emcy_fw_t e;
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, e.node_state);
+    TEST_ASSERT_EQUAL_UINT8(NODE_FAULT_ESTOP | NODE_FAULT_CAN_ERROR, n.faults);
+    node_poll(&n, 5000);
+    drain(&n);
+    const node_frame_t *dg = find_id(OWMR_FW_DIAG_ID(N1));
+    TEST_ASSERT_NOT_NULL(dg);
+    struct owmr_fw_diag_t d;
+    TEST_ASSERT_EQUAL_INT(0, owmr_fw_diag_unpack(&d, dg->data, dg->dlc));
+    TEST_ASSERT_EQUAL_UINT8(2, d.can_errors);
+    node_frame_t f;
+    TEST_ASSERT_FALSE(node_tx_pop(NULL, &f));
+    node_poll(&n, 9000);
+    TEST_ASSERT_FALSE(node_tx_pop(&n, NULL));
+    TEST_ASSERT_TRUE(node_tx_pop(&n, &f));
+}
+
+/* Entering OPERATIONAL again forgets the feedback: after NMT stop and start
+ * the pose must be heard again, and a pose half from before the start does
+ * not pair with one after it. */
+static void test_feedback_forgotten_on_reentering_operational(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    TEST_ASSERT_TRUE(n.pose_valid);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 0);
+    struct owmr_pose_fb_pos_t a = {.x = 100, .y = 0, .sample_id = 77};
+    uint8_t b[8];
+    (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
+    send(&n, &p.pfb_pos, OWMR_POSE_FB_POS_ID(N1), b, 0);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    TEST_ASSERT_FALSE(n.pose_valid);
+    struct owmr_pose_fb_head_t h = {.theta = 0, .sample_id = 77};
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_FALSE(n.pose_valid);
+}
+
+/* An e-stop in FAULT keeps the state to return to: OPERATIONAL -> FAULT
+ * (feedback silent) -> E-STOP -> reset goes back to OPERATIONAL. */
+static void test_estop_in_fault_resumes_the_state_before(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 3;
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    for (int k = 0; k < 5; k++) {
+        plant_step(&n, &p, false, true, 0);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+}
+
+/* A reset of communication resynchronises the receivers and keeps the
+ * identifiers; a frame too long for CAN to an unknown identifier is still
+ * counted as a DLC error. */
+static void test_reset_communication_keeps_ids_and_dlc_checked_first(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    uint16_t before[NODE_RX_COUNT + 1];
+    uint16_t after[NODE_RX_COUNT + 1];
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u, node_rx_ids(&n, before, NODE_RX_COUNT + 1u));
+    const node_t copy = n;
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 1);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u, node_rx_ids(&n, after, NODE_RX_COUNT + 1u));
+    TEST_ASSERT_EQUAL_HEX16_ARRAY(before, after, NODE_RX_COUNT + 1u);
+    TEST_ASSERT_EQUAL_HEX16_ARRAY(copy.tx_id, n.tx_id, NODE_TX_COUNT);
+    const uint8_t nine[9] = {0};
+    node_rx(&n, 0x123, 9, nine, 2);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
+    node_rx(&n, 0x123, 4, NULL, 3);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_DLC]);
+}
+
+/* The controlled stop scales all four wheels together so the largest drops
+ * by stop_decel dt: 10 rad/s at 40 rad/s^2 and dt = 655 LSB (10 ms) drops
+ * by 40 * 655 LSB and keeps (10 - 40 * 655 / 65536) / 10 of every wheel. A
+ * ramp too small for one LSB per period still takes one. */
+static void test_ramp_down_scales_all_wheels(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    const fx_t w0[4] = {FX(-3.0), FX(10.0), FX(2.0), FX(1.0)};
+    for (int i = 0; i < 4; i++) {
+        n.wheels[i] = w0[i];
+    }
+    send_sync(&n, &p); /* OPERATIONAL without a setpoint: ramped */
+    TEST_ASSERT_EQUAL_INT32(655, n.cfg.motion.dt);
+    for (int i = 0; i < 4; i++) {
+        const int64_t keep = FX(10.0) - 40 * 655;
+        TEST_ASSERT_INT32_WITHIN(1, (fx_t)((int64_t)w0[i] * keep / FX(10.0)), n.wheels[i]);
+    }
+    c.stop_decel = 1; /* 1 LSB/s^2 * 10 ms rounds to 0 */
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_init(&p);
+    n.wheels[0] = 2;
+    n.wheels[1] = -1;
+    send_sync(&n, &p);
+    send_sync(&n, &p);
+    for (int i = 0; i < 4; i++) {
+        TEST_ASSERT_EQUAL_INT32(0, n.wheels[i]);
+    }
+}
+
+/* With a setpoint but no pose yet, the errors are not reported. */
+static void test_no_errors_without_a_pose(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 1500, 0, 0, 1, 0);
+    send_sync(&n, &p);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_EQUAL_INT32(0, n.tm.dist_err);
+}
+
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
 {
     double e, h;
@@ -2180,6 +2339,12 @@ int main(void)
     RUN_TEST(test_lone_setpoint_half_refreshes_the_commander_timeout);
     RUN_TEST(test_wheel_timeout_emcy_and_reset_communication_in_fault);
     RUN_TEST(test_telemetry_channels);
+    RUN_TEST(test_reports_carry_states_and_counts);
+    RUN_TEST(test_feedback_forgotten_on_reentering_operational);
+    RUN_TEST(test_estop_in_fault_resumes_the_state_before);
+    RUN_TEST(test_reset_communication_keeps_ids_and_dlc_checked_first);
+    RUN_TEST(test_ramp_down_scales_all_wheels);
+    RUN_TEST(test_no_errors_without_a_pose);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
