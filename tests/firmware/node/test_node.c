@@ -2245,6 +2245,10 @@ static void test_reset_communication_keeps_ids_and_dlc_checked_first(void)
     TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u, node_rx_ids(&n, after, NODE_RX_COUNT + 1u));
     TEST_ASSERT_EQUAL_HEX16_ARRAY(before, after, NODE_RX_COUNT + 1u);
     TEST_ASSERT_EQUAL_HEX16_ARRAY(copy.tx_id, n.tx_id, NODE_TX_COUNT);
+    for (unsigned i = 0; i < NODE_TX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_HEX16(copy.tx[i].data_id, n.tx[i].data_id);
+        TEST_ASSERT_EQUAL_UINT8(copy.tx[i].dlc, n.tx[i].dlc);
+    }
     const uint8_t nine[9] = {0};
     node_rx(&n, 0x123, 9, nine, 2);
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
