@@ -7,6 +7,7 @@ firmware node, the plant and the owmr tools run as their own processes.
 
 import contextlib
 import os
+import socket
 import subprocess
 import sys
 import time
@@ -33,9 +34,20 @@ def proto():
     return p.Protocol()
 
 
+# The reader's socket buffer: several seconds of the loop's traffic (about
+# 1500 frames/s), so that a test which sends frames for a while before it
+# reads them back loses none.
+READER_RCVBUF = 16 << 20
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)  # Linux's value; the module may not name it
+
+
 @pytest.fixture
 def bus(channel):
     b = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
+    try:
+        b.socket.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, READER_RCVBUF)
+    except PermissionError:
+        b.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, READER_RCVBUF)
     yield b
     b.shutdown()
 
@@ -68,11 +80,21 @@ def wait_status(cmd, predicate, timeout, what):
     return cmd.status
 
 
-class BusReader:
-    """Collects decoded frames of chosen messages from a bus for a while."""
+# How long a reader may take, beyond a window, to read the frames queued in it.
+BACKLOG_S = 60.0
 
-    def __init__(self, bus, proto):
+
+class BusReader:
+    """Collects decoded frames of chosen messages from a bus for a while. With
+    ``watch`` (message names), the kernel passes only those to the socket, so a
+    slow reader keeps up with the bus."""
+
+    def __init__(self, bus, proto, watch=None):
         self.bus, self.proto = bus, proto
+        self.window_end = None
+        if watch is not None:
+            bus.set_filters([{"can_id": proto.frame_id(n), "can_mask": 0x7FF, "extended": False} for n in watch])
+            self.drain()
 
     def drain(self, limit=1_000_000):
         """Drops the frames queued so far (the socket fills while a test waits)."""
@@ -80,23 +102,39 @@ class BusReader:
             if self.bus.recv(timeout=0.0) is None:
                 return
 
-    def collect(self, names, duration, since=None):
-        """Frames received from now on (or from the epoch time ``since``) for ``duration`` s;
-        older queued ones are skipped."""
+    def collect(self, names, duration, since=None, running=None):
+        """The frames of ``names`` received from now on (or from the epoch time ``since``)
+        until ``duration`` s from now; with ``running``, until ``duration`` s after
+        running() turns false. The window is in the kernel's receive times, so a reader
+        that falls behind reads its backlog instead of cutting the window short. Each
+        decoded frame has its receive time (epoch seconds) under "_t"; the window's end
+        is kept in ``window_end``, where a later collect can go on from."""
         ids = {self.proto.frame_id(n): n for n in names}
         out = {n: [] for n in names}
         if since is None:
             since = time.time()  # socketcan timestamps are the kernel's receive time, epoch seconds
             self.drain()
-        end = time.monotonic() + duration
-        while time.monotonic() < end:
+        until = time.time() + duration
+        give_up = time.monotonic() + duration + BACKLOG_S
+        while True:
+            if running is not None and running():
+                until = time.time() + duration
+                give_up = time.monotonic() + duration + BACKLOG_S
             msg = self.bus.recv(timeout=0.05)
-            if msg is None or msg.arbitration_id not in ids or msg.timestamp < since:
+            if msg is None:
+                if (time.time() >= until and (running is None or not running())) or time.monotonic() > give_up:
+                    break
+                continue
+            if msg.timestamp >= until:
+                break
+            if msg.arbitration_id not in ids or msg.timestamp < since:
                 continue
             try:
-                out[ids[msg.arbitration_id]].append(self.proto.decode(msg.arbitration_id, msg.data)[1])
+                fields = self.proto.decode(msg.arbitration_id, msg.data)[1]
+                out[ids[msg.arbitration_id]].append({**fields, "_t": msg.timestamp})
             except p.ProtocolError:
                 pass
+        self.window_end = until
         return out
 
 

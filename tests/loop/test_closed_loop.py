@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from owmr import protocol as p
 from owmr.lcmlog import read_states, state_payloads
 from owmr.metrics import distance_error, heading_error
 from owmr.run import DEFAULTS, run_scenario
@@ -25,6 +26,10 @@ def test_goto_reaches_and_holds(controller, channel, tmp_path):
                        channel, str(tmp_path), quiet=True)
     s = read_states(log)
     assert len(s["t"]) == 2500
+    # The firmware ran the controller asked for: every FwStatus the plant logged says so.
+    reported = s["fw_controller"][s["fw_controller"] >= 0]
+    assert len(reported) > 0.9 * len(s["t"]), "the firmware's FwStatus is missing from the log"
+    assert (reported == p.CONTROLLERS[controller]).all(), f"{controller}: firmware reports {set(reported)}"
     d = distance_error(s)
     h = np.abs(heading_error(s))
     assert d[0] == pytest.approx(math.hypot(12.0, 11.0), abs=1e-6)
