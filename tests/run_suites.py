@@ -165,7 +165,7 @@ def run_suite(name, spec, log_dir):
     for _, path in reports:
         if os.path.exists(path):
             os.remove(path)
-    cmd = [os.environ.get("MAKE", "make"), "--no-print-directory", f"suite-{name}"]
+    cmd = [os.environ.get("MAKE", "make"), "--no-print-directory", f"suite-{name}", f"TEST_LOGS={log_dir}"]
     print(f"==> suite {name}", flush=True)
     chunks = []
     with open(os.path.join(log_dir, f"{name}.log"), "w") as log:
