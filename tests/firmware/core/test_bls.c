@@ -169,6 +169,8 @@ static void test_init_parameter_limits(void)
     q = p;
     q.err_norm = 1;
     TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
+    q.err_norm = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
     q = p;
     q.alpha = 0;
     TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
@@ -301,6 +303,27 @@ static void test_reward_reciprocal_within_one_lsb(void)
         }
     }
     TEST_ASSERT_TRUE(checked > 100);
+}
+
+/* G_OFC is bounded above too: with G_A at its bound 20 and g_ofc_max = 5,
+ * MO = (G_A - G_OFC) SI stays above the reward (at most 10) while G_OFC < 10,
+ * so Eq. 8 drives G_OFC up, to g_ofc_max and no further. */
+static void test_ofc_gain_bounded_above(void)
+{
+    bls_params_t p;
+    bls_default_params(&p, BLS_CH_TRANS);
+    p.g_a_init = p.g_a_max;
+    p.g_ofc_max = FX(5.0);
+    p.g_ofc_init = -p.g_ofc_max;
+    bls_t s;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &p));
+    fx_t top = -p.g_ofc_max;
+    for (int i = 0; i < 400; i++) {
+        bls_step(&s, FX(5.0));
+        TEST_ASSERT_TRUE(s.g_ofc <= p.g_ofc_max);
+        top = s.g_ofc > top ? s.g_ofc : top;
+    }
+    TEST_ASSERT_EQUAL_INT32(p.g_ofc_max, top);
 }
 
 /* First step: the integral of MO is 0, so 1/(SI I) is unbounded and the
@@ -603,6 +626,7 @@ int main(void)
     RUN_TEST(test_sign_of_the_smallest_errors);
     RUN_TEST(test_integral_floor);
     RUN_TEST(test_reward_reciprocal_within_one_lsb);
+    RUN_TEST(test_ofc_gain_bounded_above);
     RUN_TEST(test_first_step_reward_is_bounded);
     RUN_TEST(test_zero_error_keeps_gains);
     RUN_TEST(test_reward_formula);

@@ -578,6 +578,9 @@ static void test_hypot_exact(void)
  * rounded half away from zero to 16 fraction bits, at every angle. */
 static void test_sincos_rounds_the_q30_result(void)
 {
+    int32_t only;
+    fx_sincos_q30(FX_ONE, NULL, &only); /* either output may be left out */
+    fx_sincos_q30(FX_ONE, &only, NULL);
     for (int32_t a = -FX_TWO_PI; a <= FX_TWO_PI; a += 7) {
         int32_t s30;
         int32_t c30;

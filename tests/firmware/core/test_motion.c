@@ -220,6 +220,24 @@ static void test_pid_derivative_on_progress(void)
         {7, 1, -5}, /* 25/5 = 5 exactly */
         {0, 0, 0},  /* no move, no progress */
     };
+    /* At the target there is no direction, so no progress; one LSB away the
+     * progress is the move along that LSB. */
+    {
+        motion_pose_t a = pose(FX(1.0), FX(1.0), 0);
+        motion_pose_t b = pose(FX(1.0) + 5, FX(1.0), 0);
+        fx_t w0[KIN_NUM_WHEELS];
+        motion_telemetry_t t0;
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+        motion_step(&m, &a, &b, NULL, w0, &t0);
+        motion_step(&m, &b, &b, NULL, w0, &t0);
+        TEST_ASSERT_EQUAL_INT32(0, m.pid[MOTION_CH_TRANS].d_term);
+        motion_pose_t c = pose(b.x + 1, b.y, 0);
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+        motion_step(&m, &a, &c, NULL, w0, &t0);
+        motion_step(&m, &b, &c, NULL, w0, &t0);
+        TEST_ASSERT_EQUAL_INT32(1, t0.dist_err);
+        TEST_ASSERT_EQUAL_INT32(-5, m.pid[MOTION_CH_TRANS].d_term);
+    }
     fx_t w[KIN_NUM_WHEELS];
     motion_telemetry_t tm;
     for (unsigned i = 0; i < sizeof moves / sizeof moves[0]; i++) {
@@ -338,6 +356,58 @@ static void test_limits_act_only_past_the_limit(void)
     turn.wz = -2 * m.dw_max - 1;
     motion_step(&m, &at, &at, &turn, w, &tm);
     TEST_ASSERT_EQUAL_INT32(-2 * m.dw_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_ACC_LIMIT, tm.flags);
+}
+
+/* The rotation into the body frame is rounded once: b = round((v . (cos,
+ * sin)) / 2^16) with the cosine and sine of fx_sincos, checked exactly for
+ * a heading of 0.7 rad. */
+static void test_body_frame_rounded_once(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.a_max = FX(1000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, FX(0.7));
+    motion_twist_t ff = {FX(0.6) + 3, FX(-0.45) + 7, 0};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    fx_t sn;
+    fx_t c;
+    fx_sincos(at.theta, &sn, &c);
+    int64_t bx = ((int64_t)ff.vx * c + (int64_t)ff.vy * sn + 0x8000) >> 16;
+    int64_t by = ((int64_t)ff.vy * c - (int64_t)ff.vx * sn + 0x8000) >> 16;
+    TEST_ASSERT_EQUAL_INT32((fx_t)bx, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32((fx_t)by, tm.body.vy);
+}
+
+/* Exactly on the yaw-rate limit from below, or a change of exactly dv_max,
+ * is not past the limit; a change one hair above dv_max that rounds to it
+ * is flagged and kept. */
+static void test_limits_exactly_reached(void)
+{
+    motion_params_t p;
+    motion_default_params(&p);
+    p.alpha_max = FX(1000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    fx_t w[KIN_NUM_WHEELS];
+    motion_telemetry_t tm;
+    motion_pose_t at = pose(0, 0, 0);
+    motion_twist_t ff = {0, 0, -p.w_max};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(-p.w_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    ff = (motion_twist_t){m.dv_max, 0, 0};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(m.dv_max, tm.body.vx);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
+    ff = (motion_twist_t){m.dv_max, 1, 0};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(m.dv_max, tm.body.vx);
+    TEST_ASSERT_EQUAL_INT32(1, tm.body.vy);
     TEST_ASSERT_EQUAL_UINT32(MOTION_FLAG_ACC_LIMIT, tm.flags);
 }
 
@@ -550,6 +620,7 @@ static void test_wheel_scaling_keeps_direction(void)
             /* The body command is scaled with the wheels. */
             TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.vx * p.wheel_max / ma), tb.body.vx);
             TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.vy * p.wheel_max / ma), tb.body.vy);
+            TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.wz * p.wheel_max / ma), tb.body.wz);
         } else {
             for (int i = 0; i < KIN_NUM_WHEELS; i++) {
                 TEST_ASSERT_EQUAL_INT32(wa[i], wb[i]);
@@ -586,6 +657,9 @@ static void test_extreme_inputs(void)
     motion_step(&m, NULL, &z, NULL, w, &tm);
     TEST_ASSERT_EQUAL_INT32(0, w[0]);
     motion_step(NULL, &z, &z, NULL, w, &tm);
+    w[0] = FX_ONE;
+    motion_step(&m, &z, NULL, NULL, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(0, w[0]);
     motion_step(&m, &z, &z, NULL, NULL, &tm);
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, motion_set_controller(NULL, MOTION_CTRL_PID));
     motion_reset(NULL);
@@ -687,6 +761,8 @@ int main(void)
     RUN_TEST(test_acceleration_limit_scales_the_change);
     RUN_TEST(test_kinematics_error_stops);
     RUN_TEST(test_wheel_at_the_bottom_of_the_range);
+    RUN_TEST(test_body_frame_rounded_once);
+    RUN_TEST(test_limits_exactly_reached);
     RUN_TEST(test_far_target_saturates);
     RUN_TEST(test_direction_in_body_frame);
     RUN_TEST(test_velocity_and_acceleration_limits);
