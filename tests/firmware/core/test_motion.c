@@ -238,6 +238,24 @@ static void test_pid_derivative_on_progress(void)
         TEST_ASSERT_EQUAL_INT32(1, t0.dist_err);
         TEST_ASSERT_EQUAL_INT32(-5, m.pid[MOTION_CH_TRANS].d_term);
     }
+    /* The rotation's D is on the heading change: with kd = dt, D = -3 LSB
+     * for a turn of +3 LSB. */
+    {
+        motion_params_t q = p;
+        q.pid[MOTION_CH_ROT].kp = 0;
+        q.pid[MOTION_CH_ROT].ki = 0;
+        q.pid[MOTION_CH_ROT].kd = q.dt;
+        q.pid[MOTION_CH_ROT].d_tf = 0;
+        TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &q));
+        motion_pose_t a = pose(0, 0, FX(0.5));
+        motion_pose_t b = pose(0, 0, FX(0.5) + 3);
+        motion_pose_t tgt = pose(0, 0, FX(1.0));
+        fx_t w0[KIN_NUM_WHEELS];
+        motion_telemetry_t t0;
+        motion_step(&m, &a, &tgt, NULL, w0, &t0);
+        motion_step(&m, &b, &tgt, NULL, w0, &t0);
+        TEST_ASSERT_EQUAL_INT32(-3, m.pid[MOTION_CH_ROT].d_term);
+    }
     fx_t w[KIN_NUM_WHEELS];
     motion_telemetry_t tm;
     for (unsigned i = 0; i < sizeof moves / sizeof moves[0]; i++) {
@@ -621,6 +639,11 @@ static void test_wheel_scaling_keeps_direction(void)
             TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.vx * p.wheel_max / ma), tb.body.vx);
             TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.vy * p.wheel_max / ma), tb.body.vy);
             TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)ta.body.wz * p.wheel_max / ma), tb.body.wz);
+            /* And so is the stored world-frame command. */
+            TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)big.prev_cmd.vx * p.wheel_max / ma),
+                                     m.prev_cmd.vx);
+            TEST_ASSERT_INT32_WITHIN(2, (fx_t)((int64_t)big.prev_cmd.vy * p.wheel_max / ma),
+                                     m.prev_cmd.vy);
         } else {
             for (int i = 0; i < KIN_NUM_WHEELS; i++) {
                 TEST_ASSERT_EQUAL_INT32(wa[i], wb[i]);
