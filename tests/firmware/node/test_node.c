@@ -2267,7 +2267,7 @@ static void test_ramp_down_scales_all_wheels(void)
     peer_t p;
     peer_init(&p);
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
-    const fx_t w0[4] = {FX(-3.0), FX(10.0), FX(2.0), FX(1.0)};
+    const fx_t w0[4] = {FX(10.0), FX(-3.0), FX(2.0), FX(1.0)};
     for (int i = 0; i < 4; i++) {
         n.wheels[i] = w0[i];
     }
@@ -2301,6 +2301,360 @@ static void test_no_errors_without_a_pose(void)
     send_sync(&n, &p);
     TEST_ASSERT_TRUE(n.sp_valid);
     TEST_ASSERT_EQUAL_INT32(0, n.tm.dist_err);
+}
+
+/* ---- more of the state machine's edges ---------------------------------------------- */
+
+static void send_pose_halves(node_t *n, peer_t *p, int32_t x_mm, int16_t th, uint8_t pos_id,
+                             uint8_t head_id, bool pos, bool head)
+{
+    uint8_t b[8];
+    if (pos) {
+        struct owmr_pose_fb_pos_t a = {.x = x_mm, .y = 0, .sample_id = pos_id};
+        (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
+        send(n, &p->pfb_pos, OWMR_POSE_FB_POS_ID(p->node), b, 0);
+    }
+    if (head) {
+        struct owmr_pose_fb_head_t h = {.theta = th, .sample_id = head_id};
+        (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+        send(n, &p->pfb_head, OWMR_POSE_FB_HEAD_ID(p->node), b, 0);
+    }
+}
+
+/* Halves pair only on equal ids, and a half is used once, for setpoints and
+ * pose feedback alike. */
+static void test_halves_pair_on_equal_ids_once(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_sp_pos(&n, &p, 1000, 5);
+    send_sp_head(&n, &p, 3);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    send_sp_pos(&n, &p, 1000, 3);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    struct owmr_pose_sp_head_t h = {.theta = 500, .setpoint_id = 3};
+    uint8_t b[8];
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(&n, &p.sp_head, OWMR_POSE_SP_HEAD_ID(N1), b, 0);
+    TEST_ASSERT_EQUAL_INT32(0, n.sp.theta); /* a lone half: not latched */
+
+    send_pose_halves(&n, &p, 1000, 0, 9, 8, false, true);
+    send_pose_halves(&n, &p, 1000, 0, 9, 8, true, false);
+    TEST_ASSERT_FALSE(n.pose_valid);
+    send_pose_halves(&n, &p, 1500, 100, 7, 7, true, true);
+    TEST_ASSERT_TRUE(n.pose_valid);
+    send_pose_halves(&n, &p, 2500, 300, 7, 7, true, false);
+    TEST_ASSERT_INT32_WITHIN(1, FX(1.5), n.pose.x);
+    send_pose_halves(&n, &p, 2500, 300, 7, 7, false, true);
+    TEST_ASSERT_INT32_WITHIN(1, FX(2.5), n.pose.x); /* now both halves of sample 7 again */
+    n.pose_valid = false;
+    send_pose_halves(&n, &p, 2500, 300, 7, 7, false, true);
+    TEST_ASSERT_FALSE(n.pose_valid);
+}
+
+/* Negative millimetres round to the nearest LSB too: -2 mm is -131.07 LSB. */
+static void test_negative_setpoint_rounds(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, -2, -3, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT32(-131, n.sp.x);
+    TEST_ASSERT_EQUAL_INT32(-197, n.sp.y); /* -196.61 */
+}
+
+/* Frames carry zeros past their DLC; FwStatus saturates the overrun count
+ * and reports stopping and lockstep as they are; the heartbeat says 0x05 in
+ * OPERATIONAL; EMCY carries the fault bits. */
+static void test_frame_fields(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    node_overrun(&n, 70000u);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_tick(&n, 10));
+    drain(&n);
+    const node_frame_t *sy = find_id(OWMR_SYNC_ID);
+    TEST_ASSERT_NOT_NULL(sy);
+    for (int i = sy->dlc; i < 8; i++) {
+        TEST_ASSERT_EQUAL_HEX8(0, sy->data[i]);
+    }
+    struct owmr_fw_status_t st = last_status();
+    TEST_ASSERT_EQUAL_UINT16(0xFFFF, st.overruns);
+    TEST_ASSERT_EQUAL_UINT8(0, st.stopping);
+    TEST_ASSERT_EQUAL_UINT8(0, st.lockstep);
+    node_poll(&n, 1000);
+    drain(&n);
+    const node_frame_t *hb = find_id(OWMR_HB_FW_ID(N1));
+    TEST_ASSERT_NOT_NULL(hb);
+    TEST_ASSERT_EQUAL_HEX8(OWMR_NMT_STATE_OPERATIONAL, hb->data[0]);
+    peer_t p;
+    peer_init(&p);
+    send_mode(&n, &p, 0, 1, 1, 0, 1001);
+    drain(&n);
+    struct owmr_emcy_fw_t e;
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_UINT8(n.faults, e.faults);
+    TEST_ASSERT_TRUE((e.faults & NODE_FAULT_OVERRUN) != 0);
+    node_overrun(NULL, 1);
+    node_tx_dropped(NULL, 1);
+    /* Counts saturate rather than wrap. */
+    n.rej[NODE_REJ_DLC] = UINT32_MAX;
+    node_rx(&n, 0x123, 9, sy->data, 1002);
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, n.rej[NODE_REJ_DLC]);
+    /* In lockstep FwStatus says so. */
+    node_config_t l = cfg_lockstep();
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &l, 0));
+    peer_init(&p);
+    send_sync(&n, &p);
+    drain(&n);
+    TEST_ASSERT_EQUAL_UINT8(1, last_status().lockstep);
+}
+
+/* A second e-stop changes nothing (no second EMCY, the state to resume
+ * kept); the reset clears the T_cmd bit and the feed-forward latched
+ * meanwhile. */
+static void test_second_estop_and_reset_clears(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    for (uint32_t k = 0; k <= n.cmd_timeout_steps; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_TRUE(n.stopping);
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    TEST_ASSERT_FALSE(n.stopping);
+    drain(&n);
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
+    send_vel_ff(&n, &p, 500, 0, 0, 0);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_CMD_TIMEOUT);
+    TEST_ASSERT_EQUAL_INT32(0, n.ff.vx);
+}
+
+/* A feedback FAULT discards the setpoint and ends a controlled stop at
+ * once; NMT start, stop and pre-operational are refused in FAULT; the pose
+ * timeout's code wins over a wheel timeout in the same period. */
+static void test_fault_discards_and_refuses(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 3;
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, c);
+    p.hb_every = 0;
+    n.stopping = true;
+    for (int k = 0; k < 4 && n.state == NODE_OPERATIONAL; k++) {
+        send_sync(&n, &p); /* pose and wheels silent */
+        drain(&n);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    TEST_ASSERT_FALSE(n.stopping);
+    struct owmr_emcy_fw_t e;
+    last_emcy(&e);
+    TEST_ASSERT_EQUAL_HEX16(0xFF10, e.error_code);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+}
+
+/* After a reset of communication every receiver accepts a counter it saw
+ * before as a fresh start, the NMT slot included. */
+static void test_reset_communication_resynchronises(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_hb(&n, &p, 0);
+    p.hb.counter = (uint8_t)((p.hb.counter + 15u) % 16u); /* the same counter again */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 1);
+    p.nmt.counter = (uint8_t)((p.nmt.counter + 15u) % 16u);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 2);
+    send_hb(&n, &p, 3);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_REPEAT]);
+}
+
+/* More configuration bounds: the highest node id is valid, a negative stop
+ * ramp is not. */
+static void test_config_more_bounds(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.node_id = OWMR_NODE_ID_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    node_default_config(&c);
+    c.stop_decel = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, node_init(&n, &c, 0));
+}
+
+/* ModeCmd switches back from PID to BLS; a switch is kept by an NMT reset
+ * node. */
+static void test_controller_switch_both_ways(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_mode(&n, &p, MOTION_CTRL_PID, 1, 0, 0, 0);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.motion.ctrl);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_NODE_CHOICE, 0, 1);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.motion.ctrl);
+    peer_init(&p);
+    send_mode(&n, &p, MOTION_CTRL_BLS, 1, 0, 0, 2);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_BLS, n.motion.ctrl);
+}
+
+/* Wheel feedback keeps the measured speed; a silent wheel faults in the
+ * period after fb_timeout_steps periods without its frame, and one never
+ * heard of does not. */
+static void test_wheel_feedback_speed_and_timeout(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 4;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    struct owmr_wheel_fb1_t w = {.speed = 1234, .encoder = 1};
+    uint8_t b[8];
+    (void)owmr_wheel_fb1_pack(b, &w, sizeof b);
+    send(&n, &p.wfb[1], wheel_fb_id(N1, 1), b, 0);
+    TEST_ASSERT_INT32_WITHIN(1, (fx_t)((int64_t)1234 * 65536 / 500), n.wheel_fb[1]);
+    /* The period of the frame and the next three still drive; the fourth
+     * period without a frame is FAULT (as for the pose). */
+    for (int k = 0; k < 4; k++) {
+        send_sync(&n, &p);
+        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    }
+    send_sync(&n, &p);
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    /* Wheels 2..4 only, for longer than T_fb: no fault for wheel 1. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_init(&p);
+    for (int k = 0; k < 12; k++) {
+        for (uint16_t i = 1; i < 4; i++) {
+            (void)owmr_wheel_fb1_pack(b, &w, sizeof b);
+            send(&n, &p.wfb[i], wheel_fb_id(N1, i), b, 0);
+        }
+        send_sync(&n, &p);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+}
+
+/* Without a setpoint T_cmd is not armed; feedback is only watched in
+ * OPERATIONAL (not in PRE-OPERATIONAL or STOPPED); a setpoint latches in
+ * STOPPED; not driving, the telemetry keeps the selected controller and the
+ * heading error to the setpoint. */
+static void test_watches_only_where_they_apply(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.fb_timeout_steps = 3;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    p.hb_every = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    for (uint32_t k = 0; k < 2u * n.cmd_timeout_steps; k++) {
+        send_sync(&n, &p);
+    }
+    TEST_ASSERT_FALSE(n.stopping);
+    for (int autostart = 0; autostart < 2; autostart++) {
+        c.autostart = autostart != 0;
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+        peer_init(&p);
+        if (autostart) {
+            send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 0);
+        }
+        send_pose_fb(&n, &p, 0, 0, 0, 0);
+        send_wheel_fb(&n, &p, 0);
+        for (int k = 0; k < 10; k++) {
+            send_sync(&n, &p);
+        }
+        TEST_ASSERT_EQUAL_INT(autostart ? NODE_STOPPED : NODE_PRE_OPERATIONAL, n.state);
+    }
+    send_mode(&n, &p, MOTION_CTRL_PID, 1, 0, 0, 0);
+    send_setpoint(&n, &p, 0, 0, 500, 1, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    send_pose_fb(&n, &p, 0, 0, 0, 0);
+    send_sync(&n, &p);
+    TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.tm.ctrl);
+    TEST_ASSERT_INT32_WITHIN(2, FX(0.5), n.tm.heading_err);
+}
+
+/* Frames to an identifier the node does not use are ignored, whatever they
+ * hold; an empty one too. A Sync counter outside 1..240 is refused and does
+ * not step. A frame longer than 8 to a known identifier is one DLC
+ * rejection. An e-stop is honoured with a jumped counter. */
+static void test_receive_edges(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    struct owmr_nmt_t m = {.command = OWMR_NMT_COMMAND_STOP_CHOICE, .node_id = 0};
+    uint8_t b[9] = {0};
+    (void)owmr_nmt_pack(b, &m, 8);
+    (void)e2e_tx_protect(&p.nmt, b);
+    node_rx(&n, 0x7F0, p.nmt.dlc, b, 0);
+    node_rx(&n, 0x7F0, 0, NULL, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    for (int r = 0; r < NODE_REJ_COUNT; r++) {
+        TEST_ASSERT_EQUAL_UINT32(0, n.rej[r]);
+    }
+    const uint8_t bad = 241;
+    const uint32_t steps = n.steps;
+    node_rx(&n, OWMR_SYNC_ID, 1, &bad, 0);
+    TEST_ASSERT_EQUAL_UINT32(steps, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    node_rx(&n, OWMR_NMT_ID, 9, b, 0);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_DLC]);
+    p.mode.counter = (uint8_t)((p.mode.counter + 7u) % 16u);
+    send_mode(&n, &p, 0, 1, 0, 0, 0); /* first: INITIAL */
+    p.mode.counter = (uint8_t)((p.mode.counter + 7u) % 16u);
+    send_mode(&n, &p, 0, 1, 1, 0, 0); /* a jump */
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+}
+
+/* Real time: T_cmd trips at the first poll at or after it, even when no
+ * poll falls on it exactly. */
+static void test_realtime_commander_timeout_late_poll(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 0);
+    node_poll(&n, 499);
+    TEST_ASSERT_FALSE(n.stopping);
+    node_poll(&n, 503);
+    TEST_ASSERT_TRUE(n.stopping);
 }
 
 static void test_closed_loop_reaches_the_paper_goal_bls(void)
@@ -2349,6 +2703,18 @@ int main(void)
     RUN_TEST(test_reset_communication_keeps_ids_and_dlc_checked_first);
     RUN_TEST(test_ramp_down_scales_all_wheels);
     RUN_TEST(test_no_errors_without_a_pose);
+    RUN_TEST(test_halves_pair_on_equal_ids_once);
+    RUN_TEST(test_negative_setpoint_rounds);
+    RUN_TEST(test_frame_fields);
+    RUN_TEST(test_second_estop_and_reset_clears);
+    RUN_TEST(test_fault_discards_and_refuses);
+    RUN_TEST(test_reset_communication_resynchronises);
+    RUN_TEST(test_config_more_bounds);
+    RUN_TEST(test_controller_switch_both_ways);
+    RUN_TEST(test_wheel_feedback_speed_and_timeout);
+    RUN_TEST(test_watches_only_where_they_apply);
+    RUN_TEST(test_receive_edges);
+    RUN_TEST(test_realtime_commander_timeout_late_poll);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
