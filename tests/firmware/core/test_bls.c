@@ -160,6 +160,8 @@ static void test_init_parameter_limits(void)
     bls_default_params(&p, BLS_CH_TRANS);
     bls_params_t q;
     q = p;
+    q.dt = -1;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
     q.dt = 1;
     TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
     q.dt = FX_ONE;
@@ -192,6 +194,8 @@ static void test_init_parameter_limits(void)
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
     q.g_ofc_max = BLS_PARAM_MAX + 1;
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, bls_init(&s, &q));
+    q.g_ofc_max = BLS_PARAM_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
     q = p;
     q.g_a_init = q.g_a_max;
     TEST_ASSERT_EQUAL_INT(FW_OK, bls_init(&s, &q));
@@ -239,6 +243,13 @@ static void test_init_parameter_limits(void)
  * sin(pi/2 / 65536) is 1.6 LSB. */
 static void test_smallest_error_is_sensed(void)
 {
+    /* At rho = rho_c itself the sine branch applies (bls.h: rho <= rho_c). */
+    fx_t rc = bls_rho_c();
+    TEST_ASSERT_EQUAL_INT32(sin_curve(rc), bls_si(rc, rc));
+    TEST_ASSERT_EQUAL_INT32(sig_curve(rc + 1), bls_si(rc + 1, rc));
+    /* The same for any crossing the caller gives, where the curves differ. */
+    TEST_ASSERT_EQUAL_INT32(sin_curve(FX(0.3)), bls_si(FX(0.3), FX(0.3)));
+    TEST_ASSERT_EQUAL_INT32(sig_curve(FX(0.3) + 1), bls_si(FX(0.3) + 1, FX(0.3)));
     bls_t s = make(BLS_CH_TRANS);
     bls_step(&s, 5); /* rho = 5 * 0.2 LSB = 1 LSB */
     TEST_ASSERT_TRUE(s.si >= 1 && s.si <= 2);

@@ -273,6 +273,9 @@ static void expect_rejected(double a0, double a1, double a2, double a3)
     kin_t k;
     memset(&k, 0x5A, sizeof k);
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_init(&k, &p));
+    /* kin.h: on error k is zeroed. */
+    TEST_ASSERT_EQUAL_INT32(0, k.det_q30);
+    TEST_ASSERT_EQUAL_INT(0, k.j_frac);
     /* A failed instance is unusable, not half-initialised. */
     fx_t w[KIN_NUM_WHEELS];
     fx_t vx;
@@ -303,6 +306,13 @@ static void test_bad_radii_and_null_rejected(void)
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_init(&k, &q));
     q.wheel_radius_m = FX(-0.05);
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_init(&k, &q));
+    /* A refused radius leaves no earlier layout usable either. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, kin_init(&k, &p));
+    TEST_ASSERT_EQUAL_INT32(p.wheel_radius_m, k.p.wheel_radius_m);
+    TEST_ASSERT_EQUAL_INT32(p.mount_radius_m, k.p.mount_radius_m);
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_init(&k, &q));
+    fx_t wz[KIN_NUM_WHEELS];
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_inverse(&k, FX(1.0), 0, 0, wz));
     q.wheel_radius_m = KIN_WHEEL_RADIUS_MIN - 1;
     TEST_ASSERT_EQUAL_INT(FW_EINVAL, kin_init(&k, &q));
     q.wheel_radius_m = KIN_WHEEL_RADIUS_MAX + 1;
@@ -398,7 +408,11 @@ static void test_fraction_bits_are_the_most_that_fit(void)
         kin_default_params(&p);
         if (t == 1) {
             p.alpha[3] = 0;
-        } else if (t > 1) {
+        } else if (t == 2) {
+            /* R / r = 4000, the largest J entries the ranges allow. */
+            p.mount_radius_m = KIN_MOUNT_RADIUS_MAX;
+            p.wheel_radius_m = KIN_WHEEL_RADIUS_MIN;
+        } else if (t > 2) {
             for (int i = 0; i < KIN_NUM_WHEELS; i++) {
                 p.alpha[i] = rng_fx(-8.0, 8.0);
             }

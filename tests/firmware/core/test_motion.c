@@ -210,6 +210,7 @@ static void test_pid_derivative_on_progress(void)
     p.pid[MOTION_CH_TRANS].ki = 0;
     p.pid[MOTION_CH_TRANS].kd = p.dt;
     p.pid[MOTION_CH_TRANS].d_tf = 0;
+    p.pid[MOTION_CH_TRANS].out_min = FX(-1.0);
     static const struct {
         fx_t mx, my, d;
     } moves[] = {
@@ -270,6 +271,9 @@ static void test_pid_derivative_on_progress(void)
         motion_step(&m, &b, &tgt, NULL, w, &tm);
         TEST_ASSERT_EQUAL_INT32(FX(5.0), tm.dist_err);
         TEST_ASSERT_EQUAL_INT32(moves[i].d, m.pid[MOTION_CH_TRANS].d_term);
+        /* With out_min = -1 the PID output is D itself, but the speed s is
+         * never negative; one LSB is one LSB. */
+        TEST_ASSERT_EQUAL_INT32(moves[i].d > 0 ? moves[i].d : 0, tm.cmd[MOTION_CH_TRANS]);
     }
 }
 
@@ -301,10 +305,10 @@ static void test_speed_along_the_direction(void)
     TEST_ASSERT_EQUAL_INT32(-70779, tm.body.vx);
     TEST_ASSERT_EQUAL_INT32(-94372, tm.body.vy);
     /* Speeds whose exact components s 3/5 and s 4/5 end in .6 and .8 LSB
-     * (s = 1 mod 5), or in .8 and .4 LSB (s = 3 mod 5): each rounds to the
-     * nearest. */
-    static const fx_t speeds[] = {117966, 117968};
-    for (int i = 0; i < 2; i++) {
+     * (s = 1 mod 5), .2 and .6 (s = 2 mod 5), or .8 and .4 (s = 3 mod 5):
+     * each rounds to the nearest. */
+    static const fx_t speeds[] = {117966, 117967, 117968};
+    for (int i = 0; i < 3; i++) {
         p.pid[MOTION_CH_TRANS].out_max = speeds[i];
         TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
         tgt = pose(FX(4.0), FX(2.0), 0);
@@ -415,6 +419,27 @@ static void test_limits_exactly_reached(void)
     motion_twist_t ff = {0, 0, -p.w_max};
     motion_step(&m, &at, &at, &ff, w, &tm);
     TEST_ASSERT_EQUAL_INT32(-p.w_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    motion_params_t slow;
+    motion_default_params(&slow); /* dw_max = 4 rad/s^2 * 10 ms, below w_max */
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &slow));
+    ff = (motion_twist_t){0, 0, m.dw_max};
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(m.dw_max, tm.body.wz);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    motion_params_t fast = p;
+    fast.a_max = FX(1000.0);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &fast));
+    ff = (motion_twist_t){p.v_max, 0, 0}; /* exactly v_max */
+    motion_step(&m, &at, &at, &ff, w, &tm);
+    TEST_ASSERT_EQUAL_INT32(p.v_max, tm.body.vx);
+    TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
+    /* The largest wheel exactly at wheel_max is not scaled. */
+    fast.wheel_max = max_abs4(w);
+    TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &fast));
+    fx_t w2[KIN_NUM_WHEELS];
+    motion_step(&m, &at, &at, &ff, w2, &tm);
+    TEST_ASSERT_EQUAL_INT32_ARRAY(w, w2, KIN_NUM_WHEELS);
     TEST_ASSERT_EQUAL_UINT32(0, tm.flags);
     TEST_ASSERT_EQUAL_INT(FW_OK, motion_init(&m, &p));
     ff = (motion_twist_t){m.dv_max, 0, 0};
