@@ -219,12 +219,23 @@ class Equivalents:
                         raise SystemExit(f"error: {path}: an [[equivalent]] entry lacks '{k}': {e}")
                 self.entries.append(e)
         self.used = [0] * len(self.entries)
+        self.sources = {}
+
+    def occurrence(self, m):
+        """Which identical line of its function m's line is (1 for the first)."""
+        if m["file"] not in self.sources:
+            with open(m["file"]) as f:
+                self.sources[m["file"]] = f.readlines()
+        lines = self.sources[m["file"]]
+        text = norm(m["original"])
+        return sum(1 for i in range(m["line"]) if norm(lines[i]) == text and function_of(lines, i) == m["function"])
 
     def match(self, m):
         for i, e in enumerate(self.entries):
             if (e["file"] == m["file"] and norm(e["line"]) == norm(m["original"])
                     and norm(e["mutant"]) == norm(m["mutant"])
-                    and e.get("function", m["function"]) == m["function"]):
+                    and e.get("function", m["function"]) == m["function"]
+                    and ("occurrence" not in e or e["occurrence"] == self.occurrence(m))):
                 self.used[i] += 1
                 return e
         return None

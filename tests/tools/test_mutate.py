@@ -105,3 +105,21 @@ def test_area_spec():
     assert a.link == ["a.c", "b.c", "e.c"] and a.cflags == ["-Iinc", "-DX"] and a.libs == ["-lm"]
     with pytest.raises(SystemExit):
         mutate.Area("core;a.c")
+
+
+def test_equivalent_occurrence_picks_one_of_identical_lines(tmp_path):
+    src = tmp_path / "a.c"
+    src.write_text("int f(int x)\n{\n    if (x) {\n        return;\n    }\n    return;\n}\n")
+    eq = mutate.Equivalents(write(tmp_path, f"""
+[[equivalent]]
+file = "{src}"
+function = "f"
+line = "return;"
+occurrence = 2
+mutant = "/*return;*/"
+reason = "the second return is the last statement"
+"""))
+    first = {"file": str(src), "function": "f", "line": 4, "original": "        return;", "mutant": "/*return;*/"}
+    second = dict(first, line=6, original="    return;")
+    assert eq.match(first) is None
+    assert eq.match(second) is not None
