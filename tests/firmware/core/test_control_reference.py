@@ -170,6 +170,17 @@ FINAL_HEADING_TOL = 2.0 * LSB
 # dead zone and goes below both.
 FINAL_DIST_TOL = 2.25e-4
 
+# The promises the headers document (bls.h, pid.h, motion.h; docs/controller.md),
+# written here as numbers. Where the derived budgets above are looser (rounding
+# added up over many steps without a contraction argument), these measured
+# promises, each some 5 to 10 times the largest difference measured, are what
+# the runs must also keep, so a core that drifts within the budget but past its
+# promise still fails.
+PROMISED_BLS_OUT = 0.002       # BLS_OUT_ERR_BOUND; measured 2.5e-4 / 3.8e-4
+PROMISED_PID_OUT = 0.0005      # PIDC_OUT_ERR_BOUND; measured 5.9e-5 / 7.6e-5
+PROMISED_WHEEL = 0.02          # MOTION_WHEEL_ERR_BOUND [rad/s]; measured 0.0072 / 0.0061
+PROMISED_TRAJ = 0.002          # MOTION_TRAJ_ERR_BOUND [m, rad]; measured 1.7e-4 m, 3.0e-5 rad
+
 
 # ---- parameters: the C defaults, as floats, for the reference -------------
 
@@ -289,6 +300,7 @@ def test_bls_sequences(lib, channel):
         worst_g = max(worst_g, dg)
     print(f"BLS {channel}: u {worst_u:.3g}, gains {worst_g:.3g}")
     assert worst_u <= BLS_OUT_TOL[channel]
+    assert worst_u <= PROMISED_BLS_OUT
     assert worst_g <= BLS_GAIN_TOL
 
 
@@ -370,6 +382,7 @@ def test_pid_sequences(lib, channel):
                 x = x - u_r * ref.p.dt
     print(f"PID {channel}: u {worst:.3g}")
     assert worst <= PID_OUT_TOL[channel]
+    assert worst <= PROMISED_PID_OUT
 
 
 @pytest.mark.parametrize("channel", ["trans", "rot"])
@@ -431,6 +444,7 @@ def test_motion_random_steps(lib, ctrl):
             worst = max(worst, float(np.max(np.abs(w_c - w_r))))
     print(f"motion {ctrl}: wheels {worst:.3g}")
     assert worst <= MOTION_WHEEL_TOL[ctrl]
+    assert worst <= PROMISED_WHEEL
 
 
 def closed_loop(ctrl):
@@ -458,6 +472,7 @@ def test_closed_loop_point_to_point(lib, ctrl):
           f"double {md['final_dist_m']:.3g} m {md['final_heading_rad']:.3g} rad")
     assert float(dev.max()) <= TRAJ_POS_TOL
     assert float(np.max(dth)) <= TRAJ_HEADING_TOL
+    assert float(dev.max()) <= PROMISED_TRAJ and float(np.max(dth)) <= PROMISED_TRAJ
     final_fx = FINAL_DIST_BLS_FX if ctrl == "bls" else FINAL_DIST_TOL
     assert mf["final_dist_m"] <= final_fx
     assert md["final_dist_m"] <= FINAL_DIST_TOL
@@ -496,3 +511,13 @@ def test_header_bounds_no_looser_than_derived():
                                                                         TRAJ_HEADING_TOL))
     assert header_bound("motion.h", "MOTION_FINAL_ERR_BOUND") <= up(max(
         FINAL_DIST_BLS_FX, FINAL_DIST_TOL, FINAL_HEADING_TOL))
+
+
+def test_header_promises_are_the_tests():
+    """The measured promises the headers document are the numbers the runs above
+    must keep: loosening a #define does not loosen a test, it fails here."""
+    for header, name, promised in (("bls.h", "BLS_OUT_ERR_BOUND", PROMISED_BLS_OUT),
+                                   ("pid.h", "PIDC_OUT_ERR_BOUND", PROMISED_PID_OUT),
+                                   ("motion.h", "MOTION_WHEEL_ERR_BOUND", PROMISED_WHEEL),
+                                   ("motion.h", "MOTION_TRAJ_ERR_BOUND", PROMISED_TRAJ)):
+        assert header_bound(header, name) == pytest.approx(promised, abs=LSB), name
