@@ -73,9 +73,9 @@ class Area:
         self.libs = shlex.split(parts[6])
 
 
-def run(cmd, cwd=None, timeout=None, out=subprocess.DEVNULL):
+def run(cmd, cwd=None, timeout=None, out=subprocess.DEVNULL, env=None):
     """Runs cmd in its own process group; returns its status, or None on timeout."""
-    p = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    p = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
     try:
         return p.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -283,17 +283,7 @@ class Judge:
 
     def run_test(self, exe, libdir, timeout, out=subprocess.DEVNULL):
         env = dict(os.environ, LD_LIBRARY_PATH=libdir, LD_BIND_NOW="1")
-        p = subprocess.Popen([exe], stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
-        try:
-            return p.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-            return None
-        except BaseException:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-            raise
+        return run([exe], timeout=timeout, out=out, env=env)
 
     def prepare(self):
         """The unmutated objects and binaries; every test must pass before a mutant is judged."""
