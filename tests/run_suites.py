@@ -215,8 +215,12 @@ def main(argv):
     ap.add_argument("--all", action="store_true", help="SUITE... is the whole of `make test`")
     ap.add_argument("suites", nargs="+", metavar="SUITE")
     args = ap.parse_args(argv)
-    with open(args.manifest, "rb") as f:
-        manifest = tomllib.load(f)["suites"]
+    try:
+        with open(args.manifest, "rb") as f:
+            manifest = tomllib.load(f)["suites"]
+    except (OSError, tomllib.TOMLDecodeError, KeyError) as e:
+        print(f"run_suites.py: error: cannot read the suite declarations {args.manifest}: {e!r}", file=sys.stderr)
+        return 2
     os.makedirs(args.logs, exist_ok=True)
 
     results = []

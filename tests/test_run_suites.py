@@ -202,3 +202,13 @@ def test_removing_a_program_fails_its_suite(name):
     out = "".join(unity_block(b, f"tests/{b}.c", ["t"]) for b in built[1:])
     _, problems = judge(spec | {"min_tests": 1}, out)
     assert problems == [f"{built[0]}: printed no Unity summary"]
+
+
+def test_an_unreadable_manifest_is_a_clear_error(tmp_path):
+    bad = tmp_path / "suites.toml"
+    bad.write_text("[suites.x\n")
+    for manifest in (bad, tmp_path / "missing.toml"):
+        r = subprocess.run([sys.executable, os.path.join(HERE, "run_suites.py"), "--manifest", str(manifest),
+                            "--logs", str(tmp_path), "x"], capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode == 2
+        assert "cannot read the suite declarations" in r.stderr and "Traceback" not in r.stderr
