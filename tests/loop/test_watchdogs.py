@@ -173,10 +173,12 @@ def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, prot
     wait_moving(reader, procs)
     plant = procs.procs["plant"][0]
     names = [p.FW_STATUS, p.POSE_FB_POS] + list(p.WHEEL_FB) + list(p.WHEEL_CMD)
+    # The feedback up to the silence (a read drops the frames of other messages it passes).
+    heard = reader.collect([p.POSE_FB_POS] + list(p.WHEEL_FB), 0.1)
     silent = time.time()
     os.kill(plant.pid, signal.SIGSTOP)  # the plant falls silent: no pose or wheel feedback
     try:
-        got = reader.collect(names, 3.0, since=silent - 0.5)
+        got = reader.collect(names, 3.0, since=reader.window_end)
     finally:
         os.kill(plant.pid, signal.SIGCONT)
     resumed = time.time()
@@ -184,7 +186,8 @@ def test_feedback_timeout_gives_fault_with_zero_wheels(procs, channel, bus, prot
     with realtime_verdict(lambda: status):
         fault = first(status, lambda s: s["node_state"] == p.NodeState.FAULT, "in FAULT after the feedback stopped")
         assert int(fault["faults"]) & (p.FAULT_POSE_TIMEOUT | p.FAULT_WHEEL_TIMEOUT), fault
-        feedback = [f["_t"] for n in [p.POSE_FB_POS] + list(p.WHEEL_FB) for f in got[n] if f["_t"] < fault["_t"]]
+        feedback = [f["_t"] for n in [p.POSE_FB_POS] + list(p.WHEEL_FB) for f in heard[n] + got[n]
+                    if f["_t"] < fault["_t"]]
         assert feedback, "no feedback frame seen before the silence"
         reaction = fault["_t"] - max(feedback)
         # T_fb counts periods: FAULT in the step that finds fb_timeout's worth of them without a frame.
