@@ -36,15 +36,14 @@ bench-hybrid: $(FAHP_TOOLS)
 # ---- owmr-planner: the planner as the commander node on a CAN bus -------------
 # One module per job in host_sim/planner/tools/: the process (owmr_planner.c),
 # scans to map-frame rays (scan_frame), the robot share frames (robot_share),
-# the pairs of joint decisions (fleet_pair), scans and offers over LCM
+# scans and offers over LCM
 # (lcm_link). Links the protocol (can_protocol.mk), the host runtime and the
 # LCM types (lcm.mk), all included before this fragment, and the planner's
 # input, local and search libraries; never the world's: the planner sees the
 # world only through the scans on LCM (tests/host_sim/planner/test_planner_fleet.py
 # checks the binary holds no LiDAR).
 FAHP_PLANNER_BIN  := $(PLANNER_BUILD)/owmr-planner
-FAHP_PLANNER_MODS := $(addprefix $(PLANNER_DIR)/tools/,scan_frame.c robot_share.c fleet_pair.c \
-                       lcm_link.c)
+FAHP_PLANNER_MODS := $(addprefix $(PLANNER_DIR)/tools/,scan_frame.c robot_share.c lcm_link.c)
 FAHP_PLANNER_HDR  := $(wildcard $(PLANNER_DIR)/tools/*.h)
 FAHP_PLANNER_SRC  := $(PLANNER_DIR)/tools/owmr_planner.c $(FAHP_PLANNER_MODS) $(HOSTRT_SRC)
 
@@ -57,10 +56,9 @@ $(FAHP_PLANNER_BIN): $(FAHP_PLANNER_SRC) $(FAHP_PLANNER_HDR) $(HOSTRT_HDR) $(CAN
 
 # The Unity tests of owmr-planner's modules (in the planner suite) link the
 # module under test; the pattern rule of planner.mk links the libraries only.
-FAHP_PLANNER_TESTS := $(addprefix $(PLANNER_SANDIR)/tests/,test_scan_frame test_fleet_pair \
-                        test_robot_share test_lcm_link)
+FAHP_PLANNER_TESTS := $(addprefix $(PLANNER_SANDIR)/tests/,test_scan_frame test_robot_share \
+                        test_lcm_link)
 $(PLANNER_SANDIR)/tests/test_scan_frame: $(PLANNER_DIR)/tools/scan_frame.c
-$(PLANNER_SANDIR)/tests/test_fleet_pair: $(PLANNER_DIR)/tools/fleet_pair.c $(PLANNER_SAN_CORE_A)
 $(PLANNER_SANDIR)/tests/test_robot_share: $(PLANNER_DIR)/tools/robot_share.c $(CAN_C_DEPS)
 $(PLANNER_SANDIR)/tests/test_lcm_link: $(PLANNER_DIR)/tools/lcm_link.c $(HOSTRT_DIR)/clock.c \
                                        $(LCM_OBJ)

@@ -1,6 +1,6 @@
 /* The known map of a planner instance: the static map plus the cells its
  * scans returned from, cleared again where later rays pass (hyb_observe()),
- * inflated incrementally by the robot radius. Returns from the other robots
+ * inflated incrementally by the path radius. Returns from the other robots
  * whose states it knows (hyb_set_others()) are not obstacles of the map. */
 #include <math.h>
 #include <stdlib.h>
@@ -22,7 +22,7 @@ static void stamp(hyb_planner_t *h, int32_t x, int32_t y, int delta)
         }
         size_t i = hyb_cell_index(&h->map, cx, cy);
         h->cnt[i] = (uint16_t)(h->cnt[i] + delta);
-        h->known.cells[i] = (uint8_t)(h->infl.cells[i] != 0 || h->cnt[i] != 0);
+        h->known.cells[i] = (uint8_t)(h->base.cells[i] != 0 || h->cnt[i] != 0);
     }
 }
 

@@ -26,13 +26,14 @@ typedef struct {
 struct hyb_planner {
     hyb_params_t p;
     grid_t map;    /* static map */
-    grid_t infl;   /* static map inflated by the robot radius */
-    grid_t known;  /* configuration space as now known: infl | cnt > 0 */
+    grid_t infl;   /* static map inflated by the robot radius: valid starts and goals */
+    grid_t base;   /* static map inflated by the path radius (hyb_path_radius()) */
+    grid_t known;  /* configuration space as now known: base | cnt > 0 */
     uint8_t *obs;  /* observed obstacle cells (not in the static map) */
-    uint16_t *cnt; /* observed cells within the robot radius of each cell */
+    uint16_t *cnt; /* observed cells within the path radius of each cell */
     uint32_t *hit; /* scan number that last returned from each cell */
     uint32_t scan_no;
-    hyb_offset_t *disk; /* cell offsets within the robot radius */
+    hyb_offset_t *disk; /* cell offsets within the path radius */
     size_t n_disk;
     hyb_offset_t *ring; /* cell offsets within r_s, by distance */
     size_t n_ring;

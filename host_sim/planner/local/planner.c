@@ -116,6 +116,7 @@ void hyb_destroy(hyb_planner_t *h)
     }
     grid_free(&h->map);
     grid_free(&h->infl);
+    grid_free(&h->base);
     grid_free(&h->known);
     free(h->obs);
     free(h->cnt);
@@ -127,6 +128,17 @@ void hyb_destroy(hyb_planner_t *h)
     free(h->plans);
     free(h->others);
     free(h);
+}
+
+double hyb_path_radius(const hyb_params_t *p, double resolution)
+{
+    if (p->method != HYB_ASTAR) {
+        return p->robot_radius;
+    }
+    /* The follower's path through cell centres keeps radius + margin from
+     * every obstacle square: a square's corner lies half a diagonal beyond
+     * its centre, which the inflation measures from. */
+    return p->robot_radius + p->safety_margin + 0.5 * sqrt(2.0) * resolution;
 }
 
 int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, hyb_planner_t **out)
@@ -148,12 +160,17 @@ int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, h
     h->p = *p;
     plan_path_init(&h->path);
     size_t n = (size_t)map->width * (size_t)map->height;
+    const double path_r = hyb_path_radius(p, map->resolution);
     int st = grid_copy(&h->map, map);
     if (st == PLAN_OK) {
         st = grid_inflate(&h->infl, map, p->robot_radius);
     }
     if (st == PLAN_OK) {
-        st = grid_copy(&h->known, &h->infl);
+        st = path_r == p->robot_radius ? grid_copy(&h->base, &h->infl)
+                                       : grid_inflate(&h->base, map, path_r);
+    }
+    if (st == PLAN_OK) {
+        st = grid_copy(&h->known, &h->base);
     }
     if (st != PLAN_OK) {
         hyb_destroy(h);
@@ -162,7 +179,7 @@ int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, h
     h->obs = calloc(n, 1);
     h->cnt = calloc(n, sizeof(*h->cnt));
     h->hit = calloc(n, sizeof(*h->hit));
-    h->disk = make_offsets(p->robot_radius / map->resolution, &h->n_disk);
+    h->disk = make_offsets(path_r / map->resolution, &h->n_disk);
     h->ring = make_offsets(p->r_s / map->resolution, &h->n_ring);
     h->ws = plan_ws_create();
     if (h->obs == NULL || h->cnt == NULL || h->hit == NULL || h->disk == NULL || h->ring == NULL ||
@@ -181,6 +198,18 @@ int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, h
     h->gy = gy;
     *out = h;
     return PLAN_OK;
+}
+
+int hyb_check_start(const hyb_planner_t *h, double x, double y)
+{
+    grid_cell_t c;
+    if (h == NULL || !isfinite(x) || !isfinite(y)) {
+        return PLAN_EINVAL;
+    }
+    if (grid_world_to_cell(&h->map, x, y, &c) != PLAN_OK) {
+        return PLAN_ESTART_OUTSIDE;
+    }
+    return grid_blocked(&h->infl, c.x, c.y) ? PLAN_ESTART_BLOCKED : PLAN_OK;
 }
 
 const hyb_plan_t *hyb_plans(const hyb_planner_t *h, size_t *n)

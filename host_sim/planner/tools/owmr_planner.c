@@ -20,7 +20,7 @@
  * the node id. In a fleet that interacts, two robots whose sensing circles
  * overlap decide jointly on the scan steps: each publishes its offer
  * (owmr.fahp_offer_t on OWMR_OFFER_<NAME>), reads its partner's, and both
- * take the pair coop_choose() gives (fleet_pair.h, lcm_link.h,
+ * take the pair coop_choose() gives (owmr_local/pairing.h, lcm_link.h,
  * docs/fahp-hybrid.md "owmr-planner in a fleet").
  *
  * Lockstep (--lockstep): decisions are taken only on the world's Sync, with
@@ -50,7 +50,6 @@
 #include "cli.h"
 #include "clock.h"
 #include "e2e.h"
-#include "fleet_pair.h"
 #include "lcm_link.h"
 #include "owmr_protocol.h"
 #include "owmr.h"
@@ -58,6 +57,7 @@
 #include "owmr_input/map.h"
 #include "owmr_input/scenario.h"
 #include "owmr_local/cooperate.h"
+#include "owmr_local/pairing.h"
 #include "owmr_subgoal_t.h"
 #include "raw_field.h"
 #include "robot_share.h"
@@ -386,12 +386,9 @@ static bool needs_subgoal(const fleet_view_t *v, bool have_goal, double x, doubl
     return !have_goal || hypot(gx - x, gy - y) <= v->reach;
 }
 
-/* The circle within which a robot's footprint may get in one decision: the
- * sensing radius, its radius and half the safety margin (the fleet run's
- * rule, kinematic_run.h). */
 static double pair_radius(const scenario_t *s, const scenario_robot_t *r)
 {
-    return s->planner.r_s + r->radius + s->planner.safety_margin / 2.0;
+    return pair_reach_radius(s->planner.r_s, r->radius, s->planner.safety_margin);
 }
 
 /* The partner of a joint decision at step k (node id), or 0 for none: a

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "owmr_local/cooperate.h"
+#include "owmr_local/pairing.h"
 #include "owmr_search/clock.h"
 #include "owmr_world/collision.h"
 #include "owmr_world/kinematic_run.h"
@@ -117,29 +118,19 @@ static void unpair(fleet_bot_t *bots, size_t i)
     bots[i].partner = NONE;
 }
 
-/* The nearest robot not yet paired whose sensing circle overlaps robot i's
- * (the lower index among equals), or NONE. */
-static size_t nearest_overlap(const scenario_t *s, const fleet_bot_t *bots, size_t n, size_t i,
-                              const bool *paired)
+/* Robot i's partner of step k (pairing.h: each the other's nearest within
+ * reach; robots that are done take no part), or NONE. */
+static size_t partner_of(const scenario_t *s, const fleet_bot_t *bots, pair_robot_t *pr, size_t n,
+                         size_t i)
 {
-    /* The circle robot i's footprint can reach in one decision. */
-    const double margin = s->planner.safety_margin / 2.0;
-    const double ri = s->planner.r_s + s->robots[i].radius + margin;
-    size_t best = NONE;
-    double best_d = INFINITY;
     for (size_t j = 0; j < n; j++) {
-        const double rj = s->planner.r_s + s->robots[j].radius + margin;
-        if (j == i || paired[j] || bots[j].done ||
-            !coop_overlap(bots[i].x, bots[i].y, ri, bots[j].x, bots[j].y, rj)) {
-            continue;
-        }
-        double d = hypot(bots[j].x - bots[i].x, bots[j].y - bots[i].y);
-        if (d < best_d) {
-            best_d = d;
-            best = j;
-        }
+        pr[j] = (pair_robot_t){
+            s->robots[j].name, bots[j].x, bots[j].y,
+            pair_reach_radius(s->planner.r_s, s->robots[j].radius, s->planner.safety_margin),
+            !bots[j].done};
     }
-    return best;
+    const size_t j = pair_partner(pr, n, i);
+    return j == PAIR_NONE ? NONE : j;
 }
 
 /* Applies robot i's decision at time t: a sub-goal, a wait, its goal, or a
@@ -267,9 +258,10 @@ static int run_together(const scenario_t *s, const grid_t *map, fleet_report_t *
     hyb_other_t *states = calloc(n, sizeof(*states));
     bool *need = calloc(n, sizeof(*need)), *paired = calloc(n, sizeof(*paired));
     coop_offer_t *offers = malloc(2 * sizeof(*offers));
+    pair_robot_t *pr = malloc(n * sizeof(*pr));
     int st = PLAN_OK;
     if (bots == NULL || wr == NULL || states == NULL || need == NULL || paired == NULL ||
-        offers == NULL) {
+        offers == NULL || pr == NULL) {
         st = PLAN_ENOMEM;
         plan_set_detail(err, "out of memory");
     }
@@ -330,13 +322,14 @@ static int run_together(const scenario_t *s, const grid_t *map, fleet_report_t *
             need[i] = !bots[i].done && !bots[i].moving;
             paired[i] = false;
         }
-        /* Pairs: a robot that needs a sub-goal decides with the nearest
-         * robot overlapping it, which decides on this step too. */
+        /* Pairs (pairing.h, the rule of owmr-planner on the bus): a robot
+         * that needs a sub-goal decides with its partner, which decides on
+         * this step too. */
         for (size_t i = 0; i < n; i++) {
             if (!need[i] || paired[i]) {
                 continue;
             }
-            size_t j = nearest_overlap(s, bots, n, i, paired);
+            size_t j = partner_of(s, bots, pr, n, i);
             unpair(bots, i);
             if (j != NONE) {
                 unpair(bots, j);
@@ -448,6 +441,7 @@ static int run_together(const scenario_t *s, const grid_t *map, fleet_report_t *
     free(need);
     free(paired);
     free(offers);
+    free(pr);
     return st;
 }
 

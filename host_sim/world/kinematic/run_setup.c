@@ -49,7 +49,7 @@ int run_make_planner(const grid_t *map, const hyb_params_t *p, double x, double 
         }
         return st;
     }
-    if (grid_blocked(hyb_known(h), sc.x, sc.y)) {
+    if (hyb_check_start(h, x, y) == PLAN_ESTART_BLOCKED) {
         plan_set_detail(err,
                         "%sstart (%g, %g) is in an obstacle (map inflated by robot radius %g m)",
                         who, x, y, p->robot_radius);

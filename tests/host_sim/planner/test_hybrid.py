@@ -68,9 +68,9 @@ def check_route(r, radius=0.3):
     assert r["min_clearance_m"] > radius
 
 
-def astar_path(sx, sy, gx, gy, scale):
+def astar_path(sx, sy, gx, gy, scale, radius=0.3):
     p = subprocess.run([PLAN, WAREHOUSE, f"--start={sx},{sy}", f"--goal={gx},{gy}", "--method", "jps",
-                        "--scale", str(scale), "--robot-radius", "0.3", "--json"],
+                        "--scale", str(scale), "--robot-radius", str(radius), "--json"],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     return json.loads(p.stdout)
@@ -111,8 +111,13 @@ def test_shipped_static_scenario_every_method(method):
     straight = math.dist(r["start"], r["goal"])
     assert r["travel_m"] > straight
     if method == "astar":
-        # The follower drives the optimal grid path, then on to the exact goal.
-        assert r["travel_m"] == pytest.approx(opt, abs=0.2)
+        # The follower drives the optimal grid path of its larger inflation
+        # (radius 0.3 + margin 0.05 + half the 0.1 m cell's diagonal), then
+        # on to the exact goal, and so keeps radius + margin from the shelves.
+        path_r = 0.3 + 0.05 + 0.05 * math.sqrt(2.0)
+        assert r["travel_m"] == pytest.approx(astar_path(4, 4, 76, 56, 1, path_r)["length_m"], abs=0.2)
+        assert r["travel_m"] > opt + 0.2
+        assert r["min_clearance_m"] >= 0.35 - 1e-9
     if method == "hybrid":
         # FAHP moves off the grid's 8 directions, but stays close to the reference.
         assert 0.95 * opt < r["travel_m"] < 1.05 * opt

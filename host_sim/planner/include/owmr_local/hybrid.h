@@ -88,8 +88,8 @@ typedef struct {
     hyb_method_t method;   /**< Method. */
     hyb_search_t search;   /**< Grid search of the A* steps. */
     int32_t scale;         /**< Downscaling factor k >= 1 of the A* steps. */
-    double robot_radius;   /**< m, >= 0: inflation of the maps. */
-    double safety_margin;  /**< m, >= 0: extra clearance of a move to a candidate. */
+    double robot_radius;   /**< m, >= 0: inflation of the maps (hyb_path_radius()). */
+    double safety_margin;  /**< m, >= 0: extra clearance of every move (hyb_move_clear()). */
     double r_s;            /**< Sensing circle radius (candidate distance), m, > 0. */
     double dtheta_deg;     /**< Candidate angular resolution, degrees, 0.25..180. */
     double goal_tol;       /**< Distance at which the goal counts as reached, m, > 0. */
@@ -136,14 +136,34 @@ int hyb_search_parse(const char *name, hyb_search_t *out);
 const char *hyb_why_name(hyb_why_t w);
 
 /**
+ * The radius by which the planner inflates its maps for the reference path:
+ * the robot radius for the hybrid and FAHP (whose moves go to candidates
+ * checked with radius + margin), and for the A* follower, which drives its
+ * grid path cell centre to cell centre, radius + safety margin + half a
+ * cell diagonal, so that every point of its path keeps the clearance its
+ * moves are checked with from every obstacle square.
+ */
+double hyb_path_radius(const hyb_params_t *p, double resolution);
+
+/**
  * Creates a planner for the static map @p map (copied; not inflated) and
  * the goal (gx, gy) into *out (hyb_destroy() it).
  * @return PLAN_OK; PLAN_EINVAL (bad parameter, r_s smaller than the map
  *         resolution, or a NULL pointer); PLAN_ENOMEM; PLAN_EGOAL_OUTSIDE;
- *         PLAN_EGOAL_BLOCKED (goal in the inflated static map). On failure
+ *         PLAN_EGOAL_BLOCKED (goal in the static map inflated by the robot
+ *         radius). On failure
  *         *out is NULL.
  */
 int hyb_create(const grid_t *map, const hyb_params_t *p, double gx, double gy, hyb_planner_t **out);
+
+/**
+ * Whether (x, y) is a valid start: inside the map and its cell free in the
+ * static map inflated by the robot radius (as the goal of hyb_create(); a
+ * start inside the follower's larger path radius is left by the search's
+ * alternative start cells).
+ * @return PLAN_OK, PLAN_ESTART_OUTSIDE, PLAN_ESTART_BLOCKED, or PLAN_EINVAL.
+ */
+int hyb_check_start(const hyb_planner_t *h, double x, double y);
 
 /** Releases a planner; NULL is allowed. */
 void hyb_destroy(hyb_planner_t *h);

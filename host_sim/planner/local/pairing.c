@@ -1,10 +1,15 @@
-/* fleet_pair: the pairs of a fleet's joint decisions (fleet_pair.h). */
-#include "fleet_pair.h"
+/* The pairs of a fleet's joint decisions (owmr_local/pairing.h). */
+#include "owmr_local/pairing.h"
 
 #include <math.h>
 #include <string.h>
 
 #include "owmr_local/cooperate.h"
+
+double pair_reach_radius(double r_s, double radius, double safety_margin)
+{
+    return r_s + radius + safety_margin / 2.0;
+}
 
 size_t pair_nearest(const pair_robot_t *r, size_t n, size_t i)
 {

@@ -1,11 +1,10 @@
-/* Unity tests of the pairs of joint decisions (host_sim/planner/tools/
- * fleet_pair.h): two robots whose sensing circles overlap pair, apart they
- * do not; of three in a row the two nearest pair and the third is left
- * alone; equal distances go to the smaller name; an inactive robot pairs with
- * none; every robot of a fleet comes to the same pairs. */
+/* Unity tests of the pairs of joint decisions (owmr_local/pairing.h): two robots whose sensing
+ * circles overlap pair, apart they do not; of three in a row the two nearest pair and the third is
+ * left alone; equal distances go to the smaller name; an inactive robot pairs with none; every
+ * robot of a fleet comes to the same pairs. */
 #include <stddef.h>
 
-#include "fleet_pair.h"
+#include "owmr_local/pairing.h"
 #include "unity.h"
 
 void setUp(void) {}
