@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from owmr.bus import frame_bits
-from owmr.metrics import rms_distance_error, settling_time, summary
+from owmr.metrics import rms_distance_error, rms_tracking_error, settling_time, summary, tracking_summary
 
 
 def run(dist, heading, dt=0.01):
@@ -44,3 +44,15 @@ def test_frame_bits_formula():
     # SOF1 ID11 RTR1 IDE1 r0 1 DLC4 data CRC15 CRCdel1 ACK2 EOF7 IFS3 = 47 + 8n
     assert frame_bits(0) == 47 and frame_bits(8) == 111
     assert frame_bits(8, stuffing=True) == 111 + (34 + 64 - 1) // 4
+
+
+def test_rms_tracking_error_by_hand():
+    # Three steps: true positions (0, 0), (1, 0), (0, 2) against the logged setpoints
+    # (3, 4), (1, 1), (0, 0): distances 5, 1 and 2, RMS sqrt((25 + 1 + 4) / 3) = sqrt(10).
+    s = {"t": np.array([0.0, 0.01, 0.02]), "x": np.array([0.0, 1.0, 0.0]), "y": np.array([0.0, 0.0, 2.0]),
+         "target_x": np.array([3.0, 1.0, 0.0]), "target_y": np.array([4.0, 1.0, 0.0])}
+    assert rms_tracking_error(s) == pytest.approx(math.sqrt(10.0), rel=1e-15)
+    t = tracking_summary(s)
+    assert t["rms_tracking_error_m"] == pytest.approx(math.sqrt(10.0), rel=1e-15)
+    assert t["max_tracking_error_m"] == 5.0 and t["final_tracking_error_m"] == 2.0
+    assert t["steps"] == 3 and t["duration_s"] == pytest.approx(0.02)

@@ -32,7 +32,9 @@ def error(path, **overrides):
 @pytest.mark.parametrize("path", sorted(glob.glob(paths.scenario("*.yaml"))))
 def test_shipped_scenarios_load(path):
     sc = scenario.load(path)
-    for robot in sc["robots"] if scenario.has_robots(sc) else [sc]:
+    if scenario.is_reference(sc):  # a moving reference instead of a goal (test_scenario_reference.py)
+        assert len(sc["start"]) == 3 and sc[sc["reference"]]
+    for robot in sc["robots"] if scenario.has_robots(sc) else [] if scenario.is_reference(sc) else [sc]:
         assert len(robot["start"]) == 3 and len(robot["goal"]) == 3
     assert sc["controller"] in ("bls", "pid") and sc["dt_s"] > 0 and sc["duration_s"] > 0
 

@@ -1,7 +1,8 @@
 """The commander node (CANopen node 0x02) as a Python object.
 
 It sends what docs/can-protocol.md assigns to the commander: NMT, ModeCmd,
-the two pose setpoint halves and its own heartbeat (HbCmd), all with correct
+the two pose setpoint halves, the velocity feed-forward (VelFf), the lockstep
+acknowledgement (CmdAck) and its own heartbeat (HbCmd), all with correct
 E2E fields, and it watches the firmware's FwStatus/TelemErr/HbFw frames.
 Used by ``owmr send`` and ``owmr run``.
 
@@ -72,17 +73,30 @@ class Commander:
     def reset(self):
         self.mode(reset=True)
 
-    def goto(self, x, y, theta, setpoint_id=None):
-        """Sends both setpoint halves under a new setpoint id (or the one given); returns the id."""
+    def goto(self, x, y, theta, setpoint_id=None, twice=True):
+        """Sends both setpoint halves under a new setpoint id (or the one given); returns the id.
+        Each half goes twice (an event from a sender the firmware may not know yet) unless
+        ``twice`` is false, as for a setpoint streamed every step."""
         theta = math.atan2(math.sin(theta), math.cos(theta))
         theta = max(-3.142, min(3.142, theta))
         if setpoint_id is None:
             self._setpoint_id = self._setpoint_id % 255 + 1
             setpoint_id = self._setpoint_id
         sid = setpoint_id
-        self._send_twice(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
-        self._send_twice(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
+        send = self._send_twice if twice else self._send
+        send(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
+        send(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
         return sid
+
+    def vel_ff(self, vx, vy, omega, twice=True):
+        """Sends the velocity feed-forward (world frame, m/s and rad/s; latched by the firmware)."""
+        (self._send_twice if twice else self._send)(p.VEL_FF, {"vx": vx, "vy": vy, "omega": omega})
+
+    def track(self, pose, vel, twice=False):
+        """A moving reference's sample: VelFf first, then the pose setpoint under a new id, so
+        the feed-forward is in place when the setpoint latches; returns the setpoint id."""
+        self.vel_ff(float(vel[0]), float(vel[1]), float(vel[2]), twice=twice)
+        return self.goto(float(pose[0]), float(pose[1]), float(pose[2]), twice=twice)
 
     def send_heartbeat(self):
         self._send(p.HB_CMD, {"nmt_state": int(p.NmtState.OPERATIONAL), "node_state": 0})

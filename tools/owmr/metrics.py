@@ -19,6 +19,17 @@ the run. The heading is left out: under the paper's 3 % localisation noise
 the measured heading scatters by about 3.6 degrees at the target, and the
 true heading error follows it, so a 2 % band of the initial heading error
 (2.4 degrees) is never held; the final heading error is reported apart.
+
+A moving reference (the paper's sections 5.1.2 and 5.1.3, owmr.reference):
+the RMS tracking error is
+
+    RMS = sqrt(mean over all control steps k of |p_ref,k - p_k|^2)   [m]
+
+with p_k the true position of step k and p_ref,k the reference of that step:
+the ``setpoint`` the plant logs in record k, which in lockstep is the
+setpoint in force when SYNC k went out, the one the firmware stepped on. It
+is the formula of the point-to-point RMS with a target that moves, and it
+needs the LCM log alone.
 """
 
 import numpy as np
@@ -43,6 +54,11 @@ def rms_distance_error(states):
     return float(np.sqrt(np.mean(d**2)))
 
 
+def rms_tracking_error(states):
+    """RMS over all steps of the distance from the true position to the step's logged setpoint, m."""
+    return rms_distance_error(states)
+
+
 def settling_time(states, band=SETTLING_BAND):
     """Seconds from the start until the distance error stays inside its band; None if never."""
     t = np.asarray(states["t"], dtype=float)
@@ -65,6 +81,18 @@ def summary(states):
         "final_distance_error_m": float(d[-1]),
         "final_heading_error_deg": float(np.degrees(abs(h[-1]))),
         "max_distance_error_m": float(np.max(d)),
+        "steps": int(len(states["t"])),
+        "duration_s": float(states["t"][-1] - states["t"][0]),
+    }
+
+
+def tracking_summary(states):
+    """The figures of a run that tracks a moving reference."""
+    d = distance_error(states)
+    return {
+        "rms_tracking_error_m": rms_tracking_error(states),
+        "max_tracking_error_m": float(np.max(d)),
+        "final_tracking_error_m": float(d[-1]),
         "steps": int(len(states["t"])),
         "duration_s": float(states["t"][-1] - states["t"][0]),
     }

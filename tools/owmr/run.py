@@ -17,9 +17,19 @@ A point-to-point scenario is YAML (keys and defaults: owmr.scenario)::
     seed: 1
     localisation_noise: 0.03        # the paper's 3 %
 
+A scenario with a ``reference`` key (``circle`` or ``random_target``,
+owmr.reference) has no goal: on every SYNC k the commander sends the
+reference of step k + 1, VelFf (its velocity) then the pose setpoint, before
+its CmdAck of SYNC k, with an acknowledgement window of 1, so the firmware
+steps on the reference of each step and the plant logs it as that step's
+``setpoint`` (docs/controller.md "Moving references"). The run's
+summary.json and the printed line give the RMS tracking error.
+
 A scenario with a ``map`` key runs with the planner as the commander
 (run_planner.py).
 """
+
+import json
 
 import os
 import signal
@@ -28,7 +38,7 @@ import time
 
 from . import paths
 from . import protocol as p
-from . import scenario
+from . import reference, scenario
 from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
 from .commander import Commander
 from .errors import UsageError
@@ -76,6 +86,11 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     the setpoint and heartbeats until the plant has run the scenario.
     """
     sc = scenario.from_dict(sc, "scenario")
+    ref = reference.from_scenario(sc)
+    if ref is not None:
+        # The reference of every step the plant runs, and of the step after the last.
+        n = scenario.steps(sc) + 1
+        ref_pose, ref_vel = ref.poses(n), ref.velocities(n)
     require_built(paths.firmware_bin(), paths.world_bin(), make="make demo")
     os.makedirs(out_dir, exist_ok=True)
     log = os.path.join(out_dir, "run.lcmlog")
@@ -87,8 +102,11 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     # simulated time; the plant runs at most ACK_WINDOW SYNCs ahead of the
     # acknowledgements, so no wait of the run depends on the wall clock
     # (docs/lockstep.md).
+    # A streamed reference needs a window of 1: the setpoint of step k + 1 must reach the
+    # firmware before SYNC k + 1, and the plant sends that SYNC only after the ack of step k.
+    window = 1 if ref is not None else ACK_WINDOW
     plant = plant_command(sc, channel, log, "-q",
-                          *(("--wait-commander", "--ack-window", str(ACK_WINDOW),
+                          *(("--wait-commander", "--ack-window", str(window),
                              "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()))
     syncs = 0
     proto = p.Protocol()
@@ -106,6 +124,9 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
             # the window holds back.
             if syncs % hb_steps == 0:
                 commander.send_heartbeat()
+            if ref is not None:
+                k = min(syncs + 1, len(ref_pose) - 1)
+                commander.track(ref_pose[k], ref_vel[k])
             commander.ack(msg.data[0])
             syncs += 1
         elif msg.arbitration_id == status_id and not lockstep:
@@ -133,12 +154,20 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
                              f"heartbeat from the firmware and the plant on {channel}")
             cmd.start_node()
             cmd.mode(controller=p.CONTROLLERS[sc["controller"]])
-            x, y, th = sc["goal"]
+            if ref is not None:
+                # Step 0's reference, the feed-forward first: the plant starts stepping on the
+                # setpoint, so both are in the firmware before SYNC 0.
+                x, y, th = ref_pose[0]
+                cmd.vel_ff(*(float(v) for v in ref_vel[0]))
+            else:
+                x, y, th = sc["goal"]
             sid = cmd.goto(float(x), float(y), float(th))
             start = time.monotonic()
             last_send = start
             while True:
                 if syncs == 0 and time.monotonic() - last_send > 1.0:
+                    if ref is not None:
+                        cmd.vel_ff(*(float(v) for v in ref_vel[0]))
                     cmd.goto(float(x), float(y), float(th), setpoint_id=sid)  # not latched yet: again
                     last_send = time.monotonic()
                 status = group.wait("plant", 0.0)
@@ -170,14 +199,24 @@ def cmd_run(args):
     out = args.out or os.path.join("out", "run", f"{sc['name']}-{sc['controller']}")
     log = run_scenario(sc, channel, out, quiet=args.quiet, bus_args=args)
     from .lcmlog import read_states
-    from .metrics import summary
+    from .metrics import summary, tracking_summary
 
     states = read_states(log)
-    s = summary(states)
-    settle = "not settled" if s["settling_time_s"] is None else f"{s['settling_time_s']:.2f} s"
-    print(f"{log}: {s['steps']} steps, RMS distance error {s['rms_distance_error_m']:.3f} m, "
-          f"settling {settle}, final error {s['final_distance_error_m'] * 1000:.1f} mm / "
-          f"{s['final_heading_error_deg']:.2f} deg")
+    if scenario.is_reference(sc):
+        s = tracking_summary(states)
+        doc = {"scenario": os.path.relpath(args.scenario), "reference": sc["reference"],
+               sc["reference"]: sc[sc["reference"]], "controller": sc["controller"], "seed": sc["seed"],
+               "localisation_noise": sc["localisation_noise"], "log": os.path.basename(log), **s}
+        with open(os.path.join(out, "summary.json"), "w") as f:
+            json.dump(doc, f, indent=2)
+        print(f"{log}: {s['steps']} steps, RMS tracking error {s['rms_tracking_error_m']:.4f} m, "
+              f"max {s['max_tracking_error_m']:.3f} m")
+    else:
+        s = summary(states)
+        settle = "not settled" if s["settling_time_s"] is None else f"{s['settling_time_s']:.2f} s"
+        print(f"{log}: {s['steps']} steps, RMS distance error {s['rms_distance_error_m']:.3f} m, "
+              f"settling {settle}, final error {s['final_distance_error_m'] * 1000:.1f} mm / "
+              f"{s['final_heading_error_deg']:.2f} deg")
     if args.plot:
         from .plot import plot_runs
 

@@ -20,6 +20,16 @@ pid), duration_s, dt_s, mode (lockstep | realtime; a map scenario runs in
 lockstep only), seed, localisation_noise (a fraction, 0..1), plant_args and
 firmware_args (extra command-line arguments of the two processes).
 
+A reference scenario (``reference: circle`` or ``reference: random_target``,
+docs/controller.md "Moving references") has no goal: the commander streams a
+moving reference (owmr.reference) every step, in lockstep only. Its
+parameters are in a block named after the kind (``circle:`` centre, radius,
+speed, laps, heading; ``random_target:`` length, speed_min, speed_max,
+turn_rate_max, segment_s, start, heading, seed), each key with a default;
+the block of the other kind is refused. ``duration_s`` defaults to the time
+the reference takes (whole steps), ``start`` to the reference's first pose,
+and ``random_target.seed`` to the scenario's seed.
+
 A map scenario may list several robots instead of a top-level start and goal
 (``robots:``, the two are mutually exclusive; docs/maps.md): each entry has a
 name (1..16 of A-Z a-z 0-9 _, unique), start and goal and an optional radius
@@ -332,6 +342,82 @@ def _map_checks(sc):
                    "sensor.lidar_range")
 
 
+# A reference scenario: the kind, and each kind's block with its defaults. Bounds: positive
+# sizes and speeds, the speed at most VelFf's range (checked with the protocol's limits).
+REFERENCES = ("circle", "random_target")
+REFERENCE_DEFAULTS = {**RUN_DEFAULTS, "name": "run", "localisation_noise": 0.03}
+CIRCLE_DEFAULTS = {"centre": [0.0, 0.0], "radius": 2.0, "speed": 0.5, "laps": 1.0, "heading": 0.0}
+RANDOM_TARGET_DEFAULTS = {"length": 30.0, "speed_min": 0.3, "speed_max": 1.0, "turn_rate_max": 0.5,
+                          "segment_s": 2.0, "start": [0.0, 0.0], "heading": 0.0}
+HEADING = number(-math.pi, math.pi)
+
+REFERENCE_KEYS = {
+    **RUN_KEYS,
+    "start": pose(3),
+    "reference": choice(*REFERENCES),
+    "circle": mapping({"centre": pair(number()), "radius": number(0.0, 1e3, lo_open=True),
+                       "speed": number(0.0, 1e3, lo_open=True), "laps": number(0.0, 1e3, lo_open=True),
+                       "heading": HEADING}, defaults=CIRCLE_DEFAULTS),
+    "random_target": mapping({"length": number(0.0, 1e4, lo_open=True), "speed_min": number(0.0, 1e3),
+                              "speed_max": number(0.0, 1e3, lo_open=True), "turn_rate_max": number(0.0, 100.0),
+                              "segment_s": number(0.0, 1e3, lo_open=True), "start": pair(number()),
+                              "heading": HEADING, "seed": integer(0)}, defaults=RANDOM_TARGET_DEFAULTS),
+}
+
+
+def is_reference(sc):
+    """True for a scenario with a moving reference (``reference:``)."""
+    return "reference" in sc
+
+
+def _speed_limit():
+    """The largest speed VelFf carries on each axis, from the CAN database."""
+    sig = {s.name: s for s in p.Protocol().message(p.VEL_FF).signals}
+    return min(sig["vx"].maximum, sig["vy"].maximum)
+
+
+def _reference_checks(sc, data):
+    """The block of the kind (defaults if absent; the other kind's refused), its bounds against
+    the protocol's, then the duration and start the reference implies, where not given."""
+    from .reference import from_scenario
+
+    kind = sc["reference"]
+    other = [k for k in REFERENCES if k != kind and k in data]
+    if other:
+        raise _Bad(f"is the block of reference: {other[0]}, but this scenario has reference: {kind}", other[0])
+    sc.setdefault(kind, copy.deepcopy(CIRCLE_DEFAULTS if kind == "circle" else RANDOM_TARGET_DEFAULTS))
+    if sc["mode"] != "lockstep":
+        raise _Bad(f"a reference scenario runs in lockstep only (the reference is streamed per step), "
+                   f"got {sc['mode']!r}", "mode")
+    lo, hi = _protocol_limits()
+    vmax = _speed_limit()
+    b = sc[kind]
+    if kind == "circle":
+        (cx, cy), r = b["centre"], b["radius"]
+        if not (lo <= cx - r and cx + r <= hi and lo <= cy - r and cy + r <= hi):
+            raise _Bad(f"the circle (centre {b['centre']!r}, radius {r:g} m) must lie within the protocol's "
+                       f"{lo:g} .. {hi:g} m", f"{kind}.radius")
+        if b["speed"] > vmax:
+            raise _Bad(f"must be at most VelFf's {vmax:g} m/s, got {b['speed']!r}", f"{kind}.speed")
+    else:
+        if b["speed_max"] > vmax:
+            raise _Bad(f"must be at most VelFf's {vmax:g} m/s, got {b['speed_max']!r}", f"{kind}.speed_max")
+        if b["speed_min"] > b["speed_max"]:
+            raise _Bad(f"must be at most speed_max ({b['speed_max']:g}), got {b['speed_min']!r}",
+                       f"{kind}.speed_min")
+        x0, y0 = b["start"]
+        if not (lo <= x0 - b["length"] and x0 + b["length"] <= hi and lo <= y0 - b["length"]
+                and y0 + b["length"] <= hi):
+            raise _Bad(f"a walk of {b['length']:g} m from {b['start']!r} may leave the protocol's "
+                       f"{lo:g} .. {hi:g} m", f"{kind}.start")
+    ref = from_scenario(sc)
+    dt = float(sc["dt_s"])
+    sc.setdefault("duration_s", math.ceil(ref.duration_s / dt - 1e-9) * dt)
+    sc.setdefault("start", [float(a) for a in ref.poses(1)[0]])
+    if not all(lo <= a <= hi for a in sc["start"][:2]):
+        raise _Bad(f"x and y must be within the protocol's {lo:g} .. {hi:g} m, got {sc['start']!r}", "start")
+
+
 # ---- robots: node ids, buses, and the checks across robots ---------------------------------
 
 def assign_nodes(n, buses):
@@ -536,6 +622,9 @@ def from_dict(data, source, lines=None, **overrides):
             _map_checks
     elif is_map(data):
         keys, defaults, required, then = MAP_KEYS, MAP_DEFAULTS, ("map", "start", "goal"), _map_checks
+    elif is_reference(data):
+        keys, defaults, required, then = REFERENCE_KEYS, REFERENCE_DEFAULTS, ("reference",), \
+            lambda sc: _reference_checks(sc, data)
     else:
         keys, defaults, required, then = POINT_TO_POINT_KEYS, POINT_TO_POINT_DEFAULTS, ("goal",), \
             _point_to_point_checks

@@ -581,6 +581,10 @@ typedef struct {
     uint32_t tx_errors;
     bool finished;                     /* every commander asked to end the run */
     uint8_t step_sync[ACK_WINDOW_MAX]; /* the SYNC counter of step k, at k % ACK_WINDOW_MAX */
+    /* Lockstep: each robot's setpoint as it stood when SYNC k went out, the
+     * one its firmware steps on (frames sent before the commander's ack of
+     * step k-1 precede that SYNC); step k logs it, not what came since. */
+    proto_bus_state_t at_sync[FLEET_MAX_ROBOTS];
 } run_t;
 
 /* " (robot NAME, node K on IF)" for messages about one robot of a named fleet, else "". */
@@ -724,6 +728,8 @@ static int publish_state(run_t *r, const fleet_robot_t *rb)
 {
     const plant_t *s = &rb->plant;
     const proto_bus_state_t *b = &rb->proto.bus;
+    const proto_bus_state_t *sp =
+        r->o->mode == MODE_LOCKSTEP ? &r->at_sync[rb - r->fleet->robot] : b;
     owmr_plant_state_t m;
     memset(&m, 0, sizeof(m));
     m.step = s->step;
@@ -733,8 +739,8 @@ static int publish_state(run_t *r, const fleet_robot_t *rb)
         m.pose[a] = s->pose[a];
         m.pose_meas[a] = s->pose_meas[a];
         m.vel_body[a] = s->vel_body[a];
-        m.setpoint[a] = b->setpoint[a];
-        m.setpoint_vel[a] = b->setpoint_vel[a];
+        m.setpoint[a] = sp->setpoint[a];
+        m.setpoint_vel[a] = sp->setpoint_vel[a];
     }
     for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
         m.wheel_cmd[i] = rb->cmd[i];
@@ -742,7 +748,7 @@ static int publish_state(run_t *r, const fleet_robot_t *rb)
         m.wheel_meas[i] = rb->wheel_meas[i];
         m.encoder[i] = rb->encoder[i];
     }
-    m.setpoint_valid = b->setpoint_valid ? 1 : 0;
+    m.setpoint_valid = sp->setpoint_valid ? 1 : 0;
     m.fw_state = b->fw_state;
     m.fw_nmt_state = b->fw_nmt_state;
     m.fw_controller = b->fw_controller;
@@ -1035,6 +1041,9 @@ static int run_lockstep(run_t *r)
                                                                    : r->sync_counter + 1);
         proto_frame_t sync;
         proto_pack_sync(r->sync_counter, &sync);
+        for (size_t i = 0; i < fl->n_robots; i++) {
+            r->at_sync[i] = fl->robot[i].proto.bus;
+        }
         for (int b = 0; b < fl->n_buses; b++) {
             if (fleet_first_on_bus(fl, b) >= 0 && send_frame(r, b, &sync) < 0) {
                 return 1;
