@@ -104,11 +104,13 @@ $(PLANNER_TOOL): $(PLANNER_DIR)/tools/owmr_plan.c $(PLANNER_TOOL_DEPS) $(PLANNER
 $(PLANNER_SANTOOL): $(PLANNER_DIR)/tools/owmr_plan.c $(PLANNER_SAN_TOOL_DEPS) $(PLANNER_HDR)
 	$(HOST_CC) $(PLANNER_SFLAGS) -o $@ $< $(PLANNER_SAN_TOOL_LINK)
 
-# ---- maps: the committed 800x600 warehouse, the big ones generated ----------
+# ---- maps: the committed 800x600 warehouses, the big ones generated ---------
 $(PLANNER_BIGMAPS) &: $(PLANNER_MAPS)/make_maps.py | setup-venv
 	$(PY) $(PLANNER_MAPS)/make_maps.py --big $(PLANNER_BUILD)/maps
 
+# The committed paper warehouse is what its generator makes (--check writes nothing).
 planner-maps: $(PLANNER_BIGMAPS)
+	$(PY) $(PLANNER_MAPS)/make_paper_warehouse.py --check
 
 # ---- tests -------------------------------------------------------------------
 # Unity tests (tests/host_sim/planner/test_*.c, each with its own main) run
