@@ -5,7 +5,7 @@
 OWMR        := $(VENV)/bin/owmr
 LOOP_BINS   := $(BUILD)/host/owmr-fw $(BUILD)/host_sim/owmr-world
 
-.PHONY: demo suite-loop bench-loop bench-world
+.PHONY: demo suite-loop bench-loop bench-world sweep-reference
 SUITES += loop
 
 # One runner (one guest boot) serves the whole loop suite.
@@ -24,6 +24,11 @@ test-under-load: setup
 
 bench-loop: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(PY) tools/bench_loop.py --out $(OUT)/bench-loop
+
+# The RMS tracking error of the moving references against their parameters, BLS and PID
+# over the bus (docs/controller.md "Moving references"): about 15 minutes.
+sweep-reference: setup $(LOOP_BINS)
+	@$(OWMR) vcan --timeout 3600 -- $(PY) tools/reference_sweep.py --out $(OUT)/reference-sweep
 
 # The world's lockstep speed and bus load for fleets of 1..16 robots (16 need 4 buses).
 bench-world: setup $(LOOP_BINS)

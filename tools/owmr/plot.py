@@ -90,6 +90,8 @@ def draw_trajectory(ax, runs):
         if "x_meas" in s:
             ax.plot(s["x_meas"], s["y_meas"], ".", ms=1, alpha=0.3, label=f"{label} measured")
     s0 = runs[0][1]
+    if np.ptp(s0["target_x"]) > 0 or np.ptp(s0["target_y"]) > 0:  # a moving reference: its path
+        ax.plot(s0["target_x"], s0["target_y"], "k--", lw=1, label="reference")
     ax.plot(s0["x"][0], s0["y"][0], "bo", label="start")
     ax.plot(s0["target_x"][-1], s0["target_y"][-1], "r*", ms=12, label="target")
     ax.set_xlabel("x [m]")
