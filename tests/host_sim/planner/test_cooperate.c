@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "owmr_local/cooperate.h"
+#include "planner_params.h"
 #include "unity.h"
 
 #define PI 3.14159265358979323846
@@ -387,20 +388,7 @@ static void test_choose_full_size(void)
 
 static hyb_params_t params(hyb_method_t m)
 {
-    hyb_params_t p;
-    memset(&p, 0, sizeof(p));
-    p.method = m;
-    p.search = HYB_SEARCH_ASTAR;
-    p.scale = 1;
-    p.robot_radius = 0.5;
-    p.safety_margin = 0.1;
-    p.r_s = 2.0;
-    p.dtheta_deg = 10.0;
-    p.goal_tol = 0.05;
-    p.weights[0] = 0.5668;
-    p.weights[1] = 0.3563;
-    p.weights[2] = 0.0769;
-    return p;
+    return test_params(m, 0.5, 0.1, 2.0);
 }
 
 static void test_others_block_moves(void)

@@ -9,6 +9,7 @@
 #include "owmr_local/candidates.h"
 #include "owmr_local/fahp.h"
 #include "owmr_local/hybrid.h"
+#include "planner_params.h"
 #include "unity.h"
 
 #define PI 3.14159265358979323846
@@ -202,20 +203,7 @@ static void wall_grid(void)
 
 static hyb_params_t params(hyb_method_t m)
 {
-    hyb_params_t p;
-    memset(&p, 0, sizeof(p));
-    p.method = m;
-    p.search = HYB_SEARCH_ASTAR;
-    p.scale = 1;
-    p.robot_radius = 0.2;
-    p.safety_margin = 0.05;
-    p.r_s = 0.5;
-    p.dtheta_deg = 10.0;
-    p.goal_tol = 0.05;
-    p.weights[0] = 0.5668;
-    p.weights[1] = 0.3563;
-    p.weights[2] = 0.0769;
-    return p;
+    return test_params(m, 0.2, 0.05, 0.5);
 }
 
 static void test_known_map(void)

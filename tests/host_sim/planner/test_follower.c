@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "owmr_local/hybrid.h"
+#include "planner_params.h"
 #include "unity.h"
 
 void setUp(void) {}
@@ -17,20 +18,7 @@ static grid_t g;
 
 static hyb_params_t params(hyb_method_t m)
 {
-    hyb_params_t p;
-    memset(&p, 0, sizeof(p));
-    p.method = m;
-    p.search = HYB_SEARCH_ASTAR;
-    p.scale = 1;
-    p.robot_radius = 0.2;
-    p.safety_margin = 0.05;
-    p.r_s = 1.5;
-    p.dtheta_deg = 10.0;
-    p.goal_tol = 0.05;
-    p.weights[0] = 0.5668;
-    p.weights[1] = 0.3563;
-    p.weights[2] = 0.0769;
-    return p;
+    return test_params(m, 0.2, 0.05, 1.5);
 }
 
 /* A free 300 x 20 row of 0.1 m cells whose origin (3.7, -1.0) makes the
@@ -115,6 +103,19 @@ static void test_off_the_path(void)
     grid_free(&g);
 }
 
+/* 60 x 40 cells of 0.1 m at (0, 0) with a wall in column 30 over the
+ * first `rows` rows; the follower's parameters with r_s 0.5 m. */
+static hyb_params_t wall_grid(int32_t rows)
+{
+    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_init(&g, 60, 40, 0.1, 0.0, 0.0));
+    for (int32_t y = 0; y < rows; y++) {
+        grid_set(&g, 30, y, true);
+    }
+    hyb_params_t p = params(HYB_ASTAR);
+    p.r_s = 0.5;
+    return p;
+}
+
 /* Distance from (x, y) to the rectangle [x0, x1] x [y0, y1]. */
 static double rect_distance(double x, double y, double x0, double x1, double y0, double y1)
 {
@@ -127,12 +128,7 @@ static void test_path_keeps_radius_and_margin_from_a_wall(void)
     /* 60 x 40 cells of 0.1 m at (0, 0); a wall in column 30 from row 0 to
      * row 24: the square x 3.0 .. 3.1, y 0 .. 2.5. Start west, goal east,
      * both low: the path goes round the wall's top end. */
-    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_init(&g, 60, 40, 0.1, 0.0, 0.0));
-    for (int32_t y = 0; y < 25; y++) {
-        grid_set(&g, 30, y, true);
-    }
-    hyb_params_t p = params(HYB_ASTAR);
-    p.r_s = 0.5;
+    hyb_params_t p = wall_grid(25);
     hyb_planner_t *h = NULL;
     TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 5.05, 0.55, &h));
     hyb_next_t nx;
@@ -161,12 +157,7 @@ static void test_path_keeps_radius_and_margin_from_a_wall(void)
 static void test_start_check(void)
 {
     /* The wall of column 30 over the whole height: the square x 3.0 .. 3.1. */
-    TEST_ASSERT_EQUAL_INT(PLAN_OK, grid_init(&g, 60, 40, 0.1, 0.0, 0.0));
-    for (int32_t y = 0; y < 40; y++) {
-        grid_set(&g, 30, y, true);
-    }
-    hyb_params_t p = params(HYB_ASTAR);
-    p.r_s = 0.5;
+    hyb_params_t p = wall_grid(40);
     hyb_planner_t *h = NULL;
     TEST_ASSERT_EQUAL_INT(PLAN_OK, hyb_create(&g, &p, 1.05, 2.05, &h));
     /* A cell centre 0.3 m from the wall cells' centres (x 3.05): outside
