@@ -13,7 +13,8 @@ alignment. Every two obstacles are at least 60 px (6 m) apart, more than
 0.05 m margin = 3.5 px), so after inflation every passage still holds a
 whole 15 px coarse cell.
 
-The layout: a wall of 30 px around a floor of 750 x 540 px; a loading area
+The layout: a wall around the floor x 30 .. 780, y 30 .. 570 px (30 px thick,
+20 px on the right, where the map ends); a loading area
 on the left with a row of pallets; two storage blocks of shelf rows (3 m deep,
 6 m aisles) split by a 6 m short aisle; a 9 m main cross aisle between the
 lower block (three rows) and the upper one (two rows); a 9 m aisle along the

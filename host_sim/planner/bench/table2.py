@@ -9,7 +9,8 @@ today's harder warehouse), with the start and goal of its static scenario:
     the map), the median planning time of --repeat plans, and the length of
     the path mapped back to full resolution, with its increase over k = 1;
   - the static and dynamic runs with owmr-hybrid (ideal kinematic robot):
-    the A* follower at k = 1, the hybrid at the scenario's k and FAHP alone,
+    the A* follower at k = 1 (with the scenario's search, JPS, and with plain
+    A*), the hybrid at the scenario's k and FAHP alone,
     each run --repeat times: travel, number of plans, median planning time
     (sum over the run's plans).
 
@@ -44,8 +45,9 @@ PAPER_RUNS = {  # (travel m, plans, planning s) of the paper's Tables 3 and sect
     ("static", "fahp"): (106.36, 0, None),
     ("dynamic", "astar"): (52.14, 3, 1947.40), ("dynamic", "hybrid"): (51.0, 3, 2.19),
 }
-RUNS = (("astar", ["--method", "astar", "--scale", "1"]), ("hybrid", ["--method", "hybrid"]),
-        ("fahp", ["--method", "fahp"]))
+RUNS = (("astar", ["--method", "astar", "--scale", "1"]),  # the A* follower, the scenario's search (JPS)
+        ("astar_search", ["--method", "astar", "--scale", "1", "--search", "astar"]),  # plain A*, as the paper
+        ("hybrid", ["--method", "hybrid"]), ("fahp", ["--method", "fahp"]))
 
 
 def rel(path):
@@ -88,8 +90,8 @@ def table2(plan, yaml_map, start, goal, repeat):
 
 def runs(hybrid, scenarios, repeat):
     out = {}
-    print(f"    {rel(hybrid)} SCENARIO --json --method astar --scale 1 | --method hybrid | --method fahp"
-          f"  ({repeat} runs each, median planning ms)")
+    print(f"    {rel(hybrid)} SCENARIO --json --method astar --scale 1 [--search astar] | --method hybrid"
+          f" | --method fahp  ({repeat} runs each, median planning ms)")
     print("| run | method | outcome | travel m | plans | planning ms | paper m | paper plans | paper s |")
     print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for run, sc in scenarios:
@@ -102,7 +104,7 @@ def runs(hybrid, scenarios, repeat):
                    "plan_ms": ms, "plan_ms_each": [p["time_ms"] for p in r["plans"]],
                    "scale": r["scale"]}
             out[f"{run}.{name}"] = row
-            pm, pp, ps = PAPER_RUNS.get((run, name), (None, None, None))
+            pm, pp, ps = PAPER_RUNS.get((run, name.split("_")[0]), (None, None, None))
             label = f"{name} (k = {r['scale']})" if name == "hybrid" else name
             print(f"| {run} | {label} | {r['outcome']} | {r['travel_m']:.2f} | {row['plans']} | "
                   f"{ms:.2f} | {pm if pm is not None else '-'} | {pp if pp is not None else '-'} | "

@@ -6,7 +6,6 @@ makes the hybrid replan at least twice. The image is read with Pillow, apart fro
 loader; optima come from scipy's Dijkstra on the no-corner-cutting graph (planner_refs), not
 from the planner."""
 
-import importlib.util
 import json
 import math
 import os
@@ -24,6 +23,9 @@ REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 sys.path.insert(0, os.path.join(REPO, "tests", "host_sim", "planner"))
 from planner_refs import graph  # noqa: E402  (the reference Dijkstra's graph)
 
+sys.path.insert(0, os.path.join(REPO, "host_sim", "maps"))
+import make_paper_warehouse as PW  # noqa: E402  (its constants: the layout and the spots)
+
 MAPS = os.path.join(REPO, "host_sim", "maps")
 SCENARIOS = os.path.join(REPO, "host_sim", "scenarios")
 GENERATOR = os.path.join(MAPS, "make_paper_warehouse.py")
@@ -34,14 +36,6 @@ PAPER_OPTIMUM = 863.01  # px, the paper's Table 2 at k = 1
 SQRT2 = math.sqrt(2.0)
 
 
-def generator_module():
-    spec = importlib.util.spec_from_file_location("make_paper_warehouse", GENERATOR)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-PW = generator_module()
 
 
 def scenario(name):
@@ -80,13 +74,10 @@ def plan_px(start, goal, k, radius=0.0):
     return json.loads(p.stdout)["cost_cells"]
 
 
-def test_committed_map_is_what_the_generator_makes(tmp_path):
-    p = subprocess.run([sys.executable, GENERATOR, "--out", str(tmp_path)], capture_output=True, text=True,
-                       timeout=120)
-    assert p.returncode == 0, p.stderr
-    for name in ("paper_warehouse.pgm", "paper_warehouse.yaml"):
-        assert (tmp_path / name).read_bytes() == open(os.path.join(MAPS, name), "rb").read(), name
-    assert subprocess.run([sys.executable, GENERATOR, "--check"], timeout=120).returncode == 0
+def test_committed_map_is_what_the_generator_makes():
+    # --check compares byte for byte (the next test shows it can fail).
+    p = subprocess.run([sys.executable, GENERATOR, "--check"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout == p.stderr == ""
 
 
 def test_check_names_a_file_that_differs(tmp_path):
