@@ -7,9 +7,9 @@ channel OWMR_PLANT_STATE, and possibly ``owmr.plan_t`` on OWMR_PLAN,
 fleet's log has these channels once per robot, suffixed with the robot's name
 (OWMR_PLANT_STATE_R1, OWMR_SCAN_R1, ...): :func:`robots` lists the names,
 :func:`read_fleet` reads every robot's messages in one pass. Event timestamps
-are wall-clock in the processes' own logs and simulated microseconds in
-``run.lcmlog``; the state itself holds none, so compare runs with
-:func:`state_payloads` or the arrays, never the event times.
+are simulated microseconds in the world's log and in ``run.lcmlog``, wall
+clock in the planners' own logs and in lcm-logger's; compare runs with
+:func:`state_payloads` or the arrays, or a lockstep run's log bytes.
 """
 
 import os
@@ -130,7 +130,8 @@ def read_states(path, channel=STATE_CHANNEL):
     setpoint seen on the bus; setpoint_valid says whether one was), wheel_cmd,
     wheel_actual, wheel_meas (N x 4, rad/s), encoder (N x 4), fw_state,
     fw_nmt_state, fw_controller, fw_faults, fw_rejected, sync_counter, cmd_missing,
-    rx_rejected, overruns, and utime (the events' wall-clock timestamps, microseconds).
+    rx_rejected, overruns, and utime (the events' timestamps, microseconds: simulated time in
+    the world's log and in run.lcmlog, wall clock in a log lcm-logger wrote).
     A log without state messages gives arrays of length 0.
     """
     return _states(read_messages(path, channel, plant_state_t))

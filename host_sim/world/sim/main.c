@@ -29,28 +29,25 @@
 #include "cli.h"
 #include "clock.h"
 #include "fleet.h"
-#include "owmr_laser_scan_t.h"
-#include "owmr_plant_state_t.h"
 #include "plant.h"
 #include "proto.h"
 #include "signals.h"
 #include "socketcan.h"
 #include "surroundings.h"
+#include "world_step.h"
 
 #define EXIT_USAGE CLI_EXIT_USAGE
-#define EXIT_TIMEOUT 3
+#define EXIT_TIMEOUT WS_EXIT_TIMEOUT
 #define EXIT_SCENARIO 4 /* the scenario or its map cannot be read */
-/* Half the SYNC counter's period: within the window every counter is unique. */
-#define ACK_WINDOW_MAX ((OWMR_SYNC_COUNTER_RAW_MAX - OWMR_SYNC_COUNTER_RAW_MIN + 1) / 2)
+#define ACK_WINDOW_MAX WS_ACK_WINDOW_MAX
 #define DEFAULT_LCM_URL "udpm://239.255.76.67:7667?ttl=0"
-#define STATE_CHANNEL "OWMR_PLANT_STATE"
-#define SCAN_CHANNEL "OWMR_SCAN"
+#define STATE_CHANNEL WS_STATE_CHANNEL
+#define SCAN_CHANNEL WS_SCAN_CHANNEL
 #define SCAN_PERIOD 0.1                                    /* s: the default LiDAR rate, 10 Hz */
 #define HEARTBEAT_PERIOD (OWMR_HB_PLANT_CYCLE_MS / 1000.0) /* s, the DBC's cycle time */
 #define MAX_CATCH_UP 1000u /* real-time mode: missed periods integrated at most per tick */
 
 typedef enum { MODE_LOCKSTEP, MODE_REALTIME } mode_t_;
-typedef enum { WAIT_NONE, WAIT_FW, WAIT_OPERATIONAL, WAIT_SETPOINT } wait_t;
 
 typedef struct {
     const char *channel;                   /* the --channel text, for messages */
@@ -72,7 +69,7 @@ typedef struct {
                        */
     int commander_timeout_ms;
     int64_t pose_every; /* pose feedback every N steps */
-    wait_t wait;
+    ws_wait_t wait;
     double wait_timeout; /* s */
     bool quiet;
     plant_params_t plant;
@@ -246,7 +243,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->commander_timeout_ms = 5000;
     o->ack_window = 1;
     o->pose_every = 1;
-    o->wait = WAIT_FW;
+    o->wait = WS_WAIT_FW;
     o->wait_timeout = 10.0;
     plant_default_params(&o->plant);
 
@@ -401,13 +398,13 @@ static int parse_args(int argc, char **argv, options_t *o)
             break;
         case O_WAIT:
             if (strcmp(optarg, "none") == 0) {
-                o->wait = WAIT_NONE;
+                o->wait = WS_WAIT_NONE;
             } else if (strcmp(optarg, "fw") == 0) {
-                o->wait = WAIT_FW;
+                o->wait = WS_WAIT_FW;
             } else if (strcmp(optarg, "operational") == 0) {
-                o->wait = WAIT_OPERATIONAL;
+                o->wait = WS_WAIT_OPERATIONAL;
             } else if (strcmp(optarg, "setpoint") == 0) {
-                o->wait = WAIT_SETPOINT;
+                o->wait = WS_WAIT_SETPOINT;
             } else {
                 return bad_arg("wait", optarg);
             }
@@ -570,53 +567,28 @@ typedef struct {
     options_t *o;
     fleet_t *fleet;
     surroundings_t surr;
-    float *scan; /* the scan being published, surr.lidar_rays */
     sock_t can[FLEET_MAX_BUSES];
     lcm_t *lcm_live;
-    lcm_t *lcm_log;
-    int64_t step;         /* steps integrated so far (the same for every robot) */
-    uint8_t sync_counter; /* last SYNC sent, 1..240 */
-    int32_t overruns;
-    int64_t hb_every; /* steps between plant heartbeats */
-    uint32_t tx_errors;
-    bool finished;                     /* every commander asked to end the run */
-    uint8_t step_sync[ACK_WINDOW_MAX]; /* the SYNC counter of step k, at k % ACK_WINDOW_MAX */
-    /* Lockstep: each robot's setpoint as it stood when SYNC k went out, the
-     * one its firmware steps on (frames sent before the commander's ack of
-     * step k-1 precede that SYNC); step k logs it, not what came since. */
-    proto_bus_state_t at_sync[FLEET_MAX_ROBOTS];
+    lcm_eventlog_t *lcm_log;
+    ws_t ws; /* the step, on the sockets */
 } run_t;
 
-/* " (robot NAME, node K on IF)" for messages about one robot of a named fleet, else "". */
-static const char *robot_text(const run_t *r, const fleet_robot_t *rb)
+/* The world step's transport: a frame on bus b's socket. */
+static int send_frame(void *ctx, int bus, const proto_frame_t *f)
 {
-    static char buf[96];
-    if (rb->name[0] == '\0') {
-        return "";
-    }
-    snprintf(buf, sizeof(buf), " (robot %s, node %u on '%s')", rb->name, (unsigned)rb->node,
-             r->o->channels[rb->bus]);
-    return buf;
-}
-
-static int send_frame(run_t *r, int bus, const proto_frame_t *f)
-{
+    run_t *r = ctx;
     sock_t *s = &r->can[bus];
     const int rc = sock_send(s, (uint16_t)f->id, f->data, f->dlc);
     if (rc < 0 && rc != -ENOBUFS) {
         fprintf(stderr, "owmr-world: write to CAN interface '%s': %s\n", s->ifname, strerror(-rc));
-        return rc;
     }
-    if (rc == -ENOBUFS) {
-        r->tx_errors++;
-    }
-    return 0;
+    return rc < 0 ? rc : 0;
 }
 
-/* Reads and decodes one frame from any bus, waiting at most timeout_ms.
- * Returns 1 with the robot it belongs to in *robot (FLEET_NO_ROBOT if none),
- * its kind in *kind and the wheel index in *wheel; 0 if no frame came; -1 on
- * an I/O error. */
+/* Reads one frame from any bus, waiting at most timeout_ms, and hands it to
+ * the step (ws_rx). Returns 1 with the robot it belongs to in *robot
+ * (FLEET_NO_ROBOT if none), its kind in *kind and the wheel index in *wheel;
+ * 0 if no frame came; -1 on an I/O error. */
 static int receive(run_t *r, int timeout_ms, int *robot, int *kind, int *wheel)
 {
     const int nb = r->fleet->n_buses;
@@ -653,219 +625,14 @@ static int receive(run_t *r, int timeout_ms, int *robot, int *kind, int *wheel)
         return 0;
     }
     *kind = PROTO_RX_IGNORED;
-    *robot = cf.is_error ? FLEET_NO_ROBOT : fleet_route(r->fleet, bus, cf.id);
-    if (*robot == FLEET_NO_ROBOT) {
+    *robot = FLEET_NO_ROBOT;
+    if (cf.is_error) {
         return 1;
     }
     proto_frame_t f = {.id = cf.id, .dlc = cf.dlc};
     memcpy(f.data, cf.data, sizeof(f.data));
-    *kind = (int)proto_decode(&r->fleet->robot[*robot].proto, &f, mono_ms(), wheel);
+    *kind = (int)ws_rx(&r->ws, bus, &f, mono_ms(), robot, wheel);
     return 1;
-}
-
-/* The plant's heartbeat, once on every bus that carries a robot. */
-static int send_heartbeats(run_t *r)
-{
-    for (int b = 0; b < r->fleet->n_buses; b++) {
-        const int first = fleet_first_on_bus(r->fleet, b);
-        if (first < 0) {
-            continue;
-        }
-        proto_frame_t f;
-        proto_pack_hb_plant(&r->fleet->robot[first].proto, PROTO_NMT_OPERATIONAL, &f);
-        if (send_frame(r, b, &f) < 0) {
-            return -1;
-        }
-    }
-    return 0;
-}
-
-/* Sends a robot's four wheel feedback frames and, every --pose-every steps,
- * a new pose measurement. */
-static int send_feedback(run_t *r, fleet_robot_t *rb, bool draw)
-{
-    plant_t *s = &rb->plant;
-    for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
-        rb->wheel_meas[i] = s->motor[i].omega_meas;
-        rb->wheel_actual[i] = s->motor[i].omega;
-        rb->encoder[i] = (int32_t)(uint32_t)((uint64_t)s->motor[i].count & 0xFFFFFFFFu);
-        proto_frame_t f;
-        proto_pack_wheel_fb(&rb->proto, i, s->motor[i].omega_meas, s->motor[i].count, &f);
-        if (send_frame(r, rb->bus, &f) < 0) {
-            return -1;
-        }
-    }
-    if (s->step % r->o->pose_every != 0) {
-        return 0;
-    }
-    if (draw) {
-        plant_measure(s);
-    }
-    proto_frame_t pos, head;
-    proto_pack_pose_fb(&rb->proto, s->pose_meas, rb->sample_id++, &pos, &head);
-    if (send_frame(r, rb->bus, &pos) < 0 || send_frame(r, rb->bus, &head) < 0) {
-        return -1;
-    }
-    return 0;
-}
-
-static int send_all_feedback(run_t *r, bool draw)
-{
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        if (send_feedback(r, &r->fleet->robot[i], draw) < 0) {
-            return -1;
-        }
-    }
-    return 0;
-}
-
-static void channel_name(char *buf, size_t len, const char *base, const fleet_robot_t *rb)
-{
-    snprintf(buf, len, "%s%s%s", base, rb->name[0] ? "_" : "", rb->name);
-}
-
-static int publish_state(run_t *r, const fleet_robot_t *rb)
-{
-    const plant_t *s = &rb->plant;
-    const proto_bus_state_t *b = &rb->proto.bus;
-    const proto_bus_state_t *sp =
-        r->o->mode == MODE_LOCKSTEP ? &r->at_sync[rb - r->fleet->robot] : b;
-    owmr_plant_state_t m;
-    memset(&m, 0, sizeof(m));
-    m.step = s->step;
-    m.t = s->t;
-    m.dt = s->p.dt;
-    for (int a = 0; a < 3; a++) {
-        m.pose[a] = s->pose[a];
-        m.pose_meas[a] = s->pose_meas[a];
-        m.vel_body[a] = s->vel_body[a];
-        m.setpoint[a] = sp->setpoint[a];
-        m.setpoint_vel[a] = sp->setpoint_vel[a];
-    }
-    for (int i = 0; i < PLANT_NUM_WHEELS; i++) {
-        m.wheel_cmd[i] = rb->cmd[i];
-        m.wheel_actual[i] = rb->wheel_actual[i];
-        m.wheel_meas[i] = rb->wheel_meas[i];
-        m.encoder[i] = rb->encoder[i];
-    }
-    m.setpoint_valid = sp->setpoint_valid ? 1 : 0;
-    m.fw_state = b->fw_state;
-    m.fw_nmt_state = b->fw_nmt_state;
-    m.fw_controller = b->fw_controller;
-    m.fw_faults = b->fw_faults;
-    m.fw_rejected = b->fw_rejected;
-    m.sync_counter = r->o->mode == MODE_LOCKSTEP ? r->sync_counter : b->sync_counter;
-    m.cmd_missing = rb->cmd_missing;
-    m.rx_rejected = (int32_t)(b->rejected_dlc + b->rejected_crc + b->rejected_counter);
-    m.overruns = r->overruns;
-    char channel[sizeof(STATE_CHANNEL) + 1 + FLEET_NAME_LEN];
-    channel_name(channel, sizeof(channel), STATE_CHANNEL, rb);
-    if (r->lcm_live != NULL && owmr_plant_state_t_publish(r->lcm_live, channel, &m) != 0) {
-        fprintf(stderr, "owmr-world: LCM publish to %s failed\n", r->o->lcm_url);
-        return -1;
-    }
-    if (r->lcm_log != NULL && owmr_plant_state_t_publish(r->lcm_log, channel, &m) != 0) {
-        fprintf(stderr, "owmr-world: writing the LCM log %s failed\n", r->o->log_path);
-        return -1;
-    }
-    return 0;
-}
-
-static int publish_all(run_t *r)
-{
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        if (publish_state(r, &r->fleet->robot[i]) < 0) {
-            return -1;
-        }
-    }
-    return 0;
-}
-
-/* Step k's scans, if k is a scan step: every robot's, from its true pose,
- * before the step's Sync (a planner deciding on that Sync has it). */
-static int publish_scans(run_t *r, int64_t k)
-{
-    surroundings_t *su = &r->surr;
-    if (!su->loaded || k % r->o->scan_every != 0) {
-        return 0;
-    }
-    const double dt = r->fleet->robot[0].plant.p.dt;
-    owmr_laser_scan_t m = {
-        .step = k,
-        .t = (double)k * dt,
-        .angle_min = 0.0f,
-        .angle_increment = (float)(2.0 * M_PI / (double)su->lidar_rays),
-        .scan_time = (float)((double)r->o->scan_every * dt),
-        .range_min = 0.0f,
-        .range_max = (float)su->lidar_range,
-        .n = (int32_t)su->lidar_rays,
-        .ranges = r->scan,
-    };
-    m.angle_max = (float)(2.0 * M_PI * (double)(su->lidar_rays - 1) / (double)su->lidar_rays);
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        if (surr_scan(su, i) != 0) {
-            fprintf(stderr, "owmr-world: scan of robot %zu failed\n", i + 1);
-            return -1;
-        }
-        for (size_t j = 0; j < su->lidar_rays; j++) {
-            r->scan[j] = (float)su->ranges[j];
-        }
-        char channel[sizeof(SCAN_CHANNEL) + 1 + FLEET_NAME_LEN];
-        channel_name(channel, sizeof(channel), SCAN_CHANNEL, &r->fleet->robot[i]);
-        if (r->lcm_live != NULL && owmr_laser_scan_t_publish(r->lcm_live, channel, &m) != 0) {
-            fprintf(stderr, "owmr-world: LCM publish to %s failed\n", r->o->lcm_url);
-            return -1;
-        }
-        if (r->lcm_log != NULL && owmr_laser_scan_t_publish(r->lcm_log, channel, &m) != 0) {
-            fprintf(stderr, "owmr-world: writing the LCM log %s failed\n", r->o->log_path);
-            return -1;
-        }
-    }
-    return 0;
-}
-
-/* The discs at the state of step k, their collisions: the first of each robot is reported. */
-static void check_collisions(run_t *r, int64_t k)
-{
-    if (r->fleet->n_robots < 2 && !r->surr.loaded) {
-        return;
-    }
-    size_t before[FLEET_MAX_ROBOTS];
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        before[i] = r->surr.rec[i].collisions;
-    }
-    if (surr_check(&r->surr, k) == 0 || r->o->quiet) {
-        return;
-    }
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        const surr_record_t *rec = &r->surr.rec[i];
-        if (before[i] == 0 && rec->collisions > 0) {
-            const fleet_robot_t *rb = &r->fleet->robot[i];
-            const bool robot = rec->first_hit.kind == WORLD_HIT_ROBOT;
-            fprintf(stderr,
-                    "owmr-world: step %lld: robot %s collides with %s%s%s (overlap %.3f m)\n",
-                    (long long)k, rb->name[0] ? rb->name : "1", world_hit_name(rec->first_hit.kind),
-                    robot ? " " : "", robot ? r->fleet->robot[rec->first_hit.index].name : "",
-                    -rec->first_hit.gap);
-        }
-    }
-}
-
-static void step_all(run_t *r)
-{
-    for (size_t i = 0; i < r->fleet->n_robots; i++) {
-        fleet_robot_t *rb = &r->fleet->robot[i];
-        plant_step(&rb->plant, rb->cmd);
-    }
-    r->step++;
-}
-
-static bool firmware_ready(const options_t *o, const proto_bus_state_t *b, bool seen)
-{
-    const bool operational = b->hb_node_state == PROTO_FW_OPERATIONAL;
-    return o->wait == WAIT_NONE || (o->wait == WAIT_FW && seen) ||
-           (o->wait == WAIT_OPERATIONAL && operational) ||
-           (o->wait == WAIT_SETPOINT && operational && b->setpoint_valid);
 }
 
 /* Waits for every robot's firmware as --wait asks; heartbeats meanwhile. */
@@ -873,7 +640,7 @@ static int wait_for_firmware(run_t *r)
 {
     const options_t *o = r->o;
     fleet_t *fl = r->fleet;
-    if (o->wait == WAIT_NONE) {
+    if (o->wait == WS_WAIT_NONE) {
         return 0;
     }
     bool seen[FLEET_MAX_ROBOTS] = {false};
@@ -882,7 +649,7 @@ static int wait_for_firmware(run_t *r)
     for (;;) {
         size_t waiting = fl->n_robots;
         for (size_t i = 0; i < fl->n_robots; i++) {
-            if (firmware_ready(o, &fl->robot[i].proto.bus, seen[i])) {
+            if (ws_ready(&r->ws, i, seen[i])) {
                 waiting--;
             }
         }
@@ -894,22 +661,10 @@ static int wait_for_firmware(run_t *r)
         }
         const double now = mono_s();
         if (now - t0 > o->wait_timeout) {
-            static const char *what[] = {"", "a firmware heartbeat", "the firmware in OPERATIONAL",
-                                         "OPERATIONAL firmware and a pose setpoint"};
-            for (size_t i = 0; i < fl->n_robots; i++) {
-                const fleet_robot_t *rb = &fl->robot[i];
-                const proto_bus_state_t *b = &rb->proto.bus;
-                if (firmware_ready(o, b, seen[i])) {
-                    continue;
-                }
-                fprintf(stderr, "owmr-world: no %s on '%s' within %.1f s (firmware state %d%s)%s\n",
-                        what[o->wait], o->channels[rb->bus], o->wait_timeout, b->hb_node_state,
-                        b->setpoint_valid ? ", setpoint seen" : "", robot_text(r, rb));
-            }
-            return EXIT_TIMEOUT;
+            return ws_not_ready(&r->ws, seen, o->wait_timeout);
         }
         if (now >= next_hb) {
-            if (send_heartbeats(r) < 0) {
+            if (ws_send_heartbeats(&r->ws) < 0) {
                 return 1;
             }
             next_hb += HEARTBEAT_PERIOD;
@@ -917,7 +672,7 @@ static int wait_for_firmware(run_t *r)
         /* Real-time firmware watches its feedback from the start: keep it fed
          * with the start state (no new noise draw) while waiting. */
         if (o->mode == MODE_REALTIME && now >= next_fb) {
-            if (send_all_feedback(r, false) < 0) {
+            if (ws_send_all_feedback(&r->ws, false) < 0) {
                 return 1;
             }
             next_fb = now + fl->robot[0].plant.p.dt;
@@ -933,189 +688,47 @@ static int wait_for_firmware(run_t *r)
     }
 }
 
-/* A CmdAck of robot rb arrived while the plant is at step k: the step it
- * acknowledges is the one in the window whose SYNC counter it names. A
- * finish ends the robot's part after the last step the window lets through
- * before it, so the end does not depend on when the ack arrives. */
-static void note_ack(run_t *r, fleet_robot_t *rb, int64_t k)
-{
-    for (int64_t j = rb->acked + 1; j <= k; j++) {
-        if (j >= 0 && k - j < ACK_WINDOW_MAX &&
-            r->step_sync[j % ACK_WINDOW_MAX] == rb->proto.bus.cmd_ack_sync) {
-            rb->acked = j;
-            if (rb->proto.bus.cmd_ack_finish && rb->finish_step < 0) {
-                rb->finish_step = j + r->o->ack_window - 1;
-            }
-            return;
-        }
-    }
-}
-
-/* Step k's waits: every robot's four commands (and FwStatus with
- * --wait-status), and with --wait-commander the acknowledgement of SYNC
- * k-N+1 from every commander that has not finished. */
-static bool step_complete(const run_t *r, int64_t k, unsigned all)
-{
-    const fleet_t *fl = r->fleet;
-    const int64_t need = k - r->o->ack_window + 1;
-    for (size_t i = 0; i < fl->n_robots; i++) {
-        const fleet_robot_t *rb = &fl->robot[i];
-        if (rb->have != all || (r->o->wait_commander && !rb->finished && rb->acked < need)) {
-            return false;
-        }
-    }
-    return true;
-}
-
-/* After the waits of step k timed out: the message for the first robot
- * short of something, and the exit status (0: go on, holding commands). */
-static int step_incomplete(run_t *r, int64_t k, unsigned all)
-{
-    const options_t *o = r->o;
-    fleet_t *fl = r->fleet;
-    const int64_t need = k - o->ack_window + 1;
-    bool held = false;
-    for (size_t i = 0; i < fl->n_robots; i++) {
-        fleet_robot_t *rb = &fl->robot[i];
-        const char *ifname = o->channels[rb->bus];
-        if (rb->have == all && o->wait_commander && !rb->finished && rb->acked < need) {
-            fprintf(stderr,
-                    "owmr-world: step %lld: no commander acknowledgement (CmdAck) of SYNC %u "
-                    "from node %u within %d ms on '%s' "
-                    "(is the commander running in lockstep with acknowledgements?)%s\n",
-                    (long long)need, r->step_sync[need % ACK_WINDOW_MAX],
-                    (unsigned)(rb->node + OWMR_COMMANDER_NODE_OFFSET), o->commander_timeout_ms,
-                    ifname, robot_text(r, rb));
-            return EXIT_TIMEOUT;
-        }
-        if ((rb->have & 0xFu) != 0xFu) {
-            rb->cmd_missing++;
-            if (rb->cmd_missing > o->max_missing) {
-                char missing[16] = "";
-                for (int w = 0; w < PLANT_NUM_WHEELS; w++) {
-                    if (!(rb->have & (1u << w))) {
-                        char c[4];
-                        snprintf(c, sizeof(c), "%s%d", missing[0] ? "," : "", w + 1);
-                        strncat(missing, c, sizeof(missing) - strlen(missing) - 1);
-                    }
-                }
-                fprintf(stderr,
-                        "owmr-world: step %lld: no wheel command for SYNC %u from motor "
-                        "channel(s) %s within %d ms on '%s' (is the firmware running in lockstep "
-                        "mode?)%s\n",
-                        (long long)k, r->sync_counter, missing, o->timeout_ms, ifname,
-                        robot_text(r, rb));
-                return EXIT_TIMEOUT;
-            }
-            held = true; /* the missing channels keep their last command */
-        } else if (rb->have != all) {
-            fprintf(stderr,
-                    "owmr-world: step %lld: no FwStatus from node %u after the wheel commands of "
-                    "SYNC %u within %d ms on '%s' (--wait-status needs the firmware in "
-                    "lockstep)%s\n",
-                    (long long)k, (unsigned)rb->node, r->sync_counter, o->timeout_ms, ifname,
-                    robot_text(r, rb));
-            return EXIT_TIMEOUT;
-        }
-    }
-    (void)held;
-    return 0;
-}
-
+/* Lockstep on the sockets: the world step (world_step.h), each step's waits
+ * met by the frames read here. Every wait is for a frame, and a wall-clock
+ * limit only ends the run with an error. */
 static int run_lockstep(run_t *r)
 {
     const options_t *o = r->o;
-    fleet_t *fl = r->fleet;
-    /* have: bits 0..3 the wheel commands, bit 4 the FwStatus after them. */
-    const unsigned all = o->wait_status ? 0x1Fu : 0xFu;
-    for (int64_t k = 0; (o->steps == 0 || k < o->steps) && sig_running; k++) {
-        if (k % r->hb_every == 0 && send_heartbeats(r) < 0) {
+    ws_t *ws = &r->ws;
+    while ((o->steps == 0 || ws->k < o->steps) && sig_running) {
+        if (ws_begin(ws) < 0) {
             return 1;
-        }
-        surr_update(&r->surr, fl, fl->robot[0].plant.t);
-        if (send_all_feedback(r, true) < 0 || publish_scans(r, k) < 0) {
-            return 1;
-        }
-        r->sync_counter =
-            (uint8_t)(r->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX ? OWMR_SYNC_COUNTER_RAW_MIN
-                                                                   : r->sync_counter + 1);
-        proto_frame_t sync;
-        proto_pack_sync(r->sync_counter, &sync);
-        for (size_t i = 0; i < fl->n_robots; i++) {
-            r->at_sync[i] = fl->robot[i].proto.bus;
-        }
-        for (int b = 0; b < fl->n_buses; b++) {
-            if (fleet_first_on_bus(fl, b) >= 0 && send_frame(r, b, &sync) < 0) {
-                return 1;
-            }
-        }
-        /* Collect the four commands of every robot answering this SYNC and,
-         * with --wait-commander, each commander's acknowledgement of SYNC
-         * k-N+1 (N = --ack-window): every wait is for a frame, and a
-         * wall-clock limit only ends the run with an error. */
-        r->step_sync[k % ACK_WINDOW_MAX] = r->sync_counter;
-        for (size_t i = 0; i < fl->n_robots; i++) {
-            fl->robot[i].have = 0;
         }
         const double t_sync = mono_s();
         const double deadline = t_sync + o->timeout_ms * 1e-3;
         const double deadline_ack = t_sync + o->commander_timeout_ms * 1e-3;
         bool cmds_in = false;
-        while (!step_complete(r, k, all) && sig_running) {
+        while (!ws_complete(ws) && sig_running) {
             const double now = mono_s();
             const double until = cmds_in ? deadline_ack : deadline;
             if (now >= until) {
                 break;
             }
             int robot = FLEET_NO_ROBOT, wheel = 0, kind = PROTO_RX_IGNORED;
-            const int got = receive(r, (int)ceil((until - now) * 1e3), &robot, &kind, &wheel);
-            if (got < 0) {
+            if (receive(r, (int)ceil((until - now) * 1e3), &robot, &kind, &wheel) < 0) {
                 return 1;
             }
-            if (got == 0 || robot == FLEET_NO_ROBOT) {
-                continue;
-            }
-            fleet_robot_t *rb = &fl->robot[robot];
-            if (kind == PROTO_RX_WHEEL_CMD &&
-                rb->proto.bus.wheel_cmd_sync[wheel] == r->sync_counter) {
-                rb->have |= 1u << wheel;
-                rb->cmd[wheel] = rb->proto.bus.wheel_cmd[wheel];
-            } else if (kind == PROTO_RX_FW_STATUS && (rb->have & 0xFu) == 0xFu) {
-                rb->have |= 0x10u;
-            } else if (kind == PROTO_RX_CMD_ACK) {
-                note_ack(r, rb, k);
-            }
-            if (!cmds_in) {
-                cmds_in = true;
-                for (size_t i = 0; i < fl->n_robots && cmds_in; i++) {
-                    cmds_in = fl->robot[i].have == all;
-                }
-            }
+            cmds_in = cmds_in || ws_commands_in(ws);
         }
         if (!sig_running) {
             break;
         }
-        if (!step_complete(r, k, all)) {
-            const int st = step_incomplete(r, k, all);
+        if (!ws_complete(ws)) {
+            const int st = ws_incomplete(ws, o->max_missing);
             if (st != 0) {
                 return st;
             }
         }
-        if (publish_all(r) < 0) {
+        bool done = false;
+        if (ws_end(ws, &done) < 0) {
             return 1;
         }
-        check_collisions(r, k);
-        step_all(r);
-        bool all_done = true;
-        for (size_t i = 0; i < fl->n_robots; i++) {
-            fleet_robot_t *rb = &fl->robot[i];
-            if (rb->finish_step >= 0 && k >= rb->finish_step) {
-                rb->finished = true;
-            }
-            all_done = all_done && rb->finished;
-        }
-        if (all_done) {
-            r->finished = true;
+        if (done) {
             break;
         }
     }
@@ -1181,7 +794,7 @@ static int run_realtime(run_t *r)
                 continue;
             }
             if (expirations > 1) {
-                r->overruns += (int32_t)(expirations - 1);
+                r->ws.overruns += (int32_t)(expirations - 1);
             }
             /* The robots move on while the plant was late: the missed periods
              * are integrated (and logged) with the same commands, and the
@@ -1191,30 +804,31 @@ static int run_realtime(run_t *r)
                 catch_up = MAX_CATCH_UP;
             }
             for (uint64_t j = 0; j < catch_up && (o->steps == 0 || k < o->steps); j++) {
-                if (publish_all(r) < 0) {
+                if (ws_publish_all(&r->ws) < 0) {
                     status = 1;
                     goto done;
                 }
-                step_all(r);
+                ws_step_all(&r->ws);
                 k++;
             }
             if (o->steps != 0 && k >= o->steps) {
                 break;
             }
             if (k >= next_hb) {
-                if (send_heartbeats(r) < 0) {
+                if (ws_send_heartbeats(&r->ws) < 0) {
                     status = 1;
                     break;
                 }
-                next_hb = k + r->hb_every;
+                next_hb = k + r->ws.hb_every;
             }
             surr_update(&r->surr, fl, fl->robot[0].plant.t);
-            if (send_all_feedback(r, true) < 0 || publish_scans(r, k) < 0 || publish_all(r) < 0) {
+            if (ws_send_all_feedback(&r->ws, true) < 0 || ws_publish_scans(&r->ws, k) < 0 ||
+                ws_publish_all(&r->ws) < 0) {
                 status = 1;
                 break;
             }
-            check_collisions(r, k);
-            step_all(r);
+            ws_check_collisions(&r->ws, k);
+            ws_step_all(&r->ws);
             k++;
         }
     }
@@ -1241,11 +855,12 @@ static void print_summary(const run_t *r, double wall)
     const options_t *o = r->o;
     const fleet_t *fl = r->fleet;
     const double t = fl->robot[0].plant.t;
-    fprintf(
-        stderr, "owmr-world: %s, %lld steps, %.3f s simulated in %.3f s wall (%.1fx real time)%s\n",
-        o->mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)r->step, t, wall,
-        wall > 0 ? t / wall : 0.0,
-        !sig_running ? ", stopped by signal" : (r->finished ? ", finished by the commander" : ""));
+    fprintf(stderr,
+            "owmr-world: %s, %lld steps, %.3f s simulated in %.3f s wall (%.1fx real time)%s\n",
+            o->mode == MODE_LOCKSTEP ? "lockstep" : "realtime", (long long)r->ws.step, t, wall,
+            wall > 0 ? t / wall : 0.0,
+            !sig_running ? ", stopped by signal"
+                         : (r->ws.finished ? ", finished by the commander" : ""));
     for (size_t i = 0; i < fl->n_robots; i++) {
         const fleet_robot_t *rb = &fl->robot[i];
         const plant_t *s = &rb->plant;
@@ -1278,31 +893,18 @@ static void print_summary(const run_t *r, double wall)
     for (int b = 0; b < fl->n_buses; b++) {
         drops += r->can[b].tx_drops;
     }
-    fprintf(stderr, "owmr-world: tx dropped %u, overruns %d\n", drops, r->overruns);
+    fprintf(stderr, "owmr-world: tx dropped %u, overruns %d\n", drops, r->ws.overruns);
 }
 
+/* The run's LCM event log; its event times are simulated (world_step.h). */
 static int open_log(run_t *r, const char *path)
 {
-    if (strpbrk(path, "?#") != NULL) {
-        fprintf(stderr,
-                "owmr-world: the log path '%s' must not contain '?' or '#' (it becomes an LCM "
-                "URL)\n",
-                path);
-        return -1;
-    }
-    FILE *probe = fopen(path, "wb");
-    if (probe == NULL) {
+    r->lcm_log = lcm_eventlog_create(path, "w");
+    if (r->lcm_log == NULL) {
         fprintf(stderr, "owmr-world: cannot write the log '%s': %s\n", path, strerror(errno));
         return -1;
     }
-    fclose(probe);
-    char url[4096];
-    if (snprintf(url, sizeof(url), "file://%s?mode=w", path) >= (int)sizeof(url)) {
-        fprintf(stderr, "owmr-world: log path too long\n");
-        return -1;
-    }
-    r->lcm_log = open_lcm(url, "log");
-    return r->lcm_log != NULL ? 0 : -1;
+    return 0;
 }
 
 /* The fleet: --robot's, else the scenario's robots: list, else the one
@@ -1388,15 +990,10 @@ int main(int argc, char **argv)
         return EXIT_USAGE;
     }
     const bool alone = r.surr.loaded && r.surr.sc.interaction == SCN_ALONE;
-    if (surr_set_robots(&r.surr, fleet.n_robots, alone) != 0 ||
-        (r.surr.loaded && (r.scan = calloc(r.surr.lidar_rays, sizeof(*r.scan))) == NULL)) {
+    if (surr_set_robots(&r.surr, fleet.n_robots, alone) != 0) {
         fprintf(stderr, "owmr-world: out of memory\n");
         surr_free(&r.surr);
         return 1;
-    }
-    r.hb_every = llround(HEARTBEAT_PERIOD / o.plant.dt);
-    if (r.hb_every < 1) {
-        r.hb_every = 1;
     }
 
     int status = 1;
@@ -1415,6 +1012,30 @@ int main(int argc, char **argv)
     if (o.log_path != NULL && open_log(&r, o.log_path) != 0) {
         goto out;
     }
+    ws_cfg_t wc = {
+        .lockstep = o.mode == MODE_LOCKSTEP,
+        .pose_every = o.pose_every,
+        .scan_every = o.scan_every,
+        .wait_commander = o.wait_commander,
+        .ack_window = o.ack_window,
+        .wait_status = o.wait_status,
+        .wait = o.wait,
+        .timeout_ms = o.timeout_ms,
+        .commander_timeout_ms = o.commander_timeout_ms,
+        .quiet = o.quiet,
+        .live = r.lcm_live,
+        .live_url = o.lcm_url,
+        .log = r.lcm_log,
+        .log_path = o.log_path,
+    };
+    for (int b = 0; b < fleet.n_buses; b++) {
+        wc.bus_name[b] = o.channels[b];
+    }
+    const ws_io_t io = {.ctx = &r, .send = send_frame};
+    if (ws_init(&r.ws, &wc, &io, &fleet, &r.surr, HEARTBEAT_PERIOD) != 0) {
+        fprintf(stderr, "owmr-world: out of memory\n");
+        goto out;
+    }
 
     (void)sig_install();
 
@@ -1430,7 +1051,7 @@ int main(int argc, char **argv)
     }
 out:
     if (r.lcm_log != NULL) {
-        lcm_destroy(r.lcm_log);
+        lcm_eventlog_destroy(r.lcm_log);
     }
     if (r.lcm_live != NULL) {
         lcm_destroy(r.lcm_live);
@@ -1438,7 +1059,7 @@ out:
     for (int b = 0; b < FLEET_MAX_BUSES; b++) {
         sock_close(&r.can[b]);
     }
-    free(r.scan);
+    ws_free(&r.ws);
     surr_free(&r.surr);
     return status;
 }
