@@ -47,6 +47,7 @@ help:
 	@echo "  make bench-vcan     CAN runner start-up and AF_CAN throughput"
 	@echo "  make bench-loop     closed-loop speed, latency and bus load"
 	@echo "  make bench-world    lockstep speed and bus load of fleets of 1 to 16 robots"
+	@echo "  make bench-sil      the SIL run's speed on the p2p task, beside the bus's"
 	@echo "  make bench-planner  A* against peers, the paper's Table 2"
 	@echo "  make bench-hybrid   hybrid replanning time against full-resolution A*"
 	@echo "  make mutate         mutation score of the firmware C (MUTATE_BUDGET=s, MUTATE_FILES=...)"
@@ -80,7 +81,7 @@ $(UNITY_STAMP): tools/unity.lock tools/fetch_unity.sh | $(VENV_STAMP)
 LAYERS := can_protocol/can_protocol.mk \
           host_runtime/host_runtime.mk \
           firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
-          host_sim/lcm.mk host_sim/planner.mk host_sim/fahp.mk host_sim/world.mk \
+          host_sim/lcm.mk host_sim/planner.mk host_sim/fahp.mk host_sim/world.mk host_sim/sil.mk \
           tools/tools.mk tools/vcan.mk tools/mutate.mk
 include $(LAYERS)
 
