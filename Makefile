@@ -117,7 +117,7 @@ suite-pytest: $(PYTEST_DEPS) | setup-venv
 # for cppcheck to see the protocol's names.
 LINT_DIRS      := firmware can_protocol host_runtime host_sim
 LINT_FILES      = $(shell git ls-files --cached --others --exclude-standard -- $(foreach d,$(LINT_DIRS),'$(d)/*.c' '$(d)/*.h'))
-LINT_CPPCHECK  := -I$(FW_CORE_INC) $(CAN_CFLAGS) -I$(FW_NODE_DIR) -I$(PLANNER_INC) -Ihost_runtime -Ihost_sim/world/robot -Ihost_sim/world/bus -Ihost_sim/world/sim -I$(WORLD_INC) \
+LINT_CPPCHECK  := -I$(FW_CORE_INC) $(CAN_CFLAGS) -I$(FW_NODE_DIR) -I$(PLANNER_INC) -Ihost_runtime -Ihost_sim/world/robot -Ihost_sim/world/bus -Ihost_sim/world/sim -Ihost_sim/sil -I$(WORLD_INC) \
                   -I$(FW_PORT_DIR)
 .PHONY: lint format suite-lint
 SUITES += lint

@@ -265,9 +265,9 @@ typedef struct {
 
 static int bus_send(sil_t *s, int from, uint16_t id, uint8_t dlc, const uint8_t *data)
 {
-    static const char *who[] = {"world", "firmware", "commander"};
     const int rc = membus_send(&s->bus, from, id, dlc, data);
     if (rc < 0) {
+        static const char *who[] = {"world", "firmware", "commander"};
         fprintf(stderr, PROG ": error: the %s's frame 0x%03X could not be queued on the %s (%s)\n",
                 who[from], (unsigned)id, BUS_NAME,
                 rc == -ENOBUFS ? "a receiver's queue is full" : strerror(-rc));

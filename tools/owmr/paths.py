@@ -23,6 +23,16 @@ def world_bin():
     return os.path.join(build_dir(), "host_sim", "owmr-world")
 
 
+def sil_bin():
+    """One robot's lockstep run in one process (host_sim/sil), the -O2 build."""
+    return os.path.join(build_dir(), "host_sim", "owmr-sil-release")
+
+
+def sil_asan_bin():
+    """The same with ASan and UBSan, for the tests."""
+    return os.path.join(build_dir(), "host_sim", "owmr-sil")
+
+
 def planner_bin():
     return os.path.join(build_dir(), "host_sim", "owmr-planner")
 

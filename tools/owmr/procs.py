@@ -29,22 +29,31 @@ def require_built(*programs, make):
             raise OwmrError(f"{prog} is not built: run `{make}` or `make test`, which build it")
 
 
+# The firmware's telemetry period in a run, in control steps (owmr-fw --telemetry-every).
+TELEMETRY_EVERY = 10
+
+
 def firmware_command(sc, channel):
     """The firmware node's command line for a scenario (owmr.scenario) on channel."""
     dt = float(sc["dt_s"])
     cmd = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"], "--controller", sc["controller"],
-           "--rate", f"{1.0 / dt:g}", "--telemetry-every", "10"]
+           "--rate", f"{1.0 / dt:g}", "--telemetry-every", str(TELEMETRY_EVERY)]
     return cmd + list(sc["firmware_args"])
+
+
+def plant_model_args(sc):
+    """The plant's step, steps, noise and start for a scenario: owmr-world's options, which
+    owmr-sil takes in the same form, so both runs get the same numbers."""
+    return ["--dt", f"{float(sc['dt_s']):g}", "--steps", str(steps(sc)), "--seed", str(int(sc["seed"])),
+            "--noise", f"{float(sc['localisation_noise']):g}",
+            "--start", ",".join(f"{v:g}" for v in sc["start"])]
 
 
 def plant_command(sc, channel, log, *extra):
     """The plant's command line for a scenario on channel: it waits for a setpoint, runs the
     scenario's steps and writes its states to the LCM log ``log``; extra goes before the
     scenario's own plant_args."""
-    return [paths.world_bin(), "--channel", channel, "--mode", sc["mode"], "--dt", f"{float(sc['dt_s']):g}",
-            "--steps", str(steps(sc)), "--seed", str(int(sc["seed"])),
-            "--noise", f"{float(sc['localisation_noise']):g}",
-            "--start", ",".join(f"{v:g}" for v in sc["start"]),
+    return [paths.world_bin(), "--channel", channel, "--mode", sc["mode"], *plant_model_args(sc),
             "--wait", "setpoint", "--wait-timeout", "60", "--lcm-url", "none", "--log", log,
             # lockstep: the logged firmware state is the one of each step, not of whichever
             # FwStatus happened to arrive first

@@ -18,9 +18,9 @@ A point-to-point scenario is YAML (keys and defaults: owmr.scenario)::
     localisation_noise: 0.03        # the paper's 3 %
 
 A scenario with a ``reference`` key (``circle`` or ``random_target``,
-owmr.reference) has no goal: on every SYNC k the commander sends the
-reference of step k + 1, VelFf (its velocity) then the pose setpoint, before
-its CmdAck of SYNC k, with an acknowledgement window of 1, so the firmware
+owmr.reference) has no goal: on every SYNC k, once the firmware has answered
+it, the commander sends the reference of step k + 1, VelFf (its velocity)
+then the pose setpoint, before its CmdAck of SYNC k, with an acknowledgement window of 1, so the firmware
 steps on the reference of each step and the plant logs it as that step's
 ``setpoint`` (docs/controller.md "Moving references"). The run's
 summary.json and the printed line give the RMS tracking error.
@@ -71,10 +71,65 @@ def add_subparser(subparsers):
                              "the A* path follower, the paper's comparison)")
     parser.add_argument("--scale", type=int, default=None,
                         help="map scenarios: the A* downscaling factor instead of the scenario's (1: full resolution)")
+    parser.add_argument("--transport", choices=("bus", "sil"), default="bus",
+                        help="bus: the processes on a CAN bus (default); sil: one process with an in-memory "
+                             "bus, the same log bytes, for sweeps (one-robot lockstep scenarios; run_sil.py)")
     parser.add_argument("--plot", action="store_true", help="also write the run's pictures (PNG; GIF for maps)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     add_bus_arguments(parser)
     parser.set_defaults(func=cmd_run)
+
+
+def references(sc):
+    """The reference poses and velocities of every step the plant runs and of the step after
+    the last (owmr.reference), or (None, None) for a point-to-point scenario."""
+    ref = reference.from_scenario(sc)
+    if ref is None:
+        return None, None
+    n = scenario.steps(sc) + 1
+    return ref.poses(n), ref.velocities(n)
+
+
+def send_start(cmd, sc, ref_pose, ref_vel):
+    """What the commander sends before the first SYNC, once it hears the firmware and the
+    plant: NMT start, the controller, then the setpoint (a reference's step 0, its
+    feed-forward first). Returns the setpoint (x, y, theta) and its id."""
+    cmd.start_node()
+    cmd.mode(controller=p.CONTROLLERS[sc["controller"]])
+    if ref_pose is not None:
+        # Step 0's reference, the feed-forward first: the plant starts stepping on the
+        # setpoint, so both are in the firmware before SYNC 0.
+        x, y, th = ref_pose[0]
+        cmd.vel_ff(*(float(v) for v in ref_vel[0]))
+    else:
+        x, y, th = sc["goal"]
+    pose = (float(x), float(y), float(th))
+    return pose, cmd.goto(*pose)
+
+
+def answer_sync(cmd, k, counter, hb_steps, ref_pose=None, ref_vel=None):
+    """The lockstep commander's answer to the k-th SYNC (from 0), whose counter is counter:
+    HbCmd every hb_steps SYNCs, a reference's VelFf and setpoint of step k + 1, then CmdAck,
+    so all of them reach the firmware before a SYNC the window holds back. The SIL replays
+    these frames (run_sil.py)."""
+    if k % hb_steps == 0:
+        cmd.send_heartbeat()
+    if ref_pose is not None:
+        j = min(k + 1, len(ref_pose) - 1)
+        cmd.track(ref_pose[j], ref_vel[j])
+    cmd.ack(counter)
+
+
+def heartbeat_steps(sc):
+    """SYNCs between two lockstep heartbeats of the commander: the DBC's HbCmd cycle."""
+    return max(1, round(p.GEN_CYCLE_MS[p.HB_CMD] * 1e-3 / float(sc["dt_s"])))
+
+
+def ack_window(sc):
+    """The plant's --ack-window for this commander: 1 for a streamed reference (the setpoint
+    of step k + 1 must reach the firmware before SYNC k + 1, and the plant sends that SYNC
+    only after the ack of step k), else ACK_WINDOW."""
+    return 1 if scenario.is_reference(sc) else ACK_WINDOW
 
 
 def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
@@ -86,11 +141,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     the setpoint and heartbeats until the plant has run the scenario.
     """
     sc = scenario.from_dict(sc, "scenario")
-    ref = reference.from_scenario(sc)
-    if ref is not None:
-        # The reference of every step the plant runs, and of the step after the last.
-        n = scenario.steps(sc) + 1
-        ref_pose, ref_vel = ref.poses(n), ref.velocities(n)
+    ref_pose, ref_vel = references(sc)
     require_built(paths.firmware_bin(), paths.world_bin(), make="make demo")
     os.makedirs(out_dir, exist_ok=True)
     log = os.path.join(out_dir, "run.lcmlog")
@@ -102,33 +153,39 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     # simulated time; the plant runs at most ACK_WINDOW SYNCs ahead of the
     # acknowledgements, so no wait of the run depends on the wall clock
     # (docs/lockstep.md).
-    # A streamed reference needs a window of 1: the setpoint of step k + 1 must reach the
-    # firmware before SYNC k + 1, and the plant sends that SYNC only after the ack of step k.
-    window = 1 if ref is not None else ACK_WINDOW
+    window = ack_window(sc)
     plant = plant_command(sc, channel, log, "-q",
                           *(("--wait-commander", "--ack-window", str(window),
                              "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()))
     syncs = 0
     proto = p.Protocol()
     status_id = proto.frame_id(p.FW_STATUS)
-    hb_steps = max(1, round(p.GEN_CYCLE_MS[p.HB_CMD] * 1e-3 / float(sc["dt_s"])))
+    hb_steps = heartbeat_steps(sc)
 
     plant_hb = p.heartbeat_id(p.NODE_PLANT)
     seen = {"plant": False}
     commander = None
 
+    # A streamed reference is answered once the firmware has answered: its last WheelCmd of
+    # SYNC k says it has taken SYNC k off its socket, so the setpoint of step k + 1 cannot
+    # reach it before that SYNC. (Answered on the SYNC itself, the VelFf of step k + 1 once
+    # overtook SYNC k at the firmware: the guest's kernel hands one frame to its sockets
+    # one after another, and another CPU runs the commander meanwhile.)
+    answer_id = proto.frame_id(p.WHEEL_CMD[-1])
+    pending = None  # (k, counter) of the SYNC whose answer waits for the firmware's
+
     def on_frame(msg):
-        nonlocal syncs
+        nonlocal syncs, pending
         if msg.arbitration_id == p.SYNC_ID and lockstep and len(msg.data) == 1:
-            # Heartbeat, then the ack: both reach the firmware before a SYNC
-            # the window holds back.
-            if syncs % hb_steps == 0:
-                commander.send_heartbeat()
-            if ref is not None:
-                k = min(syncs + 1, len(ref_pose) - 1)
-                commander.track(ref_pose[k], ref_vel[k])
-            commander.ack(msg.data[0])
+            if ref_pose is None:
+                answer_sync(commander, syncs, msg.data[0], hb_steps)
+            else:
+                pending = (syncs, msg.data[0])
             syncs += 1
+        elif msg.arbitration_id == answer_id and pending is not None:
+            if proto.decode(answer_id, msg.data)[1]["sync_counter"] == pending[1]:
+                answer_sync(commander, pending[0], pending[1], hb_steps, ref_pose, ref_vel)
+                pending = None
         elif msg.arbitration_id == status_id and not lockstep:
             syncs += 1
         elif msg.arbitration_id == plant_hb:
@@ -140,7 +197,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
         # the control traffic itself stays between firmware and plant.
         bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in
                          (p.SYNC_ID if lockstep else status_id, proto.frame_id(p.TELEM_ERR),
-                          p.heartbeat_id(p.NODE_FW), plant_hb)])
+                          p.heartbeat_id(p.NODE_FW), plant_hb) + ((answer_id,) if ref_pose is not None else ())])
         with ProcessGroup(out_dir) as group, Commander(bus, proto, on_frame=on_frame) as cmd, \
                 Progress(scenario.steps(sc), quiet=quiet) as progress:
             commander = cmd
@@ -152,21 +209,12 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
             # firmware has latched it.
             group.wait_until(lambda: cmd.hb_fw is not None and seen["plant"], lambda: cmd.poll(0.05), 60.0,
                              f"heartbeat from the firmware and the plant on {channel}")
-            cmd.start_node()
-            cmd.mode(controller=p.CONTROLLERS[sc["controller"]])
-            if ref is not None:
-                # Step 0's reference, the feed-forward first: the plant starts stepping on the
-                # setpoint, so both are in the firmware before SYNC 0.
-                x, y, th = ref_pose[0]
-                cmd.vel_ff(*(float(v) for v in ref_vel[0]))
-            else:
-                x, y, th = sc["goal"]
-            sid = cmd.goto(float(x), float(y), float(th))
+            (x, y, th), sid = send_start(cmd, sc, ref_pose, ref_vel)
             start = time.monotonic()
             last_send = start
             while True:
                 if syncs == 0 and time.monotonic() - last_send > 1.0:
-                    if ref is not None:
+                    if ref_pose is not None:
                         cmd.vel_ff(*(float(v) for v in ref_vel[0]))
                     cmd.goto(float(x), float(y), float(th), setpoint_id=sid)  # not latched yet: again
                     last_send = time.monotonic()
@@ -190,14 +238,21 @@ def cmd_run(args):
     sc = scenario.load(args.scenario, controller=args.controller, seed=args.seed,
                        localisation_noise=args.noise, duration_s=args.duration, mode=args.mode)
     if scenario.is_map(sc):
+        if args.transport == "sil":
+            raise UsageError(f"{args.scenario}: --transport sil runs one-robot scenarios without a map; "
+                             "a map scenario (the planner as the commander) runs on the bus")
         from .run_planner import cmd_run_map
 
         return cmd_run_map(args, sc)  # the planner as the commander
     if args.method is not None or args.scale is not None:
         raise UsageError(f"{args.scenario}: --method and --scale are for map scenarios (a planner drives them)")
-    channel = bus_config(args)["channel"]
     out = args.out or os.path.join("out", "run", f"{sc['name']}-{sc['controller']}")
-    log = run_scenario(sc, channel, out, quiet=args.quiet, bus_args=args)
+    if args.transport == "sil":
+        from .run_sil import run_scenario_sil
+
+        log = run_scenario_sil(sc, out)
+    else:
+        log = run_scenario(sc, bus_config(args)["channel"], out, quiet=args.quiet, bus_args=args)
     from .lcmlog import read_states
     from .metrics import summary, tracking_summary
 
