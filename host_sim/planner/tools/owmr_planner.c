@@ -356,9 +356,12 @@ typedef struct {
     double reach;          /* a sub-goal within this is reached (--reach, alike in every planner) */
 } fleet_view_t;
 
-/* The other robots as hyb_other_t, all that are known (`partner`, 0 for
- * none, marked as deciding jointly with this one), into o; returns the count. */
-static size_t others_of(const fleet_view_t *v, uint8_t partner, hyb_other_t *o)
+/* The other robots at step k as hyb_other_t, all that are known (`partner`,
+ * 0 for none, marked as deciding jointly with this one), into o; returns the
+ * count. A robot whose planner no longer shares (it stopped, or ended) is
+ * taken to stand where it last was: an obstacle of the known map, its LiDAR
+ * returns no longer left out as those of a robot passing by. */
+static size_t others_of(const fleet_view_t *v, uint8_t partner, int64_t k, hyb_other_t *o)
 {
     size_t n = 0;
     for (uint8_t id = 1; id < SHARE_NODES; id++) {
@@ -366,12 +369,13 @@ static size_t others_of(const fleet_view_t *v, uint8_t partner, hyb_other_t *o)
         if (v->mates->robot[id] == NULL || !p->known) {
             continue;
         }
+        const bool moves = share_rx_fresh(v->shares, id, k);
         o[n++] = (hyb_other_t){.x = p->x,
                                .y = p->y,
-                               .vx = p->vx,
-                               .vy = p->vy,
-                               .gx = p->have_goal ? p->gx : p->x,
-                               .gy = p->have_goal ? p->gy : p->y,
+                               .vx = moves ? p->vx : 0.0,
+                               .vy = moves ? p->vy : 0.0,
+                               .gx = moves && p->have_goal ? p->gx : p->x,
+                               .gy = moves && p->have_goal ? p->gy : p->y,
                                .radius = v->mates->robot[id]->radius,
                                .joint = id == partner};
     }
@@ -414,9 +418,9 @@ static uint8_t partner_at(const fleet_view_t *v, int64_t k)
             continue;
         }
         const share_peer_t *p = &v->shares->peer[id];
-        const bool fresh = p->known && p->epoch == k && p->step == (uint8_t)(k - 1);
         r[n] = (pair_robot_t){o->name, p->x, p->y, pair_radius(v->s, o),
-                              fresh && hypot(p->x - o->goal[0], p->y - o->goal[1]) > tol};
+                              share_rx_fresh(v->shares, id, k) &&
+                                  hypot(p->x - o->goal[0], p->y - o->goal[1]) > tol};
         need[n] = needs_subgoal(v, p->have_goal, p->x, p->y, p->gx, p->gy);
         node[n++] = id;
     }
@@ -676,6 +680,8 @@ int main(int argc, char **argv)
     view.reach = reach;
     int fw_seen = 0, pose_valid = 0, pos_id = -1, head_id = -2, done = 0, have_rays = 0;
     int holding = 0;
+    double stuck_since =
+        -1.0; /* since when its own decisions have been blocked or without a path */
     double pose[3] = {0, 0, 0}, pend_xy[2] = {0, 0}, pend_th = 0.0;
     double hist[VEL_WINDOW + 1][3]; /* the last poses shared: t, x, y */
     size_t n_hist = 0;
@@ -839,7 +845,7 @@ int main(int argc, char **argv)
         }
         /* The other robots before the scan: the planner leaves their returns
          * out of the known map. */
-        const size_t n_others = interacting ? others_of(&view, partner, others) : 0;
+        const size_t n_others = interacting ? others_of(&view, partner, k, others) : 0;
         if (interacting && hyb_set_others(h, others, n_others) != PLAN_OK) {
             fprintf(stderr, "owmr-planner: error: step %lld: a robot share out of range\n",
                     (long long)k);
@@ -879,6 +885,7 @@ int main(int argc, char **argv)
             double t = lockstep ? syncs * dt : now - t0;
             double gx = pose[0], gy = pose[1];
             hyb_next_t nx;
+            bool joint_wait = false; /* the joint choice has this robot wait */
             if (partner != 0) {
                 /* Joint: this robot's offer out, the partner's in, the pair. */
                 st = hyb_offer(h, pose[0], pose[1], t, rays, s.lidar_rays, range_max, offer);
@@ -901,6 +908,7 @@ int main(int argc, char **argv)
                 nx = offer->what;
                 if (st == PLAN_OK && wr == 0 && (nx == HYB_NEXT_OK || nx == HYB_NEXT_BLOCKED)) {
                     st = hyb_commit(h, offer, mine, &gx, &gy);
+                    joint_wait = nx == HYB_NEXT_OK && mine == COOP_WAIT;
                     nx = mine == COOP_WAIT ? HYB_NEXT_BLOCKED : HYB_NEXT_OK;
                 }
                 if (wr != 0) {
@@ -927,7 +935,23 @@ int main(int argc, char **argv)
                 fprintf(stderr, "owmr-planner: error: planning failed: %s\n", plan_strerror(st));
                 status = EXIT_RUNTIME;
                 done = 1;
-            } else if (nx == HYB_NEXT_BLOCKED && (partner != 0 || n_others > 0)) {
+            }
+            /* Among other robots, a robot whose own decision is blocked or
+             * without a path waits for them to move, and stops only after
+             * FLEET_PATIENCE_S of it, as in the fleet run (pairing.h); a
+             * wait of the joint choice is no such decision. */
+            const bool moved_on = nx == HYB_NEXT_OK || nx == HYB_NEXT_AT_GOAL || joint_wait;
+            if (moved_on) {
+                stuck_since = -1.0;
+            } else if (stuck_since < 0.0) {
+                stuck_since = t;
+            }
+            const bool among_others = partner != 0 || n_others > 0;
+            const bool waits =
+                among_others && (joint_wait || (!moved_on && t - stuck_since < FLEET_PATIENCE_S));
+            if (done || st != PLAN_OK) {
+                /* told above */
+            } else if (waits) {
                 /* Held by another robot (or waiting in a joint decision):
                  * stay where it is and decide again. */
                 if (!holding) {

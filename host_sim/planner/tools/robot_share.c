@@ -122,6 +122,15 @@ void share_rx_set_epoch(share_rx_t *r, int64_t epoch)
     r->epoch = epoch;
 }
 
+bool share_rx_fresh(const share_rx_t *r, uint8_t node, int64_t k)
+{
+    if (r == NULL || node == 0 || node >= SHARE_NODES) {
+        return false;
+    }
+    const share_peer_t *p = &r->peer[node];
+    return p->known && p->epoch == k && p->step == (uint8_t)(k - 1);
+}
+
 /* Both halves of one step: the pair is latched. */
 static void latch(share_rx_t *r, share_peer_t *p)
 {

@@ -84,6 +84,14 @@ size_t share_rx_ids(const share_rx_t *r, uint16_t *ids, size_t max);
 void share_rx_set_epoch(share_rx_t *r, int64_t epoch);
 
 /*
+ * Whether node's share of step k - 1 (`step` modulo 256) was latched while
+ * the epoch was k. In lockstep every robot shares every step, so a robot
+ * whose share is not fresh has stopped sharing (its planner stopped or
+ * ended). False for a node never heard or out of range.
+ */
+bool share_rx_fresh(const share_rx_t *r, uint8_t node, int64_t k);
+
+/*
  * One received frame. Returns 1 (a share frame of a node listened to,
  * accepted), 0 (not such a frame: the caller's), or -1 (such a frame,
  * refused by its E2E check or out of range; counted in r->rejected).

@@ -23,6 +23,11 @@
 
 #define PAIR_NONE ((size_t)-1)
 
+/* How long a robot among others may stay blocked or without a path (its own
+ * decisions, not the waits of a joint choice) before it stops, s: the others
+ * may yet move out of its way. */
+#define FLEET_PATIENCE_S 10.0
+
 /* One robot as every robot knows it. */
 typedef struct {
     const char *name; /* unique within the fleet */

@@ -121,16 +121,16 @@ typedef struct {
  * own (the others absent). interacting: all robots in one world, discs in
  * each other's scans and collisions. On each time step the robots without
  * a sub-goal decide (a robot reaching its sub-goal, stopping short or
- * waiting needs one); such a robot is paired with the nearest robot not
- * yet paired within reach (coop_overlap() of the circles of radius r_s +
- * robot radius + safety_margin / 2 its footprint can reach in one
- * decision; lower index first), and the pair decides together on that
- * step, the partner too even in the middle of a move (hyb_offer(),
- * coop_choose() with the safety margin, hyb_commit()). Every robot knows the others' states of the
- * step before (hyb_set_others()), its partner excepted, and re-scans every r_s / 4 of travel,
- * stopping short when the rest of its move is no longer clear of the scan or of the others. A robot
- * that is blocked or finds no path waits and tries again on the next step; it stops (RUN_BLOCKED,
- * RUN_NOPATH) after FLEET_PATIENCE_S of it without moving. A robot at its
+ * waiting needs one); such a robot decides with its partner (pair_partner()
+ * of owmr_local/pairing.h, the rule of owmr-planner on the bus: each the
+ * other's nearest within reach), which decides on that step too, even in
+ * the middle of a move (hyb_offer(), coop_choose() with the safety margin,
+ * hyb_commit()). Every robot knows the others' states of the step before
+ * (hyb_set_others()), its partner marked joint, and re-scans every r_s / 4
+ * of travel, stopping short when the rest of its move is no longer clear of
+ * the scan or of the others. A robot that is blocked or finds no path waits
+ * and tries again on the next step; it stops (RUN_BLOCKED, RUN_NOPATH)
+ * after FLEET_PATIENCE_S (pairing.h) of it without moving. A robot at its
  * goal stays there, a disc in the others' world.
  * @return PLAN_OK (outcomes in the report), or the errors of
  *         scenario_run() with the robot's name in err. The report is valid
@@ -138,9 +138,6 @@ typedef struct {
  */
 int scenario_run_fleet(const scenario_t *s, const grid_t *map, fleet_report_t *r,
                        char err[PLAN_DETAIL_LEN]);
-
-/** How long a robot of a fleet may stay blocked or without a path, s. */
-#define FLEET_PATIENCE_S 10.0
 
 /** Releases a fleet report. */
 void fleet_report_free(fleet_report_t *r);
