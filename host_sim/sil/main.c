@@ -486,6 +486,7 @@ int main(int argc, char **argv)
         goto out;
     }
     ws_cfg_t wc = {
+        .prog = PROG,
         .lockstep = true,
         .pose_every = 1,
         .scan_every = 1,

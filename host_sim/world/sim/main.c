@@ -1013,6 +1013,7 @@ int main(int argc, char **argv)
         goto out;
     }
     ws_cfg_t wc = {
+        .prog = "owmr-world",
         .lockstep = o.mode == MODE_LOCKSTEP,
         .pose_every = o.pose_every,
         .scan_every = o.scan_every,

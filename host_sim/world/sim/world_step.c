@@ -117,7 +117,7 @@ int ws_not_ready(const ws_t *r, const bool *seen, double wait_timeout_s)
         if (ws_ready(r, i, seen[i])) {
             continue;
         }
-        fprintf(stderr, "owmr-world: no %s on '%s' within %.1f s (firmware state %d%s)%s\n",
+        fprintf(stderr, "%s: no %s on '%s' within %.1f s (firmware state %d%s)%s\n", r->cfg.prog,
                 what[r->cfg.wait], r->cfg.bus_name[rb->bus], wait_timeout_s, b->hb_node_state,
                 b->setpoint_valid ? ", setpoint seen" : "", ws_robot_text(r, rb));
     }
@@ -204,7 +204,7 @@ static uint8_t *enc_buffer(ws_t *r, size_t n)
 static int publish(ws_t *r, const char *channel, const uint8_t *data, int len, int64_t step)
 {
     if (r->cfg.live != NULL && lcm_publish(r->cfg.live, channel, data, (unsigned)len) != 0) {
-        fprintf(stderr, "owmr-world: LCM publish to %s failed\n", r->cfg.live_url);
+        fprintf(stderr, "%s: LCM publish to %s failed\n", r->cfg.prog, r->cfg.live_url);
         return -1;
     }
     if (r->cfg.log != NULL) {
@@ -217,7 +217,7 @@ static int publish(ws_t *r, const char *channel, const uint8_t *data, int len, i
             .data = (void *)data,
         };
         if (lcm_eventlog_write_event(r->cfg.log, &ev) != 0) {
-            fprintf(stderr, "owmr-world: writing the LCM log %s failed\n", r->cfg.log_path);
+            fprintf(stderr, "%s: writing the LCM log %s failed\n", r->cfg.prog, r->cfg.log_path);
             return -1;
         }
     }
@@ -262,7 +262,8 @@ static int publish_state(ws_t *r, const fleet_robot_t *rb)
     const int n = owmr_plant_state_t_encoded_size(&m);
     uint8_t *buf = enc_buffer(r, (size_t)n);
     if (buf == NULL || owmr_plant_state_t_encode(buf, 0, n, &m) != n) {
-        fprintf(stderr, "owmr-world: cannot encode the state of step %lld\n", (long long)s->step);
+        fprintf(stderr, "%s: cannot encode the state of step %lld\n", r->cfg.prog,
+                (long long)s->step);
         return -1;
     }
     return publish(r, channel, buf, n, s->step);
@@ -301,7 +302,7 @@ int ws_publish_scans(ws_t *r, int64_t k)
     m.angle_max = (float)(2.0 * M_PI * (double)(su->lidar_rays - 1) / (double)su->lidar_rays);
     for (size_t i = 0; i < r->fleet->n_robots; i++) {
         if (surr_scan(su, i) != 0) {
-            fprintf(stderr, "owmr-world: scan of robot %zu failed\n", i + 1);
+            fprintf(stderr, "%s: scan of robot %zu failed\n", r->cfg.prog, i + 1);
             return -1;
         }
         for (size_t j = 0; j < su->lidar_rays; j++) {
@@ -312,7 +313,7 @@ int ws_publish_scans(ws_t *r, int64_t k)
         const int n = owmr_laser_scan_t_encoded_size(&m);
         uint8_t *buf = enc_buffer(r, (size_t)n);
         if (buf == NULL || owmr_laser_scan_t_encode(buf, 0, n, &m) != n) {
-            fprintf(stderr, "owmr-world: cannot encode the scan of step %lld\n", (long long)k);
+            fprintf(stderr, "%s: cannot encode the scan of step %lld\n", r->cfg.prog, (long long)k);
             return -1;
         }
         if (publish(r, channel, buf, n, k) < 0) {
@@ -340,11 +341,10 @@ void ws_check_collisions(ws_t *r, int64_t k)
         if (before[i] == 0 && rec->collisions > 0) {
             const fleet_robot_t *rb = &r->fleet->robot[i];
             const bool robot = rec->first_hit.kind == WORLD_HIT_ROBOT;
-            fprintf(stderr,
-                    "owmr-world: step %lld: robot %s collides with %s%s%s (overlap %.3f m)\n",
-                    (long long)k, rb->name[0] ? rb->name : "1", world_hit_name(rec->first_hit.kind),
-                    robot ? " " : "", robot ? r->fleet->robot[rec->first_hit.index].name : "",
-                    -rec->first_hit.gap);
+            fprintf(stderr, "%s: step %lld: robot %s collides with %s%s%s (overlap %.3f m)\n",
+                    r->cfg.prog, (long long)k, rb->name[0] ? rb->name : "1",
+                    world_hit_name(rec->first_hit.kind), robot ? " " : "",
+                    robot ? r->fleet->robot[rec->first_hit.index].name : "", -rec->first_hit.gap);
         }
     }
 }
@@ -426,10 +426,10 @@ int ws_incomplete(ws_t *r, int max_missing)
         const char *ifname = o->bus_name[rb->bus];
         if (rb->have == r->all && o->wait_commander && !rb->finished && rb->acked < need) {
             fprintf(stderr,
-                    "owmr-world: step %lld: no commander acknowledgement (CmdAck) of SYNC %u "
+                    "%s: step %lld: no commander acknowledgement (CmdAck) of SYNC %u "
                     "from node %u within %d ms on '%s' "
                     "(is the commander running in lockstep with acknowledgements?)%s\n",
-                    (long long)need, r->step_sync[need % WS_ACK_WINDOW_MAX],
+                    r->cfg.prog, (long long)need, r->step_sync[need % WS_ACK_WINDOW_MAX],
                     (unsigned)(rb->node + OWMR_COMMANDER_NODE_OFFSET), o->commander_timeout_ms,
                     ifname, ws_robot_text(r, rb));
             return WS_EXIT_TIMEOUT;
@@ -446,21 +446,21 @@ int ws_incomplete(ws_t *r, int max_missing)
                     }
                 }
                 fprintf(stderr,
-                        "owmr-world: step %lld: no wheel command for SYNC %u from motor "
+                        "%s: step %lld: no wheel command for SYNC %u from motor "
                         "channel(s) %s within %d ms on '%s' (is the firmware running in lockstep "
                         "mode?)%s\n",
-                        (long long)k, r->sync_counter, missing, o->timeout_ms, ifname,
+                        r->cfg.prog, (long long)k, r->sync_counter, missing, o->timeout_ms, ifname,
                         ws_robot_text(r, rb));
                 return WS_EXIT_TIMEOUT;
             }
             /* the missing channels keep their last command */
         } else if (rb->have != r->all) {
             fprintf(stderr,
-                    "owmr-world: step %lld: no FwStatus from node %u after the wheel commands of "
+                    "%s: step %lld: no FwStatus from node %u after the wheel commands of "
                     "SYNC %u within %d ms on '%s' (--wait-status needs the firmware in "
                     "lockstep)%s\n",
-                    (long long)k, (unsigned)rb->node, r->sync_counter, o->timeout_ms, ifname,
-                    ws_robot_text(r, rb));
+                    r->cfg.prog, (long long)k, (unsigned)rb->node, r->sync_counter, o->timeout_ms,
+                    ifname, ws_robot_text(r, rb));
             return WS_EXIT_TIMEOUT;
         }
     }

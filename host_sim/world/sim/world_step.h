@@ -54,6 +54,7 @@ typedef struct {
 } ws_io_t;
 
 typedef struct {
+    const char *prog;         /**< the program, the first word of every message */
     bool lockstep;            /**< false: real time (the firmware sends SYNC) */
     int64_t pose_every;       /**< pose feedback every N steps, >= 1 */
     int64_t scan_every;       /**< a scan every N steps, >= 1 */
