@@ -1,5 +1,5 @@
 """The circle of the paper's section 5.1.2 over the bus: `owmr run` with the streaming
-commander, BLS, 3 % localisation noise, seed 1 (host_sim/scenarios/circle.yaml)."""
+commander, BLS, 3 % localisation noise, seed 1 (host_sim/scenarios/circle.yaml), twice."""
 
 import json
 import math
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from owmr import paths
-from owmr.lcmlog import read_states
+from owmr.lcmlog import read_states, state_payloads
 
 pytestmark = pytest.mark.bus
 
@@ -28,12 +28,17 @@ DT = 0.01
 RMS_BOUND = 0.10
 
 
-def test_circle_tracking_rms_from_the_log(channel, tmp_path):
-    out = tmp_path / "circle"
+def owmr_run(channel, out):
     proc = subprocess.run([sys.executable, "-m", "owmr.cli", "run", CIRCLE, "--out", str(out), "-q",
                            "--interface", "socketcan", "--channel", channel],
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def test_circle_tracking_rms_from_the_log(channel, tmp_path):
+    out = tmp_path / "circle"
+    proc = owmr_run(channel, out)
     s = read_states(str(out / "run.lcmlog"))
     n = math.ceil(2 * math.pi * RADIUS / SPEED / DT - 1e-9)   # one lap in whole steps
     assert len(s["t"]) == n and int(s["cmd_missing"][-1]) == 0 and s["setpoint_valid"].all()
@@ -60,3 +65,7 @@ def test_circle_tracking_rms_from_the_log(channel, tmp_path):
     printed = re.search(r"RMS tracking error ([0-9.]+) m", proc.stdout)
     assert printed and float(printed.group(1)) == pytest.approx(rms, abs=5e-5)
     assert 0.0 < rms < RMS_BOUND, rms
+
+    # A streamed reference keeps lockstep runs deterministic: the same states, byte for byte.
+    owmr_run(channel, tmp_path / "again")
+    assert state_payloads(str(tmp_path / "again" / "run.lcmlog")) == state_payloads(str(out / "run.lcmlog"))

@@ -4,21 +4,9 @@ their defaults, and each bad value an error naming the file, its line and the ke
 import math
 
 import pytest
+from test_scenario import error, write  # the scenario tests' file and error helpers
 
 from owmr import paths, scenario
-from owmr.errors import ScenarioError
-
-
-def write(tmp_path, text):
-    path = tmp_path / "s.yaml"
-    path.write_text(text)
-    return str(path)
-
-
-def error(path, **overrides):
-    with pytest.raises(ScenarioError) as exc:
-        scenario.load(path, **overrides)
-    return exc.value
 
 
 def test_circle_defaults_duration_and_start(tmp_path):
