@@ -82,6 +82,9 @@ enum {
 /* Shares the velocity is estimated over: 10 steps (0.1 s at 100 Hz) make the
  * 1 mm steps of the fed-back position 0.01 m/s. */
 #define VEL_WINDOW 10u
+/* How long a lockstep planner waits for its firmware to answer a Sync (the
+ * firmware steps at once; the world's own wait on maps is 10 s too). */
+#define FW_STEP_TIMEOUT_S 10.0
 
 static const cli_opt_t options[] = {
     {0, "channel", "IF", "CAN interface (default: first of $OWMR_CAN_CHANNEL, else vcan0)"},
@@ -205,6 +208,63 @@ static void send_ack(cmd_t *c, uint8_t sync_counter, int finish)
     struct owmr_cmd_ack_t m = {.sync_counter = sync_counter, .finish = (uint8_t)(finish ? 1 : 0)};
     (void)owmr_cmd_ack_pack(d, &m, sizeof(d));
     tx_send(c, &c->ack, OWMR_CMD_ACK_ID(c->node), d, OWMR_CMD_ACK_LENGTH);
+}
+
+/* Notes in *seen the sync_counter of the firmware's last WheelCmd of a Sync
+ * (motor channel 4); returns whether f was one. */
+static bool fw_step_of(uint8_t node, const sock_frame_t *f, int *seen)
+{
+    struct owmr_wheel_cmd4_t m;
+    if (f->id != OWMR_WHEEL_CMD4_ID(node) || f->dlc != OWMR_WHEEL_CMD4_LENGTH ||
+        owmr_wheel_cmd4_unpack(&m, f->data, f->dlc) != 0) {
+        return false;
+    }
+    *seen = m.sync_counter;
+    return true;
+}
+
+/*
+ * In lockstep, waits until the firmware of `node` has stepped on the Sync
+ * with `counter`: its last WheelCmd of that Sync (motor channel 4, whose
+ * sync_counter is the Sync's). Frames of different senders can reach the
+ * sockets of one bus in different orders, so a setpoint sent on receiving
+ * Sync k could otherwise reach the firmware before Sync k does, and take
+ * effect a step early. The robot shares and the firmware's heartbeats that
+ * arrive meanwhile are read (counted in *rejected when refused); nothing
+ * else can come before this Sync's ack. *seen is the sync_counter of the
+ * latest such WheelCmd read (-1: none), kept by the caller too: for the
+ * same reason the answer may be read before the Sync. Returns 0, or
+ * -ETIMEDOUT (after FW_STEP_TIMEOUT_S) or a socket error.
+ */
+static int wait_fw_step(sock_t *can, uint8_t node, uint8_t counter, share_rx_t *shares,
+                        e2e_rx_t *rx_hb, uint32_t *rejected, int *seen)
+{
+    const double until = mono_s() + FW_STEP_TIMEOUT_S;
+    while (*seen != (int)counter) {
+        const double left = until - mono_s();
+        if (left <= 0.0) {
+            return -ETIMEDOUT;
+        }
+        sock_frame_t f;
+        const int rc = sock_recv(can, &f, (int)ceil(left * 1e3));
+        if (rc < 0) {
+            return rc;
+        }
+        if (rc == 0 || f.is_error) {
+            continue;
+        }
+        const int sh = share_rx_frame(shares, f.id, f.data, f.dlc, mono_ms());
+        if (sh != 0) {
+            *rejected += sh < 0;
+            continue;
+        }
+        if (f.id == OWMR_HB_FW_ID(node)) {
+            *rejected += e2e_rx_check(rx_hb, f.data, f.dlc, mono_ms()) < 0;
+            continue;
+        }
+        (void)fw_step_of(node, &f, seen);
+    }
+    return 0;
 }
 
 /* Both halves of the current setpoint, under its id. */
@@ -605,9 +665,10 @@ int main(int argc, char **argv)
             }
         }
     }
-    uint16_t ids[4 + SHARE_IDS_PER_NODE * SHARE_NODES] = {
-        OWMR_SYNC_ID, OWMR_POSE_FB_POS_ID(node), OWMR_POSE_FB_HEAD_ID(node), OWMR_HB_FW_ID(node)};
-    const size_t n_ids = 4 + share_rx_ids(&shares, ids + 4, sizeof(ids) / sizeof(ids[0]) - 4);
+    uint16_t ids[5 + SHARE_IDS_PER_NODE * SHARE_NODES] = {
+        OWMR_SYNC_ID, OWMR_POSE_FB_POS_ID(node), OWMR_POSE_FB_HEAD_ID(node), OWMR_HB_FW_ID(node),
+        OWMR_WHEEL_CMD4_ID(node)};
+    const size_t n_ids = 5 + share_rx_ids(&shares, ids + 5, sizeof(ids) / sizeof(ids[0]) - 5);
     sock_t can;
     char cmsg[SOCK_MSG_LEN];
     if (sock_open(&can, channel, ids, n_ids, cmsg, sizeof(cmsg)) != 0) {
@@ -680,8 +741,9 @@ int main(int argc, char **argv)
     view.reach = reach;
     int fw_seen = 0, pose_valid = 0, pos_id = -1, head_id = -2, done = 0, have_rays = 0;
     int holding = 0;
-    double stuck_since =
-        -1.0; /* since when its own decisions have been blocked or without a path */
+    /* Since when its own decisions have been blocked or without a path. */
+    double stuck_since = -1.0;
+    int fw_step_seen = -1; /* sync_counter of the firmware's latest answer (wait_fw_step()) */
     double pose[3] = {0, 0, 0}, pend_xy[2] = {0, 0}, pend_th = 0.0;
     double hist[VEL_WINDOW + 1][3]; /* the last poses shared: t, x, y */
     size_t n_hist = 0;
@@ -744,6 +806,9 @@ int main(int argc, char **argv)
             continue;
         }
         uint32_t id = f.id;
+        if (fw_step_of(node, &f, &fw_step_seen)) {
+            continue; /* the firmware's answer, read before its Sync */
+        }
         int decide = 0, is_sync = 0;
         uint8_t ack_counter = 0;
         int sh = share_rx_frame(&shares, f.id, f.data, f.dlc, mono_ms());
@@ -789,16 +854,34 @@ int main(int argc, char **argv)
             pend_th = m.theta * OWMR_POSE_FB_HEAD_THETA_SCALE;
             head_id = m.sample_id;
         } else if (id == OWMR_SYNC_ID) {
-            if (lockstep && syncs % hb_syncs == 0u) {
+            const uint32_t this_sync = syncs;
+            syncs++;
+            /* The shares latched from now on are of the step of this Sync
+             * (those read while waiting for the firmware too). */
+            share_rx_set_epoch(&shares, (int64_t)syncs);
+            if (lockstep && ack && f.dlc == OWMR_SYNC_LENGTH) {
+                /* Everything this Sync is answered with reaches the
+                 * firmware after its step (wait_fw_step()). */
+                const int wr =
+                    wait_fw_step(&can, node, f.data[0], &shares, &rx_hb, &rejected, &fw_step_seen);
+                if (wr != 0) {
+                    fprintf(stderr,
+                            "owmr-planner: error: step %lu: no WheelCmd4 of node %u answering "
+                            "Sync %u on %s within %.0f s%s%s\n",
+                            (unsigned long)this_sync, (unsigned)node, (unsigned)f.data[0], channel,
+                            FW_STEP_TIMEOUT_S, wr == -ETIMEDOUT ? "" : ": ",
+                            wr == -ETIMEDOUT ? "" : strerror(-wr));
+                    status = wr == -ETIMEDOUT ? EXIT_TIMEOUT : EXIT_RUNTIME;
+                    break;
+                }
+            }
+            if (lockstep && this_sync % hb_syncs == 0u) {
                 /* before this Sync's ack, so before the next Sync */
                 send_hb(&cmd);
                 if (cmd.have_sp) {
                     send_share_goal(&cmd);
                 }
             }
-            syncs++;
-            /* The shares latched from now on are of the step of this Sync. */
-            share_rx_set_epoch(&shares, (int64_t)syncs);
             decide = lockstep;
             is_sync = 1;
             if (ack && f.dlc == OWMR_SYNC_LENGTH) {
