@@ -108,11 +108,19 @@ static void test_receiver_pairs_halves_by_step(void)
     TEST_ASSERT_EQUAL_UINT32(0, r.rejected);
 }
 
+/* Node 3's share of `step` sent by t and read by r. */
+static void share_step(share_tx_t *t, share_rx_t *r, uint8_t step)
+{
+    share_frame_t f[2];
+    share_tx_state(t, 1.0, 2.0, 0.0, 0.0, step, f, NULL, NULL);
+    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(r, f[0].id, f[0].data, f[0].dlc, 0));
+    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(r, f[1].id, f[1].data, f[1].dlc, 0));
+}
+
 static void test_fresh_share(void)
 {
     share_tx_t t;
     share_rx_t r;
-    share_frame_t f[2];
     TEST_ASSERT_EQUAL_INT(0, share_tx_init(&t, 3));
     TEST_ASSERT_EQUAL_INT(0, share_rx_init(&r, 1));
     TEST_ASSERT_EQUAL_INT(0, share_rx_listen(&r, 3));
@@ -120,23 +128,17 @@ static void test_fresh_share(void)
     /* Step 255's share latched at epoch 256: fresh at 256 (255 = 256 - 1
      * modulo 256 as the frame carries it), no longer at 257. */
     share_rx_set_epoch(&r, 256);
-    share_tx_state(&t, 1.0, 2.0, 0.0, 0.0, 255, f, NULL, NULL);
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[0].id, f[0].data, f[0].dlc, 0));
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[1].id, f[1].data, f[1].dlc, 0));
+    share_step(&t, &r, 255);
     TEST_ASSERT_TRUE(share_rx_fresh(&r, 3, 256));
     TEST_ASSERT_FALSE(share_rx_fresh(&r, 3, 257));
     /* Latched at 257, but of step 1 where step 257 - 1 = 0 (mod 256) was
      * due: not fresh at 257, and at 258 it is an epoch old. */
     share_rx_set_epoch(&r, 257);
-    share_tx_state(&t, 1.0, 2.0, 0.0, 0.0, 1, f, NULL, NULL);
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[0].id, f[0].data, f[0].dlc, 0));
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[1].id, f[1].data, f[1].dlc, 0));
+    share_step(&t, &r, 1);
     TEST_ASSERT_FALSE(share_rx_fresh(&r, 3, 257));
     TEST_ASSERT_FALSE(share_rx_fresh(&r, 3, 258));
     /* Step 0 at 257: fresh. */
-    share_tx_state(&t, 1.0, 2.0, 0.0, 0.0, 0, f, NULL, NULL);
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[0].id, f[0].data, f[0].dlc, 0));
-    TEST_ASSERT_EQUAL_INT(1, share_rx_frame(&r, f[1].id, f[1].data, f[1].dlc, 0));
+    share_step(&t, &r, 0);
     TEST_ASSERT_TRUE(share_rx_fresh(&r, 3, 257));
     TEST_ASSERT_FALSE(share_rx_fresh(&r, 2, 257)); /* not listened to */
     TEST_ASSERT_FALSE(share_rx_fresh(&r, 0, 257));
