@@ -18,7 +18,9 @@ SIL_HDR        := $(SIL_DIR)/membus.h $(SIL_DIR)/commander.h
 SIL_WORLD_SRC  := $(ROBOT_SRC) $(WBUS_SRC) $(WSIM_DIR)/surroundings.c $(WSIM_DIR)/world_step.c
 SIL_LINK_SRC   := $(SIL_SRC) $(SIL_WORLD_SRC) $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_E2E_SRC) \
                   $(CAN_GEN_C) $(HOSTRT_DIR)/cli.c $(HOSTRT_DIR)/clock.c
-SIL_INC        := -I$(SIL_DIR) $(WORLD_PROC_INC) -I$(FW_NODE_DIR) -I$(PLANNER_INC) -I$(WORLD_INC) \
+# Recursive: LCM_INC names the venv's LCM, which a fresh clone has only
+# once setup has run.
+SIL_INC         = -I$(SIL_DIR) $(WORLD_PROC_INC) -I$(FW_NODE_DIR) -I$(PLANNER_INC) -I$(WORLD_INC) \
                   $(HOSTRT_CFLAGS) $(LCM_INC)
 SIL_DEPS       := $(SIL_SRC) $(SIL_HDR) $(SIL_WORLD_SRC) $(ROBOT_HDR) $(WBUS_HDR) $(WSIM_HDR) \
                   $(FW_NODE_LINK) $(FW_NODE_HDRS) $(CAN_C_DEPS) $(HOSTRT_HDR) $(LCM_OBJ)
