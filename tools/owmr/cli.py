@@ -21,6 +21,7 @@ COMMANDS = [
     "monitor",
     "busload",
     "run",
+    "sweep",
     "plot",
     "demo",
 ]
