@@ -150,9 +150,9 @@ def job_scenario(job):
 
 
 def job_name(job):
-    """A folder name for the job: scenario stem, parameters and seed."""
+    """A folder name for the job, unique in its sweep: number, scenario stem, parameters and seed."""
     stem = os.path.splitext(os.path.basename(job["scenario"]))[0]
-    parts = [stem] + [f"{k}={v}" for k, v in job["params"].items()] + [f"s{job['seed']}"]
+    parts = [f"{job['job']:04d}", stem] + [f"{k}={v}" for k, v in job["params"].items()] + [f"s{job['seed']}"]
     return re.sub(r"[^A-Za-z0-9_.=+-]", "_", "-".join(parts))
 
 

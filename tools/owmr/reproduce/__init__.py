@@ -1,0 +1,176 @@
+"""``owmr reproduce``: the paper's section 5, regenerated into one report.
+
+``make reproduce`` runs it: out/reproduce/ gets report.md (each of the paper's
+numbers beside ours), the figures after the paper's Figs. 8-15 (PNG, in
+figures/) and summary.json (every entry with ``"paper"`` beside ours, and the
+headline runs' LCM logs under ``runs``, relative to the project's root).
+
+Its stages, each writing its part under out/reproduce/parts/ as it goes, so
+that a stage that fails leaves the others' results and the report says why:
+
+- ``sweep``: the tracking tasks, BLS and PID, over ``--seeds`` seeds in the
+  SIL (owmr.sweep, local cores or ``--scheduler``): mean, sd and confidence
+  intervals (owmr.reproduce.tracking);
+- ``planning``: Table 2, the static and dynamic warehouse, on the paper's
+  warehouse and on our harder one (owmr.reproduce.planning);
+- ``compare``: the fair controller comparison, both tuned by one rule
+  (``owmr compare``);
+- ``bus``: every headline run over a CAN bus, under ``owmr vcan`` (a QEMU
+  guest where the kernel has no SocketCAN): the tracking tasks of seed 1, the
+  valet lot, closed-loop planning (owmr.reproduce.bus);
+- ``report``: summary.json, report.md and the figures, from the parts
+  (owmr.reproduce.report).
+
+``--stages`` runs some of them: ``--stages report`` rewrites the report from
+the parts already there.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+from ..errors import OwmrError, UsageError
+from ..paths import ROOT
+
+STAGES = ("sweep", "planning", "compare", "bus", "report")
+DEFAULT_SEEDS = 20
+MIN_SEEDS = 20          # the fewest seeds the issue's statistics take
+BUS_TIMEOUT_S = 3600
+
+
+def add_subparser(subparsers):
+    parser = subparsers.add_parser("reproduce", help="the paper's section 5 into one report (make reproduce)",
+                                   description=__doc__.split("\n\n")[1])
+    parser.add_argument("--out", default=os.path.join("out", "reproduce"), help="output folder")
+    parser.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
+                        help=f"seeds 1..N of each tracking task in the SIL (default {DEFAULT_SEEDS})")
+    parser.add_argument("--stages", default=",".join(STAGES),
+                        help=f"comma list of stages to run (default all: {','.join(STAGES)})")
+    parser.add_argument("--workers", type=int, default=None, help="local SIL processes (default: the cores)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the SIL sweep on Dask")
+    parser.add_argument("--compare-args", default="", metavar="ARGS",
+                        help="extra arguments of the compare stage's `owmr compare` (e.g. '--budget 20')")
+    parser.set_defaults(func=cmd_reproduce)
+
+
+def parse_stages(text):
+    stages = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in stages if s not in STAGES]
+    if bad or not stages:
+        raise UsageError(f"--stages: unknown stage {', '.join(bad) or '(none given)'}; the stages are "
+                         f"{', '.join(STAGES)}")
+    return [s for s in STAGES if s in stages]
+
+
+def write_json(path, doc):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(doc, f, indent=2, allow_nan=False, default=str)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def read_json(path):
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def _say(text):
+    print(f"reproduce: {text}", flush=True)
+
+
+def stage_sweep(out, parts, args):
+    from .. import sweep
+    from . import tracking
+
+    jobs = tracking.jobs(list(range(1, args.seeds + 1)))
+    _say(f"sweep: {len(jobs)} SIL runs (3 tasks x BLS, PID x {args.seeds} seeds)")
+    rows = sweep.run(jobs, workers=args.workers, scheduler=args.scheduler, progress_text="tracking sweep")
+    for r in rows:
+        r["scenario"] = os.path.relpath(r["scenario"], ROOT)
+    sweep.write_csv(rows, os.path.join(parts, "sweep.csv"))
+    failed = sum(r["status"] != "ok" for r in rows)
+    if failed:
+        raise OwmrError(f"{failed} of {len(rows)} SIL runs failed (parts/sweep.csv)")
+
+
+def stage_planning(out, parts, args):
+    from ..progress import Progress
+    from . import planning
+
+    with Progress(unit="", quiet=False) as bar:
+        doc = planning.run(os.path.join(out, "figures"), progress=bar)
+    write_json(os.path.join(parts, "planning.json"), doc)
+
+
+def _run(cmd, what):
+    _say(f"{what}: {' '.join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd)}")
+    status = subprocess.run(cmd, cwd=ROOT, stdin=subprocess.DEVNULL).returncode
+    if status != 0:
+        raise OwmrError(f"{what} exited with status {status}")
+
+
+def stage_compare(out, parts, args):
+    import shlex
+
+    _run([sys.executable, "-m", "owmr.cli", "compare", "--out", os.path.join(parts, "compare"),
+          *shlex.split(args.compare_args)], "compare")
+
+
+def stage_bus(out, parts, args):
+    _run([sys.executable, "-m", "owmr.cli", "vcan", "--timeout", str(BUS_TIMEOUT_S), "--",
+          sys.executable, "-m", "owmr.reproduce.bus", "--out", out], "bus")
+
+
+def stage_report(out, parts, args):
+    from . import report
+
+    paths = report.write(out, seeds_wanted=args.seeds)
+    for p in paths:
+        _say(f"wrote {os.path.relpath(p, ROOT)}")
+
+
+RUNNERS = {"sweep": stage_sweep, "planning": stage_planning, "compare": stage_compare, "bus": stage_bus,
+           "report": stage_report}
+
+
+def cmd_reproduce(args):
+    stages = parse_stages(args.stages)
+    if args.seeds < 1:
+        raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
+    if args.seeds < MIN_SEEDS:
+        _say(f"note: {args.seeds} seeds, fewer than the {MIN_SEEDS} the report's statistics are meant for")
+    if args.scheduler and args.workers is not None:
+        raise UsageError("--workers is for local runs; a Dask cluster has its own workers")
+    out = os.path.abspath(args.out)
+    parts = os.path.join(out, "parts")
+    os.makedirs(parts, exist_ok=True)
+    os.makedirs(os.path.join(out, "figures"), exist_ok=True)
+    log_path = os.path.join(parts, "stages.json")
+    log = read_json(log_path) or {}
+    t_all = time.monotonic()
+    failed = []
+    for i, stage in enumerate(stages, 1):
+        _say(f"stage {i}/{len(stages)}: {stage}")
+        t0 = time.monotonic()
+        try:
+            RUNNERS[stage](out, parts, args)
+            log[stage] = {"status": "ok"}
+        except OwmrError as exc:
+            if stage == "report":
+                raise
+            failed.append(stage)
+            log[stage] = {"status": "error", "error": str(exc)}
+            _say(f"stage {stage} failed: {exc}")
+        log[stage]["wall_s"] = round(time.monotonic() - t0, 1)
+        write_json(log_path, log)
+        _say(f"stage {stage}: {log[stage]['status']} in {log[stage]['wall_s']:.0f} s")
+    _say(f"done in {time.monotonic() - t_all:.0f} s" + (f"; failed: {', '.join(failed)}" if failed else ""))
+    if "report" in stages:
+        _say(f"report: {os.path.relpath(os.path.join(out, 'report.md'), os.getcwd())}")
+    return 1 if failed else 0
+
