@@ -394,6 +394,8 @@ def main(argv=None):
     from ..progress import Progress
 
     try:
+        if args.repeat < 1:
+            raise UsageError(f"--repeat must be at least 1, not {args.repeat}")
         with Progress(total=STEPS, unit="step") as progress:
             result = run(args.out, progress, args.repeat)
         with open(os.path.join(args.out, "planning.json"), "w") as f:
