@@ -20,7 +20,7 @@ import yaml
 from PIL import Image
 
 from owmr import paths
-from owmr.errors import UsageError
+from owmr.errors import OwmrError, UsageError
 from owmr.reproduce import planning
 
 SCALES = [1, 2, 3, 5, 6, 10, 15]
@@ -143,6 +143,15 @@ def test_dynamic_runs(done):
     paper_map = result["warehouse_dynamic"]
     # Two obstacles appear on the paper warehouse's route: the initial plan and two replans at least.
     assert len(paper_map["hybrid"]["plan_ms"]) >= 3 and len(paper_map["astar"]["plan_ms"]) >= 3
+
+
+def test_plan_medians():
+    def run(*ms):
+        return {"scenario": "s.yaml", "method": "hybrid", "plans": [{"time_ms": x} for x in ms]}
+
+    assert planning.plan_medians([run(1.0, 5.0), run(3.0, 4.0), run(2.0, 9.0)]) == [2.0, 5.0]
+    with pytest.raises(OwmrError, match="1 or 2 plans"):
+        planning.plan_medians([run(1.0, 5.0), run(3.0)])
 
 
 def test_figures(done):

@@ -12,10 +12,12 @@ harder warehouse (the second map),
   the A* follower at k = 1 with plain A* (as the paper; the same run with the
   scenario's JPS beside it), the hybrid at the scenario's k and, static only,
   FAHP alone. time_ms is the median over ``repeat`` runs of the sum over a
-  run's plans; plan_ms lists each plan's time of the first run.
+  run's plans (the bench's); plan_ms, of the dynamic runs, lists the median
+  time of each plan over ``repeat`` more runs of owmr-hybrid (the bench keeps
+  one run's only).
 
-The figures come from one more owmr-hybrid run of each method (the runs are
-deterministic: the same route as measured):
+The figures come from those runs and one more of each static method (the
+robot is ideal, the runs deterministic: the routes measured):
 
 - fig11_static.png (Fig. 11): the map with the A*, FAHP and hybrid routes;
 - fig12_dynamic.png (Fig. 12): a panel per plan of the hybrid, the route it
@@ -35,6 +37,7 @@ import io
 import json
 import math
 import os
+import statistics
 import string
 import sys
 
@@ -54,6 +57,7 @@ PAPER_DYNAMIC_PLAN_S = {"astar": [1348.12, 577.13, 22.15], "hybrid": [1.18, 0.82
 ASTAR, ASTAR_JPS = "astar_search", "astar"
 STATIC_METHODS = {"astar": ASTAR, "fahp": "fahp", "hybrid": "hybrid"}
 DYNAMIC_METHODS = {"astar": ASTAR, "hybrid": "hybrid"}
+DYNAMIC_TIMED = {**DYNAMIC_METHODS, "astar_jps": ASTAR_JPS}  # each plan timed over repeated runs
 COLOURS = {"astar": "C0", "fahp": "C2", "hybrid": "C3"}
 LABELS = {"astar": "A* (k = 1)", "fahp": "FAHP alone", "hybrid": "A*-FAHP hybrid"}
 PNG_DPI = 110
@@ -139,29 +143,41 @@ def static_entry(bench, m, runs):
     return out
 
 
-def dynamic_entry(bench, m, runs):
-    """warehouse_dynamic of map m: astar (plain A*, JPS beside) and hybrid, each plan's time."""
+def plan_medians(reps):
+    """The median time of each plan over runs that plan alike (the robot is ideal, the runs
+    deterministic); OwmrError if they do not."""
+    counts = {len(r["plans"]) for r in reps}
+    if len(counts) != 1:
+        raise OwmrError(f"{reps[0]['scenario']} --method {reps[0]['method']}: the runs made "
+                        f"{' or '.join(map(str, sorted(counts)))} plans, not the same each time")
+    return [statistics.median(r["plans"][i]["time_ms"] for r in reps) for i in range(counts.pop())]
+
+
+def dynamic_entry(bench, m, runs, reps):
+    """warehouse_dynamic of map m: astar (plain A*, JPS beside) and hybrid, with each plan's
+    median time over the repeated runs ``reps`` (route_runs)."""
     out = {"map": m.name, "scenario": rel(m.dynamic_path)}
 
-    def one(key):
+    def one(name, key):
         r = runs[f"dynamic.{key}"]
-        return {"plan_ms": r["plan_ms_each"], "time_ms": r["plan_ms"], "length_m": r["travel_m"],
+        return {"plan_ms": plan_medians(reps[name]), "time_ms": r["plan_ms"], "length_m": r["travel_m"],
                 "plans": r["plans"], "outcome": r["outcome"], "scale": r["scale"]}
 
     for name, key in DYNAMIC_METHODS.items():
         length, plans, secs = bench.PAPER_RUNS[("dynamic", name)]
-        out[name] = {**one(key), "paper": {"plan_s": PAPER_DYNAMIC_PLAN_S[name], "time_s": secs,
-                                           "length_m": length, "plans": plans}}
+        out[name] = {**one(name, key), "paper": {"plan_s": PAPER_DYNAMIC_PLAN_S[name], "time_s": secs,
+                                                 "length_m": length, "plans": plans}}
     out["astar"]["search"] = "astar"
-    out["astar"]["jps"] = one(ASTAR_JPS)
+    out["astar"]["jps"] = one("astar_jps", ASTAR_JPS)
     return out
 
 
-def route_runs(bench, sc_path, methods):
-    """One owmr-hybrid run per method of the scenario, its whole JSON (route, plans)."""
+def route_runs(bench, sc_path, methods, repeat=1):
+    """``repeat`` owmr-hybrid runs per method of the scenario, each its whole JSON (route, plans)."""
     hybrid = quietly(bench.tool, "owmr-hybrid")
     args = dict(bench.RUNS)
-    return {name: quietly(bench.run_json, [hybrid, sc_path, "--json"] + args[key], (0, 5, 7, 8))
+    return {name: [quietly(bench.run_json, [hybrid, sc_path, "--json"] + args[key], (0, 5, 7, 8))
+                   for _ in range(repeat)]
             for name, key in methods.items()}
 
 
@@ -340,12 +356,14 @@ def run(out_dir, progress=None, repeat=DEFAULT_REPEAT):
         table2 += table2_rows(bench, m, repeat)
         step(f"planning: {name} Table 2")
         runs = measured_runs(bench, m, repeat)
+        reps = route_runs(bench, m.dynamic_path, DYNAMIC_TIMED, repeat)
         static.append(static_entry(bench, m, runs))
-        dynamic.append(dynamic_entry(bench, m, runs))
+        dynamic.append(dynamic_entry(bench, m, runs, reps))
         step(f"planning: {name} static and dynamic runs")
         f11, f12 = (os.path.join(out_dir, f) for f in figure_names(m, i == 0))
-        figures.append(rel(fig_static(f11, m, route_runs(bench, m.static_path, STATIC_METHODS))))
-        figures.append(rel(fig_dynamic(f12, m, route_runs(bench, m.dynamic_path, DYNAMIC_METHODS))))
+        routes = {n: r[0] for n, r in route_runs(bench, m.static_path, STATIC_METHODS).items()}
+        figures.append(rel(fig_static(f11, m, routes)))
+        figures.append(rel(fig_dynamic(f12, m, {n: reps[n][0] for n in DYNAMIC_METHODS})))
         step(f"planning: {name} figures")
     for entries in (static, dynamic):
         entries[0]["repeat"] = repeat
