@@ -15,7 +15,8 @@ SIL_REL_BIN    := $(PLANNER_BUILD)/owmr-sil-release
 SIL_SRC        := $(SIL_DIR)/membus.c $(SIL_DIR)/commander.c $(SIL_DIR)/main.c
 SIL_HDR        := $(SIL_DIR)/membus.h $(SIL_DIR)/commander.h
 # The world's step without its process (sim/main.c), the node without its port.
-SIL_WORLD_SRC  := $(ROBOT_SRC) $(WBUS_SRC) $(WSIM_DIR)/surroundings.c $(WSIM_DIR)/world_step.c
+SIL_WORLD_SRC  := $(ROBOT_SRC) $(WBUS_SRC) $(WSIM_DIR)/surroundings.c $(WSIM_DIR)/world_step.c \
+                  $(WSIM_DIR)/plant_opts.c
 SIL_LINK_SRC   := $(SIL_SRC) $(SIL_WORLD_SRC) $(FW_NODE_SRC) $(FW_CORE_SRC) $(CAN_E2E_SRC) \
                   $(CAN_GEN_C) $(HOSTRT_DIR)/cli.c $(HOSTRT_DIR)/clock.c
 # Recursive: LCM_INC names the venv's LCM, which a fresh clone has only

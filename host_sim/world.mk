@@ -84,8 +84,9 @@ ROBOT_SRC      := $(ROBOT_DIR)/plant.c $(ROBOT_DIR)/rng.c
 ROBOT_HDR      := $(ROBOT_DIR)/plant.h $(ROBOT_DIR)/rng.h
 WBUS_SRC       := $(WBUS_DIR)/proto.c $(WBUS_DIR)/fleet.c
 WBUS_HDR       := $(WBUS_DIR)/proto.h $(WBUS_DIR)/fleet.h
-WSIM_SRC       := $(WSIM_DIR)/surroundings.c $(WSIM_DIR)/world_step.c $(WSIM_DIR)/main.c
-WSIM_HDR       := $(WSIM_DIR)/surroundings.h $(WSIM_DIR)/world_step.h
+WSIM_SRC       := $(WSIM_DIR)/surroundings.c $(WSIM_DIR)/world_step.c $(WSIM_DIR)/plant_opts.c \
+                  $(WSIM_DIR)/main.c
+WSIM_HDR       := $(WSIM_DIR)/surroundings.h $(WSIM_DIR)/world_step.h $(WSIM_DIR)/plant_opts.h
 WORLD_PROC_INC := -I$(ROBOT_DIR) -I$(WBUS_DIR) -I$(WSIM_DIR) -I$(FW_CORE_INC) $(CAN_CFLAGS)
 WORLD_DEFS     := -D_GNU_SOURCE
 # The program's flags: HOST_CFLAGS (sanitizers on) unless overridden, e.g.

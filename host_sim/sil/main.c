@@ -34,6 +34,7 @@
 #include "membus.h"
 #include "node.h"
 #include "plant.h"
+#include "plant_opts.h"
 #include "proto.h"
 #include "surroundings.h"
 #include "world_step.h"
@@ -66,12 +67,13 @@ static const cli_opt_t options[] = {
     {0, "controller", "NAME", "bls (default) or pid: the firmware's initial controller"},
     {0, "ack-window", "N", "SYNC k waits for the commander's CmdAck of SYNC k-N (default 1)"},
     {0, "telemetry-every", "N", "the firmware's telemetry every N steps (default 10, 0 = off)"},
-    {0, "seed", "N", "noise seed (default 1)"},
-    {0, "noise", "F", "localisation uncertainty, a fraction (default 0.03)"},
     {0, "start", "X,Y,THETA", "start pose, m and rad (default 0,0,0)"},
     {0, "wait-timeout", "S", "virtual seconds to wait for the firmware and setpoint (default 10)"},
     {0, "log", "FILE", "write the run's LCM event log to FILE"},
     {0, "lcm-url", "URL", "also publish live on LCM (e.g. memq://; default: none)"},
+    {0, NULL, NULL, "Model (owmr-world's options):"},
+    PLANT_OPT_HELP,
+    {0, NULL, NULL, "Output:"},
     {'q', "quiet", NULL, "no summary on stderr"},
     {'h', "help", NULL, "this text"},
 };
@@ -115,8 +117,6 @@ static int parse_args(int argc, char **argv, options_t *o)
         O_CONTROLLER,
         O_ACK_WINDOW,
         O_TELEMETRY,
-        O_SEED,
-        O_NOISE,
         O_START,
         O_WAIT_TIMEOUT,
         O_LOG,
@@ -129,8 +129,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"controller", required_argument, NULL, O_CONTROLLER},
         {"ack-window", required_argument, NULL, O_ACK_WINDOW},
         {"telemetry-every", required_argument, NULL, O_TELEMETRY},
-        {"seed", required_argument, NULL, O_SEED},
-        {"noise", required_argument, NULL, O_NOISE},
+        PLANT_OPT_LONGOPTS,
         {"start", required_argument, NULL, O_START},
         {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
         {"log", required_argument, NULL, O_LOG},
@@ -144,6 +143,13 @@ static int parse_args(int argc, char **argv, options_t *o)
     double d, v[3];
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
+        const int model = plant_opt_apply(c, optarg, &o->plant);
+        if (model < 0) {
+            return bad_arg(plant_opt_name(c), optarg);
+        }
+        if (model > 0) {
+            continue;
+        }
         switch (c) {
         case O_SCRIPT:
             if (optarg[0] == '\0') {
@@ -184,18 +190,6 @@ static int parse_args(int argc, char **argv, options_t *o)
                 return bad_arg("telemetry-every", optarg);
             }
             o->telemetry_every = (int)i64;
-            break;
-        case O_SEED:
-            if (cli_parse_i64(optarg, 0, INT64_MAX, &i64) != 0) {
-                return bad_arg("seed", optarg);
-            }
-            o->plant.seed = (uint64_t)i64;
-            break;
-        case O_NOISE:
-            if (cli_parse_double(optarg, 0.0, 1.0, &d) != 0) {
-                return bad_arg("noise", optarg);
-            }
-            o->plant.noise.rel = d;
             break;
         case O_START:
             if (cli_parse_doubles(optarg, v, 3) != 0) {

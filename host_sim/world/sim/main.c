@@ -30,6 +30,7 @@
 #include "clock.h"
 #include "fleet.h"
 #include "plant.h"
+#include "plant_opts.h"
 #include "proto.h"
 #include "signals.h"
 #include "socketcan.h"
@@ -80,9 +81,6 @@ typedef struct {
     bool start_given;
 } options_t;
 
-#define STR_(x) #x
-#define STR(x) STR_(x)
-
 static const cli_opt_t options[] = {
     {0, NULL, NULL, "Bus and stepping:"},
     {0, "channel", "IF[,IF...]",
@@ -113,18 +111,7 @@ static const cli_opt_t options[] = {
      "(OPERATIONAL and a pose setpoint seen)"},
     {0, "wait-timeout", "S", "give up waiting after S seconds, exit 3 (default 10)"},
     {0, NULL, NULL, "Model:"},
-    {0, "seed", "N", "noise seed (default 1)"},
-    {0, "noise", "F",
-     "localisation uncertainty: sd = F x displacement from start,\n"
-     "per axis (default 0.03, i.e. 3%)"},
-    {0, "noise-xy", "M", "constant sd floor of x and y, m (default 0)"},
-    {0, "noise-theta", "RAD", "constant sd floor of theta, rad (default 0)"},
-    {0, "tau", "S", "motor time constant, s (default 0.02; 0 = no lag)"},
-    {0, "omega-max", "RAD/S", "wheel speed saturation (default 60; 0 = none)"},
-    {0, "cpr", "N", "encoder counts per wheel revolution (default 4096; 0 = exact)"},
-    {0, "wheel-radius", "M", "r (default " STR(PLANT_DEFAULT_WHEEL_RADIUS) ")"},
-    {0, "mount-radius", "M", "R (default " STR(PLANT_DEFAULT_MOUNT_RADIUS) ")"},
-    {0, "alpha", "A1,A2,A3,A4", "wheel angles, degrees (default 45,135,225,315)"},
+    PLANT_OPT_HELP,
     {0, "start", "X,Y,THETA", "start pose of the one robot, m and rad (default 0,0,0)"},
     {0, NULL, NULL, "Fleet:"},
     {0, "robot", "NAME:X,Y,THETA[:R]",
@@ -257,16 +244,6 @@ static int parse_args(int argc, char **argv, options_t *o)
         O_MAX_MISSING,
         O_WAIT,
         O_WAIT_TIMEOUT,
-        O_SEED,
-        O_NOISE,
-        O_NOISE_XY,
-        O_NOISE_THETA,
-        O_TAU,
-        O_OMEGA_MAX,
-        O_CPR,
-        O_WHEEL_RADIUS,
-        O_MOUNT_RADIUS,
-        O_ALPHA,
         O_START,
         O_LCM_URL,
         O_LOG,
@@ -296,16 +273,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"wait-status", no_argument, NULL, O_WAIT_STATUS},
         {"wait", required_argument, NULL, O_WAIT},
         {"wait-timeout", required_argument, NULL, O_WAIT_TIMEOUT},
-        {"seed", required_argument, NULL, O_SEED},
-        {"noise", required_argument, NULL, O_NOISE},
-        {"noise-xy", required_argument, NULL, O_NOISE_XY},
-        {"noise-theta", required_argument, NULL, O_NOISE_THETA},
-        {"tau", required_argument, NULL, O_TAU},
-        {"omega-max", required_argument, NULL, O_OMEGA_MAX},
-        {"cpr", required_argument, NULL, O_CPR},
-        {"wheel-radius", required_argument, NULL, O_WHEEL_RADIUS},
-        {"mount-radius", required_argument, NULL, O_MOUNT_RADIUS},
-        {"alpha", required_argument, NULL, O_ALPHA},
+        PLANT_OPT_LONGOPTS,
         {"start", required_argument, NULL, O_START},
         {"robot", required_argument, NULL, O_ROBOT},
         {"scenario", required_argument, NULL, O_SCENARIO},
@@ -325,6 +293,13 @@ static int parse_args(int argc, char **argv, options_t *o)
     double d, v[4];
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
+        const int model = plant_opt_apply(c, optarg, p);
+        if (model < 0) {
+            return bad_arg(plant_opt_name(c), optarg);
+        }
+        if (model > 0) {
+            continue;
+        }
         switch (c) {
         case O_CHANNEL:
             if (parse_channels(optarg, o) != 0) {
@@ -414,68 +389,6 @@ static int parse_args(int argc, char **argv, options_t *o)
                 return bad_arg("wait-timeout", optarg);
             }
             o->wait_timeout = d;
-            break;
-        case O_SEED:
-            if (cli_parse_i64(optarg, 0, INT64_MAX, &i64) != 0) {
-                return bad_arg("seed", optarg);
-            }
-            p->seed = (uint64_t)i64;
-            break;
-        case O_NOISE:
-            if (cli_parse_double(optarg, 0.0, 1.0, &d) != 0) {
-                return bad_arg("noise", optarg);
-            }
-            p->noise.rel = d;
-            break;
-        case O_NOISE_XY:
-            if (cli_parse_double(optarg, 0.0, 100.0, &d) != 0) {
-                return bad_arg("noise-xy", optarg);
-            }
-            p->noise.abs_xy = d;
-            break;
-        case O_NOISE_THETA:
-            if (cli_parse_double(optarg, 0.0, 10.0, &d) != 0) {
-                return bad_arg("noise-theta", optarg);
-            }
-            p->noise.abs_theta = d;
-            break;
-        case O_TAU:
-            if (cli_parse_double(optarg, 0.0, 100.0, &d) != 0) {
-                return bad_arg("tau", optarg);
-            }
-            p->motor.tau = d;
-            break;
-        case O_OMEGA_MAX:
-            if (cli_parse_double(optarg, 0.0, HUGE_VAL, &d) != 0) {
-                return bad_arg("omega-max", optarg);
-            }
-            p->motor.omega_max = d;
-            break;
-        case O_CPR:
-            if (cli_parse_i64(optarg, 0, 1 << 24, &i64) != 0) {
-                return bad_arg("cpr", optarg);
-            }
-            p->motor.cpr = (int32_t)i64;
-            break;
-        case O_WHEEL_RADIUS:
-            if (cli_parse_positive(optarg, 10.0, &d) != 0) {
-                return bad_arg("wheel-radius", optarg);
-            }
-            p->kin.wheel_radius = d;
-            break;
-        case O_MOUNT_RADIUS:
-            if (cli_parse_positive(optarg, 100.0, &d) != 0) {
-                return bad_arg("mount-radius", optarg);
-            }
-            p->kin.mount_radius = d;
-            break;
-        case O_ALPHA:
-            if (cli_parse_doubles(optarg, v, 4) != 0) {
-                return bad_arg("alpha", optarg);
-            }
-            for (int i = 0; i < 4; i++) {
-                p->kin.alpha[i] = v[i] * M_PI / 180.0;
-            }
             break;
         case O_START:
             if (cli_parse_doubles(optarg, v, 3) != 0) {
