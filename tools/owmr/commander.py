@@ -1,7 +1,7 @@
 """The commander node (CANopen node 0x02) as a Python object.
 
 It sends what docs/can-protocol.md assigns to the commander: NMT, ModeCmd,
-the two pose setpoint halves, the velocity feed-forward (VelFf), the lockstep
+ConfigCmd, the two pose setpoint halves, the velocity feed-forward (VelFf), the lockstep
 acknowledgement (CmdAck) and its own heartbeat (HbCmd), all with correct
 E2E fields, and it watches the firmware's FwStatus/TelemErr/HbFw frames.
 Used by ``owmr send`` and ``owmr run``.
@@ -72,6 +72,11 @@ class Commander:
 
     def reset(self):
         self.mode(reset=True)
+
+    def config(self, param, value):
+        """One firmware parameter (ConfigCmd: a ConfigParam id, the value in Q16.16); sent twice,
+        like every event, and applying the same value again changes nothing."""
+        self._send_twice(p.CONFIG_CMD, {"param": int(param), "value": float(value)})
 
     def goto(self, x, y, theta, setpoint_id=None, twice=True):
         """Sends both setpoint halves under a new setpoint id (or the one given); returns the id.

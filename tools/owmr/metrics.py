@@ -96,3 +96,30 @@ def tracking_summary(states):
         "steps": int(len(states["t"])),
         "duration_s": float(states["t"][-1] - states["t"][0]),
     }
+
+
+EFFORT_WEIGHT = 0.2
+
+
+def itae(states):
+    """ITAE of the distance error, sum_k t_k |e_k| dt with t_k from the first step, m s^2."""
+    t = np.asarray(states["t"], dtype=float)
+    dt = float(states["dt"][0]) if len(t) else 0.0
+    return float(np.sum((t - t[0]) * distance_error(states)) * dt) if len(t) else 0.0
+
+
+def control_effort(states):
+    """Integral of the squared rate of the wheel-speed commands over the run, rad^2/s^3: the sum
+    over steps and wheels of ((w_k - w_k-1) / dt)^2 dt, the command before the first step 0."""
+    w = np.asarray(states["wheel_cmd"], dtype=float)
+    if len(w) == 0:
+        return 0.0
+    dt = float(states["dt"][0])
+    rate = np.diff(w, axis=0, prepend=np.zeros((1, w.shape[1]))) / dt
+    return float(np.sum(rate**2) * dt)
+
+
+def tuning_cost(itae_value, effort_value, itae_ref, effort_ref, weight=EFFORT_WEIGHT):
+    """J = ITAE / ITAE_ref + weight * effort / effort_ref: one run's cost against its task's
+    reference values (both > 0)."""
+    return float(itae_value / itae_ref + weight * effort_value / effort_ref)

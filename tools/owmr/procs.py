@@ -17,7 +17,7 @@ import time
 
 from . import paths
 from .errors import OwmrError
-from .scenario import steps
+from .scenario import PLANT_OPTIONS, steps
 
 _PR_SET_PDEATHSIG = 1
 
@@ -42,11 +42,13 @@ def firmware_command(sc, channel):
 
 
 def plant_model_args(sc):
-    """The plant's step, steps, noise and start for a scenario: owmr-world's options, which
-    owmr-sil takes in the same form, so both runs get the same numbers."""
+    """The plant's step, steps, noise, start and the scenario's ``plant:`` model keys:
+    owmr-world's options, which owmr-sil takes in the same form (one parser of the model
+    options, host_sim/world/sim/plant_opts.c), so both runs get the same numbers."""
+    model = [a for key, value in sc.get("plant", {}).items() for a in (PLANT_OPTIONS[key], repr(value))]
     return ["--dt", f"{float(sc['dt_s']):g}", "--steps", str(steps(sc)), "--seed", str(int(sc["seed"])),
             "--noise", f"{float(sc['localisation_noise']):g}",
-            "--start", ",".join(f"{v:g}" for v in sc["start"])]
+            "--start", ",".join(f"{v:g}" for v in sc["start"]), *model]
 
 
 def plant_command(sc, channel, log, *extra):

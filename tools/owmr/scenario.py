@@ -20,6 +20,23 @@ pid), duration_s, dt_s, mode (lockstep | realtime; a map scenario runs in
 lockstep only), seed, localisation_noise (a fraction, 0..1), plant_args and
 firmware_args (extra command-line arguments of the two processes).
 
+Two blocks in point-to-point and reference scenarios (docs/controller.md
+"Fair comparison"):
+
+- ``gains:`` firmware parameters, ConfigParam name -> value (the DBC's value
+  table: pid_trans_kp ... bls_rot_err_norm, v_max ... wheel_max), each within
+  ConfigCmd's value range. The commander sends one ConfigCmd per entry, in
+  the file's order, before the setpoint (run.send_start), on the bus and in
+  the SIL alike; a value the firmware refuses (its own rules, such as BLS
+  alpha < beta) leaves the old one and counts as a rejected frame.
+- ``plant:`` the true plant where it differs from the firmware's nominal
+  model, for robustness runs: wheel_radius (r, m; the firmware keeps its
+  0.05), mount_radius (R, m), tau (motor lag, s), omega_max (wheel speed
+  saturation, rad/s, 0 none) and cpr (encoder counts per revolution, 0
+  exact), with owmr-world's ranges. Given keys become owmr-world's and
+  owmr-sil's options (procs.plant_model_args); absent ones keep the plant's
+  defaults.
+
 A reference scenario (``reference: circle`` or ``reference: random_target``,
 docs/controller.md "Moving references") has no goal: the commander streams a
 moving reference (owmr.reference) every step, in lockstep only. Its
@@ -55,6 +72,7 @@ PyYAML's node marks; a missing top-level key has no line.
 """
 
 import copy
+import functools
 import math
 import os
 import re
@@ -256,7 +274,45 @@ RUN_KEYS = {
     "firmware_args": arguments,
 }
 
-POINT_TO_POINT_KEYS = {**RUN_KEYS, "start": pose(3), "goal": pose(3)}
+@functools.lru_cache(maxsize=None)
+def _protocol():
+    """The CAN database, loaded once per process: every check of a scenario reads it, and a
+    sweep checks thousands."""
+    return p.Protocol()
+
+
+def _config_params():
+    """{ConfigParam name: id} and the (lo, hi) of ConfigCmd's value, from the CAN database."""
+    sig = {s.name: s for s in _protocol().message(p.CONFIG_CMD).signals}
+    return {c.name.lower(): int(c) for c in p.ConfigParam}, (sig["value"].minimum, sig["value"].maximum)
+
+
+def gains(v):
+    """ConfigParam name -> value within ConfigCmd's range, in the order given."""
+    if not isinstance(v, dict):
+        raise _Bad(f"must be a mapping of ConfigParam names to values, got {v!r}")
+    names, (lo, hi) = _config_params()
+    out = {}
+    for key, value in v.items():
+        if key not in names:
+            raise _Bad(f"unknown ConfigParam (known: {', '.join(names)})", str(key))
+        try:
+            out[key] = float(number(lo, hi)(value))
+        except _Bad as exc:
+            raise _Bad(f"{exc.problem} (ConfigCmd's value range)", str(key)) from None
+    return out
+
+
+# The plant's model keys -> owmr-world's and owmr-sil's options, with their ranges
+# (host_sim/world/sim/plant_opts.c).
+PLANT_OPTIONS = {"wheel_radius": "--wheel-radius", "mount_radius": "--mount-radius", "tau": "--tau",
+                 "omega_max": "--omega-max", "cpr": "--cpr"}
+PLANT_KEYS = {"wheel_radius": number(0.0, 10.0, lo_open=True), "mount_radius": number(0.0, 100.0, lo_open=True),
+              "tau": number(0.0, 100.0), "omega_max": number(0.0), "cpr": integer(0, 1 << 24)}
+
+CONTROL_KEYS = {"gains": gains, "plant": mapping(PLANT_KEYS)}
+
+POINT_TO_POINT_KEYS = {**RUN_KEYS, **CONTROL_KEYS, "start": pose(3), "goal": pose(3)}
 
 
 def _obstacle_shape(o):
@@ -322,7 +378,7 @@ FLEET_KEYS = {
 
 def _protocol_limits():
     """The range of a setpoint's x and y, from the CAN database."""
-    sig = {s.name: s for s in p.Protocol().message(p.POSE_SP_POS).signals}
+    sig = {s.name: s for s in _protocol().message(p.POSE_SP_POS).signals}
     return sig["x"].minimum, sig["x"].maximum
 
 
@@ -353,6 +409,7 @@ HEADING = number(-math.pi, math.pi)
 
 REFERENCE_KEYS = {
     **RUN_KEYS,
+    **CONTROL_KEYS,
     "start": pose(3),
     "reference": choice(*REFERENCES),
     "circle": mapping({"centre": pair(number()), "radius": number(0.0, 1e3, lo_open=True),
@@ -372,7 +429,7 @@ def is_reference(sc):
 
 def _speed_limit():
     """The largest speed VelFf carries on each axis, from the CAN database."""
-    sig = {s.name: s for s in p.Protocol().message(p.VEL_FF).signals}
+    sig = {s.name: s for s in _protocol().message(p.VEL_FF).signals}
     return min(sig["vx"].maximum, sig["vy"].maximum)
 
 
