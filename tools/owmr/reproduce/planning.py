@@ -65,9 +65,9 @@ PNG_DPI = 110
 
 def load_bench():
     """host_sim/planner/bench/table2.py as a module."""
-    spec = importlib.util.spec_from_file_location("owmr_bench_table2", BENCH)
-    if spec is None or not os.path.exists(BENCH):
+    if not os.path.isfile(BENCH):
         raise OwmrError(f"{os.path.relpath(BENCH, paths.ROOT)} is missing")
+    spec = importlib.util.spec_from_file_location("owmr_bench_table2", BENCH)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     return bench
@@ -304,7 +304,7 @@ def fig_dynamic(path, m, runs):
         _draw_ends(ax, m.dynamic)
         ax.legend(fontsize=7, loc="best")
         ax.set_title(f"({string.ascii_lowercase[i]}) plan {i + 1} at {t0:.1f} s ({plan['why']}), "
-                     f"{plan['time_ms']:.2f} ms, reference {plan['length_m']:.1f} m", fontsize=9)
+                     f"reference path {plan['length_m']:.1f} m", fontsize=9)
     ax = axes[n - 1]
     _setup(ax, m.grid, view)
     _draw_obstacles(ax, obstacles, -1.0, ends[-1])
