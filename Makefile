@@ -41,6 +41,7 @@ help:
 	@echo "  make test-under-load  the bus suites beside one busy loop per core"
 	@echo "  make format         format the C sources with .clang-format"
 	@echo "  make demo           the paper's point-to-point task over CAN, BLS vs PID"
+	@echo "  make reproduce      the paper's section 5 into out/reproduce/report.md (about 25 min)"
 	@echo "  make firmware       cross-compile build/target/owmr-fw.elf"
 	@echo "  make test-target    the core's Unity suite on an emulated Cortex-M4"
 	@echo "  make bench-firmware flash/RAM and instructions per control step"

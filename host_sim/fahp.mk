@@ -54,6 +54,16 @@ $(FAHP_PLANNER_BIN): $(FAHP_PLANNER_SRC) $(FAHP_PLANNER_HDR) $(HOSTRT_HDR) $(CAN
 	  $(LCM_INC) -o $@ $(FAHP_PLANNER_SRC) $(CAN_E2E_SRC) $(CAN_GEN_C) $(LCM_OBJ) \
 	  $(PLANNER_SAN_CORE_A) $(LCM_LIB) $(PLANNER_LIBS)
 
+# The same at -O2 without sanitizers, for the headline bus runs of `make reproduce`.
+FAHP_PLANNER_REL_BIN := $(PLANNER_BUILD)/owmr-planner-release
+
+$(FAHP_PLANNER_REL_BIN): $(FAHP_PLANNER_SRC) $(FAHP_PLANNER_HDR) $(HOSTRT_HDR) $(CAN_C_DEPS) \
+                         $(LCM_REL_OBJ) $(PLANNER_CORE_A) $(PLANNER_HDR)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(PLANNER_RFLAGS) -D_GNU_SOURCE $(HOSTRT_CFLAGS) -I$(FW_CORE_INC) $(CAN_CFLAGS) \
+	  $(LCM_INC) -o $@ $(FAHP_PLANNER_SRC) $(CAN_E2E_SRC) $(CAN_GEN_C) $(LCM_REL_OBJ) \
+	  $(PLANNER_CORE_A) $(LCM_LIB) $(PLANNER_LIBS)
+
 # The Unity tests of owmr-planner's modules (in the planner suite) link the
 # module under test; the pattern rule of planner.mk links the libraries only.
 FAHP_PLANNER_TESTS := $(addprefix $(PLANNER_SANDIR)/tests/,test_scan_frame test_robot_share \

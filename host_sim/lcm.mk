@@ -36,6 +36,14 @@ $(LCM_OBJ): $(LCM_C_STAMP)
 	cat $(LCM_C_SRC) > $(BUILD)/host_sim/lcm_types.c
 	$(HOST_CC) $(filter-out -Wconversion,$(HOST_CFLAGS)) $(LCM_INC) -c -o $@ $(BUILD)/host_sim/lcm_types.c
 
+# The same types at -O2 without sanitizers, for the release programs (the SIL's,
+# and the world and planner that `make reproduce` runs on the bus).
+LCM_REL_OBJ    := $(BUILD)/host_sim/release/lcm_types.o
+$(LCM_REL_OBJ): $(LCM_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 -O2 -g $(filter-out -Wconversion,$(HOST_WARN)) $(LCM_INC) -c -o $@ \
+	  $(BUILD)/host_sim/lcm_types.c
+
 .PHONY: lcm-types
 lcm-types: $(LCM_C_STAMP) $(LCM_PY_STAMP)
 PYTEST_DEPS += $(LCM_PY_STAMP)

@@ -35,17 +35,10 @@ $(SIL_BIN): $(SIL_DEPS) $(WORLD_SAN_A) $(PLANNER_SAN_INPUT_A) $(PLANNER_SAN_LOCA
 	  $(PLANNER_SAN_INPUT_A) $(PLANNER_SAN_LOCAL_A) $(WORLD_SAN_A) $(PLANNER_SAN_SEARCH_A) \
 	  $(LCM_LIB) $(PLANNER_LIBS)
 
-# The LCM types without sanitizers (lcm.mk's object has them).
-SIL_LCM_REL_OBJ := $(PLANNER_BUILD)/sil/lcm_types.o
-$(SIL_LCM_REL_OBJ): $(LCM_OBJ)
-	@mkdir -p $(@D)
-	$(HOST_CC) -std=c11 -O2 -g $(filter-out -Wconversion,$(HOST_WARN)) $(LCM_INC) -c -o $@ \
-	  $(BUILD)/host_sim/lcm_types.c
-
-$(SIL_REL_BIN): $(SIL_DEPS) $(SIL_LCM_REL_OBJ) $(WORLD_A) $(PLANNER_INPUT_A) $(PLANNER_LOCAL_A) \
+$(SIL_REL_BIN): $(SIL_DEPS) $(LCM_REL_OBJ) $(WORLD_A) $(PLANNER_INPUT_A) $(PLANNER_LOCAL_A) \
                 $(PLANNER_SEARCH_A)
 	@mkdir -p $(@D)
-	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(WORLD_DEFS) $(SIL_INC) -o $@ $(SIL_LINK_SRC) $(SIL_LCM_REL_OBJ) \
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(WORLD_DEFS) $(SIL_INC) -o $@ $(SIL_LINK_SRC) $(LCM_REL_OBJ) \
 	  $(PLANNER_INPUT_A) $(PLANNER_LOCAL_A) $(WORLD_A) $(PLANNER_SEARCH_A) $(LCM_LIB) $(PLANNER_LIBS)
 
 HOST_TOOLS += $(SIL_BIN) $(SIL_REL_BIN)

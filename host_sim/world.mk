@@ -106,6 +106,20 @@ world: $(WORLD_BIN)
 HOST_TOOLS += $(WORLD_BIN)
 PYTEST_DEPS += $(WORLD_BIN)
 
+# The same program at -O2 without sanitizers, on the release archives: the
+# headline bus runs of `make reproduce` run it (owmr.paths, OWMR_BINARIES=release),
+# and give the sanitized build's log bytes faster.
+WORLD_REL_BIN  := $(PLANNER_BUILD)/owmr-world-release
+
+$(WORLD_REL_BIN): $(ROBOT_SRC) $(ROBOT_HDR) $(WBUS_SRC) $(WBUS_HDR) $(WSIM_SRC) $(WSIM_HDR) \
+                  $(HOSTRT_SRC) $(HOSTRT_HDR) $(HOSTRT_LAYOUT_H) $(CAN_C_DEPS) $(LCM_REL_OBJ) \
+                  $(WORLD_A) $(PLANNER_INPUT_A) $(PLANNER_LOCAL_A) $(PLANNER_SEARCH_A)
+	@mkdir -p $(@D)
+	$(HOST_CC) -std=c11 -O2 -g $(HOST_WARN) $(WORLD_DEFS) $(WORLD_PROC_INC) -I$(PLANNER_INC) -I$(WORLD_INC) \
+	  $(HOSTRT_CFLAGS) $(LCM_INC) -o $@ $(ROBOT_SRC) $(WBUS_SRC) $(WSIM_SRC) $(HOSTRT_SRC) \
+	  $(CAN_E2E_SRC) $(CAN_GEN_C) $(LCM_REL_OBJ) $(PLANNER_INPUT_A) $(PLANNER_LOCAL_A) \
+	  $(WORLD_A) $(PLANNER_SEARCH_A) $(LCM_LIB) $(PLANNER_LIBS)
+
 # ---- one robot's plant as shared libraries, for the numpy and vector checks ---
 # The model with the test-only layout table of its structures (plant_layout());
 # the protocol side alone (proto_layout()).

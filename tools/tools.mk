@@ -33,3 +33,10 @@ sweep-reference: setup $(LOOP_BINS)
 # The world's lockstep speed and bus load for fleets of 1..16 robots (16 need 4 buses).
 bench-world: setup $(LOOP_BINS)
 	@$(OWMR) vcan --buses 4 --timeout 3600 -- $(PY) tools/bench_world.py --out $(OUT)/bench-world $(BENCH_WORLD_ARGS)
+
+# The paper's section 5 regenerated into out/reproduce/ (report.md, figures/, summary.json;
+# docs/reproduce.md): SIL sweeps on the local cores, the planners, the fair controller
+# comparison and the headline runs over the bus. REPRODUCE_ARGS="--stages report" and the like.
+.PHONY: reproduce
+reproduce: setup $(LOOP_BINS) $(FW_POSIX_REL_BIN) $(WORLD_REL_BIN) $(FAHP_PLANNER_REL_BIN) $(SIL_REL_BIN)
+	@$(OWMR) reproduce --out $(OUT)/reproduce $(REPRODUCE_ARGS)

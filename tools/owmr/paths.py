@@ -2,6 +2,11 @@
 
 The package is installed editable from tools/, so the project root is two
 levels above this file. ``OWMR_BUILD`` overrides the build directory.
+
+The firmware, world and planner processes are the sanitized builds (ASan and
+UBSan), which the tests run. ``OWMR_BINARIES=release`` picks their -O2 builds
+without sanitizers instead (``make reproduce`` builds and runs them for its
+headline bus runs): the same results, faster.
 """
 
 import os
@@ -13,14 +18,27 @@ def build_dir():
     return os.environ.get("OWMR_BUILD") or os.path.join(ROOT, "build")
 
 
+BINARIES = ("sanitized", "release")
+
+
+def _variant(path):
+    """path, or its -release build when OWMR_BINARIES=release."""
+    which = os.environ.get("OWMR_BINARIES") or "sanitized"
+    if which not in BINARIES:
+        from .errors import UsageError
+
+        raise UsageError(f"OWMR_BINARIES must be one of {', '.join(BINARIES)}, got {which!r}")
+    return path + "-release" if which == "release" else path
+
+
 def firmware_bin():
     """The firmware node as a Linux process (firmware/port/posix)."""
-    return os.path.join(build_dir(), "host", "owmr-fw")
+    return _variant(os.path.join(build_dir(), "host", "owmr-fw"))
 
 
 def world_bin():
     """The world simulator: every robot's motor channels and localisation, the map, obstacles and scans."""
-    return os.path.join(build_dir(), "host_sim", "owmr-world")
+    return _variant(os.path.join(build_dir(), "host_sim", "owmr-world"))
 
 
 def sil_bin():
@@ -34,7 +52,8 @@ def sil_asan_bin():
 
 
 def planner_bin():
-    return os.path.join(build_dir(), "host_sim", "owmr-planner")
+    """The planner as the commander node on a CAN bus."""
+    return _variant(os.path.join(build_dir(), "host_sim", "owmr-planner"))
 
 
 def scenario(name):

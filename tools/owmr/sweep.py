@@ -202,14 +202,14 @@ def run_job(job, keep=None, binary=None):
 
 # ---- running them -----------------------------------------------------------------------------
 
-def _local(jobs, workers, keep, binary):
+def _local(jobs, workers, keeps, binary):
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(run_job, job, keep, binary) for job in jobs]
+        futures = [pool.submit(run_job, job, keep, binary) for job, keep in zip(jobs, keeps)]
         for fut in concurrent.futures.as_completed(futures):
             yield fut.result()
 
 
-def _dask(jobs, address, keep, binary):
+def _dask(jobs, address, keeps, binary):
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -220,26 +220,29 @@ def _dask(jobs, address, keep, binary):
     except (OSError, TimeoutError) as exc:
         raise OwmrError(f"--scheduler {address}: cannot reach the Dask scheduler: {exc}") from None
     try:
-        futures = client.map(run_job, jobs, keep=keep, binary=binary, pure=False)
+        futures = client.map(run_job, jobs, keeps, binary=binary, pure=False)
         for fut in as_completed(futures):
             yield fut.result()
     finally:
         client.close()
 
 
-def run(jobs, workers=None, scheduler=None, keep=None, binary=None, quiet=False, progress_text=None):
+def run(jobs, workers=None, scheduler=None, keep=None, binary=None, quiet=False, progress_text=None,
+        keep_if=None):
     """Runs the jobs (checked first: a bad one raises UsageError before any runs) locally on
     ``workers`` processes, or on the Dask scheduler at ``scheduler``; returns the rows in job
-    order."""
+    order. ``keep``: a folder for the jobs' folders, of every job or of those ``keep_if(job)``
+    holds for."""
     for job in jobs:
         job_scenario(job)
     if keep:
         os.makedirs(keep, exist_ok=True)
         keep = os.path.abspath(keep)
+    keeps = [keep if keep and (keep_if is None or keep_if(job)) else None for job in jobs]
     workers = workers or os.cpu_count() or 1
     rows = [None] * len(jobs)
     failed = 0
-    source = _dask(jobs, scheduler, keep, binary) if scheduler else _local(jobs, workers, keep, binary)
+    source = _dask(jobs, scheduler, keeps, binary) if scheduler else _local(jobs, workers, keeps, binary)
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local worker{'s' if workers != 1 else ''}"
     with Progress(total=len(jobs), unit="run", quiet=quiet) as bar:
         bar.update(0, progress_text or where)

@@ -27,6 +27,7 @@ the parts already there.
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -87,11 +88,15 @@ def stage_sweep(out, parts, args):
     from .. import sweep
     from . import tracking
 
+    shutil.rmtree(os.path.join(parts, "sil_headline"), ignore_errors=True)
     jobs = tracking.jobs(list(range(1, args.seeds + 1)))
     _say(f"sweep: {len(jobs)} SIL runs (3 tasks x BLS, PID x {args.seeds} seeds)")
-    rows = sweep.run(jobs, workers=args.workers, scheduler=args.scheduler, progress_text="tracking sweep")
+    rows = sweep.run(jobs, workers=args.workers, scheduler=args.scheduler, progress_text="tracking sweep",
+                     keep=os.path.join(parts, "sil_headline"), keep_if=tracking.is_headline)
     for r in rows:
         r["scenario"] = os.path.relpath(r["scenario"], ROOT)
+        if r.get("log"):
+            r["log"] = os.path.relpath(r["log"], ROOT)
     sweep.write_csv(rows, os.path.join(parts, "sweep.csv"))
     failed = sum(r["status"] != "ok" for r in rows)
     if failed:

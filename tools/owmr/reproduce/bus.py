@@ -12,7 +12,9 @@ planners as their own processes on the bus, in lockstep, seed 1:
   the hybrid against the A* path follower (is the hybrid's any-angle route
   shorter than grid A*'s when the robot has to drive it?).
 
-Each run's folder is ``OUT/runs/NAME`` (its ``run.lcmlog`` and the processes'
+The processes are the -O2 builds (``--binaries release``, owmr.paths): a
+lockstep run's log does not depend on the build, and the SIL, itself -O2,
+is checked against these logs byte for byte. Each run's folder is ``OUT/runs/NAME`` (its ``run.lcmlog`` and the processes'
 logs); the figures of all of them go to ``OUT/parts/bus.json``, written after
 every run, so a run that fails or an interrupted stage loses nothing done
 before it. ``--only NAME...`` runs some of them (the rest of bus.json kept).
@@ -107,7 +109,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m owmr.reproduce.bus", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="the reproduction's folder")
     parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="run only these")
+    parser.add_argument("--binaries", choices=("sanitized", "release"), default="release",
+                        help="the firmware, world and planner builds to run (default release: -O2, the "
+                             "sanitized builds' bytes, faster; owmr.paths)")
     args = parser.parse_args(argv)
+    os.environ["OWMR_BINARIES"] = args.binaries
     todo = runs()
     names = [r["name"] for r in todo]
     if args.only:

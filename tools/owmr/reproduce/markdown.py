@@ -96,11 +96,11 @@ def _control(doc):
         if isinstance(e, str):
             continue
         d = e["bls_minus_pid"]
-        same = [e[c].get("bus_equals_sil") for c in ("bls", "pid")]
-        same = "not run" if None in same else _f(all(same))
+        same = [e[c].get("bus_log_equals_sil_log") for c in ("bls", "pid")]
+        same = "not compared" if None in same else _f(all(same))
         out.append(f"- **{task}.** BLS - PID = {_f(d['rms_m'], '+.4f')} m, 95 % CI {_ci(d['ci95'])} over "
                    f"{d['seeds']} seeds: {_significance(d)}. The paper has BLS lower. {WHY[task]}"
-                   f" Headline over the bus equals the SIL's seed 1 to the last bit: {same}.")
+                   f" The headline bus logs and the SIL's seed-1 logs are the same bytes: {same}.")
     out.append("")
     out += [_figure(doc, "p2p", "Fig. 8: point-to-point, BLS and PID"),
             _figure(doc, "circle", "Fig. 9: circle tracking"),

@@ -7,8 +7,9 @@ deviation of the RMS error over seeds, a 95 % confidence interval (Student's
 t), and the paired difference BLS - PID seed by seed (the same seed gives both
 controllers the same noise). Seed 1 is the headline: its run over the bus
 (owmr.reproduce.bus) draws the figures, and its RMS is reported beside the
-mean; ``bus_equals_sil`` says whether the bus run's RMS is the SIL's seed 1
-to the last bit, as it must be.
+mean. ``bus_equals_sil`` says whether the bus run's RMS is the SIL's seed 1
+to the last bit, and ``bus_log_equals_sil_log`` whether the two LCM logs are
+the same bytes, as they must be (the SIL's headline logs are kept).
 """
 
 import math
@@ -36,6 +37,20 @@ def jobs(seeds):
     """The sweep's jobs: every task x controller x seed."""
     return sweep.make_jobs([scenario_path(TRACKING_FILES[t]) for t in TRACKING], seeds,
                            [{"controller": c} for c in CONTROLLERS])
+
+
+def is_headline(job):
+    """True for the jobs whose logs are kept: the headline seed's."""
+    return job["seed"] == HEADLINE_SEED
+
+
+def same_bytes(a, b):
+    """True if the files at a and b (relative to the root) hold the same bytes."""
+    paths = [os.path.join(ROOT, p) for p in (a, b)]
+    if not all(os.path.exists(p) for p in paths):
+        return None
+    with open(paths[0], "rb") as fa, open(paths[1], "rb") as fb:
+        return fa.read() == fb.read()
 
 
 def task_of(row):
@@ -80,6 +95,8 @@ def summarise(rows, bus_runs=None):
                 e["rms_m_headline"] = bus[key]
                 e["headline"] = {"seed": bus["seed"], "transport": "bus", "log": bus["log"]}
                 e["bus_equals_sil"] = head is not None and bus[key] == head["rms_m"]
+                e["bus_log_equals_sil_log"] = None if head is None or not head.get("log") else \
+                    same_bytes(bus["log"], head["log"])
             else:
                 e["rms_m_headline"] = f"not measured: the headline bus run failed: {bus['error'].splitlines()[0]}" \
                     if bus else "not measured: the bus stage has not run this run"
