@@ -107,7 +107,7 @@ def stage_planning(out, parts, args):
     from ..progress import Progress
     from . import planning
 
-    with Progress(unit="", quiet=False) as bar:
+    with Progress(total=planning.STEPS, unit="step") as bar:
         doc = planning.run(os.path.join(out, "figures"), progress=bar)
     write_json(os.path.join(parts, "planning.json"), doc)
 

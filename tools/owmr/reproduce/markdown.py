@@ -129,46 +129,64 @@ def _table2(doc):
     return out
 
 
-def _methods_table(entry, methods, keys):
+def _methods_table(entry, methods, keys, paper=True):
+    """Rows of method, then per (ours key, paper key, format) ours beside the paper's (a blank
+    for a map the paper did not use)."""
     rows = []
     for m in methods:
         e = entry.get(m)
         if not isinstance(e, dict):
-            rows.append([m, *([_f(e)] + [""] * (len(keys) * 2 - 1))])
+            rows.append([m, _f(e)] + [""] * (len(keys) * 2 - 1))
             continue
-        pp = e.get("paper") or (entry.get("paper") or {}).get(m) or {}
+        pp = e.get("paper") or {}
         cells = [m]
-        for k, spec in keys:
-            cells += [_f(e.get(k), spec), _f(pp.get(k), spec) if not isinstance(pp, (int, float)) else _f(pp, spec)]
+        for ours, theirs, spec in keys:
+            cells += [_f(e.get(ours), spec), _f(pp.get(theirs), spec) if paper else ""]
         rows.append(cells)
     return rows
 
 
 def _warehouse(doc):
-    out = ["## Warehouse (section 5.2.1-5.2.2, Table 3, Figs. 11-12)\n"]
+    out = ["## Warehouse (sections 5.2.1-5.2.2, Table 3, Figs. 11-12)\n",
+           "One robot of the paper's size, ideal (it moves exactly as planned), on the paper-like map and on "
+           "ours. *astar* is full-resolution A* and its path follower; the hybrid downscales by the "
+           "scenario's k.\n"]
+    heads = ["method", "ours [ms]", "paper [s]", "ours [m]", "paper [m]"]
     for key, title, methods, keys in (
             ("warehouse_static", "Static warehouse", ("astar", "fahp", "hybrid"),
-             (("time_ms", ".1f"), ("length_m", ".2f"))),
-            ("warehouse_dynamic", "Dynamic warehouse", ("astar", "hybrid"),
-             (("plan_ms", ".1f"), ("length_m", ".2f")))):
+             (("time_ms", "time_s", ".2f"), ("length_m", "length_m", ".2f"))),
+            ("warehouse_dynamic", "Dynamic warehouse: each plan's time", ("astar", "hybrid"),
+             (("plan_ms", "plan_s", ".2f"), ("length_m", "length_m", ".2f")))):
         entry = doc.get(key)
         out.append(f"**{title}.**\n")
         if isinstance(entry, str):
             out.append(entry + "\n")
             continue
-        head = ["method"]
-        for k, _ in keys:
-            head += [f"ours {k}", f"paper {k}"]
-        out.append(_table(head, _methods_table(entry, methods, keys)))
+        out.append(f"Paper-like map (`{entry.get('scenario', '?')}`):\n")
+        out.append(_table(heads, _methods_table(entry, methods, keys)))
         second = entry.get("second_map")
         if isinstance(second, dict):
-            out.append("Second map (ours, passages off the lattice):\n")
-            out.append(_table(head, _methods_table(second, methods, keys)))
-    out.append("- The paper's times are its MATLAB planner's seconds; ours are milliseconds of the C planner, "
-               "so only the ratio of A* to the hybrid compares. The paper's map is not published: ours is "
-               "generated after its geometry (host_sim/maps/make_paper_warehouse.py, docs/maps.md).\n")
+            out.append(f"Our harder map (`{second.get('scenario', '?')}`, passages off the coarse grid):\n")
+            out.append(_table(heads, _methods_table(second, methods, keys, paper=False)))
+    out.append("- The paper's times are seconds of its planner; ours are milliseconds of the C planner, so only "
+               "the ratio of A* to the hybrid compares. The paper's map is not published: ours is generated after "
+               "its geometry (host_sim/maps/make_paper_warehouse.py, docs/maps.md).")
+    s, d = doc.get("warehouse_static"), doc.get("warehouse_dynamic")
+    if isinstance(s, dict) and isinstance(s.get("hybrid"), dict) and isinstance(s.get("astar"), dict):
+        longer = s["hybrid"]["length_m"] > s["astar"]["length_m"]
+        out.append(f"- The hybrid's route is {'longer' if longer else 'shorter'} than A*'s on the static map "
+                   f"({s['hybrid']['length_m']:.2f} against {s['astar']['length_m']:.2f} m); the paper has it "
+                   "0.4 m shorter." + (" The inflation by radius and margin puts the inflated edges off the 30 px "
+                                       "lattice at k = 15, so the coarse path detours (docs/maps.md gives the "
+                                       "lengths at k = 5)." if longer else ""))
+    if isinstance(d, dict) and isinstance(d.get("astar"), dict) and isinstance(d.get("hybrid"), dict):
+        out.append(f"- Dynamic map: A* planned {len(d['astar'].get('plan_ms', []))} times and the hybrid "
+                   f"{len(d['hybrid'].get('plan_ms', []))} (the paper: 3 each).")
+    out.append("")
     out += [_figure(doc, "fig11_static", "Fig. 11: static warehouse"),
-            _figure(doc, "fig12_dynamic", "Fig. 12: dynamic warehouse")]
+            _figure(doc, "fig12_dynamic", "Fig. 12: dynamic warehouse"),
+            _figure(doc, "fig11_static_warehouse", "Fig. 11 on our map"),
+            _figure(doc, "fig12_dynamic_warehouse", "Fig. 12 on our map")]
     return out
 
 
