@@ -22,6 +22,7 @@ COMMANDS = [
     "busload",
     "run",
     "sweep",
+    "compare",
     "reproduce",
     "plot",
     "demo",

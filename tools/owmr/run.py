@@ -41,7 +41,7 @@ from . import protocol as p
 from . import reference, scenario
 from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
 from .commander import Commander
-from .errors import UsageError
+from .errors import OwmrError, UsageError
 from .procs import ProcessGroup, firmware_command, plant_command, require_built
 from .progress import Progress
 
@@ -260,6 +260,10 @@ def cmd_run(args):
     from .metrics import summary, tracking_summary
 
     states = read_states(log)
+    refused = int(states["fw_rejected"].max()) if len(states["t"]) else 0
+    if sc.get("gains") and refused:
+        raise OwmrError(f"{log}: the firmware rejected {refused} frame(s): a gain it refuses (docs/firmware-node.md, "
+                        "ConfigCmd parameters), so the run used the old one")
     if scenario.is_reference(sc):
         s = tracking_summary(states)
         doc = {"scenario": os.path.relpath(args.scenario), "reference": sc["reference"],
