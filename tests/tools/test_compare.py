@@ -237,8 +237,9 @@ def test_a_small_compare_writes_the_documented_report(tmp_path, monkeypatch):
     r = rows[("p2p-south", "default", "rms_m")]
     assert r["diff"]["n"] == 3 and r["bls"]["ci"][0] <= r["bls"]["mean"] <= r["bls"]["ci"][1]
     assert r["diff"]["mean"] == pytest.approx(r["bls"]["mean"] - r["pid"]["mean"])
-    conditions = [x["condition"] for x in doc["robustness"]]
+    conditions = [x["condition"] for x in doc["robustness"] if x["metric"] == "rms_m"]
     assert conditions == list(compare.CONDITIONS)
+    assert {x["metric"] for x in doc["robustness"]} == {"rms_m", "settling_s"}
     assert doc["not_run"][0]["condition"] == "frame loss 20 %" and "gateway" in doc["not_run"][0]["reason"]
     md = (tmp_path / "compare.md").read_text()
     assert "motor lag x2" in md and "frame loss 20 %" in md and "| pid | pid_trans_kp |" in md

@@ -45,7 +45,8 @@ compare.json's top-level keys:
   by seed, plus ``better`` ("bls", "pid" or "neither": the CI of the
   difference holds 0);
 - ``robustness``: rows of the same form with ``condition`` instead of
-  ``gains`` (tuned gains, RMS error);
+  ``gains`` (tuned gains; RMS error, and settling time of a point-to-point
+  task);
 - ``not_run``: ``{condition, reason}`` of what could not be run;
 - ``runs``: how many SIL runs were made;
 - ``failed``: the runs that failed (task, controller, seed, error);
@@ -281,6 +282,15 @@ def _rows(by, metrics):
     return rows
 
 
+def _metrics(task):
+    """The figures compared on a held-out task: the RMS error, and a point-to-point task's
+    settling time (its RMS is mostly the cruise at the common output bound)."""
+    out = {"rms_m": lambda f: f["rms_m"]}
+    if TEST_TASKS[task][0] == "point_to_point.yaml":
+        out["settling_s"] = lambda f: f["settling_s"]
+    return out
+
+
 def held_out(runner, tuned, seeds):
     """The held-out rows: each task with the shipped and the tuned gains."""
     sets = {"default": {c: {} for c in CONTROLLERS}, "tuned": {c: tuned[c]["tuned"] for c in CONTROLLERS}}
@@ -299,11 +309,9 @@ def held_out(runner, tuned, seeds):
         for (tt, g), sp, f in zip(labels, specs, figs):
             if tt == t:
                 by.setdefault((g, sp[1]), {})[sp[3]] = f
-        metrics = {"rms_m": lambda f: f["rms_m"]}
+        metrics = _metrics(t)
         if refs[t] is not None:
             metrics["cost"] = lambda f, r=refs[t]: tuning_cost(f["itae"], f["effort"], r["itae"], r["effort"])
-        if TEST_TASKS[t][0] == "point_to_point.yaml":
-            metrics["settling_s"] = lambda f: f["settling_s"]
         for row in _rows(by, metrics):
             rows.append({"task": t, "gains": row.pop("label"), **row})
     return rows, figs, specs
@@ -322,7 +330,7 @@ def robustness(runner, tuned, seeds, nominal):
         for sp, f in zip(specs, figs):
             if sp[0] == t:
                 by.setdefault((sp[5], sp[1]), {})[sp[3]] = f
-        for row in _rows(by, {"rms_m": lambda f: f["rms_m"]}):
+        for row in _rows(by, _metrics(t)):
             rows.append({"task": t, "condition": row.pop("label"), **row})
     return rows
 
@@ -398,13 +406,13 @@ def markdown(doc):
     for r in doc["held_out"]:
         out.append(f"| {r['task']} | {r['gains']} | {r['metric']} | {r['diff']['n']} | {_stat(r['bls'])} | "
                    f"{_stat(r['pid'])} | {_ci(r['diff'])} | {r['better']} |")
-    out += ["", f"## Robustness (tuned gains, RMS error [m], seeds {_seeds(cfg['robust_seeds'])})", "",
-            "| task | condition | n | BLS | PID | BLS − PID | better |", "|---|---|---|---|---|---|---|"]
+    out += ["", f"## Robustness (tuned gains, seeds {_seeds(cfg['robust_seeds'])})", "",
+            "| task | condition | metric | n | BLS | PID | BLS − PID | better |", "|---|---|---|---|---|---|---|---|"]
     for r in doc["robustness"]:
-        out.append(f"| {r['task']} | {r['condition']} | {r['diff']['n']} | {_stat(r['bls'])} | {_stat(r['pid'])} | "
-                   f"{_ci(r['diff'])} | {r['better']} |")
+        out.append(f"| {r['task']} | {r['condition']} | {r['metric']} | {r['diff']['n']} | {_stat(r['bls'])} | "
+                   f"{_stat(r['pid'])} | {_ci(r['diff'])} | {r['better']} |")
     for nr in doc["not_run"]:
-        out.append(f"| – | {nr['condition']} | 0 | not run: {nr['reason']} | | | |")
+        out.append(f"| – | {nr['condition']} | – | 0 | not run: {nr['reason']} | | | |")
     if doc["failed"]:
         out += ["", "## Failed runs", ""] + [f"- {f['task']} {f['controller']} seed {f['seed']}: {f['error']}"
                                              for f in doc["failed"]]
@@ -415,8 +423,8 @@ def _seeds(seeds):
     return f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ",".join(map(str, seeds))
 
 
-def _bars(ax, groups, rows, key, title):
-    """Bars of BLS and PID mean RMS with CI whiskers, one pair per group."""
+def _bars(ax, groups, rows, key, title, ylabel):
+    """Bars of BLS and PID means with CI whiskers, one pair per group."""
     x = np.arange(len(groups))
     for i, c in enumerate(CONTROLLERS):
         stats = [next((r[c] for r in rows if r[key] == g), None) for g in groups]
@@ -428,28 +436,33 @@ def _bars(ax, groups, rows, key, title):
     ax.set_xticks(x)
     ax.set_xticklabels(groups, rotation=30, ha="right", fontsize=8)
     ax.set_title(title, fontsize=9)
-    ax.set_ylabel("RMS error [m]")
+    ax.set_ylabel(ylabel)
 
 
 def plot(doc, path):
-    """compare.png: RMS error per held-out task and gain set, then per robustness condition,
-    BLS beside PID with 95 % CI bars."""
+    """compare.png: RMS error (a point-to-point task's settling time) per held-out task and gain
+    set, then per robustness condition, BLS beside PID with 95 % CI bars."""
     from .plot import pyplot
 
     plt = pyplot()
     tasks = list(doc["config"]["test_tasks"])
     robust = doc["config"]["robust_tasks"]
     fig, axes = plt.subplots(2, max(len(tasks), len(robust)), figsize=(4.2 * len(tasks), 8), squeeze=False)
+    def shown(rows, t):
+        metric = "settling_s" if any(r["metric"] == "settling_s" for r in rows if r["task"] == t) else "rms_m"
+        return [r for r in rows if r["task"] == t and r["metric"] == metric], \
+            "settling time [s]" if metric == "settling_s" else "RMS error [m]"
+
     for j, t in enumerate(tasks):
-        rows = [r for r in doc["held_out"] if r["task"] == t and r["metric"] == "rms_m"]
-        _bars(axes[0][j], ["default", "tuned"], rows, "gains", f"held out: {t}")
+        rows, label = shown(doc["held_out"], t)
+        _bars(axes[0][j], ["default", "tuned"], rows, "gains", f"held out: {t}", label)
     for j, t in enumerate(robust):
-        rows = [r for r in doc["robustness"] if r["task"] == t]
-        _bars(axes[1][j], list(doc["config"]["conditions"]), rows, "condition", f"robustness (tuned): {t}")
+        rows, label = shown(doc["robustness"], t)
+        _bars(axes[1][j], list(doc["config"]["conditions"]), rows, "condition", f"robustness (tuned): {t}", label)
     for j in range(len(robust), axes.shape[1]):
         axes[1][j].axis("off")
     axes[0][0].legend()
-    fig.suptitle("BLS and PID tuned by the same rule: mean RMS error, 95 % CI", fontsize=11)
+    fig.suptitle("BLS and PID tuned by the same rule: means with 95 % CI", fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
