@@ -33,3 +33,15 @@ def test_sil_and_vcan_write_the_same_log(name, controller, channel, tmp_path):
     first = next((k for k, (x, y) in enumerate(zip(a, b)) if x != y), None)
     assert first is None and len(a) == len(b), f"first differing state: step {first} of {len(a)}/{len(b)}"
     assert _bytes(bus) == _bytes(sil)
+
+
+def test_sil_and_vcan_write_the_same_log_for_the_random_target(channel, tmp_path):
+    """The random walk too (its first 8 s: the commander streams a new setpoint and feed-forward
+    every step, turning as the walk turns); `make reproduce` compares the whole walk."""
+    sc = scenario.load(paths.scenario("random_target.yaml"), controller="pid", seed=5, duration_s=8.0)
+    bus = run_scenario(sc, channel, str(tmp_path / "bus"), quiet=True)
+    sil = run_scenario_sil(sc, str(tmp_path / "sil"))
+    s = read_states(bus)
+    assert len(s["t"]) == scenario.steps(sc) == 800
+    assert np.ptp(s["target_x"]) > 1.0 or np.ptp(s["target_y"]) > 1.0  # the reference moved
+    assert _bytes(bus) == _bytes(sil)

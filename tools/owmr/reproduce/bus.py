@@ -31,6 +31,7 @@ import time
 from .. import scenario
 from ..errors import OwmrError, UsageError
 from ..paths import ROOT, scenario as scenario_path
+from . import write_json
 
 TRACKING = ("p2p", "circle", "random_target")
 TRACKING_FILES = {"p2p": "point_to_point.yaml", "circle": "circle.yaml", "random_target": "random_target.yaml"}
@@ -97,14 +98,6 @@ def _map(spec, channels, work):
                       "robots": robots}
 
 
-def _write(path, doc):
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(doc, f, indent=2, allow_nan=False, default=str)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m owmr.reproduce.bus", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="the reproduction's folder")
@@ -148,7 +141,7 @@ def main(argv=None):
             entry = {"status": "error", "error": str(exc).strip()}
         entry["wall_s"] = round(time.monotonic() - t0, 1)
         doc["runs"][spec["name"]] = entry
-        _write(path, doc)
+        write_json(path, doc)
         what = entry.get("error", "").splitlines()[0] if entry["status"] != "ok" else _line(entry)
         print(f"bus {i}/{len(todo)}: {spec['name']}: {what} ({entry['wall_s']:.0f} s wall)", flush=True)
     return 1 if failed else 0

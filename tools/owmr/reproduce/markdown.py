@@ -41,6 +41,11 @@ def _figure(doc, key, caption):
     return f"![{caption}]({rel})\n"
 
 
+def _figures(doc, keys):
+    """The figures of [(key, caption), ...], one paragraph each."""
+    return [_figure(doc, key, caption) for key, caption in keys]
+
+
 def _significance(diff):
     ci = diff.get("ci95")
     if not ci:
@@ -102,11 +107,8 @@ def _control(doc):
                    f"{d['seeds']} seeds: {_significance(d)}. The paper has BLS lower. {WHY[task]}"
                    f" The headline bus logs and the SIL's seed-1 logs are the same bytes: {same}.")
     out.append("")
-    out += [_figure(doc, "p2p", "Fig. 8: point-to-point, BLS and PID"),
-            _figure(doc, "circle", "Fig. 9: circle tracking"),
-            _figure(doc, "random_target", "Fig. 10: random moving target"),
-            _figure(doc, "seeds", "RMS of every seed")]
-    return out
+    return out + _figures(doc, (("p2p", "Fig. 8: point-to-point, BLS and PID"), ("circle", "Fig. 9: circle tracking"),
+                                ("random_target", "Fig. 10: random moving target"), ("seeds", "RMS of every seed")))
 
 
 def _table2(doc):
@@ -183,11 +185,10 @@ def _warehouse(doc):
         out.append(f"- Dynamic map: A* planned {len(d['astar'].get('plan_ms', []))} times and the hybrid "
                    f"{len(d['hybrid'].get('plan_ms', []))} (the paper: 3 each).")
     out.append("")
-    out += [_figure(doc, "fig11_static", "Fig. 11: static warehouse"),
-            _figure(doc, "fig12_dynamic", "Fig. 12: dynamic warehouse"),
-            _figure(doc, "fig11_static_warehouse", "Fig. 11 on our map"),
-            _figure(doc, "fig12_dynamic_warehouse", "Fig. 12 on our map")]
-    return out
+    return out + _figures(doc, (("fig11_static", "Fig. 11: static warehouse"),
+                                ("fig12_dynamic", "Fig. 12: dynamic warehouse"),
+                                ("fig11_static_warehouse", "Fig. 11 on our map"),
+                                ("fig12_dynamic_warehouse", "Fig. 12 on our map")))
 
 
 def _valet(doc):
@@ -209,13 +210,11 @@ def _valet(doc):
     out.append("- For the interacting run the paper quotes A*'s distances of the independent run; ours are "
                "A* followers that meet and avoid each other. The interacting split between the robots is "
                "one-sided (docs/fahp-hybrid.md, \"Valet and fleet, measured\").\n")
-    out += [_figure(doc, "valet_scenario", "Fig. 13: the valet scenario")]
-    for name, cap in (("valet.independent.astar", "Fig. 14: independent, A*"),
-                      ("valet.independent.hybrid", "Fig. 14: independent, A*-FAHP"),
-                      ("valet.interacting.astar", "Fig. 15: interacting, A*"),
-                      ("valet.interacting.hybrid", "Fig. 15: interacting, A*-FAHP")):
-        out.append(_figure(doc, name, cap))
-    return out
+    return out + _figures(doc, (("valet_scenario", "Fig. 13: the valet scenario"),
+                                ("valet.independent.astar", "Fig. 14: independent, A*"),
+                                ("valet.independent.hybrid", "Fig. 14: independent, A*-FAHP"),
+                                ("valet.interacting.astar", "Fig. 15: interacting, A*"),
+                                ("valet.interacting.hybrid", "Fig. 15: interacting, A*-FAHP")))
 
 
 def _closed_loop(doc):

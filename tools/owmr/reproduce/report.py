@@ -22,7 +22,7 @@ import subprocess
 
 from .. import sweep
 from ..paths import ROOT
-from . import paper, tracking, valet
+from . import paper, tracking, valet, write_json
 from .bus import CONTROLLERS, TRACKING
 
 REPORT = "report.md"
@@ -87,9 +87,10 @@ def _seeds_figure(rows, png):
                             fmt="s", color="k", capsize=4)
             ax.plot([i - 0.3, i + 0.4], [tracking.PAPER[task][ctrl]["rms_m"]] * 2, "--", color=f"C{i}", lw=1)
         ax.set_xticks(range(len(CONTROLLERS)), [c.upper() for c in CONTROLLERS])
-        ax.set_title(f"{task}: RMS per seed (dashed: paper)")
+        ax.set_title(f"{task}")
         ax.set_ylabel("RMS [m]")
         ax.grid(True, alpha=0.3)
+    fig.suptitle("RMS error of every seed (dots), the mean and its 95 % interval (square), the paper's (dashed)")
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)
@@ -151,9 +152,7 @@ def write(out, seeds_wanted=None):
     text = render(doc, compare_md if os.path.exists(compare_md) else None)
     del doc["out"]
     summary = os.path.join(out, SUMMARY)
-    with open(summary, "w") as f:
-        json.dump(doc, f, indent=2, allow_nan=False, default=str)
-        f.write("\n")
+    write_json(summary, doc)
     report = os.path.join(out, REPORT)
     with open(report, "w") as f:
         f.write(text)
