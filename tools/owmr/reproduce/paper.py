@@ -15,6 +15,13 @@ CIRCLE = {"bls": {"rms_m": 0.1886}, "pid": {"rms_m": 0.2074}}
 # 5.1.3, Fig. 10: a target moving randomly over 30 m in all (its law is not given).
 RANDOM_TARGET = {"bls": {"rms_m": 0.23}, "pid": {"rms_m": 0.33}}
 
+# 4.1, Table 2: the travel distance in pixels per downscaling factor k (its times and
+# increases are in host_sim/planner/bench/table2.py, which measures ours).
+TABLE2_PX = {1: 863.01, 2: 864.18, 3: 863.6, 5: 867.7, 6: 868.87, 10: 873.55, 15: 873.55}
+
+# 5.2.2, Fig. 12: each path generation of the dynamic run, s.
+DYNAMIC_PLAN_S = {"astar": [1348.12, 577.13, 22.15], "hybrid": [1.18, 0.82, 0.19]}
+
 # 5.2.3, Figs. 14 and 15: the valet robots' travel distances, m. For the interacting
 # run the paper quotes A*'s distances of the independent run again.
 VALET = {

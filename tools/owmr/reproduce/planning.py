@@ -43,15 +43,15 @@ import sys
 
 from .. import paths, scenario
 from ..errors import OwmrError, UsageError
+from . import paper
 
 BENCH = os.path.join(paths.ROOT, "host_sim", "planner", "bench", "table2.py")
 DEFAULT_REPEAT = 11
 STEPS = 6  # progress.update() counts to this: per map Table 2, the runs, the figures
 
-# Table 2's travel distance in pixels (the bench has the times and increases).
-PAPER_TABLE2_PX = {1: 863.01, 2: 864.18, 3: 863.6, 5: 867.7, 6: 868.87, 10: 873.55, 15: 873.55}
-# Section 5.2.2: each path generation of the dynamic run, s.
-PAPER_DYNAMIC_PLAN_S = {"astar": [1348.12, 577.13, 22.15], "hybrid": [1.18, 0.82, 0.19]}
+# The paper's figures the bench does not hold (it has Table 2's times and increases).
+PAPER_TABLE2_PX = paper.TABLE2_PX
+PAPER_DYNAMIC_PLAN_S = paper.DYNAMIC_PLAN_S
 
 # The runs as summarised: our name -> the bench's run (RUNS) and its JPS twin.
 ASTAR, ASTAR_JPS = "astar_search", "astar"
