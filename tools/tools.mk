@@ -34,6 +34,13 @@ sweep-reference: setup $(LOOP_BINS)
 bench-world: setup $(LOOP_BINS)
 	@$(OWMR) vcan --buses 4 --timeout 3600 -- $(PY) tools/bench_world.py --out $(OUT)/bench-world $(BENCH_WORLD_ARGS)
 
+# The paper's section 5 regenerated into out/reproduce/ (report.md, figures/, summary.json;
+# docs/reproduce.md): SIL sweeps on the local cores, the planners, the fair controller
+# comparison and the headline runs over the bus. REPRODUCE_ARGS="--stages report" and the like.
+.PHONY: reproduce
+reproduce: setup $(LOOP_BINS) $(FW_POSIX_REL_BIN) $(WORLD_REL_BIN) $(FAHP_PLANNER_REL_BIN) $(SIL_REL_BIN)
+	@$(OWMR) reproduce --out $(OUT)/reproduce $(REPRODUCE_ARGS)
+
 # BLS against PID, both tuned by the same rule, on held-out tasks and under model errors
 # (docs/controller.md "Fair comparison"): SIL runs on the local cores, about 6 minutes on two.
 # COMPARE_ARGS="--budget 5 --seeds 101-105" and the like for a quick run.
