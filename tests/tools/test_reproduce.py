@@ -76,7 +76,8 @@ def test_summarise_means_pairs_and_headline():
 def _map_run(robots):
     return {"status": "ok", "log": "l", "robots": [
         {"name": n, "reached": ok, "travel_m": m, "min_separation_m": 5.5, "replans": 2, "plans": 3, "subgoals": 9,
-         "min_clearance_m": 0.4, "simulated_s": 40.0} for n, m, ok in robots]}
+         "min_clearance_m": 0.4, "simulated_s": 40.0, "arrival_s": 30.0 if ok else None,
+         "travel_to_arrival_m": m - 0.5 if ok else None} for n, m, ok in robots]}
 
 
 def test_valet_and_closed_loop_entries():
@@ -92,6 +93,7 @@ def test_valet_and_closed_loop_entries():
     assert "not run" in v["interacting"]["R2"]["astar_m"]
     c = valet.closed_loop(runs)
     assert c["hybrid_shorter"] is False and c["hybrid_minus_astar_m"] == pytest.approx(1.0)
+    assert c["hybrid"]["travel_to_arrival_m"] == 87.5
     assert "hybrid_shorter" not in valet.closed_loop({"closed_loop.hybrid": runs["closed_loop.hybrid"]})
 
 
@@ -160,3 +162,23 @@ def test_sweep_and_report_stages_end_to_end(tmp_path):
     assert doc["stages"]["sweep"]["status"] == "ok"
     assert math.isfinite(doc["p2p"]["bls"]["settling_s"])
     assert (out / "report.md").exists()
+
+
+def test_arrival_is_the_first_step_within_the_radius(tmp_path):
+    import numpy as np
+
+    from owmr import scenario
+    from owmr.lcmlog import read_states
+    from owmr.run_sil import run_scenario_sil
+
+    sc = scenario.load(paths.scenario("point_to_point.yaml"), seed=2)
+    log = run_scenario_sil(sc, str(tmp_path / "p2p"))
+    goal = sc["goal"]
+    got = bus.arrival(log, [{"name": "", "goal": goal}], radius=1.0)[""]
+    s = read_states(log)
+    k = int(round(got["arrival_s"] / sc["dt_s"]))
+    d = np.hypot(s["x"] - goal[0], s["y"] - goal[1])
+    assert d[k] <= 1.0 < d[k - 1]
+    # the straight 16.3 m move, less the last metre, give or take the corner it rounds
+    assert 14.5 < got["travel_to_arrival_m"] < 16.5
+    assert bus.arrival(log, [{"name": "", "goal": [100.0, 100.0, 0.0]}])[""]["arrival_s"] is None

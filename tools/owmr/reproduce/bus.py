@@ -41,6 +41,13 @@ VALET_FILES = {"independent": "valet_independent.yaml", "interacting": "valet_in
 METHODS = {"hybrid": (None, None), "astar": ("astar", 1)}
 CLOSED_LOOP_FILE = "paper_warehouse_static.yaml"
 CLOSED_LOOP_NOISE = 0.03
+# The localisation error grows with the distance from the start (3 % of it, docs/plant.md):
+# about 2 m at the end of the warehouse route, so the planner, which sees the measured pose,
+# cannot hold its goal tolerance there and circles. The run is capped at CLOSED_LOOP_S
+# (A* and the hybrid arrive in about 100 s), and a route ends where the true pose first
+# comes within ARRIVAL_M of the goal.
+CLOSED_LOOP_S = 140.0
+ARRIVAL_M = 1.0
 
 
 def runs():
@@ -55,7 +62,7 @@ def runs():
             out.append({"name": f"valet.{mode}.{method}", "kind": "map", "file": path, "method": method})
     for method in METHODS:
         out.append({"name": f"closed_loop.{method}", "kind": "map", "file": CLOSED_LOOP_FILE, "method": method,
-                    "noise": CLOSED_LOOP_NOISE})
+                    "noise": CLOSED_LOOP_NOISE, "duration": CLOSED_LOOP_S})
     return out
 
 
@@ -79,9 +86,10 @@ def _tracking(spec, channel, work):
 
 
 def _map(spec, channels, work):
-    from ..run_planner import derived_scenario, load_map_scenario, run_map_scenario
+    from ..run_planner import derived_scenario, load_map_scenario, robots_of, run_map_scenario
 
-    sc = load_map_scenario(scenario_path(spec["file"]), localisation_noise=spec.get("noise"))
+    sc = load_map_scenario(scenario_path(spec["file"]), localisation_noise=spec.get("noise"),
+                           duration_s=spec.get("duration"))
     method, scale = METHODS[spec["method"]]
     if method is not None:
         sc = derived_scenario(sc, work, method=method, scale=scale)
@@ -89,13 +97,36 @@ def _map(spec, channels, work):
     keep = ("name", "reached", "planner_status", "simulated_s", "travel_m", "plans", "replans", "subgoals",
             "min_clearance_m", "min_separation_m", "closest", "final_goal_distance_m", "steps")
     robots = [{k: fig.get(k) for k in keep} for fig in r["robots"]]
+    arrivals = arrival(r["log"], robots_of(sc))
     for fig in robots:
+        fig.update(arrivals[fig["name"]])
         for k, v in fig.items():
             if isinstance(v, float) and v != v:  # NaN: no neighbour, no obstacle in range
                 fig[k] = None
     return r["log"], {"seed": int(sc["seed"]), "method": spec["method"], "scenario": spec["file"],
                       "localisation_noise": float(sc["localisation_noise"]), "wall_s": r["wall_s"],
                       "robots": robots}
+
+
+def arrival(log, robots, radius=ARRIVAL_M):
+    """Per robot name: arrival_s, the first time its true position is within radius of its goal
+    (None if never), and travel_to_arrival_m, the distance its true pose travelled until then."""
+    import numpy as np
+
+    from ..lcmlog import read_fleet
+
+    fleet = read_fleet(log)
+    out = {}
+    for rb in robots:
+        s = fleet[rb["name"]]["states"]
+        near = np.nonzero(np.hypot(s["x"] - rb["goal"][0], s["y"] - rb["goal"][1]) <= radius)[0]
+        if len(near) == 0:
+            out[rb["name"]] = {"arrival_s": None, "travel_to_arrival_m": None}
+            continue
+        k = int(near[0])
+        travel = float(np.sum(np.hypot(np.diff(s["x"][:k + 1]), np.diff(s["y"][:k + 1]))))
+        out[rb["name"]] = {"arrival_s": float(s["t"][k] - s["t"][0]), "travel_to_arrival_m": travel}
+    return out
 
 
 def main(argv=None):

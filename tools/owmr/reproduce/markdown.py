@@ -222,20 +222,25 @@ def _closed_loop(doc):
     c = doc.get("closed_loop_planning")
     if isinstance(c, str):
         return out + [c + "\n"]
+    out.append(f"`{c['scenario']}` over the bus, BLS, localisation noise {c['localisation_noise']:g}, seed 1. The "
+               f"noise grows with the distance from the start (3 % of it: about 2 m at the goal), so the planner, "
+               f"which sees the measured pose, cannot hold its goal tolerance there. A route ends where the true "
+               f"pose first comes within {c['arrival_m']:g} m of the goal; runs stop at {c['duration_s']:g} s.\n")
     rows = []
     for m in ("astar", "hybrid"):
         e = c.get(m)
         if not isinstance(e, dict):
             rows.append([m, _f(e), "", "", "", ""])
             continue
-        rows.append([m, _f(e["reached"]), _f(e["travel_m"], ".2f"), e["plans"], e["replans"],
+        rows.append([m, _f(e["arrival_s"], ".2f"), _f(e["travel_to_arrival_m"], ".2f"), e["plans"], e["replans"],
                      _f(e["min_clearance_m"], ".3f")])
-    out.append(f"`{c['scenario']}` over the bus, localisation noise {c['localisation_noise']:g}, seed 1.\n")
-    out.append(_table(["method", "reached", "travel [m]", "plans", "replans", "min clearance [m]"], rows))
+    out.append(_table(["method", "arrival [s]", "route to arrival [m]", "plans", "replans", "min clearance [m]"],
+                      rows))
     if "hybrid_shorter" in c:
-        verdict = "shorter" if c["hybrid_shorter"] else "not shorter"
-        out.append(f"- The paper's claim (any-angle sub-goals give a shorter route than grid A*): the hybrid's "
-                   f"driven route is {verdict}, by {_f(abs(c['hybrid_minus_astar_m']), '.2f')} m. One seed.\n")
+        verdict = "shorter" if c["hybrid_shorter"] else "longer"
+        out.append(f"- The paper's claim (any-angle sub-goals give a shorter route than grid A*): in closed loop "
+                   f"the hybrid's route is {verdict} than A*'s, by {_f(abs(c['hybrid_minus_astar_m']), '.2f')} m. "
+                   "One seed.\n")
     return out
 
 

@@ -13,7 +13,7 @@ import os
 from .. import scenario
 from ..paths import ROOT, scenario as scenario_path
 from . import paper
-from .bus import CLOSED_LOOP_FILE, CLOSED_LOOP_NOISE, METHODS, VALET_FILES
+from .bus import ARRIVAL_M, CLOSED_LOOP_FILE, CLOSED_LOOP_NOISE, CLOSED_LOOP_S, METHODS, VALET_FILES
 
 FIGURES = {"scenario": "fig13_valet_scenario.png",
            "independent": "fig14_valet_independent_{method}.png",
@@ -53,20 +53,22 @@ def summarise(bus_runs):
 
 
 def closed_loop(bus_runs):
-    """The entry ``closed_loop_planning``: the paper warehouse driven with 3 % noise, per method."""
-    out = {"scenario": f"host_sim/scenarios/{CLOSED_LOOP_FILE}", "localisation_noise": CLOSED_LOOP_NOISE}
+    """The entry ``closed_loop_planning``: the paper warehouse driven with 3 % noise, per method:
+    the route's length up to the first time the true pose is within ARRIVAL_M of the goal."""
+    out = {"scenario": f"host_sim/scenarios/{CLOSED_LOOP_FILE}", "localisation_noise": CLOSED_LOOP_NOISE,
+           "arrival_m": ARRIVAL_M, "duration_s": CLOSED_LOOP_S}
     for method in METHODS:
         run = bus_runs.get(f"closed_loop.{method}", {})
         if run.get("status") != "ok":
             out[method] = _why(run, f"closed_loop.{method}")
             continue
         r = run["robots"][0]
-        out[method] = {k: r[k] for k in ("reached", "travel_m", "plans", "replans", "subgoals", "min_clearance_m",
-                                         "simulated_s")}
+        out[method] = {k: r.get(k) for k in ("arrival_s", "travel_to_arrival_m", "travel_m", "reached", "plans",
+                                             "replans", "subgoals", "min_clearance_m", "simulated_s")}
     a, h = out.get("astar"), out.get("hybrid")
-    if isinstance(a, dict) and isinstance(h, dict) and a["reached"] and h["reached"]:
-        out["hybrid_minus_astar_m"] = h["travel_m"] - a["travel_m"]
-        out["hybrid_shorter"] = h["travel_m"] < a["travel_m"]
+    if isinstance(a, dict) and isinstance(h, dict) and a["arrival_s"] is not None and h["arrival_s"] is not None:
+        out["hybrid_minus_astar_m"] = h["travel_to_arrival_m"] - a["travel_to_arrival_m"]
+        out["hybrid_shorter"] = h["travel_to_arrival_m"] < a["travel_to_arrival_m"]
     return out
 
 
