@@ -182,3 +182,19 @@ def test_arrival_is_the_first_step_within_the_radius(tmp_path):
     # the straight 16.3 m move, less the last metre, give or take the corner it rounds
     assert 14.5 < got["travel_to_arrival_m"] < 16.5
     assert bus.arrival(log, [{"name": "", "goal": [100.0, 100.0, 0.0]}])[""]["arrival_s"] is None
+
+
+def test_background_stage_keeps_its_output_and_reports_failure(tmp_path, capsys):
+    from owmr.errors import OwmrError
+    from owmr.reproduce import Background
+
+    ok = Background([sys.executable, "-c", "print('one'); print('two')"], "bus", str(tmp_path / "ok.log"))
+    ok.wait()
+    assert open(tmp_path / "ok.log").read() == "one\ntwo\n"
+    assert "bus: one" in capsys.readouterr().out
+    bad = Background([sys.executable, "-c", "import sys; print('x'); sys.exit(3)"], "bus", str(tmp_path / "bad.log"))
+    with pytest.raises(OwmrError, match="status 3"):
+        bad.wait()
+    slow = Background([sys.executable, "-c", "import time; time.sleep(60)"], "bus", str(tmp_path / "slow.log"))
+    slow.stop()
+    assert slow.proc.poll() is not None

@@ -5,21 +5,24 @@ numbers beside ours), the figures after the paper's Figs. 8-15 (PNG, in
 figures/) and summary.json (every entry with ``"paper"`` beside ours, and the
 headline runs' LCM logs under ``runs``, relative to the project's root).
 
-Its stages, each writing its part under out/reproduce/parts/ as it goes, so
-that a stage that fails leaves the others' results and the report says why:
+Its stages, in this order, each writing its part under out/reproduce/parts/
+as it goes, so that a stage that fails leaves the others' results and the
+report says why:
 
+- ``planning``: Table 2, the static and dynamic warehouse, on the paper's
+  warehouse and on our harder one (owmr.reproduce.planning); first, so that
+  its timings are taken on a quiet machine;
+- ``bus``: every headline run over a CAN bus, under ``owmr vcan`` (a QEMU
+  guest where the kernel has no SocketCAN): the tracking tasks of seed 1, the
+  valet lot, closed-loop planning (owmr.reproduce.bus). It goes on in the
+  background beside the next two: lockstep runs do not depend on the load;
 - ``sweep``: the tracking tasks, BLS and PID, over ``--seeds`` seeds in the
   SIL (owmr.sweep, local cores or ``--scheduler``): mean, sd and confidence
   intervals (owmr.reproduce.tracking);
-- ``planning``: Table 2, the static and dynamic warehouse, on the paper's
-  warehouse and on our harder one (owmr.reproduce.planning);
 - ``compare``: the fair controller comparison, both tuned by one rule
   (``owmr compare``);
-- ``bus``: every headline run over a CAN bus, under ``owmr vcan`` (a QEMU
-  guest where the kernel has no SocketCAN): the tracking tasks of seed 1, the
-  valet lot, closed-loop planning (owmr.reproduce.bus);
-- ``report``: summary.json, report.md and the figures, from the parts
-  (owmr.reproduce.report).
+- ``report``: once the bus stage is done, summary.json, report.md and the
+  figures, from the parts (owmr.reproduce.report).
 
 ``--stages`` runs some of them: ``--stages report`` rewrites the report from
 the parts already there.
@@ -35,7 +38,9 @@ import time
 from ..errors import OwmrError, UsageError
 from ..paths import ROOT
 
-STAGES = ("sweep", "planning", "compare", "bus", "report")
+# In this order: the planners' timings first, on a quiet machine; then the bus runs, which go
+# on beside the SIL stages (neither's results depend on the load), and the report last.
+STAGES = ("planning", "bus", "sweep", "compare", "report")
 DEFAULT_SEEDS = 20
 MIN_SEEDS = 20          # the fewest seeds the issue's statistics take
 BUS_TIMEOUT_S = 3600
@@ -126,9 +131,52 @@ def stage_compare(out, parts, args):
           *shlex.split(args.compare_args)], "compare")
 
 
+class Background:
+    """A stage's command running beside the others: its output lines go to its log file and,
+    prefixed with the stage's name, to the terminal (above any progress bar)."""
+
+    def __init__(self, cmd, what, log_path):
+        import threading
+
+        _say(f"{what}: {' '.join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd)} "
+             f"(beside the next stages; its output also in {os.path.relpath(log_path, ROOT)})")
+        self.what, self.log = what, open(log_path, "w")
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, bufsize=1)
+        self.thread = threading.Thread(target=self._echo, daemon=True)
+        self.thread.start()
+
+    def _echo(self):
+        from tqdm import tqdm
+
+        for line in self.proc.stdout:
+            self.log.write(line)
+            self.log.flush()
+            tqdm.write(f"{self.what}: {line.rstrip()}", file=sys.stdout)
+
+    def wait(self):
+        """Waits for the command; OwmrError if it failed."""
+        status = self.proc.wait()
+        self.thread.join()
+        self.log.close()
+        if status != 0:
+            raise OwmrError(f"{self.what} exited with status {status}")
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
 def stage_bus(out, parts, args):
-    _run([sys.executable, "-m", "owmr.cli", "vcan", "--timeout", str(BUS_TIMEOUT_S), "--",
-          sys.executable, "-m", "owmr.reproduce.bus", "--out", out], "bus")
+    """Starts the headline bus runs; they run beside the SIL stages (their results do not
+    depend on the load) and are waited for before the report."""
+    return Background([sys.executable, "-m", "owmr.cli", "vcan", "--timeout", str(BUS_TIMEOUT_S), "--",
+                       sys.executable, "-m", "owmr.reproduce.bus", "--out", out], "bus",
+                      os.path.join(parts, "bus.log"))
 
 
 def stage_report(out, parts, args):
@@ -159,21 +207,50 @@ def cmd_reproduce(args):
     log = read_json(log_path) or {}
     t_all = time.monotonic()
     failed = []
-    for i, stage in enumerate(stages, 1):
-        _say(f"stage {i}/{len(stages)}: {stage}")
-        t0 = time.monotonic()
-        try:
-            RUNNERS[stage](out, parts, args)
-            log[stage] = {"status": "ok"}
-        except OwmrError as exc:
-            if stage == "report":
-                raise
-            failed.append(stage)
-            log[stage] = {"status": "error", "error": str(exc)}
-            _say(f"stage {stage} failed: {exc}")
+    background = {}  # stage -> (Background, start time)
+
+    def finish(stage, t0, error=None):
+        log[stage] = {"status": "ok"} if error is None else {"status": "error", "error": error}
         log[stage]["wall_s"] = round(time.monotonic() - t0, 1)
         write_json(log_path, log)
+        if error is not None:
+            failed.append(stage)
+            _say(f"stage {stage} failed: {error}")
         _say(f"stage {stage}: {log[stage]['status']} in {log[stage]['wall_s']:.0f} s")
+
+    def join():
+        for stage, (job, t0) in list(background.items()):
+            _say(f"waiting for the {stage} stage")
+            try:
+                job.wait()
+                finish(stage, t0)
+            except OwmrError as exc:
+                finish(stage, t0, str(exc))
+            del background[stage]
+
+    try:
+        for i, stage in enumerate(stages, 1):
+            if stage == "report":
+                join()
+            _say(f"stage {i}/{len(stages)}: {stage}")
+            t0 = time.monotonic()
+            try:
+                job = RUNNERS[stage](out, parts, args)
+            except OwmrError as exc:
+                if stage == "report":
+                    raise
+                finish(stage, t0, str(exc))
+                continue
+            if isinstance(job, Background):
+                background[stage] = (job, t0)
+                log[stage] = {"status": "running"}
+                write_json(log_path, log)
+            else:
+                finish(stage, t0)
+        join()
+    finally:
+        for job, _ in background.values():
+            job.stop()
     _say(f"done in {time.monotonic() - t_all:.0f} s" + (f"; failed: {', '.join(failed)}" if failed else ""))
     if "report" in stages:
         _say(f"report: {os.path.relpath(os.path.join(out, 'report.md'), os.getcwd())}")

@@ -183,8 +183,13 @@ def _line(entry):
         return f"RMS tracking error {entry['rms_tracking_error_m']:.4f} m"
     if "rms_distance_error_m" in entry:
         return f"RMS distance error {entry['rms_distance_error_m']:.3f} m"
-    return ", ".join(f"{r['name'] or 'robot'} {'reached' if r['reached'] else 'NOT reached'} "
-                     f"{r['travel_m']:.2f} m" for r in entry["robots"])
+    def arrived(r):
+        if r.get("arrival_s") is None:
+            return f"never within {ARRIVAL_M:g} m of its goal"
+        return f"within {ARRIVAL_M:g} m of its goal at {r['arrival_s']:.1f} s after {r['travel_to_arrival_m']:.2f} m"
+
+    return ", ".join(f"{r['name'] or 'robot'} {'reached' if r['reached'] else 'did NOT reach'} its goal, "
+                     f"{r['travel_m']:.2f} m, {arrived(r)}" for r in entry["robots"])
 
 
 if __name__ == "__main__":
