@@ -44,9 +44,9 @@ CLOSED_LOOP_NOISE = 0.03
 # The localisation error grows with the distance from the start (3 % of it, docs/plant.md):
 # about 2 m at the end of the warehouse route, so the planner, which sees the measured pose,
 # cannot hold its goal tolerance there and circles. The run is capped at CLOSED_LOOP_S
-# (A* and the hybrid arrive in about 100 s), and a route ends where the true pose first
+# (the hybrid arrives in about 103 s), and a route ends where the true pose first
 # comes within ARRIVAL_M of the goal.
-CLOSED_LOOP_S = 140.0
+CLOSED_LOOP_S = 112.0
 ARRIVAL_M = 1.0
 
 

@@ -241,6 +241,14 @@ def _closed_loop(doc):
         out.append(f"- The paper's claim (any-angle sub-goals give a shorter route than grid A*): in closed loop "
                    f"the hybrid's route is {verdict} than A*'s, by {_f(abs(c['hybrid_minus_astar_m']), '.2f')} m. "
                    "One seed.\n")
+    else:
+        for m, other in (("hybrid", "astar"), ("astar", "hybrid")):
+            e, o = c.get(m), c.get(other)
+            if isinstance(e, dict) and isinstance(o, dict) and e["arrival_s"] is not None and o["arrival_s"] is None:
+                out.append(f"- The {m} arrived after {e['travel_to_arrival_m']:.2f} m; the {other} did not come within "
+                           f"{c['arrival_m']:g} m of the goal in {c['duration_s']:g} s: it drove "
+                           f"{_f(o['travel_m'], '.2f')} m in {o['replans']} replans and ended "
+                           f"{_f(o['final_goal_distance_m'], '.2f')} m from the goal. One seed.\n")
     return out
 
 

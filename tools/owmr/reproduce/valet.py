@@ -64,7 +64,8 @@ def closed_loop(bus_runs):
             continue
         r = run["robots"][0]
         out[method] = {k: r.get(k) for k in ("arrival_s", "travel_to_arrival_m", "travel_m", "reached", "plans",
-                                             "replans", "subgoals", "min_clearance_m", "simulated_s")}
+                                             "replans", "subgoals", "min_clearance_m", "simulated_s",
+                                             "final_goal_distance_m")}
     a, h = out.get("astar"), out.get("hybrid")
     if isinstance(a, dict) and isinstance(h, dict) and a["arrival_s"] is not None and h["arrival_s"] is not None:
         out["hybrid_minus_astar_m"] = h["travel_to_arrival_m"] - a["travel_to_arrival_m"]
