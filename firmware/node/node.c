@@ -538,6 +538,7 @@ static void latch_setpoint(node_t *n, uint32_t now_ms)
     if (!(l->have_pos && l->have_head && l->pos_id == l->head_id)) {
         return;
     }
+    const bool first = !n->sp_valid;
     l->have_pos = false;
     l->have_head = false;
     n->sp.x = l->x;
@@ -549,6 +550,12 @@ static void latch_setpoint(node_t *n, uint32_t now_ms)
     if (n->stopping) {
         n->stopping = false;
         n->faults &= (uint8_t)~NODE_FAULT_CMD_TIMEOUT;
+    }
+    if (first) {
+        /* The first setpoint is confirmed at once: a lockstep plant sends its first Sync
+         * only on this FwStatus, so the setpoint is in force from step 0 however the bus
+         * orders the frames of different senders (docs/can-protocol.md). */
+        send_status(n);
     }
 }
 

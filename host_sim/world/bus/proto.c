@@ -309,6 +309,7 @@ proto_rx_kind_t proto_decode(proto_t *p, const proto_frame_t *f, uint32_t now_ms
         (void)owmr_fw_status_unpack(&m, f->data, f->dlc);
         p->bus.fw_state = (int8_t)m.node_state;
         p->bus.fw_controller = (int8_t)m.controller;
+        p->bus.fw_setpoint_valid = m.setpoint_valid != 0u;
         p->bus.fw_faults = m.faults;
         return PROTO_RX_FW_STATUS;
     }

@@ -62,6 +62,7 @@ typedef struct {
     int8_t fw_state;        /**< node_state of the last WheelCmd/FwStatus/EmcyFw, -1 before any. */
     int8_t hb_node_state;   /**< HbFw.node_state (wall-clock heartbeat), -1 before any. */
     int8_t fw_controller;   /**< FwStatus.controller, -1 before any. */
+    bool fw_setpoint_valid; /**< FwStatus.setpoint_valid: the firmware has latched a setpoint. */
     int8_t fw_nmt_state;    /**< HbFw.nmt_state, -1 before any. */
     int32_t fw_faults;      /**< FwStatus.faults. */
     int32_t fw_rejected;    /**< sum of FwDiag's rejection counters. */

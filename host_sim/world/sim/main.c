@@ -108,7 +108,8 @@ static const cli_opt_t options[] = {
     {0, "wait", "WHAT",
      "before stepping, wait for: none, fw (firmware heartbeat,\n"
      "default), operational (firmware OPERATIONAL), setpoint\n"
-     "(OPERATIONAL and a pose setpoint seen)"},
+     "(OPERATIONAL, a pose setpoint seen and the firmware's\n"
+     "FwStatus saying it holds one)"},
     {0, "wait-timeout", "S", "give up waiting after S seconds, exit 3 (default 10)"},
     {0, NULL, NULL, "Model:"},
     PLANT_OPT_HELP,

@@ -104,13 +104,15 @@ bool ws_ready(const ws_t *r, size_t i, bool seen)
     const bool operational = b->hb_node_state == PROTO_FW_OPERATIONAL;
     return w == WS_WAIT_NONE || (w == WS_WAIT_FW && seen) ||
            (w == WS_WAIT_OPERATIONAL && operational) ||
-           (w == WS_WAIT_SETPOINT && operational && b->setpoint_valid);
+           /* the setpoint as this process heard it, and the firmware's FwStatus saying it
+            * has latched one: frames of two senders can reach two sockets in either order */
+           (w == WS_WAIT_SETPOINT && operational && b->setpoint_valid && b->fw_setpoint_valid);
 }
 
 int ws_not_ready(const ws_t *r, const bool *seen, double wait_timeout_s)
 {
     static const char *what[] = {"", "a firmware heartbeat", "the firmware in OPERATIONAL",
-                                 "OPERATIONAL firmware and a pose setpoint"};
+                                 "OPERATIONAL firmware and a pose setpoint it confirms"};
     for (size_t i = 0; i < r->fleet->n_robots; i++) {
         const fleet_robot_t *rb = &r->fleet->robot[i];
         const proto_bus_state_t *b = &rb->proto.bus;

@@ -337,6 +337,39 @@ static void test_config_is_checked(void)
     TEST_ASSERT_EQUAL_INT32(FX(0.001), n.cfg.motion.dt);
 }
 
+static void test_first_setpoint_is_confirmed_by_fw_status_at_once(void)
+{
+    /* A lockstep plant sends Sync 0 only on this confirmation: no step may run before the
+     * firmware holds the setpoint (docs/can-protocol.md). Later setpoints wait for the
+     * cyclic status. */
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    drain(&n);
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(1, count_id(OWMR_FW_STATUS_ID(N1)));
+    TEST_ASSERT_EQUAL_UINT8(1, last_status().setpoint_valid);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_WHEEL_CMD1_ID(N1))); /* no step without a Sync */
+    send_setpoint(&n, &p, 2000, 0, 0, 2, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, nout);
+    /* Half a setpoint latches nothing and confirms nothing. */
+    node_t m;
+    peer_t q;
+    peer_init(&q);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&m, &c, 0));
+    drain(&m);
+    struct owmr_pose_sp_pos_t a = {.x = 1000, .y = 0, .setpoint_id = 1};
+    uint8_t b[8];
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(&m, &q.sp_pos, OWMR_POSE_SP_POS_ID(q.node), b, 0);
+    drain(&m);
+    TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_FW_STATUS_ID(N1)));
+}
+
 static void test_lockstep_answers_every_sync_with_four_commands(void)
 {
     node_config_t c = cfg_lockstep();
@@ -2712,8 +2745,7 @@ static void other_msgs_init(other_msg_t m[OTHER_MSGS], uint8_t k)
         {OWMR_TELEM_W_ID(k), OWMR_TELEM_W_DATA_ID(k), OWMR_TELEM_W_LENGTH},
         {OWMR_ROBOT_SHARE_POSE_ID(k), OWMR_ROBOT_SHARE_POSE_DATA_ID(k),
          OWMR_ROBOT_SHARE_POSE_LENGTH},
-        {OWMR_ROBOT_SHARE_VEL_ID(k), OWMR_ROBOT_SHARE_VEL_DATA_ID(k),
-         OWMR_ROBOT_SHARE_VEL_LENGTH},
+        {OWMR_ROBOT_SHARE_VEL_ID(k), OWMR_ROBOT_SHARE_VEL_DATA_ID(k), OWMR_ROBOT_SHARE_VEL_LENGTH},
         {OWMR_ROBOT_SHARE_GOAL_ID(k), OWMR_ROBOT_SHARE_GOAL_DATA_ID(k),
          OWMR_ROBOT_SHARE_GOAL_LENGTH},
         {OWMR_HB_FW_ID(k), OWMR_HB_FW_DATA_ID(k), OWMR_HB_FW_LENGTH},
@@ -2793,7 +2825,8 @@ static void check_isolation(uint8_t self, uint8_t other)
         tap = NULL;
         drain(&a);
         TEST_ASSERT_EQUAL_INT_MESSAGE(0, nout, "another robot's frame made this node send");
-        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&b, &a, sizeof a, "another robot's frame changed the node");
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&b, &a, sizeof a,
+                                         "another robot's frame changed the node");
         plant_step(&a, &pa, true, true, 0);
         node_frame_t got[MAXF];
         const int ngot = nout;
@@ -2851,10 +2884,10 @@ static void test_nmt_for_other_nodes_is_ignored_and_broadcast_reaches_node_1(voi
     start_driving(&n, &p, cfg_lockstep());
     const uint32_t steps = n.steps;
     const uint8_t others[] = {2, N1 + OWMR_COMMANDER_NODE_OFFSET, OWMR_NODE_ID_PLANT};
-    const uint8_t cmds[] = {OWMR_NMT_COMMAND_STOP_CHOICE, OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE,
-                            OWMR_NMT_COMMAND_RESET_NODE_CHOICE,
-                            OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE,
-                            OWMR_NMT_COMMAND_START_CHOICE};
+    const uint8_t cmds[] = {
+        OWMR_NMT_COMMAND_STOP_CHOICE, OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE,
+        OWMR_NMT_COMMAND_RESET_NODE_CHOICE, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE,
+        OWMR_NMT_COMMAND_START_CHOICE};
     for (unsigned o = 0; o < sizeof others; o++) {
         for (unsigned i = 0; i < sizeof cmds; i++) {
             send_nmt(&n, &p, cmds[i], others[o], 0);
@@ -2994,6 +3027,7 @@ int main(void)
     RUN_TEST(test_realtime_commander_timeout_late_poll);
     RUN_TEST(test_boot_without_autostart_waits_in_preop);
     RUN_TEST(test_config_is_checked);
+    RUN_TEST(test_first_setpoint_is_confirmed_by_fw_status_at_once);
     RUN_TEST(test_lockstep_answers_every_sync_with_four_commands);
     RUN_TEST(test_drives_towards_setpoint_like_the_motion_controller);
     RUN_TEST(test_setpoint_latched_only_when_both_halves_match);
