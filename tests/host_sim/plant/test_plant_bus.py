@@ -336,6 +336,12 @@ def test_setpoint_from_the_bus_is_in_the_state(tmp_path):
         bad = bytearray(proto.encode("VelFf", {"vx": 9.0, "vy": 0.0, "omega": 0.0}, counter=1))
         bad[-1] ^= 0x55
         bus.send(can.Message(arbitration_id=proto.frame_id("VelFf"), data=bad, is_extended_id=False))
+        # The setpoint alone does not start the steps: the firmware has not said it holds one.
+        time.sleep(1.0)
+        assert plant.poll() is None
+        bus.send(peer.tx["FwStatus"].message(
+            {"node_state": 2, "controller": 1, "enabled": 1, "setpoint_valid": 1, "faults": 0, "overruns": 0,
+             "tx_drops": 0, "version_minor": 0, "version_major": 1, "stopping": 0, "lockstep": 1}))
         _, err = plant.communicate(timeout=30)
         assert plant.returncode == 0, err
     finally:
