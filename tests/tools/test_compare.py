@@ -45,8 +45,12 @@ def test_gains_load_in_order_as_numbers(tmp_path):
     ("gains:\n  pid_trans_kp: fast\n", 3, "gains.pid_trans_kp", "must be a number"),
     ("gains:\n  pid_trans_kp: .nan\n", 3, "gains.pid_trans_kp", "must be a number"),
     ("gains: [1, 2]\n", 2, "gains", "must be a mapping of ConfigParam names"),
+    ("plant:\n  wheel_radius: 0\n", 3, "plant.wheel_radius", "must be a number > 0"),
+    ("plant:\n  tau: -0.01\n", 3, "plant.tau", "must be a number >= 0"),
+    ("plant:\n  cpr: 1.5\n", 3, "plant.cpr", "must be an integer >= 0"),
+    ("plant:\n  friction: 1\n", 3, "plant.friction", "unknown key (known: wheel_radius,"),
 ])
-def test_bad_gains_name_the_line_and_key(tmp_path, text, line, key, message):
+def test_bad_gains_and_plant_keys_name_the_line_and_key(tmp_path, text, line, key, message):
     path = write(tmp_path, GOAL + text)
     exc = error(path)
     assert str(exc).startswith(f"{path}:{line}: {key}: "), str(exc)
@@ -120,18 +124,6 @@ def test_plant_keys_reach_both_command_lines(tmp_path):
     plain = scenario.load(write(tmp_path, GOAL, "plain.yaml"))
     for argv in (procs.plant_command(plain, "vcan0", "x"), sil_command(plain, "s", "x")):
         assert not {"--wheel-radius", "--tau", "--cpr"} & set(argv)
-
-
-@pytest.mark.parametrize("text, line, key, message", [
-    ("plant:\n  wheel_radius: 0\n", 3, "plant.wheel_radius", "must be a number > 0"),
-    ("plant:\n  tau: -0.01\n", 3, "plant.tau", "must be a number >= 0"),
-    ("plant:\n  cpr: 1.5\n", 3, "plant.cpr", "must be an integer >= 0"),
-    ("plant:\n  friction: 1\n", 3, "plant.friction", "unknown key (known: wheel_radius,"),
-])
-def test_bad_plant_keys_name_the_line_and_key(tmp_path, text, line, key, message):
-    path = write(tmp_path, GOAL + text)
-    exc = error(path)
-    assert str(exc).startswith(f"{path}:{line}: {key}: ") and message in str(exc), str(exc)
 
 
 @pytest.mark.parametrize("binary", [paths.world_bin, paths.sil_bin])
