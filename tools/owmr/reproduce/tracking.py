@@ -15,8 +15,6 @@ the same bytes, as they must be (the SIL's headline logs are kept).
 import math
 import os
 
-import numpy as np
-
 from .. import sweep
 from . import paper
 from .bus import CONTROLLERS, TRACKING, TRACKING_FILES
@@ -59,17 +57,17 @@ def task_of(row):
 
 
 def stats(values):
-    """n, mean, sd (n - 1) and the 95 % confidence interval of the mean (Student's t) of values."""
-    from scipy import stats as st
+    """n, mean, sd (n - 1) and the 95 % confidence interval of the mean (Student's t) of the
+    finite values, as summary.json holds them: owmr.compare's mean_ci, with None where there
+    is no value or no interval, and sd 0 for one value."""
+    from ..compare import mean_ci
 
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
-    n = len(v)
-    if n == 0:
+    s = mean_ci([x for x in values if x is not None and math.isfinite(x)], level=0.95)
+    if s["n"] == 0:
         return {"n": 0, "mean": None, "sd": None, "ci95": None}
-    mean = float(np.mean(v))
-    sd = float(np.std(v, ddof=1)) if n > 1 else 0.0
-    half = float(st.t.ppf(0.975, n - 1) * sd / math.sqrt(n)) if n > 1 else None
-    return {"n": n, "mean": mean, "sd": sd, "ci95": None if half is None else [mean - half, mean + half]}
+    if s["n"] == 1:
+        return {"n": 1, "mean": s["mean"], "sd": 0.0, "ci95": None}
+    return {"n": s["n"], "mean": s["mean"], "sd": s["sd"], "ci95": s["ci"]}
 
 
 def summarise(rows, bus_runs=None):
