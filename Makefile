@@ -43,6 +43,7 @@ help:
 	@echo "  make demo           the paper's point-to-point task over CAN, BLS vs PID"
 	@echo "  make reproduce      the paper's section 5 into out/reproduce/report.md (about 25 min)"
 	@echo "  make firmware       cross-compile build/target/owmr-fw.elf"
+	@echo "  make flash          write the firmware into a board through OpenOCD (make setup-flash first)"
 	@echo "  make test-target    the core's Unity suite on an emulated Cortex-M4"
 	@echo "  make bench-firmware flash/RAM and instructions per control step"
 	@echo "  make bench-vcan     CAN runner start-up and AF_CAN throughput"
@@ -85,6 +86,8 @@ LAYERS := can_protocol/can_protocol.mk \
           host_sim/lcm.mk host_sim/planner.mk host_sim/fahp.mk host_sim/world.mk host_sim/sil.mk \
           tools/tools.mk tools/vcan.mk tools/mutate.mk
 include $(LAYERS)
+# Writing the image into a board (after target.mk, whose image it writes).
+include firmware/flash.mk
 
 setup-tools: $(HOST_TOOLS)
 

@@ -26,6 +26,7 @@ COMMANDS = [
     "reproduce",
     "plot",
     "demo",
+    "flash",
 ]
 
 
