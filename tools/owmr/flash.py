@@ -163,12 +163,13 @@ def diagnose(lines, status, serial=None):
     if no_probe:
         which = f" with serial {serial}" if serial else ""
         return OwmrError, (f"no ST-Link or other debug probe found{which} (OpenOCD: {_error_text(no_probe)}): "
-                           "plug the probe in over USB, or choose another with OPENOCD_INTERFACE")
+                           "plug the probe in over USB, or name another probe's script with --interface "
+                           "(make flash OPENOCD_INTERFACE=...)")
     if _first(lines, r"init mode failed|Error connecting DP|cannot read IDR|"
                      r"Could not initialize the debug port|unable to connect to the target"):
         probe = probe_description(lines) or "the probe"
-        volts = _first(lines, r"Target voltage")
-        volts = f", {volts.split(':', 1)[1].strip()}" if volts and ":" in volts else ""
+        volts = re.search(r"Target voltage:\s*([0-9.]+)", "\n".join(lines))
+        volts = f" (it reads {float(volts.group(1)):.2f} V on the board)" if volts else ""
         return OwmrError, (f"{probe} found no MCU{volts}: check the board's power and the SWDIO, SWCLK "
                            "and GND wires, or hold NRST low while OpenOCD connects")
     if _first(lines, r"Verify Failed|checksum mismatch"):
