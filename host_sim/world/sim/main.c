@@ -64,6 +64,7 @@ typedef struct {
     const char *log_path; /* NULL: no log */
     int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
+    int wheel_timeout_ms; /* realtime: a wheel command older than this is zeroed; 0 = never */
     bool wait_commander;  /* lockstep: also wait for the commander's CmdAck of each Sync */
     int ack_window; /* lockstep: Syncs the commander's CmdAcks may lag behind, 1..ACK_WINDOW_MAX */
     bool wait_status; /* lockstep: a step also waits for the firmware's FwStatus after its commands
@@ -93,6 +94,9 @@ static const cli_opt_t options[] = {
     {0, "timeout", "MS", "lockstep: wait for a step's wheel commands (default 1000)"},
     {0, "max-missing", "N",
      "lockstep: steps that may miss commands (held) before exit 3 (default 0)"},
+    {0, "wheel-timeout", "MS",
+     "realtime: a wheel whose last command is older than MS stops, as\n"
+     "a motor driver's watchdog stops it (default 250; 0 = hold)"},
     {0, "wait-commander", NULL,
      "lockstep: each step also waits for the commander's CmdAck of its\n"
      "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
@@ -228,6 +232,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->duration = 30.0;
     o->lcm_url = DEFAULT_LCM_URL;
     o->timeout_ms = 1000;
+    o->wheel_timeout_ms = 250;
     o->commander_timeout_ms = 5000;
     o->ack_window = 1;
     o->pose_every = 1;
@@ -258,6 +263,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         O_SCAN_EVERY,
         O_LIDAR_RAYS,
         O_LIDAR_RANGE,
+        O_WHEEL_TIMEOUT,
     };
     static const struct option longopts[] = {
         {"channel", required_argument, NULL, O_CHANNEL},
@@ -267,6 +273,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"steps", required_argument, NULL, O_STEPS},
         {"timeout", required_argument, NULL, O_TIMEOUT},
         {"max-missing", required_argument, NULL, O_MAX_MISSING},
+        {"wheel-timeout", required_argument, NULL, O_WHEEL_TIMEOUT},
         {"pose-every", required_argument, NULL, O_POSE_EVERY},
         {"wait-commander", no_argument, NULL, O_WAIT_COMMANDER},
         {"commander-timeout", required_argument, NULL, O_COMMANDER_TIMEOUT},
@@ -347,6 +354,12 @@ static int parse_args(int argc, char **argv, options_t *o)
                 return bad_arg("max-missing", optarg);
             }
             o->max_missing = (int)i64;
+            break;
+        case O_WHEEL_TIMEOUT:
+            if (cli_parse_i64(optarg, 0, 3600000, &i64) != 0) {
+                return bad_arg("wheel-timeout", optarg);
+            }
+            o->wheel_timeout_ms = (int)i64;
             break;
         case O_WAIT_COMMANDER:
             o->wait_commander = true;
@@ -649,6 +662,25 @@ static int run_lockstep(run_t *r)
     return 0;
 }
 
+/* The motor driver's watchdog: a wheel whose last command is timeout_steps
+ * or more steps old stops (its command becomes 0), as a real driver stops
+ * when its commands stop. */
+static void expire_commands(fleet_t *fl, int64_t k, int64_t timeout_steps)
+{
+    if (timeout_steps <= 0) {
+        return;
+    }
+    for (size_t i = 0; i < fl->n_robots; i++) {
+        fleet_robot_t *rb = &fl->robot[i];
+        for (int w = 0; w < PLANT_NUM_WHEELS; w++) {
+            if (rb->cmd[w] != 0.0 && k - rb->cmd_step[w] >= timeout_steps) {
+                rb->cmd[w] = 0.0;
+                rb->cmd_expired++;
+            }
+        }
+    }
+}
+
 static int run_realtime(run_t *r)
 {
     const options_t *o = r->o;
@@ -671,6 +703,8 @@ static int run_realtime(run_t *r)
     }
     int status = 0;
     int64_t k = 0, next_hb = 0;
+    const int64_t wheel_timeout_steps =
+        o->wheel_timeout_ms == 0 ? 0 : (int64_t)ceil(o->wheel_timeout_ms * 1e6 / (double)period_ns);
     while ((o->steps == 0 || k < o->steps) && sig_running) {
         struct pollfd pf[1 + FLEET_MAX_BUSES] = {{.fd = tfd, .events = POLLIN}};
         for (int b = 0; b < fl->n_buses; b++) {
@@ -699,6 +733,7 @@ static int run_realtime(run_t *r)
                 if (kind == PROTO_RX_WHEEL_CMD && robot != FLEET_NO_ROBOT) {
                     fleet_robot_t *rb = &fl->robot[robot];
                     rb->cmd[wheel] = rb->proto.bus.wheel_cmd[wheel];
+                    rb->cmd_step[wheel] = k;
                 }
             }
         }
@@ -722,6 +757,7 @@ static int run_realtime(run_t *r)
                     status = 1;
                     goto done;
                 }
+                expire_commands(fl, k, wheel_timeout_steps);
                 ws_step_all(&r->ws);
                 k++;
             }
@@ -742,6 +778,7 @@ static int run_realtime(run_t *r)
                 break;
             }
             ws_check_collisions(&r->ws, k);
+            expire_commands(fl, k, wheel_timeout_steps);
             ws_step_all(&r->ws);
             k++;
         }
@@ -786,8 +823,9 @@ static void print_summary(const run_t *r, double wall)
         }
         fprintf(stderr,
                 "owmr-world: %sfinal pose x %.4f m, y %.4f m, theta %.4f rad; steps missing "
-                "commands %d, frames rejected %u (dlc %u, crc %u, counter %u)\n",
-                who, s->pose[0], s->pose[1], s->pose[2], rb->cmd_missing,
+                "commands %d, wheel commands expired %d, frames rejected %u (dlc %u, crc %u, "
+                "counter %u)\n",
+                who, s->pose[0], s->pose[1], s->pose[2], rb->cmd_missing, rb->cmd_expired,
                 b->rejected_dlc + b->rejected_crc + b->rejected_counter, b->rejected_dlc,
                 b->rejected_crc, b->rejected_counter);
         const surr_record_t *rec = &r->surr.rec[i];
