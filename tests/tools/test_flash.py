@@ -27,15 +27,18 @@ def owmr(*args, env=None, timeout=60):
                           env=env, timeout=timeout)
 
 
-def link_image(folder, name, origin, nbytes=64):
-    """An ARM ELF whose vector table and code load at origin (about nbytes of it)."""
+def link_image(folder, name, origin, nbytes=64, data_at=None):
+    """An ARM ELF whose vector table and code load at origin (about nbytes of it), and
+    with data_at its read-only data at that address instead."""
     src = folder / f"{name}.c"
     src.write_text(
         "__attribute__((section(\".vectors\"), used)) const unsigned vectors[2] = {0x20001000u, 0u};\n"
         f"__attribute__((used)) const unsigned char pad[{nbytes}] = {{1}};\n"
         "void _start(void) { for (;;) { } }\n")
     lds = folder / f"{name}.ld"
-    lds.write_text(f"SECTIONS {{ . = 0x{origin:08x}; .text : {{ KEEP(*(.vectors)) *(.text*) *(.rodata*) }} }}\n")
+    text = "KEEP(*(.vectors)) *(.text*)" + ("" if data_at is not None else " *(.rodata*)")
+    ro = f" .ro 0x{data_at:08x} : {{ *(.rodata*) }}" if data_at is not None else ""
+    lds.write_text(f"SECTIONS {{ . = 0x{origin:08x}; .text : {{ {text} }}{ro} }}\n")
     elf = folder / f"{name}.elf"
     subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m4", "-mthumb", "-nostdlib", "-T", str(lds),
                     "-o", str(elf), str(src)], check=True, capture_output=True)
@@ -97,6 +100,14 @@ def test_images_not_for_the_board_are_refused(tmp_path, origin, message):
     elf = link_image(tmp_path, "wrong", origin)
     with pytest.raises(UsageError, match=message):
         flash.flash_segments(str(elf))
+
+
+def test_image_reaching_into_the_configuration_sector_is_refused(tmp_path):
+    elf = link_image(tmp_path, "big", flash.FLASH_BASE, data_at=flash.CONFIG_SECTOR - 16)
+    with pytest.raises(UsageError, match="boot configuration sector"):
+        flash.flash_segments(str(elf))
+    below = link_image(tmp_path, "below", flash.FLASH_BASE, data_at=flash.CONFIG_SECTOR - 256)
+    assert flash.flash_segments(str(below))[-1][0] == flash.CONFIG_SECTOR - 256
 
 
 def test_non_arm_and_non_elf_files_are_refused(tmp_path):

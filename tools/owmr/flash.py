@@ -7,7 +7,7 @@ load segments, reads them back to verify them and resets the MCU
 Before anything starts, the ELF is checked: it must be a 32-bit ARM ELF whose
 loaded bytes all lie in the on-chip flash, starting at 0x08000000 where the
 MCU fetches its vector table (a test image linked for the emulator's address 0
-is refused). OpenOCD's output is read as it comes; a failure ends in one line
+is refused), and ending before the boot configuration sector at 0x080E0000. OpenOCD's output is read as it comes; a failure ends in one line
 naming its cause (OpenOCD not installed, no probe on USB, a probe the user may
 not open, a probe that finds no MCU, a failed verify) and a non-zero exit.
 docs/target.md has the board's side: wiring, transceiver, bring-up.
@@ -29,6 +29,10 @@ from .progress import Progress
 # The on-chip flash of the STM32F405/407 (RM0090 section 3.3): 1 MiB from 0x08000000.
 FLASH_BASE = 0x08000000
 FLASH_SIZE = 1024 * 1024
+# Its last sector, 11, holds the node's boot options (firmware/port/cortex-m/boot_config.h):
+# an image must end before it, or writing the image would erase them.
+CONFIG_SECTOR = 0x080E0000
+CONFIG_SECTOR_SIZE = 128 * 1024
 
 DEFAULT_INTERFACE = "interface/stlink.cfg"
 DEFAULT_TARGET = "target/stm32f4x.cfg"
@@ -121,6 +125,10 @@ def flash_segments(path):
             raise UsageError(f"{path}: loads {size} bytes at 0x{addr:08x}, outside the flash "
                              f"0x{FLASH_BASE:08x}..0x{FLASH_BASE + FLASH_SIZE - 1:08x}: "
                              "not an image linked for the board (stm32f4.ld)")
+    for addr, size in segments:
+        if addr + size > CONFIG_SECTOR and addr < CONFIG_SECTOR + CONFIG_SECTOR_SIZE:
+            raise UsageError(f"{path}: loads bytes into 0x{CONFIG_SECTOR:08x}.., the boot configuration "
+                             "sector: writing it would erase the node's options")
     if segments[0][0] != FLASH_BASE:
         raise UsageError(f"{path}: nothing at 0x{FLASH_BASE:08x}, where the MCU fetches its vector table")
     return segments
