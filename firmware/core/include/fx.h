@@ -49,9 +49,9 @@ typedef int32_t fx_t; /**< Q16.16 value. */
  * random inputs or pairs, and the edges (INT32_MIN, INT32_MAX, +-1, ...).
  * A reference the type cannot hold is taken as the saturated value. The
  * Unity suite (tests/firmware/core/test_fx.c) asserts these numbers; the pytest
- * comparison (tests/firmware/core/test_fx_reference.py) asserts bounds derived from
- * the formats and operation counts of fx.c and checks that these are no looser.
- * 500 means correctly rounded; 0 means exact.
+ * comparison (tests/firmware/core/test_fx_reference.py) asserts bounds derived
+ * from the formats and operation counts of fx.c and checks that these are no
+ * looser. 500 means correctly rounded; 0 means exact.
  */
 #define FX_ERR_CONV_MLSB 0      /**< from_int, to_int, from_q, to_q, add, sub, neg, abs: exact. */
 #define FX_ERR_MUL_MLSB 500     /**< Correctly rounded. */
@@ -74,7 +74,8 @@ int32_t fx_to_int(fx_t a);   /**< Rounds half away from zero. Exact. */
  * Any shift is accepted (shift 0..31 is the usual case; shift < 0 scales up).
  */
 fx_t fx_from_q(int32_t v, int shift);
-/** a to an integer with `shift` fraction bits, rounded half away from zero, saturating; exact. */
+/** a to an integer with `shift` fraction bits, rounded half away from zero,
+ * saturating; exact. */
 int32_t fx_to_q(fx_t a, int shift);
 
 /*
@@ -141,6 +142,20 @@ inline fx_t fx_mul(fx_t a, fx_t b)
  */
 fx_t fx_div(fx_t a, fx_t b);
 
+/**
+ * floor(n 2^32 / d) for n < d: the fraction n / d in Q0.32, exact, with two
+ * 32-bit divisions instead of a 64-bit division. n >= d (and d == 0) gives
+ * UINT32_MAX.
+ */
+uint32_t fx_frac_q32(uint32_t n, uint32_t d);
+
+/**
+ * 1/D in Q2.30 for D = d / 2^32 in [0.5, 1) (d >= 2^31): a result in
+ * (2^30, 2^31], relative error below 2^-28. Multiplications only (a linear
+ * seed and three Newton steps); for normalised reciprocals.
+ */
+uint32_t fx_recip_q30(uint32_t d);
+
 inline fx_t fx_min(fx_t a, fx_t b)
 {
     return a < b ? a : b;
@@ -160,7 +175,8 @@ inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
 
 /* Functions. Table-free except a 24-entry const seed table for sqrt. */
 fx_t fx_sqrt(fx_t a); /**< a <= 0 gives 0. Correctly rounded. */
-/** sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX. */
+/** sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX.
+ */
 fx_t fx_hypot(fx_t a, fx_t b);
 fx_t fx_sin(fx_t a); /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */
 fx_t fx_cos(fx_t a); /**< Any a. 0.501 LSB. */
@@ -179,9 +195,10 @@ fx_t fx_atan2(fx_t y, fx_t x);
  * for a <= 0, and 0.5 LSB + 4e-9 exp(a) everywhere (up to 9 LSB near 32768).
  */
 fx_t fx_exp(fx_t a);
-fx_t fx_sigmoid(fx_t a); /**< 1 / (1 + exp(-a)) in [0, FX_ONE]; sigmoid(-a) = FX_ONE - sigmoid(a)
-                            exactly. 0.501 LSB. */
-/** a - 2 pi k in [-pi, pi), correctly rounded; the result lies in [-FX_PI, FX_PI]. */
+fx_t fx_sigmoid(fx_t a); /**< 1 / (1 + exp(-a)) in [0, FX_ONE]; sigmoid(-a) =
+                            FX_ONE - sigmoid(a) exactly. 0.501 LSB. */
+/** a - 2 pi k in [-pi, pi), correctly rounded; the result lies in [-FX_PI,
+ * FX_PI]. */
 fx_t fx_wrap_angle(fx_t a);
 
 #endif /* OWMR_FX_H */

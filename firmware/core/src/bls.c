@@ -1,4 +1,5 @@
-/* Brain-limbic-system controller, one channel. See bls.h and docs/controller.md. */
+/* Brain-limbic-system controller, one channel. See bls.h and
+ * docs/controller.md. */
 #include "bls.h"
 
 #include <stddef.h>
@@ -140,19 +141,6 @@ void bls_reset(bls_t *s)
     s->u = 0;
 }
 
-/* 1/D in Q2.30 for D = d / 2^32 in [0.5, 1): the linear seed
- * 48/17 - 32/17 D (relative error <= 1/17) and three Newton steps
- * R <- R (2 - D R), relative error below 2^-28. 32-bit multiplies only. */
-static uint32_t recip_q30(uint32_t d)
-{
-    uint32_t r = 3031741621u - (uint32_t)(((uint64_t)2021161080u * d) >> 32);
-    for (int i = 0; i < 3; i++) {
-        uint32_t dr = (uint32_t)(((uint64_t)d * r) >> 32); /* D R in Q30 */
-        r = (uint32_t)(((uint64_t)r * (2147483648u - dr)) >> 30);
-    }
-    return r;
-}
-
 /* Eq. 11/12 with the guard of bls.h: 1/(SI I) is only used when it is
  * below rew_max - SI, so SI I > 1/rew_max; otherwise Rew = rew_max. SI and I
  * are Q16.16, so q = SI * I is Q32 and 1/(SI I) in Q16.16 is 2^48 / q, formed
@@ -174,8 +162,8 @@ static fx_t reward(const bls_t *s, fx_t si)
         return s->p.rew_max; /* q < 2^18: 1/(SI I) > 2^30 > room */
     }
     uint32_t d = (uint32_t)((q << sh) >> 32);
-    uint32_t r = recip_q30(d); /* 2^30 / D, in (2^30, 2^31] */
-    int down = 46 - sh;        /* 1..29 */
+    uint32_t r = fx_recip_q30(d); /* 2^30 / D, in (2^30, 2^31] */
+    int down = 46 - sh;           /* 1..29 */
     uint32_t recip = (r + (1u << (down - 1))) >> down;
     if (recip >= (uint32_t)room) {
         return s->p.rew_max;
@@ -216,7 +204,8 @@ fx_t bls_step(bls_t *s, fx_t err)
     fx_t mo = a - ofc;
     fx_t rew = reward(s, si);
 
-    /* Eq. 7: monotonic amygdala learning (alpha, SI <= 1, |Rew - A| <= 2 BLS_PARAM_MAX). */
+    /* Eq. 7: monotonic amygdala learning (alpha, SI <= 1, |Rew - A| <= 2
+     * BLS_PARAM_MAX). */
     fx_t da = rew - a;
     if (da > 0) {
         fx_t g = s->g_a + mul3_unit(p->alpha, si, da);

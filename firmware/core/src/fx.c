@@ -74,6 +74,24 @@ static int32_t mul30(int32_t a, int32_t b)
     return (int32_t)(((int64_t)a * b + ((int64_t)1 << 29)) >> 30);
 }
 
+/*
+ * round(a b / 2^32), ties toward +inf: the high word of a b + 2^31, the
+ * single instruction SMMULR on cores with the DSP extension. With one
+ * operand scaled by 4, or both by 2, it is mul30 of the unscaled operands
+ * exactly, since floor((4 a b + 2^31) / 2^32) = floor((a b + 2^29) / 2^30);
+ * the callers scale only values whose scaled form fits in int32_t.
+ */
+static inline int32_t mulhr(int32_t a, int32_t b)
+{
+#if defined(__ARM_FEATURE_DSP) && defined(__GNUC__)
+    int32_t r;
+    __asm__("smmulr %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+#else
+    return (int32_t)(((int64_t)a * b + ((int64_t)1 << 31)) >> 32);
+#endif
+}
+
 /* Q30 to Q16, rounded half away from zero (keeps odd functions odd). */
 static fx_t q30_to_fx(int32_t v)
 {
@@ -178,6 +196,14 @@ static uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v)
     return q1 * b + q0;
 }
 
+uint32_t fx_frac_q32(uint32_t n, uint32_t d)
+{
+    if (n >= d) {
+        return UINT32_MAX;
+    }
+    return divlu(n, 0u, d);
+}
+
 fx_t fx_div(fx_t a, fx_t b)
 {
     if (b == 0) {
@@ -190,7 +216,8 @@ fx_t fx_div(fx_t a, fx_t b)
     if ((ua >> 15) >= ub) {
         return neg ? FX_MIN : FX_MAX;
     }
-    /* floor(2^17 |a| / |b|) < 2^32, then halve with rounding: half away from zero. */
+    /* floor(2^17 |a| / |b|) < 2^32, then halve with rounding: half away from
+     * zero. */
     uint32_t q2 = divlu(ua >> 15, ua << 17, ub);
     uint32_t q = (uint32_t)(((uint64_t)q2 + 1u) >> 1);
     if (neg) {
@@ -214,6 +241,15 @@ static const uint32_t rsqrt_seed[24] = {
     1179970774u, 1158314413u, 1137808411u, 1118354393u, 1099865375u, 1082264121u,
 };
 
+/* One Newton step x <- x (3 - M x^2) / 2 for 1/sqrt(M), M = m / 2^30, x in Q1.31. */
+static inline uint32_t rsqrt_newton(uint32_t m, uint32_t x)
+{
+    uint32_t x2 = (uint32_t)(((uint64_t)x * x) >> 31); /* Q.31 */
+    uint32_t t = (uint32_t)(((uint64_t)m * x2) >> 31); /* Q.30, M x^2 */
+    uint32_t u = 3221225472u - t;                      /* Q.30, 3 - M x^2 */
+    return (uint32_t)(((uint64_t)x * u) >> 31);
+}
+
 /*
  * round(sqrt(n)) for n <= 2^63, exactly rounded. Normalises n, takes
  * 1/sqrt of the top 32 bits by three Newton steps (x <- x (3 - M x^2) / 2,
@@ -223,7 +259,7 @@ static const uint32_t rsqrt_seed[24] = {
  * model of this code over 500 000 values, most of them above 2^62, where
  * the units are largest); the loops allow 6.
  */
-static uint32_t isqrt64_round(uint64_t n)
+static inline uint32_t isqrt64_round(uint64_t n)
 {
     if (n == 0u) {
         return 0u;
@@ -231,12 +267,7 @@ static uint32_t isqrt64_round(uint64_t n)
     int s = clz64(n) & ~1;
     uint32_t m = (uint32_t)((n << s) >> 32); /* M = m / 2^30 in [1, 4) */
     uint32_t x = rsqrt_seed[(m >> 27) - 8u];
-    for (int i = 0; i < 3; i++) {
-        uint32_t x2 = (uint32_t)(((uint64_t)x * x) >> 31); /* Q.31 */
-        uint32_t t = (uint32_t)(((uint64_t)m * x2) >> 31); /* Q.30, M x^2 */
-        uint32_t u = 3221225472u - t;                      /* Q.30, 3 - M x^2 */
-        x = (uint32_t)(((uint64_t)x * u) >> 31);
-    }
+    x = rsqrt_newton(m, rsqrt_newton(m, rsqrt_newton(m, x)));
     /* sqrt(M) in Q.61 is below 2^62: its top 32 bits, shifted by s/2, are
      * floor(sqrt(n)) to within a few units, and the exact checks settle it. */
     uint32_t r = (uint32_t)(((uint64_t)m * x) >> 30) >> (s / 2);
@@ -268,19 +299,20 @@ fx_t fx_hypot(fx_t a, fx_t b)
 /* ---- reciprocal --------------------------------------------------------- */
 
 /*
- * 1/D in Q2.30 for D = d / 2^32 in [0.5, 1): linear seed 48/17 - 32/17 D
- * (relative error <= 1/17), then three Newton steps R <- R (2 - D R).
- * Relative error about 2^-29.
+ * Linear seed 48/17 - 32/17 D (relative error <= 1/17), then three Newton
+ * steps R <- R (2 - D R), written out.
  */
-static uint32_t recip_q30(uint32_t d)
+static inline uint32_t recip_newton(uint32_t d, uint32_t r)
+{
+    uint32_t p = (uint32_t)(((uint64_t)d * r) >> 32); /* D R, Q.30 */
+    uint32_t e = 2147483648u - p;                     /* 2 - D R, Q.30 */
+    return (uint32_t)(((uint64_t)r * e) >> 30);
+}
+
+uint32_t fx_recip_q30(uint32_t d)
 {
     uint32_t r = 3031741621u - (uint32_t)(((uint64_t)2021161080u * d) >> 32);
-    for (int i = 0; i < 3; i++) {
-        uint32_t p = (uint32_t)(((uint64_t)d * r) >> 32); /* D R, Q.30 */
-        uint32_t e = 2147483648u - p;                     /* 2 - D R, Q.30 */
-        r = (uint32_t)(((uint64_t)r * e) >> 30);
-    }
-    return r;
+    return recip_newton(d, recip_newton(d, recip_newton(d, r)));
 }
 
 /* ---- sine and cosine ---------------------------------------------------- */
@@ -315,22 +347,22 @@ static uint32_t reduce_pio2(fx_t a, int32_t *r30)
  * errors quoted are those of the quantised coefficients in exact arithmetic. */
 static int32_t sin_poly(int32_t r)
 {
-    int32_t s = mul30(r, r);
+    int32_t s = mulhr(2 * r, 2 * r);
     int32_t p = -209323;
-    p = 8946358 + mul30(p, s);
-    p = -178956773 + mul30(p, s);
-    p = 1073741819 + mul30(p, s);
-    return mul30(r, p); /* |error| <= 2.5e-9 */
+    p = 8946358 + mulhr(2 * p, 2 * s);
+    p = -178956773 + mulhr(2 * p, 2 * s);
+    p = 1073741819 + mulhr(2 * p, 2 * s);
+    return mulhr(2 * r, 2 * p); /* |error| <= 2.5e-9 */
 }
 
 static int32_t cos_poly(int32_t r)
 {
-    int32_t s = mul30(r, r);
+    int32_t s = mulhr(2 * r, 2 * r);
     int32_t p = 26196;
-    p = -1491102 + mul30(p, s);
-    p = 44739211 + mul30(p, s);
-    p = -536870912 + mul30(p, s);
-    return 1073741824 + mul30(p, s); /* |error| <= 3e-10 */
+    p = -1491102 + mulhr(2 * p, 2 * s);
+    p = 44739211 + mulhr(2 * p, 2 * s);
+    p = -536870912 + mulhr(2 * p, 2 * s);
+    return 1073741824 + mulhr(2 * p, 2 * s); /* |error| <= 3e-10 */
 }
 
 void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c)
@@ -439,7 +471,7 @@ fx_t fx_atan2(fx_t y, fx_t x)
     hi <<= z;
     lo <<= z;
     /* t = lo / hi in Q30, through 1/hi. */
-    int32_t t = (int32_t)(((uint64_t)lo * recip_q30(hi)) >> 32);
+    int32_t t = (int32_t)(((uint64_t)lo * fx_recip_q30(hi)) >> 32);
     int32_t a = (atan_poly(t) + 1) >> 1; /* Q29, in [0, pi/4] */
     if (swap) {
         a = PIO2_Q29 - a;
@@ -466,13 +498,14 @@ static uint32_t exp_parts(fx_t a, int32_t *k_out)
     int64_t k = ((int64_t)a * INV_LN2_Q30 + (Q46_ONE >> 1)) >> 46;
     int64_t r46 = (int64_t)a * ((int64_t)1 << 30) - k * LN2_Q46;
     int32_t r = (int32_t)((r46 + (1 << 15)) >> 16);
+    int32_t r4 = 4 * r;
     int32_t p = 1499102;
-    p = 8993245 + mul30(p, r);
-    p = 44738511 + mul30(p, r);
-    p = 178954211 + mul30(p, r);
-    p = 536870935 + mul30(p, r);
-    p = 1073741866 + mul30(p, r);
-    p = 1073741824 + mul30(p, r);
+    p = 8993245 + mulhr(p, r4);
+    p = 44738511 + mulhr(p, r4);
+    p = 178954211 + mulhr(p, r4);
+    p = 536870935 + mulhr(p, r4);
+    p = 1073741866 + mulhr(p, r4);
+    p = 1073741824 + mulhr(p, r4);
     *k_out = (int32_t)k;
     return (uint32_t)p;
 }
@@ -494,7 +527,9 @@ fx_t fx_exp(fx_t a)
     return sat64((int64_t)((uint64_t)m << -sh));
 }
 
-#define SIG_ONE_FX ((fx_t)-1100000) /* exp(a) < 2^-24 below: sigmoid(-a) is 1 */
+#define SIG_ONE_FX                                                                                 \
+    ((fx_t)-1100000) /* exp(a) < 2^-24 below: sigmoid(-a) is 1                                     \
+                      */
 
 fx_t fx_sigmoid(fx_t a)
 {
@@ -511,7 +546,7 @@ fx_t fx_sigmoid(fx_t a)
         /* e = exp(z) in Q31, then D = (1 + e) / 2 in Q32. */
         int sh = -k - 1;
         uint32_t e31 = sh < 0 ? m << 1 : (sh == 0 ? m : (m + (1u << (sh - 1))) >> sh);
-        uint32_t r = recip_q30(2147483648u + e31); /* 2 / (1 + e), Q30 */
+        uint32_t r = fx_recip_q30(2147483648u + e31); /* 2 / (1 + e), Q30 */
         hi = (fx_t)((r + (1u << 14)) >> 15);
     }
     return a > 0 ? hi : FX_ONE - hi;

@@ -1,4 +1,5 @@
-/* Motion controller: pose error -> wheel speeds. See motion.h and docs/controller.md. */
+/* Motion controller: pose error -> wheel speeds. See motion.h and
+ * docs/controller.md. */
 #include "motion.h"
 
 #include <stddef.h>
@@ -38,25 +39,13 @@ static fx_t div_sat(int64_t n, int64_t d)
     return (fx_t)q;
 }
 
-/* Saturating add and subtract, inlined for the step (fx_add/fx_sub semantics). */
-static inline fx_t sadd(fx_t a, fx_t b)
-{
-    int64_t v = (int64_t)a + b;
-    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
-}
-
-static inline fx_t ssub(fx_t a, fx_t b)
-{
-    int64_t v = (int64_t)a - b;
-    return v > FX_MAX ? FX_MAX : (v < FX_MIN ? FX_MIN : (fx_t)v);
-}
-
 static inline fx_t clampv(fx_t v, fx_t lo, fx_t hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
-/* a * c + b * d for |c|, |d| <= 1 (sine and cosine), rounded once, saturated. */
+/* a * c + b * d for |c|, |d| <= 1 (sine and cosine), rounded once, saturated.
+ */
 static inline fx_t dot_unit(fx_t a, fx_t c, fx_t b, fx_t d)
 {
     int64_t v = ((int64_t)a * c + (int64_t)b * d + 0x8000) >> 16;
@@ -77,7 +66,7 @@ static inline uint64_t norm2(fx_t a, fx_t b)
 /* The ratio num / den in Q32 for 0 <= num < den: in [0, 2^32). */
 static uint32_t ratio_q32(fx_t num, fx_t den)
 {
-    return (uint32_t)(((uint64_t)(uint32_t)num << 32) / (uint32_t)den);
+    return fx_frac_q32((uint32_t)num, (uint32_t)den);
 }
 
 /* round(a * k / 2^32) for k < 2^32: |result| <= |a|, no overflow. */
@@ -242,20 +231,20 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     uint32_t flags = 0;
 
     /* 1. Errors. */
-    fx_t dx = ssub(target->x, pose->x);
-    fx_t dy = ssub(target->y, pose->y);
+    fx_t dx = fx_sub(target->x, pose->x);
+    fx_t dy = fx_sub(target->y, pose->y);
     ctrl_in_t in;
     in.dist = fx_hypot(dx, dy);
-    in.heading = fx_wrap_angle(ssub(target->theta, pose->theta));
+    in.heading = fx_wrap_angle(fx_sub(target->theta, pose->theta));
     in.dx = dx;
     in.dy = dy;
     in.mx = 0;
     in.my = 0;
     in.dth = 0;
     if (m->have_prev) {
-        in.mx = clampv(ssub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
-        in.my = clampv(ssub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
-        in.dth = fx_wrap_angle(ssub(pose->theta, m->prev_pose.theta));
+        in.mx = clampv(fx_sub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
+        in.my = clampv(fx_sub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
+        in.dth = fx_wrap_angle(fx_sub(pose->theta, m->prev_pose.theta));
     }
 
     /* 2. Controller. */
@@ -268,15 +257,18 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     fx_t vx = 0;
     fx_t vy = 0;
     if (in.dist > 0 && s > 0) {
-        /* k = s / d in Q32 (one division); |dx| <= d, so |dx k| <= s 2^32 < 2^63. */
-        int64_t k = (int64_t)(((uint64_t)(uint32_t)s << 32) / (uint32_t)in.dist);
+        /* k = s / d in Q32 (one division); |dx| <= d, so |dx k| <= s 2^32 < 2^63.
+         */
+        uint32_t kh = (uint32_t)s / (uint32_t)in.dist;
+        uint32_t kl = fx_frac_q32((uint32_t)s - kh * (uint32_t)in.dist, (uint32_t)in.dist);
+        int64_t k = (int64_t)(((uint64_t)kh << 32) | kl);
         vx = (fx_t)(((int64_t)dx * k + ((int64_t)1 << 31)) >> 32);
         vy = (fx_t)(((int64_t)dy * k + ((int64_t)1 << 31)) >> 32);
     }
     if (ff != NULL) {
-        vx = sadd(vx, ff->vx);
-        vy = sadd(vy, ff->vy);
-        w = sadd(w, ff->wz);
+        vx = fx_add(vx, ff->vx);
+        vy = fx_add(vy, ff->vy);
+        w = fx_add(w, ff->wz);
     }
 
     /* 4. Velocity limits. The components are first kept within +-2^30
@@ -300,19 +292,19 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     }
 
     /* 5. Acceleration limits. */
-    fx_t ddx = ssub(vx, m->prev_cmd.vx);
-    fx_t ddy = ssub(vy, m->prev_cmd.vy);
+    fx_t ddx = fx_sub(vx, m->prev_cmd.vx);
+    fx_t ddy = fx_sub(vy, m->prev_cmd.vy);
     if (norm2(ddx, ddy) > sq(m->dv_max)) {
         fx_t n = fx_hypot(ddx, ddy);
         if (n > m->dv_max) {
             uint32_t k = ratio_q32(m->dv_max, n);
-            vx = sadd(m->prev_cmd.vx, scale_q32(ddx, k));
-            vy = sadd(m->prev_cmd.vy, scale_q32(ddy, k));
+            vx = fx_add(m->prev_cmd.vx, scale_q32(ddx, k));
+            vy = fx_add(m->prev_cmd.vy, scale_q32(ddy, k));
         }
         flags |= MOTION_FLAG_ACC_LIMIT;
     }
-    fx_t wlo = ssub(m->prev_cmd.wz, m->dw_max);
-    fx_t whi = sadd(m->prev_cmd.wz, m->dw_max);
+    fx_t wlo = fx_sub(m->prev_cmd.wz, m->dw_max);
+    fx_t whi = fx_add(m->prev_cmd.wz, m->dw_max);
     if (w > whi || w < wlo) {
         w = clampv(w, wlo, whi);
         flags |= MOTION_FLAG_ACC_LIMIT;
