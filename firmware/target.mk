@@ -1,8 +1,11 @@
-# The Cortex-M4 target: firmware image, the core's Unity suite on an emulated
-# Cortex-M4, the bxCAN driver's host tests, and the firmware benchmark.
-# Included by the top Makefile; docs/target.md explains the choices.
+# The Cortex-M4 target: the firmware images (the CAN node), the core's and the
+# node's Unity suites on an emulated Cortex-M4, the port's host tests, and the
+# firmware benchmark. Included by the top Makefile; docs/target.md and
+# docs/firmware-image.md explain the choices.
 #
-#   make firmware        build/target/owmr-fw.elf (+ .bin, .map), flash/RAM use
+#   make firmware        build/target/owmr-fw.elf (bxCAN) and owmr-fw-slcan.elf
+#                        (serial line), each with .bin and .map; flash/RAM
+#                        against the budgets; the shared objects' hashes
 #   make test-target     every tests/firmware/core/test_*.c on qemu mps2-an386,
 #                        host/target checksum comparison, soft-float check
 #   make suite-firmware-port   bxCAN driver tests on the host (ASan/UBSan)
@@ -58,26 +61,63 @@ $(TGT_CORE_LIB): $(TGT_CORE_OBJ)
 	rm -f $@
 	$(ARM_PREFIX)gcc-ar rcs $@ $^
 
-# ---- the firmware image ----------------------------------------------------------
-FW_IMAGE_SRC := $(addprefix $(FW_PORT_DIR)/,startup.c main.c bxcan.c clock.c systick.c)
-FW_IMAGE_OBJ := $(patsubst $(FW_PORT_DIR)/%.c,$(TGT_DIR)/fw/%.o,$(FW_IMAGE_SRC))
-FW_ELF       := $(TGT_DIR)/owmr-fw.elf
+# ---- the firmware images ----------------------------------------------------------
+# Two images from one set of objects, apart from the transport (can_port.h):
+#   owmr-fw.elf        can_port_bxcan.o + bxcan.o   CAN1, for a board
+#   owmr-fw-slcan.elf  can_port_slcan.o + slcan.o + usart.o   serial-line CAN
+#                      on USART1, for qemu's netduinoplus2 and a USB-UART
+# The core archive, the node and the generated codec are compiled once and
+# linked into both; `target_tool.py objects` checks from the two map files
+# that every shared input object is the same file with the same hash.
+FW_COMMON_SRC := $(addprefix $(FW_PORT_DIR)/,startup.c main.c clock.c systick.c iwdg.c boot_config.c)
+FW_COMMON_OBJ := $(patsubst $(FW_PORT_DIR)/%.c,$(TGT_DIR)/fw/%.o,$(FW_COMMON_SRC)) \
+                 $(TGT_DIR)/node/node.o $(TGT_DIR)/node/owmr.o
+FW_BXCAN_OBJ  := $(TGT_DIR)/fw/can_port_bxcan.o $(TGT_DIR)/fw/bxcan.o
+FW_SLCAN_OBJ  := $(TGT_DIR)/fw/can_port_slcan.o $(TGT_DIR)/fw/slcan.o $(TGT_DIR)/fw/usart.o
+FW_ELF        := $(TGT_DIR)/owmr-fw.elf
+FW_SLCAN_ELF  := $(TGT_DIR)/owmr-fw-slcan.elf
+TGT_NODE_DIR  := firmware/node
+TGT_NODE_HDRS := $(wildcard $(TGT_NODE_DIR)/*.h)
+FW_IMAGE_CFLAGS := -I$(FW_PORT_DIR) -I$(FW_CORE_INC) -I$(TGT_NODE_DIR) $(CAN_CFLAGS)
+# Budgets of a whole image with the node (issue 11).
+FW_FLASH_BUDGET := 32768
+FW_RAM_BUDGET   := 8192
 
-$(TGT_DIR)/fw/%.o: $(FW_PORT_DIR)/%.c $(FW_PORT_HDRS) $(FW_CORE_HDRS) $(CAN_PROTO_H)
+$(TGT_DIR)/fw/%.o: $(FW_PORT_DIR)/%.c $(FW_PORT_HDRS) $(FW_CORE_HDRS) $(TGT_NODE_HDRS) $(CAN_PROTO_H) $(CAN_GEN_C)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) $(CAN_CFLAGS) -c -o $@ $<
+	$(ARM_CC) $(ARM_CFLAGS) $(FW_IMAGE_CFLAGS) -c -o $@ $<
+
+$(TGT_DIR)/node/node.o: $(TGT_NODE_DIR)/node.c $(TGT_NODE_HDRS) $(FW_CORE_HDRS) $(CAN_C_DEPS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -fcallgraph-info=su -I$(FW_CORE_INC) -I$(TGT_NODE_DIR) $(CAN_CFLAGS) -c -o $@ $<
+
+# The generated codec: its unused *_is_in_phys_range(double) functions are
+# dropped by --gc-sections (the soft-float check of the image proves it).
+$(TGT_DIR)/node/owmr.o: $(CAN_GEN_C) $(CAN_GEN_H)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(filter-out -Wconversion,$(ARM_CFLAGS)) $(CAN_CFLAGS) -c -o $@ $<
 
 # No heap and no semihosting: newlib-nano only for what the compiler may call
 # (memset/memcpy); nothing provides _sbrk, so a malloc fails the link.
-$(FW_ELF): $(FW_IMAGE_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
+define FW_LINK
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs -T$(FW_PORT_DIR)/stm32f4.ld \
-	  -Wl,-Map=$(TGT_DIR)/owmr-fw.map -Wl,--print-memory-usage -o $@ $(FW_IMAGE_OBJ) $(TGT_CORE_LIB)
-	$(ARM_OBJCOPY) -O binary $@ $(TGT_DIR)/owmr-fw.bin
+	  -Wl,-Map=$(@:.elf=.map) -o $@ $(1) $(TGT_CORE_LIB)
+	$(ARM_OBJCOPY) -O binary $@ $(@:.elf=.bin)
+endef
 
-firmware: $(FW_ELF) | setup-venv
+$(FW_ELF): $(FW_COMMON_OBJ) $(FW_BXCAN_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
+	$(call FW_LINK,$(FW_COMMON_OBJ) $(FW_BXCAN_OBJ))
+
+$(FW_SLCAN_ELF): $(FW_COMMON_OBJ) $(FW_SLCAN_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
+	$(call FW_LINK,$(FW_COMMON_OBJ) $(FW_SLCAN_OBJ))
+
+firmware: $(FW_ELF) $(FW_SLCAN_ELF) | setup-venv
 	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map \
 	  --instance motion --callgraph $(TGT_CORE_CI) --indirect $(MOTION_TABLE_FNS)
-	@$(TGT_TOOL) softfloat --nm $(ARM_NM) $(FW_ELF) $(TGT_CORE_OBJ)
+	@$(TGT_TOOL) budget --flash $(FW_FLASH_BUDGET) --ram $(FW_RAM_BUDGET) $(FW_ELF) $(FW_SLCAN_ELF)
+	@$(TGT_TOOL) objects $(addprefix --transport ,$(notdir $(FW_BXCAN_OBJ) $(FW_SLCAN_OBJ))) \
+	  $(TGT_DIR)/owmr-fw.map $(TGT_DIR)/owmr-fw-slcan.map
+	@$(TGT_TOOL) softfloat --nm $(ARM_NM) $(FW_ELF) $(FW_SLCAN_ELF) $(TGT_CORE_OBJ)
 
 # ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
 TGT_TEST_SRC := $(FW_CORE_TESTS) tests/can_protocol/test_e2e.c
@@ -110,12 +150,11 @@ QEMU_SEMI := $(QEMU_ARM) -M mps2-an386 -nographic -monitor none -serial none \
 
 CHECKSUM_HOST := $(FW_HOST_DIR)/tests/test_checksum
 
-# The firmware image itself on qemu's netduinoplus2 (STM32F405; no RCC or
-# CAN model): it must boot, time out of clock and CAN start-up, and step the
-# control core from SysTick. Read back through QMP.
-QEMU_F405 := $(QEMU_ARM) -M netduinoplus2 -nographic -serial none -monitor none
+# The serial-line image on qemu's netduinoplus2 (STM32F405; no RCC, CAN or
+# IWDG model), USART1 on a unix socket: target_tool.py smoke talks slcan to
+# the node (heartbeat, NMT, FwStatus, FwDiag, refused lines).
 
-test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) | setup-venv
+test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) $(FW_SLCAN_ELF) | setup-venv
 	@mkdir -p $(TGT_DIR)/logs
 	@fail=0; for t in $(TGT_TEST_ELF); do \
 	  echo "--- qemu mps2-an386: $$t"; \
@@ -128,9 +167,9 @@ test-target: $(TGT_TEST_ELF) $(CHECKSUM_HOST) $(TGT_CORE_LIB) $(FW_ELF) | setup-
 	$(CHECKSUM_HOST) > $(TGT_DIR)/logs/test_checksum.host.log 2>&1 || { cat $(TGT_DIR)/logs/test_checksum.host.log; fail=1; }; \
 	$(TGT_TOOL) checksums $(TGT_DIR)/logs/test_checksum.host.log $(TGT_DIR)/logs/test_checksum.log || fail=1; \
 	echo "--- no soft float: $(FW_ELF)"; \
-	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(FW_ELF) $(TGT_CORE_OBJ) || fail=1; \
-	echo "--- firmware image on qemu netduinoplus2: $(FW_ELF)"; \
-	$(TGT_TOOL) smoke --qemu "$(QEMU_F405)" --nm $(ARM_NM) --elf $(FW_ELF) --work $(TGT_DIR)/smoke || fail=1; \
+	$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(FW_ELF) $(FW_SLCAN_ELF) $(TGT_CORE_OBJ) || fail=1; \
+	echo "--- firmware image on qemu netduinoplus2: $(FW_SLCAN_ELF)"; \
+	$(TGT_TOOL) smoke --elf $(FW_SLCAN_ELF) --work $(TGT_DIR)/smoke || fail=1; \
 	exit $$fail
 
 suite-firmware-target: test-target

@@ -438,6 +438,68 @@ static fx_t *param_ref(motion_params_t *p, uint8_t id)
     }
 }
 
+void node_default_options(node_options_t *o)
+{
+    if (o == NULL) {
+        return;
+    }
+    *o = (node_options_t){
+        .node_id = OWMR_NODE_ID_FW,
+        .lockstep = false,
+        .rate_hz = 100u,
+        .controller = MOTION_CTRL_BLS,
+        .autostart = false,
+        .cmd_timeout_ms = 500u,
+        .fb_timeout_ms = 200u,
+        .heartbeat_ms = OWMR_HB_FW_CYCLE_MS,
+        .e2e_resync_ms = OWMR_E2E_RESYNC_MS,
+        .stop_decel = FX(40.0),
+        .telemetry_every = -1,
+        .status_every = -1,
+    };
+}
+
+static bool options_valid(const node_options_t *o)
+{
+    return o->node_id >= OWMR_NODE_ID_MIN && o->node_id <= OWMR_NODE_ID_MAX &&
+           o->rate_hz >= 1u && o->rate_hz <= 1000u &&
+           (o->controller == MOTION_CTRL_BLS || o->controller == MOTION_CTRL_PID) &&
+           o->cmd_timeout_ms >= 1u && o->cmd_timeout_ms <= NODE_OPT_TIMEOUT_MAX_MS &&
+           o->fb_timeout_ms >= 1u && o->fb_timeout_ms <= NODE_OPT_TIMEOUT_MAX_MS &&
+           o->heartbeat_ms >= 1u && o->heartbeat_ms <= NODE_OPT_HEARTBEAT_MAX_MS &&
+           o->e2e_resync_ms <= NODE_OPT_TIMEOUT_MAX_MS && o->stop_decel > 0 &&
+           o->stop_decel <= NODE_OPT_STOP_DECEL_MAX && o->telemetry_every >= -1 &&
+           o->telemetry_every <= NODE_OPT_EVERY_MAX &&
+           (o->status_every == -1 || (o->status_every >= 1 && o->status_every <= NODE_OPT_EVERY_MAX));
+}
+
+int node_config_from_options(node_config_t *c, const node_options_t *o)
+{
+    if (c == NULL || o == NULL) {
+        return FW_EFAULT;
+    }
+    if (!options_valid(o)) {
+        return FW_EINVAL;
+    }
+    node_default_config(c);
+    c->node_id = o->node_id;
+    c->lockstep = o->lockstep;
+    c->rate_hz = o->rate_hz;
+    c->motion.ctrl = o->controller;
+    c->autostart = o->autostart;
+    c->cmd_timeout_ms = o->cmd_timeout_ms;
+    c->heartbeat_ms = o->heartbeat_ms;
+    c->e2e_resync_ms = o->e2e_resync_ms;
+    c->stop_decel = o->stop_decel;
+    /* T_fb in control periods, rounded up. */
+    const uint64_t steps = ((uint64_t)o->fb_timeout_ms * o->rate_hz + 999u) / 1000u;
+    c->fb_timeout_steps = (uint16_t)(steps > 65535u ? 65535u : steps);
+    const uint16_t per_100hz = (uint16_t)(o->rate_hz > 100u ? o->rate_hz / 100u : 1u);
+    c->status_every = o->status_every > 0 ? (uint16_t)o->status_every : per_100hz;
+    c->telemetry_every = o->telemetry_every >= 0 ? (uint16_t)o->telemetry_every : per_100hz;
+    return FW_OK;
+}
+
 int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
 {
     if (n == NULL || c == NULL) {

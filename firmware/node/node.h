@@ -163,6 +163,44 @@ typedef struct {
     motion_params_t motion; /**< Controller parameters (dt is set from rate_hz). */
 } node_config_t;
 
+/**
+ * The node's options as a person gives them (owmr-fw's command line, the
+ * image's boot configuration sector), before the conversions into a
+ * node_config_t: T_fb in ms instead of control periods, -1 for the per-rate
+ * defaults of the FwStatus and telemetry decimation. One conversion,
+ * node_config_from_options(), serves every port.
+ */
+typedef struct {
+    uint8_t node_id;          /**< 1..15. */
+    bool lockstep;            /**< One step per Sync (true) or own timer. */
+    uint16_t rate_hz;         /**< 1..1000. */
+    motion_ctrl_t controller; /**< MOTION_CTRL_BLS or MOTION_CTRL_PID. */
+    bool autostart;           /**< OPERATIONAL at boot. */
+    uint32_t cmd_timeout_ms;  /**< 1..3600000. */
+    uint32_t fb_timeout_ms;   /**< 1..3600000; ceil(ms * rate / 1000) periods, at most 65535. */
+    uint32_t heartbeat_ms;    /**< 1..65535. */
+    uint32_t e2e_resync_ms;   /**< 0..3600000, 0 = never. */
+    fx_t stop_decel;          /**< (0, 1000] rad/s^2, Q16.16. */
+    int32_t telemetry_every;  /**< 0..1000, or -1: max(1, rate / 100). */
+    int32_t status_every;     /**< 1..1000, or -1: max(1, rate / 100). */
+} node_options_t;
+
+#define NODE_OPT_TIMEOUT_MAX_MS 3600000u
+#define NODE_OPT_HEARTBEAT_MAX_MS 65535u
+#define NODE_OPT_EVERY_MAX 1000
+#define NODE_OPT_STOP_DECEL_MAX FX(1000.0)
+
+/** owmr-fw's defaults (docs/firmware-node.md): node 1, realtime, 100 Hz, BLS, ... */
+void node_default_options(node_options_t *o);
+
+/**
+ * Checks every option against its range and fills c: node_default_config()
+ * with the options applied, T_fb converted to control periods (rounded up),
+ * the -1 decimations replaced by max(1, rate / 100).
+ * @return FW_OK, FW_EFAULT, or FW_EINVAL (an option out of range; c untouched).
+ */
+int node_config_from_options(node_config_t *c, const node_options_t *o);
+
 /** Latch of a value sent in two halves tied by an id. */
 typedef struct {
     bool have_pos;   /**< Position half pending. */

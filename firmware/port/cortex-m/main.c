@@ -1,127 +1,273 @@
 /*
- * Firmware image for an STM32F4-class board: clocks, SysTick and bxCAN set up
- * at register level, the motion controller stepped from the SysTick
- * interrupt.
+ * Firmware image for an STM32F405/407: the owmr CAN node (firmware/node) on
+ * the Cortex-M4, with the transport chosen at link time (can_port.h: bxCAN
+ * on CAN1, or serial-line CAN on USART1). docs/firmware-image.md describes
+ * the image; this file is its glue:
  *
- * What this image does and does not do (docs/target.md):
- *  - SysTick runs at 1 kHz; every MOTION_DIVIDER-th tick the handler runs one
- *    motion_step() towards a fixed target and integrates its own wheel
- *    command through the forward kinematics as the pose estimate (the board
- *    has no encoder input in this port);
- *  - bxCAN is brought up at the DBC's bit rate with filters for NMT, SYNC
- *    and every identifier of its node id; the main loop drains both FIFOs and counts
- *    frames, and collects finished transmissions. The CAN protocol itself
- *    (decoding setpoints, sending wheel commands) is the node's job and is
- *    not in this image;
- *  - without a crystal the clock stays on the 16 MHz HSI; without a
- *    transceiver hal_can_start() times out and the control loop runs anyway.
- * It builds and links; it has not run on a board.
+ *  - boot: clocks (clock.h), the node's options from the boot configuration
+ *    sector (boot_config.h; defaults when it is missing or bad), node_init(),
+ *    the transport with the node's identifiers, SysTick, the IWDG;
+ *  - SysTick runs at tick_hz, the smallest multiple of the control rate that
+ *    is at least 100 Hz, so node_poll() runs at least every 10 ms; in
+ *    real-time mode every ticks_per_step-th tick makes one control period due;
+ *  - the main loop does all node work, so no node function is ever
+ *    interrupted by another: every received frame to node_rx() (lockstep: a
+ *    Sync runs the step there), one node_tick() per due period (more than one
+ *    due: node_overrun() for the missed ones), node_poll(), the outbox
+ *    drained to the transport after each (a refused frame: node_tx_dropped()),
+ *    transport errors to node_can_error(); then it sleeps in wfi until the
+ *    next interrupt (SysTick, a received byte or frame);
+ *  - the IWDG is refreshed only when the loop is healthy (loop_healthy());
+ *  - a fault handler sends zero wheel commands and resets (safe_stop()).
  */
 #include <stdint.h>
 
-#include "bxcan.h"
+#include "boot_config.h"
+#include "can_port.h"
 #include "clock.h"
 #include "cortex_m4.h"
 #include "fw_err.h"
-#include "fx.h"
-#include "kin.h"
-#include "motion.h"
+#include "iwdg.h"
+#include "node.h"
+#include "owmr.h"
 #include "owmr_protocol.h"
 #include "systick.h"
 
-#define TICK_HZ 1000u
+#define MIN_TICK_HZ 100u     /* node_poll() at least every 10 ms */
+#define WATCHDOG_MIN_MS 100u /* nominal; >= 68 ms with the fastest LSI */
+#define WATCHDOG_PERIODS 4u  /* or four control periods, if longer */
+#define SAFE_STOP_ROUNDS 2u  /* zero wheel commands sent per wheel */
+#define AIRCR_SYSRESETREQ 0x05FA0004u
 
-/* State shared between the SysTick handler and the main loop. */
-static motion_t motion;
-static motion_pose_t pose;
-static const motion_pose_t target = {FX(12.0), FX(11.0), FX(2.0943951)};
-static fx_t wheels[KIN_NUM_WHEELS];
-static uint32_t motion_divider;
+/* Read by a debugger or qemu's monitor: what the image booted with. */
+volatile boot_config_status_t owmr_boot_config;
+volatile uint32_t owmr_tick_hz;
+
+static node_t node;
+static node_config_t cfg;
+static clock_info_t clk;
+static uint32_t reload_plus_1; /* SysTick period in core cycles */
+static uint32_t ticks_per_step;
 static volatile uint32_t ticks;
-static volatile uint32_t control_steps;
-static bxcan_t can;
-static uint8_t can_up;
+static volatile uint32_t periods_due; /* written by SysTick, read by the loop */
+static uint32_t periods_done;
 
-static void control_step(void)
-{
-    motion_telemetry_t tm;
-    motion_step(&motion, &pose, &target, NULL, wheels, &tm);
-    fx_t vx = 0, vy = 0, wz = 0, sn = 0, cs = 0;
-    (void)kin_forward(&motion.kin, wheels, &vx, &vy, &wz);
-    fx_sincos(pose.theta, &sn, &cs);
-    pose.x = fx_add(pose.x, fx_mul(fx_sub(fx_mul(cs, vx), fx_mul(sn, vy)), motion.p.dt));
-    pose.y = fx_add(pose.y, fx_mul(fx_add(fx_mul(sn, vx), fx_mul(cs, vy)), motion.p.dt));
-    pose.theta = fx_add(pose.theta, fx_mul(wz, motion.p.dt));
-    control_steps = control_steps + 1u;
-}
+/* Health since the last watchdog refresh. */
+static uint32_t wd_ticks_seen;
+static uint32_t wd_steps_seen;
 
 void SysTick_Handler(void)
 {
-    uint32_t t = ticks + 1u;
+    const uint32_t t = ticks + 1u;
     ticks = t;
-    if (motion_divider != 0u && t % motion_divider == 0u) {
-        control_step();
+    if (ticks_per_step != 0u && t % ticks_per_step == 0u) {
+        periods_due = periods_due + 1u;
     }
 }
 
-static int can_setup(const clock_info_t *clk)
+/* Free-running milliseconds from SysTick's count and its current value. */
+static uint32_t now_ms(void)
 {
-    clock_enable_can1();
-    const bxcan_config_t cfg = {
-        .pclk_hz = clk->pclk1_hz,
-        .bitrate = OWMR_BITRATE, /* the DBC's Baudrate */
-        .sample_permille = 875u,
-        .sjw = 1u,
-        .auto_bus_off = 1u,
-        .timeout_polls = 100000u,
-    };
-    int rc = bxcan_init(&can, (volatile bxcan_regs_t *)BXCAN1_BASE, &cfg);
-    if (rc != FW_OK) {
-        return rc;
+    uint32_t t, cvr;
+    do {
+        t = ticks;
+        cvr = SYSTICK->CVR;
+    } while (t != ticks);
+    const uint64_t cycles = (uint64_t)t * reload_plus_1 + (reload_plus_1 - 1u - cvr);
+    return (uint32_t)(cycles * 1000u / clk.sysclk_hz);
+}
+
+static void flush(void)
+{
+    node_frame_t f;
+    while (node_tx_pop(&node, &f)) {
+        hal_can_frame_t h = {.id = f.id, .dlc = f.dlc};
+        for (uint8_t i = 0; i < f.dlc && i < 8u; i++) {
+            h.data[i] = f.data[i];
+        }
+        const int rc = can_port_send(&h);
+        /* FW_EPERM: not on a bus (closed channel, controller not started),
+         * nothing to drop from; a full queue loses the frame. */
+        if (rc == FW_EAGAIN || rc == FW_EINVAL) {
+            node_tx_dropped(&node, 1u);
+        }
     }
-    /* FIFO 0: NMT and SYNC, to every node. FIFO 1: every frame of this robot,
-     * whose node id is in the identifier's low bits (docs/can-protocol.md). */
-    rc = hal_can_filter_list(&can, 0, OWMR_NMT_ID, OWMR_SYNC_ID, 0u, 0u);
-    if (rc == FW_OK) {
-        rc = hal_can_filter_mask(&can, 1, OWMR_NODE_ID_FW, OWMR_NODE_ID_MASK, 0u, false, 1u);
+}
+
+static void report_port_events(uint32_t t)
+{
+    can_port_events_t ev;
+    can_port_take_events(&ev);
+    for (uint32_t i = 0; i < ev.errors; i++) {
+        node_can_error(&node, NODE_CANERR_OTHER, t);
     }
-    if (rc == FW_OK) {
-        rc = hal_can_start(&can);
+    uint8_t flags = 0u;
+    if (ev.passive) {
+        flags |= NODE_CANERR_PASSIVE;
     }
-    return rc;
+    if (ev.bus_off) {
+        flags |= NODE_CANERR_BUSOFF;
+    }
+    if (ev.restarted) {
+        flags |= NODE_CANERR_RESTART;
+    }
+    if (flags != 0u) {
+        node_can_error(&node, (uint8_t)(flags | NODE_CANERR_OTHER), t);
+    }
+}
+
+/*
+ * Healthy = the loop that refreshes is the one that controls: SysTick has
+ * advanced since the last refresh; in real-time mode at least one control
+ * step ran since then; and the node's own state is sane (a valid state, the
+ * outbox within bounds, the configuration it was started with). Lockstep
+ * steps come from the bus, whose silence the node handles itself (feedback
+ * and commander timeouts), so there the loop's own progress is the test.
+ */
+static int loop_healthy(void)
+{
+    const uint32_t t = ticks;
+    if (t == wd_ticks_seen) {
+        return 0;
+    }
+    if (!cfg.lockstep && node.steps == wd_steps_seen) {
+        return 0;
+    }
+    if ((uint32_t)node.state > (uint32_t)NODE_ESTOP || node.out_len > NODE_OUTBOX_LEN ||
+        node.cfg.node_id != cfg.node_id || node.cfg.rate_hz != cfg.rate_hz ||
+        node.cfg.lockstep != cfg.lockstep) {
+        return 0;
+    }
+    wd_ticks_seen = t;
+    wd_steps_seen = node.steps;
+    return 1;
+}
+
+static void boot(void)
+{
+    (void)clock_init(&clk); /* on FW_ETIMEDOUT clk describes what runs (HSI) */
+    node_options_t o;
+    owmr_boot_config =
+        boot_config_parse((const uint8_t *)(uintptr_t)BOOT_CONFIG_ADDR, BOOT_CONFIG_LEN, &o);
+    if (node_config_from_options(&cfg, &o) != FW_OK) {
+        node_default_options(&o);
+        (void)node_config_from_options(&cfg, &o);
+    }
+    const uint32_t per = (MIN_TICK_HZ + cfg.rate_hz - 1u) / cfg.rate_hz;
+    const uint32_t tick_hz = cfg.rate_hz * per;
+    ticks_per_step = cfg.lockstep ? 0u : per;
+    owmr_tick_hz = tick_hz;
+    reload_plus_1 = systick_reload(clk.sysclk_hz, tick_hz) + 1u;
+
+    (void)node_init(&node, &cfg, 0u);
+    uint16_t ids[NODE_RX_COUNT + 1u];
+    const uint8_t n_ids = node_rx_ids(&node, ids, (uint8_t)(sizeof ids / sizeof ids[0]));
+    const can_port_config_t pc = {.clk = &clk, .ids = ids, .n_ids = n_ids};
+    (void)can_port_init(&pc);
+    (void)systick_init(clk.sysclk_hz, tick_hz);
+    const uint32_t period_ms = 1000u / cfg.rate_hz;
+    const uint32_t wd_ms = WATCHDOG_PERIODS * period_ms > WATCHDOG_MIN_MS
+                               ? WATCHDOG_PERIODS * period_ms
+                               : WATCHDOG_MIN_MS;
+    iwdg_start(wd_ms);
 }
 
 int main(void)
 {
-    clock_info_t clk;
-    (void)clock_init(&clk); /* on FW_ETIMEDOUT clk describes the HSI fallback */
-    can_up = can_setup(&clk) == FW_OK;
-
-    motion_params_t p;
-    motion_default_params(&p);
-    if (motion_init(&motion, &p) != FW_OK) {
-        for (;;) {
-        }
-    }
-    /* Control period dt in ticks, rounded: dt * TICK_HZ. */
-    motion_divider = (uint32_t)fx_to_int(fx_mul(p.dt, fx_from_int((int32_t)TICK_HZ)));
-    if (motion_divider == 0u) {
-        motion_divider = 1u;
-    }
-    if (systick_init(clk.sysclk_hz, TICK_HZ) != FW_OK) {
-        for (;;) {
-        }
-    }
-
+    boot();
     for (;;) {
-        if (can_up) {
-            hal_can_frame_t f;
-            for (uint8_t fifo = 0; fifo < BXCAN_RX_FIFOS; fifo++) {
-                while (hal_can_recv(&can, fifo, &f, NULL) == FW_OK) {
-                }
-            }
-            (void)hal_can_tx_poll(&can, NULL, NULL);
+        can_port_poll();
+        hal_can_frame_t f;
+        while (can_port_recv(&f) == FW_OK) {
+            node_rx(&node, (uint16_t)f.id, f.dlc, f.data, now_ms());
+            flush(); /* lockstep: answer a Sync at once */
         }
-        __asm volatile("wfi");
+        const uint32_t t = now_ms();
+        report_port_events(t);
+        const uint32_t due = periods_due;
+        if (due != periods_done) {
+            const uint32_t missed = due - periods_done - 1u;
+            periods_done = due;
+            if (missed != 0u) {
+                node_overrun(&node, missed);
+            }
+            (void)node_tick(&node, t);
+        }
+        node_poll(&node, t);
+        flush();
+        can_port_poll();
+        if (loop_healthy()) {
+            iwdg_refresh();
+        }
+        /* Sleep unless work is waiting; with interrupts masked, an interrupt
+         * that arrives after the check still ends the wfi. */
+        __asm volatile("cpsid i" ::: "memory");
+        if (!can_port_busy() && periods_due == periods_done) {
+            __asm volatile("wfi");
+        }
+        __asm volatile("cpsie i" ::: "memory");
     }
 }
+
+/* ---- faults ----------------------------------------------------------------------------- */
+
+/*
+ * safe_stop(): zero wheel commands for the node's four wheels, then reset.
+ * It trusts only these fields of the node, each checked or masked: the node
+ * id (outside 1..15: the default 1), the E2E counters of the four WheelCmd
+ * senders (low nibble) and the Sync counter (clamped to the signal's range).
+ * Frames, CRCs and identifiers are built afresh from the DBC's generated
+ * rules. Each wheel gets SAFE_STOP_ROUNDS frames with consecutive counters,
+ * so one lost frame does not keep a wheel turning; if the counters were
+ * wrong, the plant's E2E check rejects the frames and its own wheel-command
+ * timeout stops the wheels. The transport sends with bounded waits; a fault
+ * inside this path ends in lockup, which the IWDG resets.
+ */
+__attribute__((noreturn, used)) void safe_stop(void);
+
+__attribute__((noreturn, used)) void safe_stop(void)
+{
+    const uint8_t nid = node.cfg.node_id >= OWMR_NODE_ID_MIN && node.cfg.node_id <= OWMR_NODE_ID_MAX
+                            ? node.cfg.node_id
+                            : (uint8_t)OWMR_NODE_ID_FW;
+    const uint16_t ids[4] = {OWMR_WHEEL_CMD1_ID(nid), OWMR_WHEEL_CMD2_ID(nid),
+                             OWMR_WHEEL_CMD3_ID(nid), OWMR_WHEEL_CMD4_ID(nid)};
+    const uint16_t data_ids[4] = {OWMR_WHEEL_CMD1_DATA_ID(nid), OWMR_WHEEL_CMD2_DATA_ID(nid),
+                                  OWMR_WHEEL_CMD3_DATA_ID(nid), OWMR_WHEEL_CMD4_DATA_ID(nid)};
+    const uint8_t sync = node.sync_counter > OWMR_WHEEL_CMD1_SYNC_COUNTER_RAW_MAX
+                             ? (uint8_t)OWMR_WHEEL_CMD1_SYNC_COUNTER_RAW_MAX
+                             : node.sync_counter;
+    for (uint32_t round = 0; round < SAFE_STOP_ROUNDS; round++) {
+        for (int i = 0; i < 4; i++) {
+            e2e_tx_t tx = {.data_id = data_ids[i],
+                           .dlc = OWMR_WHEEL_CMD1_DLC,
+                           .counter =
+                               (uint8_t)((node.tx[NODE_TX_WHEEL1 + i].counter + round) & 0xFu)};
+            struct owmr_wheel_cmd1_t m = {
+                .speed = 0, .sync_counter = sync, .node_state = (uint8_t)NODE_FAULT};
+            hal_can_frame_t f = {.id = ids[i], .dlc = OWMR_WHEEL_CMD1_DLC};
+            (void)owmr_wheel_cmd1_pack(f.data, &m, sizeof f.data);
+            (void)e2e_tx_protect(&tx, f.data);
+            can_port_emergency_send(&f);
+        }
+    }
+    __asm volatile("dsb" ::: "memory");
+    SCB->AIRCR = AIRCR_SYSRESETREQ;
+    __asm volatile("dsb" ::: "memory");
+    for (;;) {
+    }
+}
+
+/* Every fault first gets a fresh stack (the fault may be a stack overflow)
+ * and masks interrupts, then stops the outputs. */
+#define FAULT_HANDLER(name)                                                                        \
+    __attribute__((naked)) void name(void);                                                        \
+    __attribute__((naked)) void name(void)                                                         \
+    {                                                                                              \
+        __asm volatile("cpsid i\n ldr r0, =_estack\n msr msp, r0\n b safe_stop\n");                \
+    }
+FAULT_HANDLER(HardFault_Handler)
+FAULT_HANDLER(MemManage_Handler)
+FAULT_HANDLER(BusFault_Handler)
+FAULT_HANDLER(UsageFault_Handler)
+FAULT_HANDLER(NMI_Handler)

@@ -56,6 +56,7 @@ void CAN1_TX_IRQHandler(void) WEAK_DEFAULT;
 void CAN1_RX0_IRQHandler(void) WEAK_DEFAULT;
 void CAN1_RX1_IRQHandler(void) WEAK_DEFAULT;
 void CAN1_SCE_IRQHandler(void) WEAK_DEFAULT;
+void USART1_IRQHandler(void) WEAK_DEFAULT;
 
 typedef void (*vector_t)(void);
 
@@ -64,6 +65,7 @@ typedef void (*vector_t)(void);
 #define CAN1_RX0_IRQN 20
 #define CAN1_RX1_IRQN 21
 #define CAN1_SCE_IRQN 22
+#define USART1_IRQN 37
 
 /* Entry 0 is the initial stack pointer, the rest are handlers. Every IRQ
  * line first gets Default_Handler (a stray interrupt must not jump to 0), then
@@ -88,6 +90,7 @@ const vector_t owmr_vector_table[16 + STM32F40X_IRQ_COUNT] = {
     [16 + CAN1_RX0_IRQN] = CAN1_RX0_IRQHandler,
     [16 + CAN1_RX1_IRQN] = CAN1_RX1_IRQHandler,
     [16 + CAN1_SCE_IRQN] = CAN1_SCE_IRQHandler,
+    [16 + USART1_IRQN] = USART1_IRQHandler,
 };
 #pragma GCC diagnostic pop
 

@@ -6,6 +6,8 @@ Subcommands:
              part of the core the image links (from the linker map)
   softfloat  fails if an object or image references a soft-float helper or libm
   checksums  compares the CHECKSUM lines of a host run and a target run
+  budget     flash and RAM of whole images against their budgets
+  objects    two images share every input object but the transport (by sha256)
   bench      instructions per control step on the target (qemu, one instruction
              per translation block, exec log) and on the host (callgrind)
 
@@ -288,6 +290,96 @@ def cmd_size(args):
     return 0
 
 
+def image_use(size_tool, elf):
+    """(flash, ram) of an image: vectors, code, unwind table and .data's load image; stack, .data, .bss."""
+    sec = size_sections(size_tool, elf)
+    flash = sum(sec.get(s, 0) for s in (".isr_vector", ".text", ".ARM.exidx", ".data"))
+    ram = sum(sec.get(s, 0) for s in (".stack", ".data", ".bss"))
+    return flash, ram
+
+
+def cmd_budget(args):
+    """Prints each image's flash and RAM against the budgets; fails if one is over."""
+    over = []
+    for elf in args.elfs:
+        flash, ram = image_use(args.size, elf)
+        print(f"image {os.path.basename(elf)}: flash {flash} B ({flash / 1024:.1f} of {args.flash / 1024:.0f} KiB, "
+              f"{flash / args.flash:.0%}), RAM {ram} B ({ram / 1024:.1f} of {args.ram / 1024:.0f} KiB, "
+              f"{ram / args.ram:.0%}, stack included)")
+        if flash > args.flash:
+            over.append(f"{elf}: flash {flash} B > {args.flash} B")
+        if ram > args.ram:
+            over.append(f"{elf}: RAM {ram} B > {args.ram} B")
+    for line in over:
+        print(f"error: over budget: {line}", file=sys.stderr)
+    return 1 if over else 0
+
+
+def map_inputs(map_path):
+    """The input files whose sections a link kept, from its map: 'file.o' or 'lib.a(member.o)'."""
+    with open(map_path) as f:
+        text = f.read()
+    start = text.find("Linker script and memory map")
+    if start < 0:
+        raise SystemExit(f"error: {map_path} is not a GNU ld map file")
+    inputs = set()
+    pending = False
+    for line in text[start:].splitlines():
+        # ld wraps long section names: the address, size and file follow on the next line.
+        m = MAP_ENTRY_RE.match(line)
+        if m:
+            inputs.add(m.group(4))
+            continue
+        if pending:
+            m = re.match(r"^\s+0x[0-9a-f]+\s+0x[0-9a-f]+\s+(\S+)$", line)
+            if m:
+                inputs.add(m.group(1))
+        pending = bool(re.match(r"^ \.[\w.$]+$", line))
+    return inputs
+
+
+def input_hash(ar, name):
+    """sha256 of an input object: the file, or the member of an archive (ar p)."""
+    import hashlib
+    m = re.match(r"^(.*\.a)\((.+)\)$", name)
+    if m:
+        data = subprocess.run([ar, "p", m.group(1), m.group(2)], check=True, capture_output=True).stdout
+    else:
+        with open(name, "rb") as f:
+            data = f.read()
+    return hashlib.sha256(data).hexdigest()
+
+
+def cmd_objects(args):
+    """Checks that two images were linked from the same objects apart from the transport:
+    the same input objects (minus those named --transport) with the same sha256."""
+    import hashlib
+
+    def is_transport(name):
+        base = os.path.basename(name.rsplit("(", 1)[-1].rstrip(")"))
+        return base in args.transport
+
+    sets = []
+    for path in args.maps:
+        kept = {n: input_hash(args.ar, n) for n in map_inputs(path) if not is_transport(n)}
+        digest = hashlib.sha256("".join(f"{n} {h}\n" for n, h in sorted(kept.items())).encode()).hexdigest()
+        print(f"{os.path.basename(path)}: {len(kept)} input objects besides the transport, sha256 {digest}")
+        sets.append(kept)
+    first = sets[0]
+    bad = []
+    for path, other in zip(args.maps[1:], sets[1:]):
+        for name in sorted(set(first) ^ set(other)):
+            bad.append(f"{name} is linked into only one of {args.maps[0]} and {path}")
+        for name in sorted(set(first) & set(other)):
+            if first[name] != other[name]:
+                bad.append(f"{name} differs between {args.maps[0]} and {path}")
+    for line in bad:
+        print(f"error: {line}", file=sys.stderr)
+    if not bad:
+        print("images share every core, node and port object except the transport")
+    return 1 if bad else 0
+
+
 # ---- instruction counting --------------------------------------------------------
 
 TRACE_RE = re.compile(r"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/[0-9a-f]+\] (\S*)")
@@ -430,113 +522,139 @@ def cmd_bench(args):
     return 0
 
 
-# ---- smoke run of the firmware image on an emulated STM32F405 -------------------------
+# ---- the serial-line image on an emulated STM32F405 ----------------------------------
 
-class Qmp:
-    """Minimal QMP client: reads guest memory through the human monitor."""
+# CANopen NMT (docs/can-protocol.md): command specifiers and the heartbeat's states.
+NMT_START, NMT_STOP = 1, 2
+HB_PRE_OPERATIONAL, HB_OPERATIONAL, HB_STOPPED = 0x7F, 5, 4
+# Lines the image must refuse, answer with '\a' and count (FwDiag.can_errors).
+BAD_LINES = (
+    ("corrupt", b"tXYZ0\r"),                   # not hex
+    ("truncated", b"t0002AB\r"),               # DLC 2, one data byte
+    ("extended", b"T0000000120000\r"),         # 29-bit identifier
+    ("remote", b"r0000\r"),                    # remote frame
+    ("overlong", b"t0008" + b"0" * 60 + b"\r"),  # longer than the line buffer
+)
 
-    def __init__(self, path, deadline):
-        import json
-        import socket
-        import time
-        self.json = json
-        while True:
+
+def _owmr_modules():
+    """owmr.mcu and owmr.protocol from the tree's tools/ folder."""
+    root = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+    sys.path.insert(0, os.path.join(root, "tools"))
+    from owmr import mcu, protocol
+    return mcu, protocol
+
+
+class NodeOnLine:
+    """Frames of one node on the serial link, decoded with the DBC."""
+
+    def __init__(self, link, proto, node=1):
+        self.link, self.proto, self.node = link, proto, node
+        self.nmt = 0
+        self.frames = []    # (monotonic time, name, values)
+        self.replies = []   # b"\r" / b"\a" lines
+
+    def pump(self, seconds, mcu):
+        for now, line in self.link.lines(seconds):
+            body = line[:-1]
+            if body == b"":
+                self.replies.append(line)
+                continue
+            parsed = mcu.parse_slcan_line(body)
+            if parsed is None:
+                self.frames.append((now, None, {"line": line}))
+                continue
+            fid, data = parsed
             try:
-                self.sock = socket.socket(socket.AF_UNIX)
-                self.sock.connect(path)
-                break
-            except OSError:
-                self.sock.close()
-                if time.monotonic() > deadline:
-                    raise SystemExit(f"error: no QMP socket at {path}")
-                time.sleep(0.1)
-        self.buf = b""
-        self._read()  # greeting
-        self._call({"execute": "qmp_capabilities"})
+                name, values = self.proto.decode(fid, data)
+            except Exception as exc:  # a frame the DBC does not know, or a bad CRC, is a finding
+                name, values = None, {"error": str(exc), "id": fid}
+            self.frames.append((now, name, values))
 
-    def _read(self):
-        while b"\n" not in self.buf:
-            chunk = self.sock.recv(65536)
-            if not chunk:
-                raise SystemExit("error: QMP connection closed")
-            self.buf += chunk
-        line, self.buf = self.buf.split(b"\n", 1)
-        return self.json.loads(line)
+    def last(self, name):
+        found = [v for _, n, v in self.frames if n == name]
+        return found[-1] if found else None
 
-    def _call(self, msg):
-        self.sock.sendall(self.json.dumps(msg).encode() + b"\n")
-        while True:
-            reply = self._read()
-            if "return" in reply or "error" in reply:
-                return reply
+    def send_nmt(self, mcu, command):
+        data = self.proto.encode("Nmt", {"command": command, "node_id": self.node}, counter=self.nmt)
+        self.nmt = (self.nmt + 1) % 16
+        self.link.send(mcu.slcan_line(self.proto.frame_id("Nmt"), data))
 
-    def word(self, addr, size=4):
-        fmt = {4: "w", 1: "b"}[size]
-        reply = self._call({"execute": "human-monitor-command",
-                            "arguments": {"command-line": f"xp /1{fmt}x {addr:#x}"}})
-        text = reply.get("return", "")
-        m = re.search(r":\s*0x([0-9a-fA-F]+)", text)
-        if not m:
-            raise SystemExit(f"error: cannot read {addr:#x}: {reply}")
-        v = int(m.group(1), 16)
-        return v - (1 << 32) if size == 4 and v >= 1 << 31 else v
-
-    def quit(self):
-        try:
-            self._call({"execute": "quit"})
-        except SystemExit:
-            pass
-        self.sock.close()
+    def clear(self):
+        self.frames, self.replies = [], []
 
 
 def cmd_smoke(args):
-    """Boots the firmware image on qemu's netduinoplus2 (an STM32F405 without
-    RCC or CAN models) and checks through the monitor that it runs: the clock
-    and CAN start-up time out instead of hanging, SysTick fires, the control
-    core is stepped once per dt, and the dead-reckoned pose reaches the target."""
-    import time
-    syms = {}
-    out = subprocess.run([args.nm, args.elf], check=True, capture_output=True, text=True).stdout
-    for line in out.splitlines():
-        f = line.split()
-        if len(f) == 3:
-            syms[f[2]] = int(f[0], 16)
-    need = ("ticks", "control_steps", "motion_divider", "can_up", "pose")
-    missing = [n for n in need if n not in syms]
-    if missing:
-        return unity_summary([("smoke:symbols", False, "image lacks " + ", ".join(missing))])
-    sock = os.path.join(args.work, "smoke-qmp.sock")
+    """Boots the serial-line image on qemu's netduinoplus2 with USART1 on a unix socket and
+    checks that it is the node: silent until the host opens the channel, then the node's
+    heartbeat at its period (wall clock), NMT start and stop change its state in the
+    heartbeat and FwStatus, and corrupt, truncated, extended, remote and overlong lines are
+    answered with an error, counted in FwDiag.can_errors, and do not stop it answering."""
+    import statistics as st
+    mcu, protocol = _owmr_modules()
+    proto = protocol.Protocol()
     os.makedirs(args.work, exist_ok=True)
-    if os.path.exists(sock):
-        os.remove(sock)
-    cmd = shlex.split(args.qemu) + ["-kernel", args.elf, "-qmp", f"unix:{sock},server=on,wait=off"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    cfg = os.path.join(args.work, "smoke-config.bin")
+    with open(cfg, "wb") as f:
+        f.write(mcu.config_blob([]))
+    link = mcu.SerialLink(os.path.join(args.work, "smoke-usart1.sock"))
+    argv = mcu.qemu_argv(args.elf, cfg, f"socket,path={link.path}")
+    log = open(os.path.join(args.work, "smoke-qemu.log"), "wb")
+    proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
     results = []
     try:
-        deadline = time.monotonic() + args.timeout
-        q = Qmp(sock, deadline)
-        first = q.word(syms["control_steps"])
-        steps = first
-        while steps < args.steps and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.2)
-            steps = q.word(syms["control_steps"])
-        ticks = q.word(syms["ticks"])
-        steps = q.word(syms["control_steps"])
-        divider = q.word(syms["motion_divider"])
-        can_up = q.word(syms["can_up"], 1)
-        x, y, th = (q.word(syms["pose"] + 4 * i) / 65536.0 for i in range(3))
-        q.quit()
-        results.append(("smoke:control_core_stepped_from_systick", steps >= args.steps,
-                        f"{steps} control steps (wanted {args.steps}) before the time limit"))
-        results.append(("smoke:one_step_per_dt", divider > 0 and abs(ticks // max(divider, 1) - steps) <= 1,
-                        f"ticks {ticks}, divider {divider}, steps {steps}"))
-        results.append(("smoke:can_start_times_out_without_a_bus", can_up == 0,
-                        f"can_up {can_up}: the emulated board has no bxCAN, so start-up must fail"))
-        err = max(abs(x - 12.0), abs(y - 11.0))
-        results.append(("smoke:pose_reaches_target", err < 0.01 and abs(th - 2.0943951) < 0.01,
-                         f"pose ({x:.4f}, {y:.4f}, {th:.4f}) after {steps} steps"))
-        print(f"smoke: {steps} steps, {ticks} ticks, divider {divider}, can_up {can_up}, "
-              f"pose ({x:.4f} m, {y:.4f} m, {th:.4f} rad)")
+        link.accept(args.timeout)
+        node = NodeOnLine(link, proto)
+        node.pump(0.5, mcu)
+        results.append(("smoke:silent_until_open", not node.frames and not node.replies,
+                        f"{len(node.frames)} frames before the channel was opened"))
+        link.send(b"O\r")
+        node.pump(1.2, mcu)
+        results.append(("smoke:open_answered_ok", node.replies[:1] == [b"\r"], f"replies {node.replies[:3]}"))
+        hb = [(t, v) for t, n, v in node.frames if n == "HbFw"]
+        results.append(("smoke:heartbeat_pre_operational",
+                        bool(hb) and all(v["nmt_state"] == HB_PRE_OPERATIONAL for _, v in hb),
+                        f"{len(hb)} heartbeats, states {sorted({v['nmt_state'] for _, v in hb})}"))
+        gaps = [1000.0 * (b[0] - a[0]) for a, b in zip(hb, hb[1:])]
+        med = st.median(gaps) if gaps else 0.0
+        # 100 ms of the node's clock; the HSI-for-168-MHz mistake would make it 10 ms.
+        results.append(("smoke:heartbeat_period_is_wall_clock", 50.0 <= med <= 200.0,
+                        f"median heartbeat interval {med:.1f} ms over {len(gaps)} intervals (node: 100 ms)"))
+        unknown = [v for _, n, v in node.frames if n is None]
+        results.append(("smoke:every_line_is_a_valid_frame", not unknown, f"{len(unknown)} bad: {unknown[:3]}"))
+        diag0 = node.last("FwDiag")
+
+        node.clear()
+        node.send_nmt(mcu, NMT_START)
+        node.pump(0.5, mcu)
+        status, beat = node.last("FwStatus"), node.last("HbFw")
+        results.append(("smoke:nmt_start_operational",
+                        beat is not None and beat["nmt_state"] == HB_OPERATIONAL and status is not None
+                        and status["node_state"] == beat["node_state"],
+                        f"heartbeat {beat}, FwStatus node_state {status and status['node_state']}"))
+
+        node.clear()
+        for _, line in BAD_LINES:
+            link.send(line)
+        node.pump(0.5, mcu)
+        results.append(("smoke:bad_lines_answered_with_error",
+                        node.replies.count(b"\a") == len(BAD_LINES), f"replies {node.replies}"))
+        diag = node.last("FwDiag")
+        before = diag0["can_errors"] if diag0 else 0
+        results.append(("smoke:bad_lines_counted_in_fwdiag",
+                        diag is not None and diag["can_errors"] - before == len(BAD_LINES),
+                        f"FwDiag.can_errors {before} -> {diag and diag['can_errors']} "
+                        f"after {len(BAD_LINES)} bad lines ({', '.join(n for n, _ in BAD_LINES)})"))
+
+        node.clear()
+        node.send_nmt(mcu, NMT_STOP)
+        node.pump(0.5, mcu)
+        beat = node.last("HbFw")
+        results.append(("smoke:still_answers_after_bad_lines",
+                        beat is not None and beat["nmt_state"] == HB_STOPPED, f"heartbeat after NMT stop {beat}"))
+        print(f"smoke: heartbeat median {med:.1f} ms, FwDiag.can_errors {diag and diag['can_errors']}")
+    except Exception as exc:  # the emulator died or never connected: one failed check, not a traceback
+        results.append(("smoke:run", False, f"{exc}"))
     finally:
         if proc.poll() is None:
             proc.terminate()
@@ -544,8 +662,8 @@ def cmd_smoke(args):
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
-        if os.path.exists(sock):
-            os.remove(sock)
+        link.close()
+        log.close()
     return 1 if unity_summary(results) else 0
 
 
@@ -572,6 +690,17 @@ def main(argv):
     p.add_argument("--callgraph", nargs="*", help="gcc -fcallgraph-info=su files of the core")
     p.add_argument("--indirect", nargs="*", help="functions a call through a pointer can reach")
     p.set_defaults(func=cmd_size)
+    p = sub.add_parser("budget")
+    p.add_argument("--size", default="arm-none-eabi-size")
+    p.add_argument("--flash", type=int, required=True, help="flash budget in bytes")
+    p.add_argument("--ram", type=int, required=True, help="RAM budget in bytes")
+    p.add_argument("elfs", nargs="+")
+    p.set_defaults(func=cmd_budget)
+    p = sub.add_parser("objects")
+    p.add_argument("--ar", default="arm-none-eabi-ar")
+    p.add_argument("--transport", action="append", required=True, help="object file name of a transport (repeat)")
+    p.add_argument("maps", nargs="+")
+    p.set_defaults(func=cmd_objects)
     p = sub.add_parser("bench")
     p.add_argument("--qemu", required=True)
     p.add_argument("--elf", required=True)
@@ -582,12 +711,9 @@ def main(argv):
     p.add_argument("--opt", default="-O2")
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("smoke")
-    p.add_argument("--qemu", required=True)
-    p.add_argument("--nm", default="arm-none-eabi-nm")
-    p.add_argument("--elf", required=True)
+    p.add_argument("--elf", required=True, help="the serial-line image")
     p.add_argument("--work", required=True)
-    p.add_argument("--steps", type=int, default=2000, help="control steps to wait for")
-    p.add_argument("--timeout", type=float, default=120.0, help="wall-clock limit in seconds")
+    p.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for the emulator")
     p.set_defaults(func=cmd_smoke)
     args = ap.parse_args(argv)
     return args.func(args)

@@ -117,11 +117,10 @@ static void flush(node_t *n, sock_t *s, int *fatal)
 int main(int argc, char **argv)
 {
     const char *prog = usage.prog;
-    node_config_t cfg;
-    node_default_config(&cfg);
+    node_options_t o;
+    node_default_options(&o);
     char env_channel[SOCK_IFNAME_LEN + 1];
     const char *channel = cli_default_channel(env_channel, sizeof env_channel);
-    int64_t fb_timeout_ms = 200, status_every = -1, telemetry_every = -1;
     int verbose = 0;
 
     enum {
@@ -171,63 +170,65 @@ int main(int argc, char **argv)
         case 'n':
             bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0,
             what = "--node-id must be 1..15";
-            cfg.node_id = (uint8_t)v;
+            o.node_id = (uint8_t)v;
             break;
         case 'm':
             if (strcmp(optarg, "lockstep") == 0) {
-                cfg.lockstep = true;
+                o.lockstep = true;
             } else if (strcmp(optarg, "realtime") == 0) {
-                cfg.lockstep = false;
+                o.lockstep = false;
             } else {
                 bad = 1, what = "--mode must be lockstep or realtime";
             }
             break;
         case 'r':
             bad = cli_parse_i64(optarg, 1, 1000, &v) != 0, what = "--rate must be 1..1000 Hz";
-            cfg.rate_hz = (uint16_t)v;
+            o.rate_hz = (uint16_t)v;
             break;
         case OPT_CONTROLLER:
             if (strcmp(optarg, "bls") == 0) {
-                cfg.motion.ctrl = MOTION_CTRL_BLS;
+                o.controller = MOTION_CTRL_BLS;
             } else if (strcmp(optarg, "pid") == 0) {
-                cfg.motion.ctrl = MOTION_CTRL_PID;
+                o.controller = MOTION_CTRL_PID;
             } else {
                 bad = 1, what = "--controller must be bls or pid";
             }
             break;
         case 'a':
-            cfg.autostart = true;
+            o.autostart = true;
             break;
         case OPT_CMD_TO:
             bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0,
             what = "--cmd-timeout must be 1..3600000 ms";
-            cfg.cmd_timeout_ms = (uint32_t)v;
+            o.cmd_timeout_ms = (uint32_t)v;
             break;
         case OPT_FB_TO:
-            bad = cli_parse_i64(optarg, 1, 3600000, &fb_timeout_ms) != 0,
+            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0,
             what = "--fb-timeout must be 1..3600000 ms";
+            o.fb_timeout_ms = (uint32_t)v;
             break;
         case OPT_HB:
             bad = cli_parse_i64(optarg, 1, 65535, &v) != 0,
             what = "--heartbeat must be 1..65535 ms";
-            cfg.heartbeat_ms = (uint32_t)v;
+            o.heartbeat_ms = (uint32_t)v;
             break;
         case OPT_RESYNC:
             bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0,
             what = "--e2e-resync must be 0..3600000 ms";
-            cfg.e2e_resync_ms = (uint32_t)v;
+            o.e2e_resync_ms = (uint32_t)v;
             break;
         case OPT_DECEL:
-            bad = cli_parse_q16(optarg, 1000, &cfg.stop_decel) != 0,
+            bad = cli_parse_q16(optarg, 1000, &o.stop_decel) != 0,
             what = "--stop-decel must be a number in (0, 1000] rad/s^2";
             break;
         case OPT_TELEM:
-            bad = cli_parse_i64(optarg, 0, 1000, &telemetry_every) != 0,
+            bad = cli_parse_i64(optarg, 0, 1000, &v) != 0,
             what = "--telemetry-every must be 0..1000";
+            o.telemetry_every = (int32_t)v;
             break;
         case OPT_STATUS:
-            bad = cli_parse_i64(optarg, 1, 1000, &status_every) != 0,
-            what = "--status-every must be 1..1000";
+            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0, what = "--status-every must be 1..1000";
+            o.status_every = (int32_t)v;
             break;
         case 'v':
             verbose = 1;
@@ -247,15 +248,12 @@ int main(int argc, char **argv)
     if (optind < argc) {
         return cli_usage_error(&usage, "unexpected argument '%s'", argv[optind]);
     }
-    /* T_fb in control periods, rounded up. */
-    int64_t steps = (fb_timeout_ms * cfg.rate_hz + 999) / 1000;
-    cfg.fb_timeout_steps = (uint16_t)(steps < 1 ? 1 : (steps > 65535 ? 65535 : steps));
-    const int64_t per_100hz = cfg.rate_hz > 100 ? cfg.rate_hz / 100 : 1;
-    cfg.status_every = (uint16_t)(status_every > 0 ? status_every : per_100hz);
-    cfg.telemetry_every = (uint16_t)(telemetry_every >= 0 ? telemetry_every : per_100hz);
-
+    node_config_t cfg;
     static node_t node;
-    int rc = node_init(&node, &cfg, mono_ms());
+    int rc = node_config_from_options(&cfg, &o);
+    if (rc == FW_OK) {
+        rc = node_init(&node, &cfg, mono_ms());
+    }
     if (rc != FW_OK) {
         fprintf(stderr, "%s: error: bad configuration (node_init: %d)\n", prog, rc);
         return 2;
