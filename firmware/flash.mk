@@ -8,12 +8,15 @@
 #   OPENOCD_INTERFACE=interface/cmsis-dap.cfg   another probe (default: an ST-Link)
 #   OPENOCD_TARGET=target/stm32f4x.cfg          the MCU's script
 #   FLASH_SERIAL=...                            one probe of several, by its USB serial number
+#   CONFIG="--node-id 2 --autostart"            also the node's boot options (owmr-fw's options)
+#                                               into the configuration sector at 0x080E0000
 
 FLASH_ELF         ?= $(FW_ELF)
 OPENOCD           ?= openocd
 OPENOCD_INTERFACE ?= interface/stlink.cfg
 OPENOCD_TARGET    ?= target/stm32f4x.cfg
 FLASH_SERIAL      ?=
+CONFIG            ?=
 
 .PHONY: flash setup-flash
 
@@ -24,4 +27,5 @@ setup-flash:
 # taken as it is, and owmr flash refuses it clearly if it is missing.
 flash: $(filter $(FW_ELF) $(FW_SLCAN_ELF),$(FLASH_ELF)) | setup-venv
 	@$(VENV)/bin/owmr flash $(FLASH_ELF) --openocd $(OPENOCD) --interface $(OPENOCD_INTERFACE) \
-	  --target $(OPENOCD_TARGET) $(if $(FLASH_SERIAL),--serial $(FLASH_SERIAL))
+	  --target $(OPENOCD_TARGET) $(if $(FLASH_SERIAL),--serial $(FLASH_SERIAL)) \
+	  $(if $(CONFIG),--config="$(CONFIG)")

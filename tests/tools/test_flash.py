@@ -11,8 +11,10 @@ the command line owmr builds and how it reads a run that ends well or hangs.
 import os
 import shutil
 import stat
+import struct
 import subprocess
 import sys
+import zlib
 
 import pytest
 
@@ -52,13 +54,18 @@ def image(tmp_path_factory):
 
 @pytest.fixture
 def fake_openocd(tmp_path):
-    """A program in OpenOCD's place: writes its arguments to argv.txt, prints OUTPUT's lines
-    (one per line of the file output.txt), sleeps SLEEP seconds, exits with STATUS."""
+    """A program in OpenOCD's place: writes its arguments to argv.txt and a copy of every raw
+    file it is asked to program at an address to programmed-ADDRESS.bin, prints the file
+    output.txt, sleeps SLEEP seconds, exits with STATUS."""
     prog = tmp_path / "openocd"
     prog.write_text(f"#!{sys.executable}\n"
-                    "import os, sys, time\n"
+                    "import os, re, shutil, sys, time\n"
                     "here = os.path.dirname(os.path.abspath(__file__))\n"
                     "open(os.path.join(here, 'argv.txt'), 'w').write('\\n'.join(sys.argv[1:]))\n"
+                    "for a in sys.argv[1:]:\n"
+                    "    m = re.fullmatch(r'program \\{(.*)\\} (0x[0-9a-f]+) verify', a)\n"
+                    "    if m:\n"
+                    "        shutil.copy(m.group(1), os.path.join(here, f'programmed-{m.group(2)}.bin'))\n"
                     "sys.stderr.write(open(os.path.join(here, 'output.txt')).read())\n"
                     "sys.stderr.flush()\n"
                     "time.sleep(float(os.environ.get('SLEEP', '0')))\n"
@@ -173,6 +180,45 @@ def test_command_line_and_success(fake_openocd, image):
     assert f"({size} bytes in flash" in r.stdout
 
 
+def test_configuration_record_written_before_the_image(fake_openocd, image):
+    record_run = "** Programming Started **\n** Programming Finished **\n** Verify Started **\n** Verified OK **\n"
+    (fake_openocd.parent / "output.txt").write_text(SUCCESS.replace("** Programming Started **",
+                                                                    record_run + "** Programming Started **", 1))
+    r = owmr("flash", str(image), "--openocd", str(fake_openocd), "--config=--node-id 2 --autostart --rate 200")
+    assert r.returncode == 0, r.stderr
+    argv = (fake_openocd.parent / "argv.txt").read_text().split("\n")
+    programs = [a for a in argv if a.startswith("program ")]
+    assert len(programs) == 2 and programs[0].endswith(f" 0x{flash.CONFIG_SECTOR:08x} verify")
+    assert programs[1] == f"program {{{image}}} verify reset exit"
+    blob = (fake_openocd.parent / f"programmed-0x{flash.CONFIG_SECTOR:08x}.bin").read_bytes()
+    # boot_config.h: magic "OWMC", version 1, payload length 30, node id, mode, rate, controller,
+    # autostart, ..., and a CRC-32 over all before it.
+    magic, version, length = struct.unpack_from("<IHH", blob)
+    assert (magic, version, length, len(blob)) == (0x434D574F, 1, 30, 8 + 30 + 4)
+    node_id, lockstep, rate, controller, autostart = struct.unpack_from("<BBHBB", blob, 8)
+    assert (node_id, lockstep, rate, controller, autostart) == (2, 0, 200, 0, 1)
+    assert struct.unpack_from("<I", blob, 38)[0] == zlib.crc32(blob[:38])
+    assert "image and configuration written, verified and reset" in r.stdout
+
+
+def test_configuration_needs_both_verified(fake_openocd, image):
+    (fake_openocd.parent / "output.txt").write_text(SUCCESS)  # only one program's lines
+    r = owmr("flash", str(image), "--openocd", str(fake_openocd), "--config=--node-id 3")
+    assert r.returncode == 1
+    assert "error: OpenOCD ended without reporting the image verified" in r.stderr
+
+
+@pytest.mark.parametrize("options, message", [
+    ("--node-id 16", "--node-id must be 1..15"),
+    ("--speed 3", "unknown owmr-fw option '--speed'"),
+    ("--mode 'lockstep", "--config: No closing quotation"),
+])
+def test_bad_configuration_refused_before_openocd(tmp_path, image, options, message):
+    r = owmr("flash", str(image), "--openocd", str(tmp_path / "never-run"), f"--config={options}")
+    assert r.returncode == 2, r.stderr
+    assert f"error: {message}" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_exit_0_without_a_verify_is_a_failure(fake_openocd, image):
     (fake_openocd.parent / "output.txt").write_text(SUCCESS.replace("** Verified OK **\n", ""))
     r = owmr("flash", str(image), "--openocd", str(fake_openocd))
@@ -223,6 +269,11 @@ def test_make_flash_passes_its_variables(tmp_path):
     assert r.returncode == 0, r.stderr
     assert f"flash {elf} " in r.stdout
     assert "--interface interface/cmsis-dap.cfg" in r.stdout and "--serial ABC123" in r.stdout
+    assert "--config" not in r.stdout
+    r = subprocess.run(["make", "-s", "-n", "flash", f"FLASH_ELF={elf}", "CONFIG=--node-id 2 --autostart"],
+                       cwd=paths.ROOT, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert '--config="--node-id 2 --autostart"' in r.stdout
 
 
 def test_make_flash_missing_elf(tmp_path):

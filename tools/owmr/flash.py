@@ -2,7 +2,9 @@
 
 OpenOCD opens the debug probe (an ST-Link by default), programs the ELF's
 load segments, reads them back to verify them and resets the MCU
-(``program ELF verify reset exit``). ``make flash`` runs this command.
+(``program ELF verify reset exit``). ``make flash`` runs this command. With
+``--config`` it first writes the node's boot options, given as owmr-fw's own
+command-line options, into the configuration sector (``make flash CONFIG=...``).
 
 Before anything starts, the ELF is checked: it must be a 32-bit ARM ELF whose
 loaded bytes all lie in the on-chip flash, starting at 0x08000000 where the
@@ -17,21 +19,23 @@ import argparse
 import hashlib
 import os
 import re
+import shlex
 import shutil
 import struct
 import subprocess
+import tempfile
 import threading
 
-from . import paths
+from . import mcu, paths
 from .errors import OwmrError, UsageError
 from .progress import Progress
 
 # The on-chip flash of the STM32F405/407 (RM0090 section 3.3): 1 MiB from 0x08000000.
 FLASH_BASE = 0x08000000
 FLASH_SIZE = 1024 * 1024
-# Its last sector, 11, holds the node's boot options (firmware/port/cortex-m/boot_config.h):
+# Its last sector, 11, holds the node's boot options (owmr.mcu, firmware/port/cortex-m/boot_config.h):
 # an image must end before it, or writing the image would erase them.
-CONFIG_SECTOR = 0x080E0000
+CONFIG_SECTOR = mcu.CONFIG_ADDR
 CONFIG_SECTOR_SIZE = 128 * 1024
 
 DEFAULT_INTERFACE = "interface/stlink.cfg"
@@ -44,9 +48,11 @@ examples:
   owmr flash build/target/owmr-fw-slcan.elf    # the serial-line image
   owmr flash --serial 066DFF485550755187121632 # one of several probes on the bench
   owmr flash --interface interface/cmsis-dap.cfg
+  owmr flash --config="--node-id 2 --autostart"  # and robot 2's boot options
 """
 
-# OpenOCD's lines that mark the progress of `program ... verify reset exit`, in order.
+# OpenOCD's lines that mark the progress of `program ... verify reset exit`, in order;
+# the configuration record's `program ... verify` has all but the reset.
 STAGES = (
     ("Programming Started", "programming"),
     ("Programming Finished", "programmed"),
@@ -54,6 +60,7 @@ STAGES = (
     ("Verified OK", "verified"),
     ("Resetting Target", "resetting"),
 )
+CONFIG_STAGES = tuple((marker, f"{text} the configuration") for marker, text in STAGES[:4])
 
 # ELF header fields (32-bit, little-endian) and the program header type of a loaded segment.
 _ELFCLASS32, _ELFDATA2LSB, _EM_ARM, _PT_LOAD = 1, 1, 40, 1
@@ -73,6 +80,9 @@ def add_subparser(subparsers):
     parser.add_argument("--serial", default=None, help="use only the probe with this USB serial number")
     parser.add_argument("--timeout", type=_positive_float, default=DEFAULT_TIMEOUT_S,
                         help=f"give up after this many seconds (default {DEFAULT_TIMEOUT_S:g})")
+    parser.add_argument("--config", metavar="OPTIONS", default=None,
+                        help="also write these owmr-fw options (one string, e.g. \"--node-id 2 --autostart\") "
+                             "as the node's boot configuration at 0x080E0000")
     parser.add_argument("--verbose", action="store_true", help="print OpenOCD's own output as it comes")
     parser.set_defaults(func=cmd_flash)
 
@@ -134,12 +144,27 @@ def flash_segments(path):
     return segments
 
 
-def openocd_command(openocd, elf, interface=DEFAULT_INTERFACE, target=DEFAULT_TARGET, serial=None):
-    """OpenOCD's command line: probe, optional serial filter, MCU, then program-verify-reset-exit."""
+def openocd_command(openocd, elf, interface=DEFAULT_INTERFACE, target=DEFAULT_TARGET, serial=None,
+                    config=None):
+    """OpenOCD's command line: probe, optional serial filter, MCU, the configuration record's file
+    (raw, at CONFIG_SECTOR) if given, then the image's program-verify-reset-exit."""
     cmd = [openocd, "-f", interface]
     if serial:
         cmd += ["-c", f"adapter serial {{{serial}}}"]
-    return cmd + ["-f", target, "-c", f"program {{{elf}}} verify reset exit"]
+    cmd += ["-f", target]
+    if config:
+        cmd += ["-c", f"program {{{config}}} 0x{CONFIG_SECTOR:08x} verify"]
+    return cmd + ["-c", f"program {{{elf}}} verify reset exit"]
+
+
+def config_record(options):
+    """The boot configuration record for owmr-fw's options, given as one string (owmr.mcu's
+    config_blob, with its checks: UsageError for an unknown option or a value out of range)."""
+    try:
+        argv = shlex.split(options)
+    except ValueError as exc:
+        raise UsageError(f"--config: {exc}")
+    return mcu.config_blob(argv), mcu.parse_options(argv)
 
 
 def _first(lines, pattern):
@@ -199,8 +224,9 @@ def _last_error(lines):
     return _error_text(errors[-1]) if errors else None
 
 
-def run_openocd(cmd, timeout_s, verbose=False, progress=None):
-    """Runs OpenOCD to its end; returns (exit status, output lines). OwmrError on a timeout."""
+def run_openocd(cmd, timeout_s, stages=STAGES, verbose=False, progress=None):
+    """Runs OpenOCD to its end, showing how far it got along stages; returns (exit status,
+    output lines). OwmrError on a timeout."""
     try:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 errors="replace")
@@ -220,11 +246,10 @@ def run_openocd(cmd, timeout_s, verbose=False, progress=None):
             lines.append(line.rstrip("\n"))
             if verbose:
                 print(line, end="", flush=True)
-            for i, (marker, text) in enumerate(STAGES):
-                if i >= stage and marker in line:
-                    stage = i + 1
-                    if progress is not None:
-                        progress.update(stage, text)
+            if stage < len(stages) and stages[stage][0] in line:
+                stage += 1
+                if progress is not None:
+                    progress.update(stage, stages[stage - 1][1])
         status = proc.wait()
     finally:
         timer.cancel()
@@ -239,6 +264,7 @@ def run_openocd(cmd, timeout_s, verbose=False, progress=None):
 def cmd_flash(args):
     elf = args.elf or default_elf()
     segments = flash_segments(elf)
+    record = config_record(args.config) if args.config is not None else None
     openocd = shutil.which(args.openocd)
     if openocd is None:
         raise OwmrError(f"{args.openocd} is not installed: run `make setup-flash` (Debian package openocd), "
@@ -247,13 +273,27 @@ def cmd_flash(args):
         digest = hashlib.sha256(f.read()).hexdigest()
     size = sum(n for _, n in segments)
     print(f"flash: {elf} ({size} bytes in flash, sha256 {digest[:16]}) through {args.interface}", flush=True)
-    cmd = openocd_command(openocd, os.path.abspath(elf), args.interface, args.target, args.serial)
-    with Progress(total=len(STAGES), unit="stage", quiet=args.verbose) as progress:
-        progress.update(0, "opening the probe")
-        status, lines = run_openocd(cmd, args.timeout, args.verbose, progress)
-    if status != 0 or not any("Verified OK" in line for line in lines):
+    with tempfile.TemporaryDirectory(prefix="owmr-flash-") as work:
+        config_file, stages = None, STAGES
+        if record is not None:
+            blob, options = record
+            config_file = os.path.join(work, "config.bin")
+            with open(config_file, "wb") as f:
+                f.write(blob)
+            stages = CONFIG_STAGES + STAGES
+            print(f"flash: boot configuration at 0x{CONFIG_SECTOR:08x} ({len(blob)} bytes): node id "
+                  f"{options['node-id']}, {options['mode']} at {options['rate']} Hz, {options['controller']}"
+                  f"{', autostart' if options['autostart'] else ''}", flush=True)
+        cmd = openocd_command(openocd, os.path.abspath(elf), args.interface, args.target, args.serial,
+                              config_file)
+        with Progress(total=len(stages), unit="stage", quiet=args.verbose) as progress:
+            progress.update(0, "opening the probe")
+            status, lines = run_openocd(cmd, args.timeout, stages, args.verbose, progress)
+    verified = sum("Verified OK" in line for line in lines)
+    if status != 0 or verified < (2 if record is not None else 1):
         kind, message = diagnose(lines, status, args.serial)
         raise kind(message)
     probe = probe_description(lines) or args.interface
-    print(f"flash: written, verified and reset through {probe}")
+    what = "image and configuration" if record is not None else "image"
+    print(f"flash: {what} written, verified and reset through {probe}")
     return 0
