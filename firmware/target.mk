@@ -192,10 +192,12 @@ test-firmware-port: $(FW_PORT_TEST_BIN)
 suite-firmware-port: test-firmware-port
 
 # ---- benchmark ---------------------------------------------------------------------
-# Instructions per control step on the target: a bench ELF runs a closed-loop
-# point-to-point task; qemu executes it one instruction per translation block
-# (-singlestep) and logs every executed block (-d exec,nochain), so the log
-# lines between the markers around each step are the step's instructions.
+# Instructions per control step on the target, worst case and median: a bench
+# ELF runs a closed-loop point-to-point task and steps that take every branch
+# of motion_step. qemu counts each call twice, and the two counts must agree:
+# one instruction per translation block (-singlestep) with every executed
+# block logged (-d exec,nochain), and -icount, under which the FPGA counter
+# the markers read follows the executed instructions (docs/wcet.md).
 # On the host: the same bench under callgrind (x86-64 instructions).
 BENCH_SRC      := $(FW_PORT_DIR)/bench_steps.c
 BENCH_STEPS    ?= 1500

@@ -8,8 +8,9 @@ Subcommands:
   checksums  compares the CHECKSUM lines of a host run and a target run
   budget     flash and RAM of whole images against their budgets
   objects    two images share every input object but the transport (by sha256)
-  bench      instructions per control step on the target (qemu, one instruction
-             per translation block, exec log) and on the host (callgrind)
+  bench      instructions per control step on the target, counted twice on qemu
+             (exec log of one instruction per block, and -icount), worst case
+             and median; and on the host (callgrind)
 
 Results of softfloat and checksums are printed in Unity's format
 ("name:PASS", "N Tests N Failures N Ignored") so tests/run_suites.py counts
@@ -381,20 +382,33 @@ def cmd_objects(args):
 
 
 # ---- instruction counting --------------------------------------------------------
+#
+# Two counts of the same calls, which must agree call for call:
+#  - the exec log: qemu runs one instruction per translation block
+#    (-singlestep) and logs every executed block (-d exec,nochain), so the
+#    log lines between the markers are the call's instructions, and their
+#    symbols say where they went;
+#  - -icount: the virtual clock advances 2^ICOUNT_SHIFT ns per executed
+#    instruction, and the markers read the MPS2 FPGA counter, which runs at
+#    FPGA_COUNTER_HZ of that clock (bench_steps.c prints the differences).
+# Both count instructions, not cycles (qemu has no pipeline model).
 
 TRACE_RE = re.compile(r"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/[0-9a-f]+\] (\S*)")
+ICOUNT_RE = re.compile(r"^ICOUNT (\w+) (\d+)((?: \d+)*)\s*$")
+ICOUNT_SHIFT = 10
+FPGA_COUNTER_HZ = 25_000_000  # qemu's mps2 FPGAIO prescaler clock (hw/arm/mps2.c)
 
 
 def count_segments(lines):
-    """{segment: [instructions per occurrence]} between bench_begin_<segment> and bench_end.
+    """{segment: [{function: own instructions}, one per call]} between
+    bench_begin_<segment> and bench_end.
 
     Every log line is one executed instruction (-singlestep); the marker
     functions' own instructions are not counted.
     """
     segments = {}
-    per_fn = {}
     current = None
-    count = 0
+    fns = None
     for line in lines:
         m = TRACE_RE.match(line)
         if not m:
@@ -402,19 +416,17 @@ def count_segments(lines):
         sym = m.group(2)
         if sym.startswith("bench_begin_"):
             current = sym[len("bench_begin_"):]
-            count = 0
+            fns = {}
         elif sym == "bench_end":
             if current is not None:
-                segments.setdefault(current, []).append(count)
+                segments.setdefault(current, []).append(fns)
             current = None
         elif current is not None:
-            count += 1
-            fns = per_fn.setdefault(current, {})
             fns[sym] = fns.get(sym, 0) + 1
-    return segments, per_fn
+    return segments
 
 
-def run_qemu_count(qemu, elf):
+def run_exec_log(qemu, elf):
     """Runs the bench ELF with the exec log streamed through a pipe (it is
     about 100 bytes per executed instruction, too big for a file)."""
     rfd, wfd = os.pipe()
@@ -422,12 +434,71 @@ def run_qemu_count(qemu, elf):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, pass_fds=(wfd,))
     os.close(wfd)
     with os.fdopen(rfd, errors="replace") as log:
-        segs, per_fn = count_segments(log)
+        segs = count_segments(log)
     out = proc.stdout.read()
     rc = proc.wait()
     if rc != 0:
         raise SystemExit(f"error: bench ELF exited {rc} under qemu:\n{out}")
-    return segs, per_fn, out
+    return segs, out
+
+
+def ticks_to_instructions(ticks, shift=ICOUNT_SHIFT, hz=FPGA_COUNTER_HZ):
+    """Instructions between two counter reads; the counter ticks 2^shift * hz / 1e9
+    times per instruction (25.6), so a difference is a whole number of
+    instructions to within one tick of rounding at each end."""
+    per = (1 << shift) * hz / 1e9
+    n = round(ticks / per)
+    if abs(ticks - n * per) > 2:
+        raise SystemExit(f"error: {ticks} counter ticks are no whole number of instructions "
+                         f"({per} ticks each): is the FPGA counter at {hz} Hz?")
+    return n
+
+
+def parse_icount(text):
+    """{segment: [instructions per call]} from the bench's ICOUNT lines."""
+    segs = {}
+    for line in text.splitlines():
+        m = ICOUNT_RE.match(line)
+        if not m:
+            continue
+        calls = segs.setdefault(m.group(1), [])
+        if int(m.group(2)) != len(calls):
+            raise SystemExit(f"error: ICOUNT lines of {m.group(1)} out of order at {m.group(2)}")
+        calls.extend(ticks_to_instructions(int(t)) for t in m.group(3).split())
+    return segs
+
+
+def run_icount(qemu, elf):
+    cmd = shlex.split(qemu) + ["-kernel", elf, "-icount", f"shift={ICOUNT_SHIFT},sleep=off"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        raise SystemExit(f"error: bench ELF exited {proc.returncode} under qemu -icount:\n{proc.stdout}{proc.stderr}")
+    segs = parse_icount(proc.stdout)
+    if not segs:
+        raise SystemExit("error: no ICOUNT lines from the bench ELF under -icount")
+    return segs
+
+
+def net_counts(segs, label):
+    """{segment: [instructions]} with the marker overhead (the empty pair, which
+    must cost the same every time) subtracted; returns (counts, overhead)."""
+    empty = segs.get("empty", [])
+    if not empty or len(set(empty)) != 1:
+        raise SystemExit(f"error: {label}: the empty marker pair cost {sorted(set(empty))} instructions")
+    overhead = empty[0]
+    return {name: [c - overhead for c in calls] for name, calls in segs.items() if name != "empty"}, overhead
+
+
+def compare_counts(log_counts, icount_counts):
+    """Names of segments where the two counts differ, with the first call that differs."""
+    bad = []
+    for name in sorted(set(log_counts) | set(icount_counts)):
+        a, b = log_counts.get(name, []), icount_counts.get(name, [])
+        if a != b:
+            first = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+            bad.append(f"{name}: call {first}: exec log {a[first] if first < len(a) else '-'}, "
+                       f"icount {b[first] if first < len(b) else '-'} (calls {len(a)} / {len(b)})")
+    return bad
 
 
 def callgrind_count(host_bin, mode, steps, fn, work):
@@ -455,51 +526,70 @@ SEGMENTS = [
     ("motion_bls", "motion_step, BLS selected (errors, BLS x2, limits, rotation, inverse kinematics, wheel scaling)",
      "motion-bls", "motion_step"),
     ("motion_pid", "motion_step, PID selected (same pipeline with the PID)", "motion-pid", "motion_step"),
+    ("motion_bls_all", "motion_step, BLS, every branch at once (speed, yaw-rate, acceleration and wheel limits, "
+     "feed-forward, both channels past the sine/sigmoid crossing)", "motion-bls-all", "motion_step"),
     ("bls_step", "bls_step alone, one channel", "bls", "bls_step"),
     ("pidc_step", "pidc_step alone, one channel", "pid", "pidc_step"),
     ("kin_inverse", "kin_inverse alone", "kin", "kin_inverse"),
 ]
+# Segments whose worst call is broken down by function.
+BREAKDOWN = ("motion_bls", "motion_pid", "motion_bls_all")
 
 
 def target_block(qemu, elf, label):
-    """Counts one bench ELF; prints its block; returns {segment: median}."""
-    segs, per_fn, out = run_qemu_count(qemu, elf)
-    sys.stdout.write("".join("  target run: " + line + "\n" for line in out.splitlines()))
-    empty = segs.get("empty", [])
-    overhead = statistics.median(empty) if empty else 0
-    print(f"TARGET: Cortex-M4, {label} (qemu mps2-an386, one instruction per block; "
-          f"marker overhead {overhead:.0f} subtracted)")
-    medians = {}
+    """Counts one bench ELF both ways; prints its block; returns {segment: [instructions per call]}."""
+    log_segs, out = run_exec_log(qemu, elf)
+    sys.stdout.write("".join("  target run: " + line + "\n" for line in out.splitlines()
+                             if not line.startswith("ICOUNT ")))
+    counts, log_overhead = net_counts({n: [sum(f.values()) for f in calls] for n, calls in log_segs.items()},
+                                      "exec log")
+    icounts, ic_overhead = net_counts(run_icount(qemu, elf), "icount")
+    print(f"TARGET: Cortex-M4, {label} (qemu mps2-an386; marker overhead {log_overhead} (exec log) and "
+          f"{ic_overhead} (icount) instructions subtracted)")
+    bad = compare_counts(counts, icounts)
+    for line in bad:
+        print(f"error: the two counts differ: {line}", file=sys.stderr)
+    if bad:
+        raise SystemExit(1)
+    total = sum(len(c) for c in counts.values())
+    print(f"  exec log (-singlestep -d exec,nochain) and -icount shift={ICOUNT_SHIFT}: "
+          f"the same count for each of the {total} calls")
     for name, desc, _, _ in SEGMENTS:
-        counts = [c - overhead for c in segs.get(name, [])]
-        if not counts:
-            print(f"  {name:12s} no samples")
+        calls = counts.get(name, [])
+        if not calls:
+            print(f"  {name:14s} no samples")
             continue
-        med = statistics.median(counts)
-        medians[name] = med
-        print(f"  {name:12s} median {med:7.0f}  mean {statistics.mean(counts):7.0f}  min {min(counts):6.0f}  "
-              f"max {max(counts):6.0f}  (n={len(counts)})  {desc}")
-    for name in ("motion_bls", "motion_pid"):
-        fns = per_fn.get(name, {})
-        n = len(segs.get(name, [])) or 1
-        top = sorted(fns.items(), key=lambda kv: -kv[1])[:8]
-        print(f"  {name} by function (own instructions per step): " +
-              ", ".join(f"{fn or '?'} {c / n:.0f}" for fn, c in top))
-    return medians
+        worst = max(calls)
+        print(f"  {name:14s} worst {worst:5d} (call {calls.index(worst)})  median {statistics.median(calls):6.0f}  "
+              f"mean {statistics.mean(calls):6.0f}  min {min(calls):5d}  (n={len(calls)})  {desc}")
+    for name in BREAKDOWN:
+        calls = counts.get(name, [])
+        if not calls:
+            continue
+        fns = log_segs[name][calls.index(max(calls))]
+        top = sorted(fns.items(), key=lambda kv: -kv[1])[:10]
+        print(f"  {name} worst call by function (own instructions): " +
+              ", ".join(f"{fn or '?'} {c}" for fn, c in top))
+    return counts
 
 
-def budget_line(label, medians):
-    if "motion_bls" in medians:
-        t = medians["motion_bls"]
-        verdict = "within" if t <= STEP_BUDGET else "over"
-        print(f"budget ({label}): one BLS step with kinematics <= {STEP_BUDGET} Cortex-M4 instructions: "
-              f"median {t:.0f} = {t / STEP_BUDGET:.0%} of budget ({verdict}, {t - STEP_BUDGET:+.0f})")
+def budget_lines(label, counts):
+    for name, what in (("motion_bls", "the closed-loop run"), ("motion_bls_all", "every branch at once")):
+        calls = counts.get(name)
+        if not calls:
+            continue
+        worst, med = max(calls), statistics.median(calls)
+        verdict = "within" if worst <= STEP_BUDGET else "over"
+        print(f"budget ({label}, {what}): one BLS step with kinematics <= {STEP_BUDGET} Cortex-M4 instructions: "
+              f"worst case {worst} = {worst / STEP_BUDGET:.0%} of budget ({verdict}, {worst - STEP_BUDGET:+d}); "
+              f"median {med:.0f}")
 
 
 def cmd_bench(args):
     os.makedirs(args.work, exist_ok=True)
     print(f"instructions per control step: {args.steps} steps of the closed-loop run "
-          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) for each controller, then {args.steps} steps of each function alone")
+          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) for each controller, {args.steps} steps with every branch of "
+          f"motion_step taken, then {args.steps} steps of each function alone")
     target = target_block(args.qemu, args.elf, f"arm-none-eabi-gcc {args.opt}, core linked from its archive")
     target_lto = {}
     if args.elf_lto:
@@ -509,16 +599,19 @@ def cmd_bench(args):
     host = {}
     for name, _, mode, fn in SEGMENTS:
         host[name] = callgrind_count(args.host, mode, args.steps, fn, args.work)
-        print(f"  {name:12s} mean   {host[name]:7.0f}")
-    budget_line(args.opt, target)
+        print(f"  {name:14s} mean   {host[name]:7.0f}")
+    budget_lines(args.opt, target)
     if target_lto:
-        budget_line(f"{args.opt} -flto", target_lto)
+        budget_lines(f"{args.opt} -flto", target_lto)
     for name in ("motion_bls", "motion_pid"):
-        if name in target and host.get(name):
-            print(f"ratio {name}: target median / host mean {target[name] / host[name]:.2f}"
-                  + (f"; -flto / plain on target {target_lto[name] / target[name]:.2f}" if name in target_lto else ""))
-    if "motion_bls" in target and "motion_pid" in target:
-        print(f"ratio BLS / PID step on target: {target['motion_bls'] / target['motion_pid']:.2f}")
+        if target.get(name) and host.get(name):
+            med = statistics.median(target[name])
+            print(f"ratio {name}: target median / host mean {med / host[name]:.2f}"
+                  + (f"; -flto / plain on target {statistics.median(target_lto[name]) / med:.2f}"
+                     if target_lto.get(name) else ""))
+    if target.get("motion_bls") and target.get("motion_pid"):
+        print(f"ratio BLS / PID step on target: worst {max(target['motion_bls']) / max(target['motion_pid']):.2f}, "
+              f"median {statistics.median(target['motion_bls']) / statistics.median(target['motion_pid']):.2f}")
     return 0
 
 
