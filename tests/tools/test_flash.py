@@ -282,3 +282,35 @@ def test_make_flash_missing_elf(tmp_path):
                        text=True, timeout=120)
     assert r.returncode != 0
     assert f"error: {elf}: no such firmware image" in r.stderr
+
+
+def fake_programs(folder, status, uid):
+    """dpkg-query answering STATUS for every package, id -u answering UID, and an apt-get
+    that only records that it was called: `make setup-flash` without touching the system."""
+    folder.mkdir()
+    scripts = {"dpkg-query": f"printf '%s' '{status}'", "id": f"echo {uid}",
+               "apt-get": f"echo \"$@\" >> {folder}/apt-get.calls"}
+    for name, body in scripts.items():
+        prog = folder / name
+        prog.write_text(f"#!/bin/sh\n{body}\n")
+        prog.chmod(0o755)
+    return dict(os.environ, PATH=f"{folder}:{os.environ['PATH']}")
+
+
+@pytest.mark.parametrize("status, uid, returncode, apt_calls, message", [
+    ("install ok installed", 1000, 0, 0, ""),
+    ("unknown ok not-installed", 1000, 1, 0, "run as root:  apt-get update && apt-get install -y "
+                                             "--no-install-recommends openocd"),
+    ("unknown ok not-installed", 0, 0, 2, "setup: apt-get install openocd"),
+])
+def test_setup_flash(tmp_path, status, uid, returncode, apt_calls, message):
+    env = fake_programs(tmp_path / "bin", status, uid)
+    r = subprocess.run([os.path.join(paths.ROOT, "firmware", "setup_flash.sh")], env=env, capture_output=True,
+                       text=True, timeout=30)
+    assert r.returncode == returncode, r.stderr
+    assert message in r.stdout + r.stderr
+    calls = tmp_path / "bin" / "apt-get.calls"
+    lines = calls.read_text().splitlines() if calls.exists() else []
+    assert len(lines) == apt_calls
+    assert all(line.split()[0] == "update" for line in lines[:-1])
+    assert not lines or (lines[-1].split()[0] == "install" and lines[-1].split()[-1] == "openocd")
