@@ -151,8 +151,9 @@ uint32_t fx_frac_q32(uint32_t n, uint32_t d);
 
 /**
  * 1/D in Q2.30 for D = d / 2^32 in [0.5, 1) (d >= 2^31): a result in
- * (2^30, 2^31], relative error below 2^-28. Multiplications only (a linear
- * seed and three Newton steps); for normalised reciprocals.
+ * [2^30, 2^31], |relative error| <= 2e-9 (measured 1.07e-9 over every 61st
+ * d, asserted by test_fx.c). Multiplications only (a linear seed and three
+ * Newton steps); for normalised reciprocals.
  */
 uint32_t fx_recip_q30(uint32_t d);
 
@@ -178,6 +179,12 @@ fx_t fx_sqrt(fx_t a); /**< a <= 0 gives 0. Correctly rounded. */
 /** sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX.
  */
 fx_t fx_hypot(fx_t a, fx_t b);
+/**
+ * The same from the sum of squares n = a^2 + b^2 of Q16.16 values (in LSB^2),
+ * for a caller that has the sum already: round(sqrt(n)), correctly rounded,
+ * saturating at FX_MAX; n above 2^63 is taken as 2^63.
+ */
+fx_t fx_hypot_sq(uint64_t n);
 fx_t fx_sin(fx_t a); /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */
 fx_t fx_cos(fx_t a); /**< Any a. 0.501 LSB. */
 /** Both at once (one reduction); either pointer may be NULL. 0.501 LSB. */

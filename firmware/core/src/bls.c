@@ -162,7 +162,7 @@ static fx_t reward(const bls_t *s, fx_t si)
         return s->p.rew_max; /* q < 2^18: 1/(SI I) > 2^30 > room */
     }
     uint32_t d = (uint32_t)((q << sh) >> 32);
-    uint32_t r = fx_recip_q30(d); /* 2^30 / D, in (2^30, 2^31] */
+    uint32_t r = fx_recip_q30(d); /* 2^30 / D, in [2^30, 2^31] */
     int down = 46 - sh;           /* 1..29 */
     uint32_t recip = (r + (1u << (down - 1))) >> down;
     if (recip >= (uint32_t)room) {

@@ -168,7 +168,7 @@ extern inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi);
  * two 32-bit divisions of 16-bit digits (Knuth's algorithm D as in Hacker's
  * Delight, divlu): each digit estimate is at most two too large.
  */
-static uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v)
+static inline uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v)
 {
     const uint32_t b = 65536u;
     int s = clz32(v);
@@ -292,7 +292,12 @@ fx_t fx_hypot(fx_t a, fx_t b)
 {
     uint64_t ua = mag32(a);
     uint64_t ub = mag32(b);
-    uint32_t r = isqrt64_round(ua * ua + ub * ub); /* sum <= 2^63 */
+    return fx_hypot_sq(ua * ua + ub * ub); /* sum <= 2^63 */
+}
+
+fx_t fx_hypot_sq(uint64_t n)
+{
+    uint32_t r = isqrt64_round(n > ((uint64_t)1 << 63) ? (uint64_t)1 << 63 : n);
     return r > (uint32_t)INT32_MAX ? FX_MAX : (fx_t)r;
 }
 

@@ -277,8 +277,9 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
      * when a limit acts. */
     vx = clampv(vx, -HALF_RANGE, HALF_RANGE);
     vy = clampv(vy, -HALF_RANGE, HALF_RANGE);
-    if (norm2(vx, vy) > sq(m->p.v_max)) {
-        fx_t n = fx_hypot(vx, vy); /* >= v_max; ratio_q32 needs it above */
+    uint64_t nv = norm2(vx, vy);
+    if (nv > sq(m->p.v_max)) {
+        fx_t n = fx_hypot_sq(nv); /* >= v_max; ratio_q32 needs it above */
         if (n > m->p.v_max) {
             uint32_t k = ratio_q32(m->p.v_max, n);
             vx = scale_q32(vx, k);
@@ -294,8 +295,9 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     /* 5. Acceleration limits. */
     fx_t ddx = fx_sub(vx, m->prev_cmd.vx);
     fx_t ddy = fx_sub(vy, m->prev_cmd.vy);
-    if (norm2(ddx, ddy) > sq(m->dv_max)) {
-        fx_t n = fx_hypot(ddx, ddy);
+    uint64_t nd = norm2(ddx, ddy);
+    if (nd > sq(m->dv_max)) {
+        fx_t n = fx_hypot_sq(nd);
         if (n > m->dv_max) {
             uint32_t k = ratio_q32(m->dv_max, n);
             vx = fx_add(m->prev_cmd.vx, scale_q32(ddx, k));

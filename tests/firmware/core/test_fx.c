@@ -613,6 +613,82 @@ static void test_wrap_angle_near_half_turns(void)
     assert_bound(&w, FX_ERR_WRAP_MLSB, "wrap_angle near odd multiples of pi");
 }
 
+/* The Q32 fraction against the 64-bit quotient: divisors of every size,
+ * among them those whose low half makes the two-digit estimate too large
+ * (0xFFFF, 0x8000 and 0x0001 below a 16-bit digit), numerators just below
+ * the divisor, and the refusals n >= d and d == 0. */
+static void test_frac_q32_exact(void)
+{
+    TEST_ASSERT_EQUAL_UINT32(0u, fx_frac_q32(0u, 1u));
+    TEST_ASSERT_EQUAL_UINT32(0x80000000u, fx_frac_q32(1u, 2u));
+    TEST_ASSERT_EQUAL_UINT32(0xFFFFFFFEu, fx_frac_q32(0xFFFFFFFEu, 0xFFFFFFFFu));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, fx_frac_q32(5u, 5u));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, fx_frac_q32(6u, 5u));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, fx_frac_q32(0u, 0u));
+    static const uint32_t lows[] = {0xFFFFu, 0x8000u, 0x0001u, 0x0000u};
+    for (int i = 0; i < 40000; i++) {
+        uint32_t d = rng() >> (rng() % 32u);
+        if ((i & 7) == 0) {
+            d = (d & 0xFFFF0000u) | lows[(i >> 3) & 3];
+        }
+        if (d == 0u) {
+            d = 1u;
+        }
+        uint32_t n = (i & 3) == 1 ? d - 1u - (rng() & 3u) % d : rng() % d;
+        uint32_t want = (uint32_t)(((uint64_t)n << 32) / d);
+        TEST_ASSERT_EQUAL_UINT32(want, fx_frac_q32(n, d));
+    }
+}
+
+/* The normalised reciprocal's documented range and relative error, 2e-9,
+ * at both ends of [2^31, 2^32), over a stride sweep and at random. */
+static void test_recip_q30_bound(void)
+{
+    const double bound = 2e-9;
+    double worst = 0.0;
+    static const uint32_t ends[] = {0x80000000u, 0x80000001u, 0xAAAAAAABu, 0xFFFFFFFEu,
+                                    0xFFFFFFFFu};
+    for (int i = 0; i < 5 + 2 * (int)STRIDE_POINTS; i++) {
+        uint32_t d = i < 5                        ? ends[i]
+                     : i < 5 + (int)STRIDE_POINTS ? 0x80000000u + (uint32_t)(i - 5) * 178956u
+                                                  : rng() | 0x80000000u;
+        uint32_t r = fx_recip_q30(d);
+        double exact = ldexp(1.0, 62) / (double)d;
+        double e = fabs((double)r - exact) / exact;
+        worst = e > worst ? e : worst;
+        TEST_ASSERT_TRUE(r >= 0x40000000u && r <= 0x80000000u);
+    }
+    printf("recip_q30: worst relative error %.3g (bound %.3g)\n", worst, bound);
+    TEST_ASSERT_TRUE(worst <= bound);
+}
+
+/* fx_hypot_sq of the sum of squares is fx_hypot, and it is correctly rounded
+ * and saturating on sums that no pair of Q16.16 values gives exactly. */
+static void test_hypot_sq(void)
+{
+    TEST_ASSERT_EQUAL_INT32(0, fx_hypot_sq(0u));
+    TEST_ASSERT_EQUAL_INT32(1, fx_hypot_sq(2u)); /* 1.414 */
+    TEST_ASSERT_EQUAL_INT32(2, fx_hypot_sq(3u)); /* 1.732 */
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot_sq((uint64_t)1 << 63));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot_sq(UINT64_MAX));
+    for (int i = 0; i < 20000; i++) {
+        int32_t a = (int32_t)rng() >> (rng() % 32u);
+        int32_t b = (int32_t)rng() >> (rng() % 32u);
+        uint64_t ua = a < 0 ? 0u - (uint64_t)(int64_t)a : (uint64_t)a;
+        uint64_t ub = b < 0 ? 0u - (uint64_t)(int64_t)b : (uint64_t)b;
+        TEST_ASSERT_EQUAL_INT32(fx_hypot(a, b), fx_hypot_sq(ua * ua + ub * ub));
+        uint64_t n = (((uint64_t)rng() << 32) | rng()) >> (1u + rng() % 63u);
+        fx_t r = fx_hypot_sq(n);
+        uint64_t u = (uint64_t)r;
+        if (r == FX_MAX) {
+            TEST_ASSERT_TRUE(n > u * u - u);
+            continue;
+        }
+        TEST_ASSERT_TRUE(u * u - u < n || n == 0u);
+        TEST_ASSERT_TRUE(n <= u * u + u);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -632,5 +708,8 @@ int main(void)
     RUN_TEST(test_hypot_exact);
     RUN_TEST(test_sincos_rounds_the_q30_result);
     RUN_TEST(test_wrap_angle_near_half_turns);
+    RUN_TEST(test_frac_q32_exact);
+    RUN_TEST(test_recip_q30_bound);
+    RUN_TEST(test_hypot_sq);
     return UNITY_END();
 }
