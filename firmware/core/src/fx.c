@@ -271,11 +271,15 @@ static inline uint32_t isqrt64_round(uint64_t n)
     /* sqrt(M) in Q.61 is below 2^62: its top 32 bits, shifted by s/2, are
      * floor(sqrt(n)) to within a few units, and the exact checks settle it. */
     uint32_t r = (uint32_t)(((uint64_t)m * x) >> 30) >> (s / 2);
-    for (int i = 0; i < 6 && (uint64_t)r * r + r < n; i++) {
+    /* d = n - r^2, exact: |d| < 2^36 for r within a few units of sqrt(n). */
+    int64_t d = (int64_t)(n - (uint64_t)r * r);
+    for (int i = 0; i < 6 && d > (int64_t)r; i++) { /* r^2 + r < n */
+        d -= 2 * (int64_t)r + 1;
         r++;
     }
-    for (int i = 0; i < 6 && (uint64_t)r * r - r >= n; i++) {
+    for (int i = 0; i < 6 && d <= -(int64_t)r; i++) { /* r^2 - r >= n */
         r--;
+        d += 2 * (int64_t)r + 1;
     }
     return r;
 }
