@@ -193,8 +193,8 @@ suite-firmware-port: test-firmware-port
 
 # ---- benchmark ---------------------------------------------------------------------
 # Instructions per control step on the target, worst case and median: a bench
-# ELF runs a closed-loop point-to-point task and steps that take every branch
-# of motion_step. qemu counts each call twice, and the two counts must agree:
+# ELF runs a closed-loop point-to-point task and steps on which motion_step's
+# limits act together. qemu counts each call twice, and the two counts must agree:
 # one instruction per translation block (-singlestep) with every executed
 # block logged (-d exec,nochain), and -icount, under which the FPGA counter
 # the markers read follows the executed instructions (docs/wcet.md).

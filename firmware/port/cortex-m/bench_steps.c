@@ -9,8 +9,8 @@
  * The workload is the paper's point-to-point task, (0,0,0) -> (12 m, 11 m,
  * 2 pi/3), in closed loop with an ideal kinematic plant integrated in fixed
  * point, so the controllers see the errors of a real run (large at first,
- * then converging); then steps on which every branch of motion_step is
- * taken at once (run_motion_all).
+ * then converging); then steps on which motion_step's limits act together
+ * (run_motion_all).
  *
  * Each marker pair also reads the MPS2 board's FPGA counter, and the
  * differences are printed at the end ("ICOUNT" lines): under qemu's -icount
@@ -172,11 +172,12 @@ static fx_t rand_span(uint32_t *st, fx_t span)
 }
 
 /*
- * Every branch of motion_step at once: limits tight enough that the speed,
- * yaw-rate, acceleration and wheel limits all act, a feed-forward twist, and
- * poses drawn at random 3..20 m and 2..3 rad from the target, so both BLS
- * channels are past their sine/sigmoid crossing. Counts, in *all_steps, the
- * steps on which the speed, acceleration and wheel limits all acted.
+ * The limit branches of motion_step together: limits tight enough that the
+ * speed (or yaw-rate), acceleration and wheel limits act on the same step, a
+ * feed-forward twist, and poses drawn at random within 14 m (x and y) and
+ * 3 rad of the target, so that on many steps both BLS channels are also past
+ * their sine/sigmoid crossing. Counts, in *all_steps, the steps on which the
+ * speed, acceleration and wheel limits all acted.
  */
 static int run_motion_all(int steps, int marked, int *all_steps)
 {
@@ -212,9 +213,9 @@ static int run_motion_all(int steps, int marked, int *all_steps)
         }
         *all_steps += (tm.flags & want) == want;
     }
-    printf(
-        "bls, every branch: %d of %d steps with the speed, acceleration and wheel limits acting\n",
-        *all_steps, steps);
+    printf("bls, limits together: %d of %d steps with the speed, acceleration and wheel limits "
+           "acting\n",
+           *all_steps, steps);
     return 0;
 }
 
@@ -306,7 +307,7 @@ int main(void)
     rc |= run_motion(MOTION_CTRL_PID, BENCH_STEPS, 1);
     int all_steps = 0;
     rc |= run_motion_all(BENCH_STEPS, 1, &all_steps);
-    rc |= all_steps == 0; /* the segment must reach every branch */
+    rc |= all_steps == 0; /* the segment must reach the limits together */
     rc |= run_bls(BENCH_STEPS, 1);
     rc |= run_pid(BENCH_STEPS, 1);
     rc |= run_kin(BENCH_STEPS, 1);

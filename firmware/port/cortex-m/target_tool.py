@@ -526,8 +526,8 @@ SEGMENTS = [
     ("motion_bls", "motion_step, BLS selected (errors, BLS x2, limits, rotation, inverse kinematics, wheel scaling)",
      "motion-bls", "motion_step"),
     ("motion_pid", "motion_step, PID selected (same pipeline with the PID)", "motion-pid", "motion_step"),
-    ("motion_bls_all", "motion_step, BLS, every branch at once (speed, yaw-rate, acceleration and wheel limits, "
-     "feed-forward, both channels past the sine/sigmoid crossing)", "motion-bls-all", "motion_step"),
+    ("motion_bls_all", "motion_step, BLS, the limits together (tight limits, feed-forward, random poses)",
+     "motion-bls-all", "motion_step"),
     ("bls_step", "bls_step alone, one channel", "bls", "bls_step"),
     ("pidc_step", "pidc_step alone, one channel", "pid", "pidc_step"),
     ("kin_inverse", "kin_inverse alone", "kin", "kin_inverse"),
@@ -574,7 +574,7 @@ def target_block(qemu, elf, label):
 
 
 def budget_lines(label, counts):
-    for name, what in (("motion_bls", "the closed-loop run"), ("motion_bls_all", "every branch at once")):
+    for name, what in (("motion_bls", "the closed-loop run"), ("motion_bls_all", "the limits together")):
         calls = counts.get(name)
         if not calls:
             continue
@@ -588,8 +588,8 @@ def budget_lines(label, counts):
 def cmd_bench(args):
     os.makedirs(args.work, exist_ok=True)
     print(f"instructions per control step: {args.steps} steps of the closed-loop run "
-          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) for each controller, {args.steps} steps with every branch of "
-          f"motion_step taken, then {args.steps} steps of each function alone")
+          f"(0,0,0) -> (12 m, 11 m, 2 pi/3) for each controller, {args.steps} steps with motion_step's "
+          f"limits acting together, then {args.steps} steps of each function alone")
     target = target_block(args.qemu, args.elf, f"arm-none-eabi-gcc {args.opt}, core linked from its archive")
     target_lto = {}
     if args.elf_lto:
