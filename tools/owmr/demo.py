@@ -16,6 +16,7 @@ from . import paths, scenario
 from .bus import add_bus_arguments, bus_config
 from .errors import OwmrError
 from .metrics import summary
+from .procs import FIRMWARES
 from .run import run_scenario
 
 PAPER = {
@@ -32,6 +33,9 @@ def add_subparser(subparsers):
     parser.add_argument("--seed", type=int, default=None)
     parser.add_argument("--noise", type=float, default=None, help="localisation noise fraction")
     parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    parser.add_argument("--firmware", choices=FIRMWARES, default="posix",
+                        help="posix: the firmware node as a Linux process (default); pil: the board image on an "
+                             "emulated STM32F405 (docs/pil.md)")
     add_bus_arguments(parser)
     parser.set_defaults(func=cmd_demo)
 
@@ -50,11 +54,12 @@ def cmd_demo(args):
     for ctrl in ("bls", "pid"):
         sc = scenario.load(args.scenario, kind="point-to-point", controller=ctrl, seed=args.seed,
                            localisation_noise=args.noise, duration_s=args.duration)
-        print(f"demo: {sc['name']} with {ctrl.upper()} on {channel} "
+        where = "the emulated MCU" if args.firmware == "pil" else "owmr-fw"
+        print(f"demo: {sc['name']} with {ctrl.upper()} ({where}) on {channel} "
               f"({sc['duration_s']:g} s simulated, noise {sc['localisation_noise']:g}, seed {sc['seed']})",
               flush=True)
         work = os.path.join(args.out, ctrl)
-        log = run_scenario(sc, channel, work, bus_args=args)
+        log = run_scenario(sc, channel, work, bus_args=args, firmware=args.firmware)
         final_log = os.path.join(args.out, f"{ctrl}.lcmlog")
         shutil.move(log, final_log)
         states = read_states(final_log)

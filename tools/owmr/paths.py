@@ -36,6 +36,16 @@ def firmware_bin():
     return _variant(os.path.join(build_dir(), "host", "owmr-fw"))
 
 
+def firmware_elf():
+    """The firmware image for a board: the node on bxCAN (firmware/port/cortex-m)."""
+    return os.path.join(build_dir(), "target", "owmr-fw.elf")
+
+
+def firmware_slcan_elf():
+    """The same image with the serial-line CAN transport: processor-in-the-loop (owmr.pil)."""
+    return os.path.join(build_dir(), "target", "owmr-fw-slcan.elf")
+
+
 def world_bin():
     """The world simulator: every robot's motor channels and localisation, the map, obstacles and scans."""
     return _variant(os.path.join(build_dir(), "host_sim", "owmr-world"))

@@ -33,12 +33,36 @@ def require_built(*programs, make):
 TELEMETRY_EVERY = 10
 
 
-def firmware_command(sc, channel):
-    """The firmware node's command line for a scenario (owmr.scenario) on channel."""
+# What runs the firmware node: its Linux build, or its board image on an emulated MCU.
+FIRMWARES = ("posix", "pil")
+
+
+def firmware_options(sc):
+    """owmr-fw's options for a scenario (owmr.scenario), but the channel: the Linux build takes
+    them on its command line, the emulated MCU as its flash configuration (owmr.mcu)."""
     dt = float(sc["dt_s"])
-    cmd = [paths.firmware_bin(), "--channel", channel, "--mode", sc["mode"], "--controller", sc["controller"],
-           "--rate", f"{1.0 / dt:g}", "--telemetry-every", str(TELEMETRY_EVERY)]
-    return cmd + list(sc["firmware_args"])
+    return ["--mode", sc["mode"], "--controller", sc["controller"], "--rate", f"{1.0 / dt:g}",
+            "--telemetry-every", str(TELEMETRY_EVERY), *sc["firmware_args"]]
+
+
+def firmware_command(sc, channel, firmware="posix", workdir=None):
+    """The firmware node's command line for a scenario on channel: owmr-fw, or with
+    firmware="pil" the board image on an emulated STM32F405 joined to channel (owmr.pil;
+    its emulator's files go to workdir)."""
+    if firmware == "pil":
+        from . import pil
+
+        return pil.command(channel, firmware_options(sc), workdir or os.path.join("out", "pil"))
+    return [paths.firmware_bin(), "--channel", channel, *firmware_options(sc)]
+
+
+def require_firmware(firmware):
+    """OwmrError when the chosen firmware is not built."""
+    if firmware == "pil":
+        if not os.path.isfile(paths.firmware_slcan_elf()):
+            raise OwmrError(f"{paths.firmware_slcan_elf()} is not built: run `make firmware`")
+    else:
+        require_built(paths.firmware_bin(), make="make demo")
 
 
 def plant_model_args(sc):

@@ -42,7 +42,7 @@ from . import reference, scenario
 from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
 from .commander import Commander
 from .errors import OwmrError, UsageError
-from .procs import ProcessGroup, firmware_command, plant_command, require_built
+from .procs import FIRMWARES, ProcessGroup, firmware_command, plant_command, require_built, require_firmware
 from .progress import Progress
 
 # For scenarios built in code: {**DEFAULTS, "goal": [x, y, theta], ...}.
@@ -52,6 +52,9 @@ DEFAULTS = scenario.POINT_TO_POINT_DEFAULTS
 # long it waits for one before ending the run with an error.
 ACK_WINDOW = 10
 COMMANDER_TIMEOUT_MS = 30000
+# Lockstep with the firmware on an emulated MCU: how long the plant waits for a step's
+# wheel commands before it counts them missing (owmr-world --timeout).
+PIL_STEP_TIMEOUT_MS = 10000
 
 
 def add_subparser(subparsers):
@@ -74,6 +77,9 @@ def add_subparser(subparsers):
     parser.add_argument("--transport", choices=("bus", "sil"), default="bus",
                         help="bus: the processes on a CAN bus (default); sil: one process with an in-memory "
                              "bus, the same log bytes, for sweeps (one-robot lockstep scenarios; run_sil.py)")
+    parser.add_argument("--firmware", choices=FIRMWARES, default="posix",
+                        help="posix: the firmware node as a Linux process (default); pil: the board image on "
+                             "an emulated STM32F405 joined to the bus (processor-in-the-loop, docs/pil.md)")
     parser.add_argument("--plot", action="store_true", help="also write the run's pictures (PNG; GIF for maps)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     add_bus_arguments(parser)
@@ -135,22 +141,30 @@ def ack_window(sc):
     return 1 if scenario.is_reference(sc) else ACK_WINDOW
 
 
-def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
+def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="posix"):
     """Runs one scenario on ``channel``; returns the LCM log's path.
 
     The firmware and the plant run as their own processes; this process is
     the commander (owmr.commander, the code behind ``owmr send``): it waits
     for the firmware's heartbeat, starts it, selects the controller, sends
     the setpoint and heartbeats until the plant has run the scenario.
+    FIRMWARE is "posix" (owmr-fw) or "pil" (the board image on an emulated
+    MCU, owmr.pil).
     """
     sc = scenario.from_dict(sc, "scenario")
     ref_pose, ref_vel = references(sc)
-    require_built(paths.firmware_bin(), paths.world_bin(), make="make demo")
+    require_firmware(firmware)
+    require_built(paths.world_bin(), make="make demo")
     os.makedirs(out_dir, exist_ok=True)
     log = os.path.join(out_dir, "run.lcmlog")
     if os.path.exists(log):
         os.remove(log)
-    fw = firmware_command(sc, channel)
+    fw = firmware_command(sc, channel, firmware, os.path.join(out_dir, "pil"))
+    if firmware == "pil":
+        from .pil import sha256
+
+        elf = paths.firmware_slcan_elf()
+        print(f"firmware: {os.path.relpath(elf)} on an emulated STM32F405, sha256 {sha256(elf)}", flush=True)
     lockstep = sc["mode"] == "lockstep"
     # In lockstep this commander acknowledges every SYNC and heartbeats in
     # simulated time; the plant runs at most ACK_WINDOW SYNCs ahead of the
@@ -159,7 +173,9 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None):
     window = ack_window(sc)
     plant = plant_command(sc, channel, log, "-q",
                           *(("--wait-commander", "--ack-window", str(window),
-                             "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()))
+                             "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()),
+                          # an emulated MCU answers a step more slowly than a Linux process
+                          *(("--timeout", str(PIL_STEP_TIMEOUT_MS)) if lockstep and firmware == "pil" else ()))
     syncs = 0
     proto = p.Protocol()
     status_id = proto.frame_id(p.FW_STATUS)
@@ -240,6 +256,9 @@ def cmd_run(args):
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     sc = scenario.load(args.scenario, controller=args.controller, seed=args.seed,
                        localisation_noise=args.noise, duration_s=args.duration, mode=args.mode)
+    if args.firmware == "pil" and (scenario.is_map(sc) or args.transport == "sil"):
+        raise UsageError(f"{args.scenario}: --firmware pil runs a one-robot scenario without a map on the bus "
+                         "(one emulated MCU; docs/pil.md)")
     if scenario.is_map(sc):
         if args.transport == "sil":
             raise UsageError(f"{args.scenario}: --transport sil runs one-robot scenarios without a map; "
@@ -255,7 +274,8 @@ def cmd_run(args):
 
         log = run_scenario_sil(sc, out)
     else:
-        log = run_scenario(sc, bus_config(args)["channel"], out, quiet=args.quiet, bus_args=args)
+        log = run_scenario(sc, bus_config(args)["channel"], out, quiet=args.quiet, bus_args=args,
+                           firmware=args.firmware)
     from .lcmlog import read_states
     from .metrics import summary, tracking_summary
 

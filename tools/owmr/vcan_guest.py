@@ -28,13 +28,14 @@ import tempfile
 import time
 
 from . import vcan_initramfs as initramfs
+from . import vcan_mcu
 from .errors import OwmrError
 from .vcan_native import CommandTimeout
 
 QEMU = "qemu-system-x86_64"
 GUEST_PACKAGES = ["qemu-system-x86", "busybox-static", "kmod"]
 # Bump when the layout of a cached kernel or the initramfs recipe changes.
-CACHE_FORMAT = "2"
+CACHE_FORMAT = "3"
 GUEST_MEMORY_MIB = int(os.environ.get("OWMR_VCAN_MEMORY_MIB", "2048"))
 GUEST_CPUS = int(os.environ.get("OWMR_VCAN_CPUS", "2"))
 KERNEL_ARGS = [
@@ -55,6 +56,8 @@ KERNEL_ARGS = [
 SIGNAL_GRACE_S = 10.0
 # How long the guest may take to flush and power off after its command was killed.
 FLUSH_GRACE_S = 15.0
+# How often the runner looks for the guest's MCU requests.
+SERVICE_POLL_S = 0.05
 # A guest that has not started the command after this long is stuck.
 BOOT_LIMIT_S = float(os.environ.get("OWMR_VCAN_BOOT_LIMIT", "300"))
 
@@ -377,6 +380,7 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         ctl = os.path.join(rundir, "ctl")
         os.mkfifo(ctl + ".in")
         os.mkfifo(ctl + ".out")
+        mcus = vcan_mcu.Service(rundir)
         out_r, out_w = os.pipe()
         err_r, err_w = os.pipe()
         fds += [out_r, err_r]
@@ -400,6 +404,7 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
             "-fsdev", f"local,id=run,path={_q(rundir)},security_model=none",
             "-device", f"virtio-9p-pci,fsdev=run,mount_tag={initramfs.TAG_RUN}",
         ]
+        qargs += vcan_mcu.qemu_args(rundir)
         for i, d in enumerate(order):
             qargs += ["-fsdev", f"local,id=rw{i},path={_q(d)},security_model=none,multidevs=remap",
                       "-device", f"virtio-9p-pci,fsdev=rw{i},mount_tag={initramfs.TAG_WRITABLE.format(i)}"]
@@ -408,7 +413,10 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
                                     pass_fds=(out_w, err_w), preexec_fn=_set_pdeathsig)
         os.close(out_w)
         os.close(err_w)
-        outcome = _relay(proc, {out_r: stdout_fd, err_r: stderr_fd}, ctl, timeout)
+        try:
+            outcome = _relay(proc, {out_r: stdout_fd, err_r: stderr_fd}, ctl, timeout, mcus.poll)
+        finally:
+            mcus.close()
         return _result(proc, outcome, rundir, timeout)
     finally:
         for fd in fds:
@@ -417,8 +425,9 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         shutil.rmtree(rundir, ignore_errors=True)
 
 
-def _relay(proc, streams, ctl, timeout):
-    """Copies the guest's output until QEMU exits, forwards signals and
+def _relay(proc, streams, ctl, timeout, service):
+    """Copies the guest's output until QEMU exits, forwards signals,
+    calls SERVICE() often (the MCU requests, owmr.vcan_mcu) and
     enforces the limits. Returns None, ("timeout",), ("boot",),
     ("forwarded", n) (the command got signal n and ended on its own) or
     ("signal", n) (it was killed after signal n)."""
@@ -462,7 +471,7 @@ def _relay(proc, streams, ctl, timeout):
         open_streams = dict(streams)
         while open_streams or proc.poll() is None:
             now = time.monotonic()
-            limits = [1.0, (deadline or boot_deadline) - now]
+            limits = [SERVICE_POLL_S, (deadline or boot_deadline) - now]
             if next_stage_at is not None:
                 limits.append(next_stage_at - now)
             if not open_streams:
@@ -512,6 +521,7 @@ def _relay(proc, streams, ctl, timeout):
                     if outcome and outcome[0] == "forwarded":
                         outcome = ("signal", outcome[1])
                     escalate(now)
+            service()
     finally:
         signal.set_wakeup_fd(old_wakeup)
         for s, h in old_handlers.items():

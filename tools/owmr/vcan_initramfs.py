@@ -23,6 +23,7 @@ GUEST_MODULES = [
     "can_gw",
     "vcan",
     "vxcan",
+    "slcan",  # serial-line CAN: an emulated MCU's USART as a CAN interface (owmr.pil)
 ]
 
 # Virtio-serial port numbers; the guest sees them as /dev/vport0pN.
