@@ -121,7 +121,8 @@ firmware: $(FW_ELF) $(FW_SLCAN_ELF) | setup-venv
 
 # ---- the core's Unity suite on qemu mps2-an386 ---------------------------------------
 TGT_TEST_SRC := $(FW_CORE_TESTS) tests/can_protocol/test_e2e.c
-TGT_TEST_ELF := $(patsubst tests/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC))
+TGT_TEST_NODE_ELF := $(TGT_DIR)/tests/firmware/node/test_node.elf
+TGT_TEST_ELF := $(patsubst tests/%.c,$(TGT_DIR)/tests/%.elf,$(TGT_TEST_SRC)) $(TGT_TEST_NODE_ELF)
 TGT_SEMI_OBJ := $(TGT_DIR)/semihost/startup.o $(TGT_DIR)/semihost/unity.o
 # Test code may use doubles and libm (reference values); only the core must not.
 # OWMR_TARGET lets a test shorten an exhaustive sweep on the emulator.
@@ -143,6 +144,15 @@ $(TGT_DIR)/tests/%.elf: tests/%.c $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)
 	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(CAN_INC) -Itests/firmware/core -I$(UNITY_DIR)/src \
 	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
 	  $< $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
+
+# The node's suite on the target, linked with the image's own node and codec
+# objects (TGT_TEST_NODE_ELF is listed in TGT_TEST_ELF above).
+$(TGT_TEST_NODE_ELF): tests/firmware/node/test_node.c $(TGT_DIR)/node/node.o $(TGT_DIR)/node/owmr.o \
+                      $(TGT_CORE_LIB) $(TGT_SEMI_OBJ) $(FW_PORT_DIR)/mps2_an386.ld $(TGT_NODE_HDRS) | setup-unity
+	@mkdir -p $(@D)
+	$(ARM_CC) $(TGT_TEST_CFLAGS) -I$(FW_CORE_INC) -I$(TGT_NODE_DIR) $(CAN_CFLAGS) -I$(UNITY_DIR)/src \
+	  $(ARM_LDFLAGS) --specs=rdimon.specs -T$(FW_PORT_DIR)/mps2_an386.ld -o $@ \
+	  $< $(TGT_DIR)/node/node.o $(TGT_DIR)/node/owmr.o $(TGT_SEMI_OBJ) $(TGT_CORE_LIB) -lm
 
 # qemu's exit status is the program's exit() status (semihosting SYS_EXIT).
 QEMU_SEMI := $(QEMU_ARM) -M mps2-an386 -nographic -monitor none -serial none \
@@ -177,8 +187,11 @@ suite-firmware-target: test-target
 softfloat-check: $(TGT_CORE_OBJ) | setup-venv
 	@$(TGT_TOOL) softfloat --nm $(ARM_NM) --self-test $(ARM_CC) $(TGT_CORE_OBJ)
 
-# ---- the bxCAN driver on the host -------------------------------------------------
+# ---- the port on the host: bxCAN driver, slcan codec, boot configuration ----------
 FW_PORT_TEST_BIN := $(FW_HOST_DIR)/tests/port/test_bxcan
+FW_SLCAN_TEST_BIN := $(FW_HOST_DIR)/tests/port/test_slcan
+FW_BOOTCFG_TEST_BIN := $(FW_HOST_DIR)/tests/port/test_boot_config
+FW_PORT_TESTS := $(FW_PORT_TEST_BIN) $(FW_SLCAN_TEST_BIN) $(FW_BOOTCFG_TEST_BIN)
 
 $(FW_PORT_TEST_BIN): tests/firmware/port/cortex-m/test_bxcan.c $(FW_PORT_DIR)/bxcan.c $(FW_PORT_HDRS) \
                      $(FW_CORE_HDRS) | setup-unity
@@ -186,8 +199,21 @@ $(FW_PORT_TEST_BIN): tests/firmware/port/cortex-m/test_bxcan.c $(FW_PORT_DIR)/bx
 	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_PORT_DIR) -I$(FW_CORE_INC) $(UNITY_CFLAGS) \
 	  -o $@ $< $(FW_PORT_DIR)/bxcan.c $(UNITY_SRC)
 
-test-firmware-port: $(FW_PORT_TEST_BIN)
-	@echo "--- $(FW_PORT_TEST_BIN)"; $(FW_PORT_TEST_BIN)
+$(FW_SLCAN_TEST_BIN): tests/firmware/port/cortex-m/test_slcan.c $(FW_PORT_DIR)/slcan.c $(FW_PORT_HDRS) | setup-unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -I$(FW_PORT_DIR) $(UNITY_CFLAGS) -o $@ $< $(FW_PORT_DIR)/slcan.c $(UNITY_SRC)
+
+# The boot configuration decodes into node_options_t and checks it with the
+# node's own node_config_from_options(), so the node and its codec link in.
+FW_BOOTCFG_LINK := $(FW_PORT_DIR)/boot_config.c $(FW_PORT_DIR)/clock.c $(FW_PORT_DIR)/bxcan.c \
+                   $(TGT_NODE_DIR)/node.c $(FW_CORE_SRC) $(CAN_E2E_SRC) $(CAN_GEN_C)
+$(FW_BOOTCFG_TEST_BIN): tests/firmware/port/cortex-m/test_boot_config.c $(FW_BOOTCFG_LINK) $(FW_PORT_HDRS) \
+                        $(TGT_NODE_HDRS) $(FW_CORE_HDRS) $(CAN_C_DEPS) | setup-unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(FW_IMAGE_CFLAGS) $(UNITY_CFLAGS) -o $@ $< $(FW_BOOTCFG_LINK) $(UNITY_SRC) -lm
+
+test-firmware-port: $(FW_PORT_TESTS)
+	@fail=0; for t in $(FW_PORT_TESTS); do echo "--- $$t"; $$t || fail=1; done; exit $$fail
 
 suite-firmware-port: test-firmware-port
 

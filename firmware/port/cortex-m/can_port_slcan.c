@@ -6,6 +6,11 @@
  * bad command) and every received byte lost in the USART is one error
  * event, which main.c reports as a CAN error (FwDiag.can_errors). Output
  * frames are written only while the channel is open, as LAWICEL devices do.
+ *
+ * Whether the channel is open survives a reset that is not a power cycle
+ * (fault handler, watchdog): the host's slcand opened it once and does not
+ * know the MCU restarted, so after such a reset the image goes on sending,
+ * starting with the node's boot-up heartbeat, which tells the commander.
  */
 #include "can_port.h"
 
@@ -24,6 +29,15 @@ static uint32_t rxq_head;
 static uint32_t rxq_tail;
 static uint32_t errors_seen;
 static uint32_t events;
+/* "OPEN" and its complement while open; in RAM that Reset_Handler leaves alone. */
+#define KEEP_OPEN_MAGIC 0x4F50454Eu
+__attribute__((section(".noinit"))) static uint32_t keep_open[2];
+
+static void remember_open(bool open)
+{
+    keep_open[0] = open ? KEEP_OPEN_MAGIC : 0u;
+    keep_open[1] = open ? ~KEEP_OPEN_MAGIC : 0u;
+}
 
 int can_port_init(const can_port_config_t *cfg)
 {
@@ -31,6 +45,8 @@ int can_port_init(const can_port_config_t *cfg)
         return FW_EFAULT;
     }
     slcan_init(&dec);
+    dec.open = keep_open[0] == KEEP_OPEN_MAGIC && keep_open[1] == ~KEEP_OPEN_MAGIC;
+    remember_open(dec.open);
     usart1_init(cfg->clk->pclk2_hz, USART_BAUD);
     return FW_OK;
 }
@@ -80,6 +96,7 @@ void can_port_poll(void)
             rxq_head++;
             break;
         case SLCAN_EV_OK:
+            remember_open(dec.open);
             reply((uint8_t)SLCAN_OK);
             break;
         case SLCAN_EV_ERROR:

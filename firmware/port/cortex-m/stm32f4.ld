@@ -57,4 +57,12 @@ SECTIONS
         _ebss = .;
     } > RAM
 
+    /* Not zeroed by Reset_Handler: survives a software or watchdog reset
+     * (random after power-up; users guard it with a magic value). */
+    .noinit (NOLOAD) : ALIGN(4)
+    {
+        *(.noinit .noinit.*)
+        . = ALIGN(4);
+    } > RAM
+
 }

@@ -292,10 +292,11 @@ def cmd_size(args):
 
 
 def image_use(size_tool, elf):
-    """(flash, ram) of an image: vectors, code, unwind table and .data's load image; stack, .data, .bss."""
+    """(flash, ram) of an image: vectors, code, unwind table and .data's load image; stack, .data,
+    .bss and .noinit."""
     sec = size_sections(size_tool, elf)
     flash = sum(sec.get(s, 0) for s in (".isr_vector", ".text", ".ARM.exidx", ".data"))
-    ram = sum(sec.get(s, 0) for s in (".stack", ".data", ".bss"))
+    ram = sum(sec.get(s, 0) for s in (".stack", ".data", ".bss", ".noinit"))
     return flash, ram
 
 
@@ -619,7 +620,10 @@ def cmd_bench(args):
 
 # CANopen NMT (docs/can-protocol.md): command specifiers and the heartbeat's states.
 NMT_START, NMT_STOP = 1, 2
-HB_PRE_OPERATIONAL, HB_OPERATIONAL, HB_STOPPED = 0x7F, 5, 4
+HB_BOOT_UP, HB_PRE_OPERATIONAL, HB_OPERATIONAL, HB_STOPPED = 0, 0x7F, 5, 4
+NODE_STATE_FAULT = 4
+SAFE_STOP_ROUNDS = 2      # zero WheelCmd frames per wheel from the fault handler (main.c)
+FAULT_PC = 0xFFFFFFF0     # the System region is execute-never: a fetch there faults
 # Lines the image must refuse, answer with '\a' and count (FwDiag.can_errors).
 BAD_LINES = (
     ("corrupt", b"tXYZ0\r"),                   # not hex
@@ -628,6 +632,66 @@ BAD_LINES = (
     ("remote", b"r0000\r"),                    # remote frame
     ("overlong", b"t0008" + b"0" * 60 + b"\r"),  # longer than the line buffer
 )
+
+
+class GdbStub:
+    """Just enough of the GDB remote protocol to halt qemu's CPU, rewrite its registers and let
+    it go on (``-gdb unix:PATH,server=on,wait=off``): the smoke test's way to make a fault."""
+
+    def __init__(self, path, timeout=5.0):
+        import socket
+        import time
+        deadline = time.monotonic() + timeout
+        while True:
+            self.sock = socket.socket(socket.AF_UNIX)
+            try:
+                self.sock.connect(path)
+                break
+            except OSError:
+                self.sock.close()
+                if time.monotonic() > deadline:
+                    raise SystemExit(f"error: no gdb stub at {path}")
+                time.sleep(0.05)
+        self.sock.settimeout(timeout)
+        self.buf = b""
+        self.sock.sendall(b"\x03")  # halt
+        while not self._packet().startswith(("T", "S")):
+            pass
+
+    def _packet(self):
+        """The next packet's payload (acknowledged); '+' acks are skipped."""
+        while True:
+            start = self.buf.find(b"$")
+            end = self.buf.find(b"#", start + 1) if start >= 0 else -1
+            if start >= 0 and end >= 0 and len(self.buf) >= end + 3:
+                body = self.buf[start + 1:end]
+                self.buf = self.buf[end + 3:]
+                self.sock.sendall(b"+")
+                return body.decode()
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise SystemExit("error: gdb stub closed the connection")
+            self.buf += chunk
+
+    def command(self, data):
+        body = data.encode()
+        self.sock.sendall(b"$" + body + b"#%02x" % (sum(body) & 0xFF))
+        return self._packet()
+
+    def set_pc(self, pc):
+        """Writes the program counter (r15) of the halted CPU."""
+        regs = self.command("g")
+        if len(regs) < 128:
+            raise SystemExit(f"error: short register dump from the gdb stub: {regs!r}")
+        reply = self.command("G" + regs[:120] + pc.to_bytes(4, "little").hex() + regs[128:])
+        if reply != "OK":
+            raise SystemExit(f"error: the gdb stub refused the registers: {reply!r}")
+
+    def resume(self):
+        self.sock.sendall(b"$c#63")
+
+    def close(self):
+        self.sock.close()
 
 
 def _owmr_modules():
@@ -691,7 +755,8 @@ def cmd_smoke(args):
     with open(cfg, "wb") as f:
         f.write(mcu.config_blob([]))
     link = mcu.SerialLink(os.path.join(args.work, "smoke-usart1.sock"))
-    argv = mcu.qemu_argv(args.elf, cfg, f"socket,path={link.path}")
+    gdb_path = os.path.join(args.work, "smoke-gdb.sock")
+    argv = mcu.qemu_argv(args.elf, cfg, f"socket,path={link.path}") + ["-gdb", f"unix:{gdb_path},server=on,wait=off"]
     log = open(os.path.join(args.work, "smoke-qemu.log"), "wb")
     proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
     results = []
@@ -745,10 +810,44 @@ def cmd_smoke(args):
         beat = node.last("HbFw")
         results.append(("smoke:still_answers_after_bad_lines",
                         beat is not None and beat["nmt_state"] == HB_STOPPED, f"heartbeat after NMT stop {beat}"))
-        print(f"smoke: heartbeat median {med:.1f} ms, FwDiag.can_errors {diag and diag['can_errors']}")
+
+        # A fault: the CPU's PC is pointed at execute-never memory through the gdb stub.
+        node.send_nmt(mcu, NMT_START)
+        node.pump(0.3, mcu)
+        wheels = ("WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4")
+        before = {w: node.last(w) for w in wheels}
+        node.clear()
+        gdb = GdbStub(gdb_path)
+        gdb.set_pc(FAULT_PC)
+        gdb.resume()
+        gdb.close()
+        node.pump(1.0, mcu)
+        names = [n for _, n, _ in node.frames]
+        first = next((i for i, (_, n, v) in enumerate(node.frames)
+                      if n in wheels and v["node_state"] == NODE_STATE_FAULT), None)
+        stop = node.frames[first:first + 4 * SAFE_STOP_ROUNDS] if first is not None else []
+        for _, n, v in node.frames[:first or 0]:
+            if n in wheels:  # steps that went out between the last look and the halt
+                before[n] = v
+        want = [(w, (before[w]["counter"] + 1 + r) % 16) for r in range(SAFE_STOP_ROUNDS) for w in wheels
+                if before[w] is not None]
+        got = [(n, v["counter"]) for _, n, v in stop]
+        results.append(("smoke:fault_sends_zero_wheel_commands",
+                        len(want) == 4 * SAFE_STOP_ROUNDS and got == want
+                        and all(v["speed"] == 0 and v["node_state"] == NODE_STATE_FAULT for _, _, v in stop),
+                        f"after the fault: {names[:12]}; wheel frames {got}, wanted {want}"))
+        after = [v for _, n, v in node.frames[(first or 0) + len(stop):] if n == "HbFw"]
+        results.append(("smoke:fault_resets_into_boot_up",
+                        len(after) >= 2 and after[0]["nmt_state"] == HB_BOOT_UP
+                        and after[1]["nmt_state"] == HB_PRE_OPERATIONAL,
+                        f"heartbeats after the zero wheel commands: {[v['nmt_state'] for v in after[:4]]}"))
+        print(f"smoke: heartbeat median {med:.1f} ms, FwDiag.can_errors {diag and diag['can_errors']}, "
+              f"{len(stop)} zero wheel commands on the fault, then heartbeats {[v['nmt_state'] for v in after[:3]]}")
     except Exception as exc:  # the emulator died or never connected: one failed check, not a traceback
         results.append(("smoke:run", False, f"{exc}"))
     finally:
+        if os.path.exists(gdb_path):
+            os.remove(gdb_path)
         if proc.poll() is None:
             proc.terminate()
             try:

@@ -918,10 +918,14 @@ static const cfg_case_t CFG_CASES[] = {
 };
 #define N_CFG_CASES (sizeof CFG_CASES / sizeof CFG_CASES[0])
 
-/* Every member of motion_params_t is a 4-byte fx_t or enum, so it has no padding
- * and compares word by word. */
-_Static_assert(sizeof(motion_ctrl_t) == sizeof(fx_t), "motion_ctrl_t is not 4 bytes");
+/* Every member of motion_params_t is a 4-byte fx_t, or the enum ctrl in a word
+ * of its own (4 bytes on the host; 1 byte and 3 of padding on arm-none-eabi,
+ * whose ABI has short enums), so it compares word by word once the ctrl word
+ * holds the enum's value alone. */
 _Static_assert(sizeof(motion_params_t) % sizeof(fx_t) == 0, "motion_params_t has padding");
+_Static_assert(offsetof(motion_params_t, ctrl) % sizeof(fx_t) == 0 &&
+                   offsetof(motion_params_t, dt) == offsetof(motion_params_t, ctrl) + sizeof(fx_t),
+               "motion_params_t.ctrl is not a word of its own");
 #define MP_WORDS (sizeof(motion_params_t) / sizeof(fx_t))
 
 /* got must equal base with the word at byte offset off replaced by raw. */
@@ -932,6 +936,8 @@ static void assert_params_but(const char *what, const char *name, const motion_p
     int32_t have[MP_WORDS];
     memcpy(want, base, sizeof want);
     memcpy(have, got, sizeof have);
+    want[offsetof(motion_params_t, ctrl) / sizeof(fx_t)] = (int32_t)base->ctrl;
+    have[offsetof(motion_params_t, ctrl) / sizeof(fx_t)] = (int32_t)got->ctrl;
     want[off / sizeof(fx_t)] = raw;
     for (size_t w = 0; w < MP_WORDS; w++) {
         char msg[96];
@@ -2983,6 +2989,130 @@ static void test_robot_share_frames_are_never_commands(void)
     }
 }
 
+/* ---- options -> configuration (node_config_from_options, shared by every port) ------ */
+
+static void test_options_defaults_are_owmr_fw_defaults(void)
+{
+    node_options_t o;
+    node_default_options(&o);
+    node_config_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_config_from_options(&c, &o));
+    /* docs/firmware-node.md: node 1, realtime, 100 Hz, bls, T_cmd 500 ms,
+     * T_fb 200 ms = 20 periods at 100 Hz, heartbeat 100 ms, resync 1000 ms,
+     * stop-decel 40 rad/s^2, telemetry and status every rate/100 = 1 step */
+    TEST_ASSERT_EQUAL_UINT8(1u, c.node_id);
+    TEST_ASSERT_FALSE(c.lockstep);
+    TEST_ASSERT_FALSE(c.autostart);
+    TEST_ASSERT_EQUAL_UINT16(100u, c.rate_hz);
+    TEST_ASSERT_EQUAL(MOTION_CTRL_BLS, c.motion.ctrl);
+    TEST_ASSERT_EQUAL_UINT32(500u, c.cmd_timeout_ms);
+    TEST_ASSERT_EQUAL_UINT16(20u, c.fb_timeout_steps);
+    TEST_ASSERT_EQUAL_UINT32(100u, c.heartbeat_ms);
+    TEST_ASSERT_EQUAL_UINT32(1000u, c.e2e_resync_ms);
+    TEST_ASSERT_EQUAL_INT32(40 * 65536, c.stop_decel);
+    TEST_ASSERT_EQUAL_UINT16(1u, c.telemetry_every);
+    TEST_ASSERT_EQUAL_UINT16(1u, c.status_every);
+    node_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0u));
+}
+
+static void test_options_fb_timeout_rounds_up_to_periods(void)
+{
+    /* (ms, rate) -> ceil(ms * rate / 1000), at least 1, at most 65535 */
+    const struct {
+        uint32_t ms;
+        uint16_t rate;
+        uint16_t steps;
+    } cases[] = {
+        {200u, 100u, 20u},       {201u, 100u, 21u}, {1u, 1u, 1u},    {1u, 1000u, 1u},
+        {50u, 250u, 13u},        {999u, 1u, 1u},    {1001u, 1u, 2u}, {3600000u, 1000u, 65535u},
+        {65535u, 1000u, 65535u}, {65u, 1000u, 65u},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        node_options_t o;
+        node_default_options(&o);
+        o.fb_timeout_ms = cases[k].ms;
+        o.rate_hz = cases[k].rate;
+        node_config_t c;
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_config_from_options(&c, &o));
+        TEST_ASSERT_EQUAL_UINT16(cases[k].steps, c.fb_timeout_steps);
+    }
+}
+
+static void test_options_per_rate_decimation_defaults(void)
+{
+    /* -1: max(1, rate / 100); an explicit value is kept (telemetry 0 = off) */
+    const uint16_t rates[] = {1u, 99u, 100u, 199u, 200u, 250u, 1000u};
+    const uint16_t every[] = {1u, 1u, 1u, 1u, 2u, 2u, 10u};
+    for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
+        node_options_t o;
+        node_default_options(&o);
+        o.rate_hz = rates[k];
+        node_config_t c;
+        TEST_ASSERT_EQUAL_INT(FW_OK, node_config_from_options(&c, &o));
+        TEST_ASSERT_EQUAL_UINT16(every[k], c.status_every);
+        TEST_ASSERT_EQUAL_UINT16(every[k], c.telemetry_every);
+    }
+    node_options_t o;
+    node_default_options(&o);
+    o.rate_hz = 1000u;
+    o.telemetry_every = 0;
+    o.status_every = 7;
+    node_config_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_config_from_options(&c, &o));
+    TEST_ASSERT_EQUAL_UINT16(0u, c.telemetry_every);
+    TEST_ASSERT_EQUAL_UINT16(7u, c.status_every);
+}
+
+static void test_options_out_of_range_refused(void)
+{
+    node_options_t good;
+    node_default_options(&good);
+    node_options_t bad[18];
+    for (size_t k = 0; k < 18u; k++) {
+        bad[k] = good;
+    }
+    bad[0].node_id = 0u;
+    bad[1].node_id = 16u;
+    bad[2].rate_hz = 0u;
+    bad[3].rate_hz = 1001u;
+    bad[4].controller = MOTION_CTRL_COUNT;
+    bad[5].cmd_timeout_ms = 0u;
+    bad[6].cmd_timeout_ms = 3600001u;
+    bad[7].fb_timeout_ms = 0u;
+    bad[8].fb_timeout_ms = 3600001u;
+    bad[9].heartbeat_ms = 0u;
+    bad[10].heartbeat_ms = 65536u;
+    bad[11].e2e_resync_ms = 3600001u;
+    bad[12].stop_decel = 0;
+    bad[13].stop_decel = FX(1000.0) + 1;
+    bad[14].telemetry_every = -2;
+    bad[15].telemetry_every = 1001;
+    bad[16].status_every = 0;
+    bad[17].status_every = 1001;
+    for (size_t k = 0; k < 18u; k++) {
+        node_config_t c;
+        memset(&c, 0xA5, sizeof c);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(FW_EINVAL, node_config_from_options(&c, &bad[k]),
+                                      "an out-of-range option was accepted");
+        TEST_ASSERT_EQUAL_HEX8(0xA5u, c.node_id); /* untouched */
+    }
+    /* the edges themselves are accepted */
+    node_options_t edge = good;
+    edge.node_id = 15u;
+    edge.rate_hz = 1000u;
+    edge.cmd_timeout_ms = 3600000u;
+    edge.heartbeat_ms = 65535u;
+    edge.e2e_resync_ms = 0u;
+    edge.stop_decel = FX(1000.0);
+    edge.telemetry_every = 1000;
+    edge.status_every = 1000;
+    node_config_t c;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_config_from_options(&c, &edge));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_config_from_options(NULL, &edge));
+    TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_config_from_options(&c, NULL));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3056,5 +3186,9 @@ int main(void)
     RUN_TEST(test_frames_of_robot_1_are_ignored_by_node_15);
     RUN_TEST(test_nmt_for_other_nodes_is_ignored_and_broadcast_reaches_node_1);
     RUN_TEST(test_robot_share_frames_are_never_commands);
+    RUN_TEST(test_options_defaults_are_owmr_fw_defaults);
+    RUN_TEST(test_options_fb_timeout_rounds_up_to_periods);
+    RUN_TEST(test_options_per_rate_decimation_defaults);
+    RUN_TEST(test_options_out_of_range_refused);
     return UNITY_END();
 }
