@@ -111,6 +111,9 @@ $(FW_ELF): $(FW_COMMON_OBJ) $(FW_BXCAN_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32
 $(FW_SLCAN_ELF): $(FW_COMMON_OBJ) $(FW_SLCAN_OBJ) $(TGT_CORE_LIB) $(FW_PORT_DIR)/stm32f4.ld
 	$(call FW_LINK,$(FW_COMMON_OBJ) $(FW_SLCAN_OBJ))
 
+# tests/tools/test_mcu.py boots the serial-line image; the PIL tools boot it too.
+PYTEST_DEPS += $(FW_SLCAN_ELF)
+
 firmware: $(FW_ELF) $(FW_SLCAN_ELF) | setup-venv
 	@$(TGT_TOOL) size --elf $(FW_ELF) --core $(TGT_CORE_LIB) --map $(TGT_DIR)/owmr-fw.map \
 	  --instance motion --callgraph $(TGT_CORE_CI) --indirect $(MOTION_TABLE_FNS)
