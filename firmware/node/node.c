@@ -461,8 +461,8 @@ void node_default_options(node_options_t *o)
 
 static bool options_valid(const node_options_t *o)
 {
-    return o->node_id >= OWMR_NODE_ID_MIN && o->node_id <= OWMR_NODE_ID_MAX &&
-           o->rate_hz >= 1u && o->rate_hz <= 1000u &&
+    return o->node_id >= OWMR_NODE_ID_MIN && o->node_id <= OWMR_NODE_ID_MAX && o->rate_hz >= 1u &&
+           o->rate_hz <= 1000u &&
            (o->controller == MOTION_CTRL_BLS || o->controller == MOTION_CTRL_PID) &&
            o->cmd_timeout_ms >= 1u && o->cmd_timeout_ms <= NODE_OPT_TIMEOUT_MAX_MS &&
            o->fb_timeout_ms >= 1u && o->fb_timeout_ms <= NODE_OPT_TIMEOUT_MAX_MS &&
@@ -470,7 +470,8 @@ static bool options_valid(const node_options_t *o)
            o->e2e_resync_ms <= NODE_OPT_TIMEOUT_MAX_MS && o->stop_decel > 0 &&
            o->stop_decel <= NODE_OPT_STOP_DECEL_MAX && o->telemetry_every >= -1 &&
            o->telemetry_every <= NODE_OPT_EVERY_MAX &&
-           (o->status_every == -1 || (o->status_every >= 1 && o->status_every <= NODE_OPT_EVERY_MAX));
+           (o->status_every == -1 ||
+            (o->status_every >= 1 && o->status_every <= NODE_OPT_EVERY_MAX));
 }
 
 int node_config_from_options(node_config_t *c, const node_options_t *o)

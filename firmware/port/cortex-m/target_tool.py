@@ -654,7 +654,10 @@ class GdbStub:
                 time.sleep(0.05)
         self.sock.settimeout(timeout)
         self.buf = b""
-        self.sock.sendall(b"\x03")  # halt
+        # Halt (qemu may already have stopped the CPU on the connection, and then ignores
+        # the interrupt byte), and ask why it stopped: the answer is a stop reply either way.
+        self.sock.sendall(b"\x03")
+        self._send("?")
         while not self._packet().startswith(("T", "S")):
             pass
 
@@ -673,10 +676,17 @@ class GdbStub:
                 raise SystemExit("error: gdb stub closed the connection")
             self.buf += chunk
 
-    def command(self, data):
+    def _send(self, data):
         body = data.encode()
         self.sock.sendall(b"$" + body + b"#%02x" % (sum(body) & 0xFF))
-        return self._packet()
+
+    def command(self, data):
+        """The reply to one packet; stray stop replies (of the halt above) are skipped."""
+        self._send(data)
+        while True:
+            reply = self._packet()
+            if not reply.startswith(("T", "S")):
+                return reply
 
     def set_pc(self, pc):
         """Writes the program counter (r15) of the halted CPU."""
