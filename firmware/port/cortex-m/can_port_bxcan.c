@@ -11,7 +11,9 @@
  * error passive, bus-off and the return from bus-off are reported as such.
  * Without a bus (no transceiver) leaving initialisation mode times out; the
  * port keeps polling MSR.INAK and starts sending once the controller has
- * joined the bus.
+ * joined the bus. A controller that does not even enter initialisation mode
+ * (no clock; qemu, which has no bxCAN) leaves the port off the bus for good:
+ * every frame is FW_EPERM, and the node runs on without a bus.
  */
 #include "can_port.h"
 
@@ -31,6 +33,7 @@
 const char can_port_name[] = "bxcan";
 
 static bxcan_t can;
+static uint8_t ready; /* controller set up: init mode acknowledged, filters written */
 static hal_can_frame_t rxq[RX_QUEUE];
 static volatile uint32_t rxq_head; /* written by the interrupts */
 static uint32_t rxq_tail;
@@ -99,8 +102,9 @@ int can_port_init(const can_port_config_t *cfg)
         rc = set_filters(cfg->ids, cfg->n_ids);
     }
     if (rc != FW_OK) {
-        return rc;
+        return rc; /* no controller answering (no clock, or an emulator without bxCAN) */
     }
+    ready = 1u;
     can.regs->IER = BXCAN_IER_FMPIE0 | BXCAN_IER_FMPIE1;
     nvic_set_priority(BXCAN_RX0_IRQN, CAN_IRQ_PRIORITY);
     nvic_set_priority(BXCAN_RX1_IRQN, CAN_IRQ_PRIORITY);
@@ -112,6 +116,9 @@ int can_port_init(const can_port_config_t *cfg)
 
 int can_port_send(const hal_can_frame_t *f)
 {
+    if (!ready) {
+        return FW_EPERM;
+    }
     const int rc = hal_can_send(&can, f, NULL);
     if (rc == FW_EIO) {
         return FW_EPERM; /* bus-off: not on the bus until it recovers */
@@ -131,7 +138,7 @@ int can_port_recv(hal_can_frame_t *f)
 
 void can_port_poll(void)
 {
-    if (can.regs == NULL) {
+    if (!ready) {
         return;
     }
     if (!can.started && (can.regs->MSR & BXCAN_MSR_INAK) == 0u) {
