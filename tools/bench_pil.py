@@ -11,7 +11,10 @@ rounds:
   alone (the long run's extra simulated seconds over its extra wall time);
 - the ratio of the PIL speed to the posix speed;
 - frames per second through the serial line (slcan) in the long PIL run, as the
-  link's own counters give them, in both directions.
+  link's own counters give them, in both directions;
+- the most the serial line carries to the MCU: frames of an identifier the node
+  ignores, sent onto the bus for --flood seconds faster than the line takes
+  them, counted as the serial interface writes them into the line.
 """
 
 import argparse
@@ -24,7 +27,9 @@ import time
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
-from owmr import paths, scenario  # noqa: E402
+from owmr import paths, pil, scenario  # noqa: E402
+from owmr.bus import open_socketcan  # noqa: E402
+from owmr.procs import ProcessGroup  # noqa: E402
 from owmr.progress import Progress  # noqa: E402
 from owmr.run import run_scenario  # noqa: E402
 
@@ -47,11 +52,60 @@ def link_rate(out):
     return to_mcu / wall, from_mcu / wall
 
 
+# An identifier no node of the protocol uses, so the MCU decodes and drops every flood frame.
+FLOOD_ID = 0x7FE
+
+
+def flood(channel, seconds, out):
+    """Frames per second the serial line takes towards an idle MCU."""
+    import can
+
+    with ProcessGroup(out) as group:
+        group.start("firmware", pil.command(channel, ["--mode", "lockstep"], out))
+        deadline = time.monotonic() + 60.0
+        name = None
+        while name is None:
+            group.check_alive("firmware")
+            if time.monotonic() > deadline:
+                raise SystemExit("bench-pil: the emulated MCU did not come up within 60 s")
+            time.sleep(0.1)
+            with open(group.log_path("firmware")) as f:
+                m = re.search(r" as (\S+), routed", f.read())
+            name = m.group(1) if m else None
+        stats = f"/sys/class/net/{name}/statistics/tx_packets"
+
+        def written():
+            with open(stats) as f:
+                return int(f.read())
+
+        bus = open_socketcan(channel)
+        try:
+            msg = can.Message(arbitration_id=FLOOD_ID, data=bytes(8), is_extended_id=False)
+            # Fill the line's queue first, then count what it writes while it stays full.
+            t_fill = time.monotonic() + 1.0
+            while time.monotonic() < t_fill:
+                try:
+                    bus.send(msg)
+                except can.CanOperationError:
+                    time.sleep(0.001)
+            base, t0 = written(), time.monotonic()
+            while time.monotonic() - t0 < seconds:
+                try:
+                    bus.send(msg)
+                except can.CanOperationError:
+                    time.sleep(0.001)  # the bus's queue is full: the line is the bottleneck
+            group.check_alive("firmware")
+            return (written() - base) / (time.monotonic() - t0)
+        finally:
+            bus.shutdown()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--short", type=float, default=1.0, help="simulated seconds of the short run")
     ap.add_argument("--long", type=float, default=8.0, help="simulated seconds of the long run")
+    ap.add_argument("--flood", type=float, default=5.0, help="seconds of the throughput measurement (0: none)")
     ap.add_argument("--out", default=os.path.join("out", "bench-pil"))
     args = ap.parse_args()
     if not 0 < args.short < args.long or args.rounds < 1:
@@ -91,6 +145,10 @@ def main():
         from_mcu = statistics.median(r[1] for r in rates)
         print(f"serial line (slcan) in the {args.long:g} s PIL run: {to_mcu:.0f} frames/s to the MCU, "
               f"{from_mcu:.0f} frames/s from it, {to_mcu + from_mcu:.0f} in all")
+    if args.flood > 0:
+        rate = flood(channel, args.flood, os.path.join(args.out, "flood"))
+        print(f"serial line (slcan) at its fastest: {rate:.0f} frames/s to an idle MCU "
+              f"(8-byte frames of id 0x{FLOOD_ID:X} for {args.flood:g} s)")
     return 0
 
 
