@@ -130,3 +130,12 @@ def test_run_refuses_pil_for_a_map_scenario():
     r = subprocess.run([sys.executable, "-m", "owmr.cli", "run", paths.scenario("warehouse_static.yaml"),
                         "--firmware", "pil"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--firmware pil" in r.stderr, r.stderr
+
+
+def test_run_without_qemu_says_so_before_anything_starts(tmp_path):
+    env = dict(os.environ, PATH=str(tmp_path))  # no qemu-system-arm on it
+    r = subprocess.run([sys.executable, "-m", "owmr.cli", "run", paths.scenario("point_to_point.yaml"),
+                        "--firmware", "pil", "--channel", "vcan0", "--out", str(tmp_path / "run")],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode != 0 and "qemu-system-arm is not installed" in r.stderr, r.stderr
+    assert not (tmp_path / "run").exists(), "the run started before it found qemu missing"

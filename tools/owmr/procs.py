@@ -59,6 +59,9 @@ def firmware_command(sc, channel, firmware="posix", workdir=None):
 def require_firmware(firmware):
     """OwmrError when the chosen firmware is not built."""
     if firmware == "pil":
+        from . import mcu
+
+        mcu.require_qemu()
         if not os.path.isfile(paths.firmware_slcan_elf()):
             raise OwmrError(f"{paths.firmware_slcan_elf()} is not built: run `make firmware`")
     else:
