@@ -64,7 +64,8 @@ int can_port_recv(hal_can_frame_t *f);
 /** Moves data between the hardware and the queues; call every loop. */
 void can_port_poll(void);
 
-/** Non-zero while the transport still has output to move (the loop must not sleep). */
+/** Non-zero while the transport has output to move or input not yet taken (the loop must not
+ * sleep). */
 int can_port_busy(void);
 
 /** Fills *ev and clears it. */

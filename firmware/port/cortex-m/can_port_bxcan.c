@@ -169,7 +169,7 @@ void can_port_poll(void)
 
 int can_port_busy(void)
 {
-    return 0;
+    return rxq_head != rxq_tail; /* frames the loop has not taken yet */
 }
 
 void can_port_take_events(can_port_events_t *ev)

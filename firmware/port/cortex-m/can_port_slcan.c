@@ -115,7 +115,8 @@ void can_port_poll(void)
 
 int can_port_busy(void)
 {
-    return usart1_tx_pending() != 0u;
+    /* Output to move, or input the decoder left in the ring because the frame queue was full. */
+    return usart1_tx_pending() != 0u || usart1_rx_pending() != 0u || rxq_head != rxq_tail;
 }
 
 void can_port_take_events(can_port_events_t *ev)

@@ -97,6 +97,11 @@ size_t usart1_tx_pending(void)
     return tx_head - tx_tail;
 }
 
+size_t usart1_rx_pending(void)
+{
+    return rx_head - rx_tail;
+}
+
 uint32_t usart1_take_rx_lost(void)
 {
     const uint32_t now = rx_lost;

@@ -38,6 +38,9 @@ void usart1_poll_tx(void);
 /** Bytes still queued for transmission. */
 size_t usart1_tx_pending(void);
 
+/** Received bytes not yet taken by usart1_read(). */
+size_t usart1_rx_pending(void);
+
 /** Received bytes lost (ring full or hardware overrun) since the last call. */
 uint32_t usart1_take_rx_lost(void);
 
