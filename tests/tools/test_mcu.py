@@ -181,17 +181,40 @@ def test_slcan_lines():
 
 # ---- the image booted with a blob --------------------------------------------------------------
 
+def target_tool():
+    """firmware/port/cortex-m/target_tool.py, for its gdb stub client."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "target_tool", os.path.join(paths.ROOT, "firmware", "port", "cortex-m", "target_tool.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def symbol(elf, name):
+    out = subprocess.run(["arm-none-eabi-nm", elf], capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        fields = line.split()
+        if len(fields) == 3 and fields[2] == name:
+            return int(fields[0], 16)
+    raise AssertionError(f"no symbol {name} in {elf}")
+
+
 class Booted:
-    """The serial-line image on qemu with BLOB as its boot configuration, its channel opened."""
+    """The serial-line image on qemu with BLOB as its boot configuration, its channel opened;
+    its gdb stub on a socket beside it."""
 
     def __init__(self, folder, blob):
         mcu.require_qemu()
-        elf = paths.firmware_slcan_elf()
+        elf = self.elf = paths.firmware_slcan_elf()
         assert os.path.exists(elf), f"{elf} missing: make firmware"
         cfg = folder / "cfg.bin"
         cfg.write_bytes(blob)
         self.link = mcu.SerialLink(str(folder / "usart1.sock"))
-        self.proc = subprocess.Popen(mcu.qemu_argv(elf, str(cfg), f"socket,path={self.link.path}"),
+        self.gdb_path = str(folder / "gdb.sock")
+        self.proc = subprocess.Popen(mcu.qemu_argv(elf, str(cfg), f"socket,path={self.link.path}")
+                                     + ["-gdb", f"unix:{self.gdb_path},server=on,wait=off"],
                                      stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                      stderr=subprocess.DEVNULL, start_new_session=True)
         self.link.accept(20)
@@ -207,10 +230,24 @@ class Booted:
                 out.append(parsed)
         return out
 
+    def boot_config_status(self):
+        """The image's owmr_boot_config (boot_config_status_t), read through the gdb stub."""
+        with self.link.reading():
+            gdb = target_tool().GdbStub(self.gdb_path)
+            try:
+                return gdb.read_word(symbol(self.elf, "owmr_boot_config")) & 0xFF
+            finally:
+                gdb.resume()
+                gdb.close()
+
     def close(self):
         self.proc.kill()
         self.proc.wait()
         self.link.close()
+
+
+# boot_config.h's boot_config_status_t
+BOOT_CONFIG_OK, BOOT_CONFIG_NONE, BOOT_CONFIG_BAD_LAYOUT, BOOT_CONFIG_CRC, BOOT_CONFIG_RANGE = range(5)
 
 
 def test_image_takes_its_options_from_the_blob(tmp_path):
@@ -230,17 +267,32 @@ def test_image_takes_its_options_from_the_blob(tmp_path):
         status = dict(answer)["FwStatus"]
         assert status["lockstep"] == 1 and status["node_state"] == 2
         assert all(v["sync_counter"] == 1 for n, v in answer if n.startswith("WheelCmd"))
+        assert m.boot_config_status() == BOOT_CONFIG_OK
     finally:
         m.close()
 
 
-def test_image_with_a_corrupt_blob_boots_with_the_defaults(tmp_path):
-    blob = bytearray(mcu.config_blob(["--node-id", "2", "--mode", "lockstep", "--autostart"]))
-    blob[9] ^= 0x01  # lockstep -> realtime: the CRC no longer matches
-    m = Booted(tmp_path, bytes(blob))
+def bad_blobs():
+    good = mcu.config_blob(["--node-id", "2", "--mode", "lockstep", "--autostart"])
+    crc = bytearray(good)
+    crc[9] ^= 0x01  # lockstep -> realtime: the CRC no longer matches
+    layout = bytearray(good)
+    layout[4] = 2  # version 2, CRC made right again
+    layout[-4:] = (zlib.crc32(bytes(layout[:-4])) & 0xFFFFFFFF).to_bytes(4, "little")
+    rng = bytearray(good)
+    rng[8] = 16  # node 16
+    rng[-4:] = (zlib.crc32(bytes(rng[:-4])) & 0xFFFFFFFF).to_bytes(4, "little")
+    return [("crc", bytes(crc), BOOT_CONFIG_CRC), ("layout", bytes(layout), BOOT_CONFIG_BAD_LAYOUT),
+            ("range", bytes(rng), BOOT_CONFIG_RANGE), ("erased", b"\xff" * 42, BOOT_CONFIG_NONE)]
+
+
+@pytest.mark.parametrize("blob, status", [b[1:] for b in bad_blobs()], ids=[b[0] for b in bad_blobs()])
+def test_image_with_a_bad_blob_boots_with_the_defaults_and_says_why(tmp_path, blob, status):
+    m = Booted(tmp_path, blob)
     try:
         ids = [f for f, _ in m.frames(1.0)]
         # the defaults: node 1, realtime (it sends its own Sync)
         assert 0x701 in ids and 0x702 not in ids and protocol.SYNC_ID in ids
+        assert m.boot_config_status() == status
     finally:
         m.close()

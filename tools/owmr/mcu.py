@@ -260,6 +260,31 @@ class SerialLink:
                 self.buf = self.buf[i:]
         return out
 
+    def reading(self):
+        """A context manager that keeps reading in a thread (qemu's USART writes block the whole
+        emulator, its monitor and gdb stub too, once a few hundred bytes wait unread, since each
+        byte is a socket write of its own); yields the list the (time, line) pairs go to."""
+        import contextlib
+        import threading
+
+        @contextlib.contextmanager
+        def run():
+            got, stop = [], threading.Event()
+
+            def loop():
+                while not stop.is_set():
+                    got.extend(self.lines(0.02))
+
+            thread = threading.Thread(target=loop, daemon=True)
+            thread.start()
+            try:
+                yield got
+            finally:
+                stop.set()
+                thread.join()
+
+        return run()
+
     def close(self):
         for s in (self.conn, self.server):
             if s is not None:

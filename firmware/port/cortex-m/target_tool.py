@@ -702,6 +702,13 @@ class GdbStub:
         if reply != "OK":
             raise SystemExit(f"error: the gdb stub refused the registers: {reply!r}")
 
+    def read_word(self, addr):
+        """A 32-bit little-endian word of the target's memory."""
+        reply = self.command(f"m{addr:x},4")
+        if len(reply) != 8:
+            raise SystemExit(f"error: cannot read 0x{addr:08x} through the gdb stub: {reply!r}")
+        return int.from_bytes(bytes.fromhex(reply), "little")
+
     def resume(self):
         self.sock.sendall(b"$c#63")
 
@@ -727,7 +734,10 @@ class NodeOnLine:
         self.replies = []   # b"\r" / b"\a" lines
 
     def pump(self, seconds, mcu):
-        for now, line in self.link.lines(seconds):
+        self.feed(self.link.lines(seconds), mcu)
+
+    def feed(self, lines, mcu):
+        for now, line in lines:
             body = line[:-1]
             if body == b"":
                 self.replies.append(line)
@@ -832,10 +842,12 @@ def cmd_smoke(args):
         wheels = ("WheelCmd1", "WheelCmd2", "WheelCmd3", "WheelCmd4")
         before = {w: node.last(w) for w in wheels}
         node.clear()
-        gdb = GdbStub(gdb_path)
-        gdb.set_pc(FAULT_PC)
-        gdb.resume()
-        gdb.close()
+        with link.reading() as lines:
+            gdb = GdbStub(gdb_path)
+            gdb.set_pc(FAULT_PC)
+            gdb.resume()
+            gdb.close()
+        node.feed(lines, mcu)
         node.pump(1.0, mcu)
         names = [n for _, n, _ in node.frames]
         first = next((i for i, (_, n, v) in enumerate(node.frames)
