@@ -29,6 +29,7 @@ import threading
 from . import mcu, paths
 from .errors import OwmrError, UsageError
 from .progress import Progress
+from .vcan import positive_float
 
 # The on-chip flash of the STM32F405/407 (RM0090 section 3.3): 1 MiB from 0x08000000.
 FLASH_BASE = 0x08000000
@@ -78,23 +79,13 @@ def add_subparser(subparsers):
     parser.add_argument("--target", default=DEFAULT_TARGET,
                         help=f"OpenOCD's MCU script (default {DEFAULT_TARGET})")
     parser.add_argument("--serial", default=None, help="use only the probe with this USB serial number")
-    parser.add_argument("--timeout", type=_positive_float, default=DEFAULT_TIMEOUT_S,
+    parser.add_argument("--timeout", type=positive_float, default=DEFAULT_TIMEOUT_S,
                         help=f"give up after this many seconds (default {DEFAULT_TIMEOUT_S:g})")
     parser.add_argument("--config", metavar="OPTIONS", default=None,
                         help="also write these owmr-fw options (one string, e.g. \"--node-id 2 --autostart\") "
                              "as the node's boot configuration at 0x080E0000")
     parser.add_argument("--verbose", action="store_true", help="print OpenOCD's own output as it comes")
     parser.set_defaults(func=cmd_flash)
-
-
-def _positive_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
-    return value
 
 
 def default_elf():

@@ -36,7 +36,8 @@ def log(message):
     print(message, file=sys.stderr, flush=True)
 
 
-def _positive_float(text):
+def positive_float(text):
+    """argparse type: a number > 0."""
     try:
         value = float(text)
     except ValueError:
@@ -91,7 +92,7 @@ def _add_arguments(parser):
                         help=f"number of CAN interfaces, 1..{MAX_BUSES} (default 1, or the number of --keep-channel)")
     parser.add_argument("--keep-channel", action="append", default=[], type=_channel_name, metavar="NAME",
                         help="use the interface NAME as is (natively: an existing one, left in place); repeatable")
-    parser.add_argument("--timeout", type=_positive_float, metavar="S",
+    parser.add_argument("--timeout", type=positive_float, metavar="S",
                         help="kill the command (and the guest) S seconds after it started; exit 124")
     parser.add_argument("--writable", action="append", default=[], metavar="DIR",
                         help="guest only: folder mounted read-write at its own path "
