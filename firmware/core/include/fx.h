@@ -157,6 +157,25 @@ uint32_t fx_frac_q32(uint32_t n, uint32_t d);
  */
 uint32_t fx_recip_q30(uint32_t d);
 
+/**
+ * round(a k / 2^32) for a fraction k / 2^32 in [0, 1), ties toward +inf:
+ * exact, |result| <= |a|, no overflow. On cores with the DSP extension it is
+ * one AND and one SMMLAR: k is taken as a signed word, k - 2^32 when
+ * k >= 2^31, and a is then added back above the product, which SMMLAR forms
+ * in 64 bits. Elsewhere the 64-bit product.
+ */
+inline fx_t fx_scale_q32(fx_t a, uint32_t k)
+{
+#if defined(__ARM_FEATURE_DSP) && defined(__GNUC__)
+    fx_t acc = (fx_t)((uint32_t)a & (0u - (k >> 31))); /* a if k >= 2^31, else 0 */
+    fx_t r;
+    __asm__("smmlar %0, %1, %2, %3" : "=r"(r) : "r"(a), "r"(k), "r"(acc));
+    return r;
+#else
+    return (fx_t)(((int64_t)a * (int64_t)k + ((int64_t)1 << 31)) >> 32);
+#endif
+}
+
 inline fx_t fx_min(fx_t a, fx_t b)
 {
     return a < b ? a : b;
@@ -174,15 +193,15 @@ inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi)
     return m > lo ? m : lo;
 }
 
-/* Functions. Table-free except a 24-entry const seed table for sqrt. */
+/* Functions. Table-free except a 192-entry const seed table for sqrt (384 bytes). */
 fx_t fx_sqrt(fx_t a); /**< a <= 0 gives 0. Correctly rounded. */
 /** sqrt(a^2 + b^2) from a 64-bit sum, correctly rounded; saturates at FX_MAX.
  */
 fx_t fx_hypot(fx_t a, fx_t b);
 /**
  * The same from the sum of squares n = a^2 + b^2 of Q16.16 values (in LSB^2),
- * for a caller that has the sum already: round(sqrt(n)), correctly rounded,
- * saturating at FX_MAX; n above 2^63 is taken as 2^63.
+ * for a caller that has the sum already: round(sqrt(n)), correctly rounded;
+ * FX_MAX for n > 2^62 - 2^31, where the root rounds to 2^31 or more.
  */
 fx_t fx_hypot_sq(uint64_t n);
 fx_t fx_sin(fx_t a); /**< Any a; exact reduction mod pi/2 (Q46 constant). 0.501 LSB. */

@@ -38,13 +38,14 @@ void bls_default_params(bls_params_t *p, bls_channel_t ch)
     }
 }
 
-/* round(a * b * c / 2^32) for a, b in [0, 1] (Q16.16) and |c| < 2^28
- * (4096.0): a * b <= 2^32, so the triple product stays below 2^60 and the
- * result below 2^28. */
+/* round(a * b * c / 2^32) for a, b in [0, 1] (Q16.16): a * b <= 2^32, and
+ * below 2^32 it is a Q32 fraction, so the product is fx_scale_q32 (one
+ * SMMLAR on the M4); a * b = 2^32 (both 1.0) gives c. The result is at most
+ * |c|. */
 static fx_t mul3_unit(fx_t a, fx_t b, fx_t c)
 {
-    int64_t ab = (int64_t)((uint32_t)a * (uint64_t)(uint32_t)b); /* <= 2^32 */
-    return (fx_t)((ab * c + ((int64_t)1 << 31)) >> 32);          /* |.| < 2^28 */
+    uint64_t ab = (uint64_t)(uint32_t)a * (uint32_t)b; /* <= 2^32 */
+    return (ab >> 32) != 0u ? c : fx_scale_q32(c, (uint32_t)ab);
 }
 
 static fx_t sig_curve(fx_t rho)

@@ -62,12 +62,6 @@ static int clz32(uint32_t x)
 #endif
 }
 
-static int clz64(uint64_t x)
-{
-    uint32_t hi = (uint32_t)(x >> 32);
-    return hi != 0u ? clz32(hi) : 32 + clz32((uint32_t)x);
-}
-
 /* Q30 product, rounded half up. */
 static int32_t mul30(int32_t a, int32_t b)
 {
@@ -162,6 +156,7 @@ extern inline fx_t fx_mul(fx_t a, fx_t b);
 extern inline fx_t fx_min(fx_t a, fx_t b);
 extern inline fx_t fx_max(fx_t a, fx_t b);
 extern inline fx_t fx_clamp(fx_t a, fx_t lo, fx_t hi);
+extern inline fx_t fx_scale_q32(fx_t a, uint32_t k);
 
 /*
  * floor((u1 * 2^32 + u0) / v) for u1 < v (the quotient fits 32 bits), with
@@ -229,59 +224,99 @@ fx_t fx_div(fx_t a, fx_t b)
 /* ---- square root -------------------------------------------------------- */
 
 /*
- * Seeds of 1/sqrt(M) in Q1.31 for the 24 intervals M in [i/8, (i+1)/8),
- * i = 8..31, which cover M in [1, 4): 2 / (sqrt(lo) + sqrt(hi)), relative
- * error at most 2.9 %, so that after three Newton steps only the
- * fixed-point rounding (about 2^-30) remains.
+ * Seeds of sqrt(y) for the 192 intervals y in [i 2^24, (i + 1) 2^24),
+ * i = 64..255, which cover y in [2^30, 2^32): the mean of the square roots
+ * of the two ends, rounded. Each seed is within 128 of sqrt(y), so one
+ * Newton step lands on floor(sqrt(y)) or one above (the step's error is at
+ * most 128^2 / 2^16 = 0.25).
  */
-static const uint32_t rsqrt_seed[24] = {
-    2084267632u, 1971349340u, 1875009246u, 1791548762u, 1718330757u, 1653417312u,
-    1595348018u, 1542998564u, 1495487386u, 1452112166u, 1412305532u, 1375603442u,
-    1341622182u, 1310041324u, 1280590906u, 1253041652u, 1227197411u, 1202889249u,
-    1179970774u, 1158314413u, 1137808411u, 1118354393u, 1099865375u, 1082264121u,
+static const uint16_t sqrt_seed[192] = {
+    32896u, 33150u, 33402u, 33652u, 33900u, 34147u, 34392u, 34635u, 34876u, 35116u, 35354u, 35590u,
+    35825u, 36059u, 36290u, 36521u, 36750u, 36977u, 37204u, 37428u, 37652u, 37874u, 38095u, 38314u,
+    38533u, 38750u, 38966u, 39180u, 39394u, 39606u, 39818u, 40028u, 40237u, 40445u, 40652u, 40857u,
+    41062u, 41266u, 41469u, 41671u, 41871u, 42071u, 42270u, 42468u, 42665u, 42861u, 43057u, 43251u,
+    43445u, 43637u, 43829u, 44020u, 44210u, 44399u, 44588u, 44776u, 44963u, 45149u, 45334u, 45519u,
+    45703u, 45886u, 46069u, 46250u, 46431u, 46612u, 46791u, 46970u, 47148u, 47326u, 47503u, 47679u,
+    47855u, 48030u, 48204u, 48378u, 48551u, 48723u, 48895u, 49067u, 49237u, 49407u, 49577u, 49746u,
+    49914u, 50082u, 50249u, 50416u, 50582u, 50747u, 50912u, 51077u, 51241u, 51404u, 51567u, 51730u,
+    51892u, 52053u, 52214u, 52374u, 52534u, 52694u, 52853u, 53011u, 53169u, 53327u, 53484u, 53640u,
+    53797u, 53952u, 54107u, 54262u, 54417u, 54571u, 54724u, 54877u, 55030u, 55182u, 55334u, 55485u,
+    55636u, 55787u, 55937u, 56087u, 56236u, 56385u, 56534u, 56682u, 56830u, 56977u, 57124u, 57271u,
+    57417u, 57563u, 57709u, 57854u, 57999u, 58143u, 58287u, 58431u, 58574u, 58717u, 58860u, 59002u,
+    59144u, 59286u, 59427u, 59568u, 59709u, 59849u, 59989u, 60129u, 60268u, 60407u, 60546u, 60684u,
+    60822u, 60960u, 61098u, 61235u, 61372u, 61508u, 61644u, 61780u, 61916u, 62051u, 62186u, 62321u,
+    62456u, 62590u, 62724u, 62857u, 62991u, 63124u, 63256u, 63389u, 63521u, 63653u, 63785u, 63916u,
+    64047u, 64178u, 64308u, 64439u, 64569u, 64699u, 64828u, 64957u, 65086u, 65215u, 65344u, 65472u,
 };
 
-/* One Newton step x <- x (3 - M x^2) / 2 for 1/sqrt(M), M = m / 2^30, x in Q1.31. */
-static inline uint32_t rsqrt_newton(uint32_t m, uint32_t x)
+/* The largest n whose rounded square root fits in int32_t: round(sqrt(n))
+ * <= 2^31 - 1 iff n < (2^31 - 1/2)^2 = 2^62 - 2^31 + 1/4. */
+#define ISQRT_N_MAX (((uint64_t)1 << 62) - ((uint64_t)1 << 31))
+
+/*
+ * q = floor(sqrt(y)) for y in [2^30, 2^32), and *e = y - q^2 (0 <= e <= 2q):
+ * a seed from the table, one Newton step q <- (q + y / q) / 2, which is
+ * never below floor(sqrt(y)) and at most one above it (or 2^16 at the very
+ * top, taken back to 2^16 - 1 so that q^2 fits), and one exact check.
+ * Checked for every y.
+ */
+static inline uint32_t isqrt_top(uint32_t y, uint32_t *e_out)
 {
-    uint32_t x2 = (uint32_t)(((uint64_t)x * x) >> 31); /* Q.31 */
-    uint32_t t = (uint32_t)(((uint64_t)m * x2) >> 31); /* Q.30, M x^2 */
-    uint32_t u = 3221225472u - t;                      /* Q.30, 3 - M x^2 */
-    return (uint32_t)(((uint64_t)x * u) >> 31);
+    uint32_t q = sqrt_seed[(y >> 24) - 64u];
+    q = (q + y / q) >> 1;
+    q -= q >> 16; /* 2^16 -> 2^16 - 1 */
+    uint32_t e = y - q * q;
+    if (e > y) { /* wrapped: q^2 > y, one too high */
+        q--;
+        e += 2u * q + 1u;
+    }
+    *e_out = e;
+    return q;
 }
 
 /*
- * round(sqrt(n)) for n <= 2^63, exactly rounded. Normalises n, takes
- * 1/sqrt of the top 32 bits by three Newton steps (x <- x (3 - M x^2) / 2,
- * multiplications only), multiplies back, then fixes the last units with
- * exact 64-bit checks: round(sqrt(n)) = r iff r^2 - r < n <= r^2 + r. The
- * estimate is within 3 units of the result over the whole range (bit-exact
- * model of this code over 500 000 values, most of them above 2^62, where
- * the units are largest); the loops allow 6.
+ * round(sqrt(n)) for n <= ISQRT_N_MAX, exactly rounded, with two 32-bit
+ * divisions.
+ *
+ * n < 2^32: y = n 4^h in [2^30, 2^32), f = floor(sqrt(y)) / 2^h =
+ * floor(sqrt(n)), and round(sqrt(n)) = f + 1 iff n > f^2 + f (32 bits).
+ *
+ * n >= 2^32: nn = n 4^h is in [2^62, 2^64) with h >= 1 (n < 2^62), y is its
+ * top word and q = floor(sqrt(y)) with y - q^2 = e. A Newton step from
+ * q 2^16 on the whole of nn: nn - (q 2^16)^2 = e 2^32 + lo, so sqrt(nn) ~
+ * r1 = q 2^16 + t with t = (e 2^15 + lo / 2^17) / q, one 32-bit division
+ * (e 2^15 < 2^32). From below, the step overshoots by at most
+ * (2^16)^2 / (2 q 2^16) <= 1; the floors take away less than 1 + 1/q. So
+ * sqrt(nn) - 1 - 2^-15 < r1 <= sqrt(nn) + 1 (t <= 2^16, and 2^16 is taken
+ * back to 2^16 - 1 so that r1 cannot wrap, which keeps the lower bound).
+ * With h >= 1, r = floor(r1 / 2^h) is round(sqrt(n)) or one below it: the
+ * upper bound gives r <= floor(sqrt(n) + 1/2), and since r1 and
+ * (round(sqrt(n)) - 1) 2^h <= sqrt(nn) - 1 are integers, r1 is not below the
+ * latter. One exact 64-bit check settles it: r is too low iff n > r^2 + r.
+ * Checked against the previous square root (Newton steps on 1/sqrt) over
+ * every n < 2^27, every n within 2^24 of 2^32 and 3e7 of ISQRT_N_MAX, 3e8
+ * random n of every size and 1.5e9 n within 2 of r^2 and r^2 +- r.
  */
 static inline uint32_t isqrt64_round(uint64_t n)
 {
-    if (n == 0u) {
-        return 0u;
+    uint32_t hi = (uint32_t)(n >> 32);
+    uint32_t lo = (uint32_t)n;
+    uint32_t e;
+    if (hi == 0u) {
+        if (lo == 0u) {
+            return 0u;
+        }
+        int s = clz32(lo) & ~1;
+        uint32_t f = isqrt_top(lo << s, &e) >> (s / 2);
+        return lo > f * f + f ? f + 1u : f; /* f^2 + f < 2^32 */
     }
-    int s = clz64(n) & ~1;
-    uint32_t m = (uint32_t)((n << s) >> 32); /* M = m / 2^30 in [1, 4) */
-    uint32_t x = rsqrt_seed[(m >> 27) - 8u];
-    x = rsqrt_newton(m, rsqrt_newton(m, rsqrt_newton(m, x)));
-    /* sqrt(M) in Q.61 is below 2^62: its top 32 bits, shifted by s/2, are
-     * floor(sqrt(n)) to within a few units, and the exact checks settle it. */
-    uint32_t r = (uint32_t)(((uint64_t)m * x) >> 30) >> (s / 2);
-    /* d = n - r^2, exact: |d| < 2^36 for r within a few units of sqrt(n). */
-    int64_t d = (int64_t)(n - (uint64_t)r * r);
-    for (int i = 0; i < 6 && d > (int64_t)r; i++) { /* r^2 + r < n */
-        d -= 2 * (int64_t)r + 1;
-        r++;
-    }
-    for (int i = 0; i < 6 && d <= -(int64_t)r; i++) { /* r^2 - r >= n */
-        r--;
-        d += 2 * (int64_t)r + 1;
-    }
-    return r;
+    int s = clz32(hi) & ~1; /* 2..30 */
+    uint32_t q = isqrt_top((hi << s) | (lo >> (32 - s)), &e);
+    uint32_t t = ((e << 15) + ((lo << s) >> 17)) / q;
+    t -= t >> 16; /* 2^16 -> 2^16 - 1 */
+    uint32_t r = ((q << 16) + t) >> (s / 2);
+    int64_t d = (int64_t)(n - (uint64_t)r * r); /* |d| < 2^33 */
+    return d > (int64_t)r ? r + 1u : r;
 }
 
 fx_t fx_sqrt(fx_t a)
@@ -289,20 +324,22 @@ fx_t fx_sqrt(fx_t a)
     if (a <= 0) {
         return 0;
     }
-    return (fx_t)isqrt64_round((uint64_t)a << FX_FRAC_BITS);
+    return (fx_t)isqrt64_round((uint64_t)a << FX_FRAC_BITS); /* < 2^47 */
 }
 
 fx_t fx_hypot(fx_t a, fx_t b)
 {
-    uint64_t ua = mag32(a);
-    uint64_t ub = mag32(b);
-    return fx_hypot_sq(ua * ua + ub * ub); /* sum <= 2^63 */
+    /* a^2 + b^2 <= 2^63: each square is a non-negative int64_t, the sum is
+     * exact in uint64_t. */
+    return fx_hypot_sq((uint64_t)((int64_t)a * a) + (uint64_t)((int64_t)b * b));
 }
 
 fx_t fx_hypot_sq(uint64_t n)
 {
-    uint32_t r = isqrt64_round(n > ((uint64_t)1 << 63) ? (uint64_t)1 << 63 : n);
-    return r > (uint32_t)INT32_MAX ? FX_MAX : (fx_t)r;
+    if (n > ISQRT_N_MAX) {
+        return FX_MAX; /* round(sqrt(n)) >= 2^31 */
+    }
+    return (fx_t)isqrt64_round(n);
 }
 
 /* ---- reciprocal --------------------------------------------------------- */
@@ -342,13 +379,21 @@ uint32_t fx_recip_q30(uint32_t d)
  * is off by one at a boundary); r in Q30, returns k mod 4. The product
  * k * (pi/2) is exact to 2^-47 per unit of k, so r is good to 2^-31 over
  * the whole Q16.16 range (|k| <= 21000).
+ *
+ * r = round(r46 / 2^16) for r46 = |a| 2^30 - k PIO2_Q46 is formed in 32
+ * bits: with PIO2_Q46 = H 2^16 + L, r = |a| 2^14 - k H + floor((2^15 - k L)
+ * / 2^16) exactly (k L < 2^27). The first two terms wrap modulo 2^32, but r
+ * itself fits in int32_t, so the wrapped sum is r.
  */
+#define PIO2_Q46_HI ((uint32_t)(PIO2_Q46 >> 16))   /* 1686629713 */
+#define PIO2_Q46_LO ((int32_t)(PIO2_Q46 & 0xFFFF)) /* 4276 */
 static uint32_t reduce_pio2(fx_t a, int32_t *r30)
 {
-    int64_t ua = (int64_t)mag32(a);
-    int64_t k = (ua * TWO_OVER_PI_Q30 + (Q46_ONE >> 1)) >> 46;
-    int64_t r46 = ua * ((int64_t)1 << 30) - k * PIO2_Q46;
-    *r30 = (int32_t)((r46 + (1 << 15)) >> 16);
+    uint32_t ua = mag32(a);
+    int32_t k = (int32_t)(((int64_t)ua * TWO_OVER_PI_Q30 + (Q46_ONE >> 1)) >> 46);
+    uint32_t r =
+        (ua << 14) - (uint32_t)k * PIO2_Q46_HI + (uint32_t)((32768 - k * PIO2_Q46_LO) >> 16);
+    *r30 = (int32_t)r;
     return (uint32_t)k & 3u;
 }
 
@@ -501,13 +546,20 @@ fx_t fx_atan2(fx_t y, fx_t x)
  * exp(a) = m * 2^(k - 30) with m = exp(r) in Q30, |r| <= ln2/2 + a hair.
  * Valid for the a the callers pass (|a| < 2^24). Near-minimax degree 6,
  * |error| <= 3e-9 relative.
+ *
+ * r = round(r46 / 2^16) for r46 = a 2^30 - k LN2_Q46 is formed in 32 bits
+ * as in reduce_pio2: with LN2_Q46 = H 2^16 + L, r = a 2^14 - k H +
+ * floor((2^15 - k L) / 2^16) exactly (|k| <= 370, so |k L| < 2^25); the
+ * first two terms wrap modulo 2^32 and r fits in int32_t.
  */
-static uint32_t exp_parts(fx_t a, int32_t *k_out)
+#define LN2_Q46_HI ((uint32_t)(LN2_Q46 >> 16))   /* 744261117 */
+#define LN2_Q46_LO ((int32_t)(LN2_Q46 & 0xFFFF)) /* 62580 */
+static inline uint32_t exp_parts(fx_t a, int32_t *k_out)
 {
-    int64_t k = ((int64_t)a * INV_LN2_Q30 + (Q46_ONE >> 1)) >> 46;
-    int64_t r46 = (int64_t)a * ((int64_t)1 << 30) - k * LN2_Q46;
-    int32_t r = (int32_t)((r46 + (1 << 15)) >> 16);
-    int32_t r4 = 4 * r;
+    int32_t k = (int32_t)(((int64_t)a * INV_LN2_Q30 + (Q46_ONE >> 1)) >> 46);
+    uint32_t rw = (uint32_t)a * 16384u - (uint32_t)k * LN2_Q46_HI +
+                  (uint32_t)((32768 - k * LN2_Q46_LO) >> 16);
+    int32_t r4 = (int32_t)(rw * 4u); /* 4 r: |r| < 2^29 */
     int32_t p = 1499102;
     p = 8993245 + mulhr(p, r4);
     p = 44738511 + mulhr(p, r4);
@@ -515,7 +567,7 @@ static uint32_t exp_parts(fx_t a, int32_t *k_out)
     p = 536870935 + mulhr(p, r4);
     p = 1073741866 + mulhr(p, r4);
     p = 1073741824 + mulhr(p, r4);
-    *k_out = (int32_t)k;
+    *k_out = k;
     return (uint32_t)p;
 }
 

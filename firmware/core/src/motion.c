@@ -54,8 +54,7 @@ static inline fx_t dot_unit(fx_t a, fx_t c, fx_t b, fx_t d)
 
 static inline uint64_t sq(fx_t a)
 {
-    uint64_t u = a < 0 ? 0u - (uint64_t)(int64_t)a : (uint64_t)a;
-    return u * u; /* <= 2^62 */
+    return (uint64_t)((int64_t)a * a); /* <= 2^62 */
 }
 
 static inline uint64_t norm2(fx_t a, fx_t b)
@@ -67,12 +66,6 @@ static inline uint64_t norm2(fx_t a, fx_t b)
 static uint32_t ratio_q32(fx_t num, fx_t den)
 {
     return fx_frac_q32((uint32_t)num, (uint32_t)den);
-}
-
-/* round(a * k / 2^32) for k < 2^32: |result| <= |a|, no overflow. */
-static inline fx_t scale_q32(fx_t a, uint32_t k)
-{
-    return (fx_t)(((int64_t)a * (int64_t)k + ((int64_t)1 << 31)) >> 32);
 }
 
 static void bls_ctrl_reset(motion_t *m)
@@ -257,13 +250,13 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     fx_t vx = 0;
     fx_t vy = 0;
     if (in.dist > 0 && s > 0) {
-        /* k = s / d in Q32 (one division); |dx| <= d, so |dx k| <= s 2^32 < 2^63.
-         */
+        /* k = s / d = kh + kl / 2^32 (one division and one fraction), and
+         * round(dx k) = dx kh + round(dx kl / 2^32) exactly. |dx| <= d, so
+         * |dx kh| <= s and |dx k| <= s: nothing overflows. */
         uint32_t kh = (uint32_t)s / (uint32_t)in.dist;
         uint32_t kl = fx_frac_q32((uint32_t)s - kh * (uint32_t)in.dist, (uint32_t)in.dist);
-        int64_t k = (int64_t)(((uint64_t)kh << 32) | kl);
-        vx = (fx_t)(((int64_t)dx * k + ((int64_t)1 << 31)) >> 32);
-        vy = (fx_t)(((int64_t)dy * k + ((int64_t)1 << 31)) >> 32);
+        vx = dx * (fx_t)kh + fx_scale_q32(dx, kl);
+        vy = dy * (fx_t)kh + fx_scale_q32(dy, kl);
     }
     if (ff != NULL) {
         vx = fx_add(vx, ff->vx);
@@ -282,8 +275,8 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
         fx_t n = fx_hypot_sq(nv); /* >= v_max; ratio_q32 needs it above */
         if (n > m->p.v_max) {
             uint32_t k = ratio_q32(m->p.v_max, n);
-            vx = scale_q32(vx, k);
-            vy = scale_q32(vy, k);
+            vx = fx_scale_q32(vx, k);
+            vy = fx_scale_q32(vy, k);
         }
         flags |= MOTION_FLAG_VEL_LIMIT;
     }
@@ -300,8 +293,8 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
         fx_t n = fx_hypot_sq(nd);
         if (n > m->dv_max) {
             uint32_t k = ratio_q32(m->dv_max, n);
-            vx = fx_add(m->prev_cmd.vx, scale_q32(ddx, k));
-            vy = fx_add(m->prev_cmd.vy, scale_q32(ddy, k));
+            vx = fx_add(m->prev_cmd.vx, fx_scale_q32(ddx, k));
+            vy = fx_add(m->prev_cmd.vy, fx_scale_q32(ddy, k));
         }
         flags |= MOTION_FLAG_ACC_LIMIT;
     }
@@ -341,13 +334,13 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     if (wmax > m->p.wheel_max) {
         uint32_t k = ratio_q32(m->p.wheel_max, wmax);
         for (int i = 0; i < KIN_NUM_WHEELS; i++) {
-            wheels[i] = scale_q32(wheels[i], k);
+            wheels[i] = fx_scale_q32(wheels[i], k);
         }
-        vx = scale_q32(vx, k);
-        vy = scale_q32(vy, k);
-        w = scale_q32(w, k);
-        bx = scale_q32(bx, k);
-        by = scale_q32(by, k);
+        vx = fx_scale_q32(vx, k);
+        vy = fx_scale_q32(vy, k);
+        w = fx_scale_q32(w, k);
+        bx = fx_scale_q32(bx, k);
+        by = fx_scale_q32(by, k);
         flags |= MOTION_FLAG_WHEEL_SCALE;
     }
 

@@ -70,13 +70,14 @@ static void note(worst_t *w, fx_t got, double ref, int32_t a, int32_t b)
 static void assert_bound(const worst_t *w, int bound_mlsb, const char *what)
 {
     char msg[128];
-    snprintf(msg, sizeof msg, "%s: %.5f LSB at a=%ld b=%ld", what, w->worst, (long)w->a, (long)w->b);
+    snprintf(msg, sizeof msg, "%s: %.5f LSB at a=%ld b=%ld", what, w->worst, (long)w->a,
+             (long)w->b);
     TEST_ASSERT_LESS_OR_EQUAL_DOUBLE_MESSAGE((double)bound_mlsb / 1000.0 + 1e-9, w->worst, msg);
 }
 
-static const int32_t edges[] = {INT32_MIN, INT32_MIN + 1, -FX_TWO_PI, -FX_PI, -FX_HALF_PI, -FX_ONE,
-                                -FX_HALF, -1, 0, 1, FX_HALF, FX_ONE, FX_HALF_PI, FX_PI, FX_TWO_PI,
-                                INT32_MAX - 1, INT32_MAX};
+static const int32_t edges[] = {
+    INT32_MIN, INT32_MIN + 1, -FX_TWO_PI, -FX_PI, -FX_HALF_PI, -FX_ONE,       -FX_HALF, -1, 0, 1,
+    FX_HALF,   FX_ONE,        FX_HALF_PI, FX_PI,  FX_TWO_PI,   INT32_MAX - 1, INT32_MAX};
 #define NEDGES ((int)(sizeof edges / sizeof edges[0]))
 
 /* Calls f on the edges, the stride sweep and random points. */
@@ -121,7 +122,7 @@ static void test_conversions_saturate_and_round(void)
     TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_from_q(INT32_MAX, 0));
     TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_from_q(INT32_MIN, 15));
     TEST_ASSERT_EQUAL_INT32(1, fx_from_q(1, 16));
-    TEST_ASSERT_EQUAL_INT32(1, fx_from_q(1, 17));  /* 0.5 LSB rounds away from zero */
+    TEST_ASSERT_EQUAL_INT32(1, fx_from_q(1, 17)); /* 0.5 LSB rounds away from zero */
     TEST_ASSERT_EQUAL_INT32(-1, fx_from_q(-1, 17));
     TEST_ASSERT_EQUAL_INT32(0, fx_from_q(1, 18));
     TEST_ASSERT_EQUAL_INT32(-1, fx_from_q(INT32_MIN, 48)); /* -0.5 LSB */
@@ -190,14 +191,15 @@ static void test_mul_saturates_and_rounds(void)
     TEST_ASSERT_EQUAL_INT32(FX_MIN, fx_mul(FX(-200.0), FX(200.0)));
     TEST_ASSERT_EQUAL_INT32(FX(6.0), fx_mul(FX(2.0), FX(3.0)));
     TEST_ASSERT_EQUAL_INT32(FX(-0.25), fx_mul(FX(0.5), FX(-0.5)));
-    TEST_ASSERT_EQUAL_INT32(1, fx_mul(1, FX_HALF));  /* 0.5 LSB: ties toward +inf */
+    TEST_ASSERT_EQUAL_INT32(1, fx_mul(1, FX_HALF)); /* 0.5 LSB: ties toward +inf */
     TEST_ASSERT_EQUAL_INT32(0, fx_mul(-1, FX_HALF));
     TEST_ASSERT_EQUAL_INT32(0, fx_mul(1, FX_HALF - 1));
 
     worst_t w = {0};
     for (int i = 0; i < NEDGES; i++) {
         for (int j = 0; j < NEDGES; j++) {
-            note(&w, fx_mul(edges[i], edges[j]), sat(d(edges[i]) * d(edges[j])), edges[i], edges[j]);
+            note(&w, fx_mul(edges[i], edges[j]), sat(d(edges[i]) * d(edges[j])), edges[i],
+                 edges[j]);
         }
     }
     for (int i = 0; i < PAIR_POINTS; i++) {
@@ -224,14 +226,15 @@ static void test_div_guards_zero_and_saturates(void)
     TEST_ASSERT_EQUAL_INT32(0, fx_div(1, FX_MAX));
     TEST_ASSERT_EQUAL_INT32(FX(-2.5), fx_div(FX(5.0), FX(-2.0)));
     TEST_ASSERT_EQUAL_INT32(FX(1.0 / 3.0), fx_div(FX_ONE, FX(3.0)));
-    TEST_ASSERT_EQUAL_INT32(1, fx_div(1, 2 * FX_ONE));   /* 0.5 LSB: away from zero */
+    TEST_ASSERT_EQUAL_INT32(1, fx_div(1, 2 * FX_ONE)); /* 0.5 LSB: away from zero */
     TEST_ASSERT_EQUAL_INT32(-1, fx_div(-1, 2 * FX_ONE));
 
     worst_t w = {0};
     for (int i = 0; i < NEDGES; i++) {
         for (int j = 0; j < NEDGES; j++) {
             if (edges[j] != 0) {
-                note(&w, fx_div(edges[i], edges[j]), sat(d(edges[i]) / d(edges[j])), edges[i], edges[j]);
+                note(&w, fx_div(edges[i], edges[j]), sat(d(edges[i]) / d(edges[j])), edges[i],
+                     edges[j]);
             }
         }
     }
@@ -260,7 +263,7 @@ static void test_sqrt(void)
     TEST_ASSERT_EQUAL_INT32(FX(2.0), fx_sqrt(FX(4.0)));
     TEST_ASSERT_EQUAL_INT32(FX(0.5), fx_sqrt(FX(0.25)));
     TEST_ASSERT_EQUAL_INT32(FX(181.0), fx_sqrt(FX(32761.0)));
-    TEST_ASSERT_EQUAL_INT32(256, fx_sqrt(1)); /* sqrt(2^-16) = 2^-8 */
+    TEST_ASSERT_EQUAL_INT32(256, fx_sqrt(1));           /* sqrt(2^-16) = 2^-8 */
     TEST_ASSERT_EQUAL_INT32(11863283, fx_sqrt(FX_MAX)); /* 181.01933598... * 2^16 */
     worst_t w = {0};
     sweep(&w, v_sqrt);
@@ -283,12 +286,13 @@ static void test_hypot_no_overflow(void)
     TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot(FX_MAX, 0));
     TEST_ASSERT_EQUAL_INT32(FX_MAX - 1, fx_hypot(0, FX_MAX - 1));
     TEST_ASSERT_EQUAL_INT32(0, fx_hypot(0, 0));
-    TEST_ASSERT_EQUAL_INT32(1, fx_hypot(1, 1)); /* 1.414 LSB */
+    TEST_ASSERT_EQUAL_INT32(1, fx_hypot(1, 1));                               /* 1.414 LSB */
     TEST_ASSERT_EQUAL_INT32(FX(20000.0), fx_hypot(FX(12000.0), FX(16000.0))); /* 2^60 squares */
     worst_t w = {0};
     for (int i = 0; i < NEDGES; i++) {
         for (int j = 0; j < NEDGES; j++) {
-            note(&w, fx_hypot(edges[i], edges[j]), sat(hypot(d(edges[i]), d(edges[j]))), edges[i], edges[j]);
+            note(&w, fx_hypot(edges[i], edges[j]), sat(hypot(d(edges[i]), d(edges[j]))), edges[i],
+                 edges[j]);
         }
     }
     for (int i = 0; i < PAIR_POINTS; i++) {
@@ -357,7 +361,7 @@ static void test_sin_cos(void)
     assert_bound(&ws, FX_ERR_SIN_MLSB, "sin");
     assert_bound(&wc, FX_ERR_SIN_MLSB, "cos");
     TEST_ASSERT_LESS_OR_EQUAL_DOUBLE_MESSAGE((double)FX_ERR_SINCOS_Q30_PPB * 1e-9 / LSB, wq.worst,
-                                            "sincos_q30");
+                                             "sincos_q30");
 }
 
 static void test_atan2(void)
@@ -495,6 +499,7 @@ static void test_external_definitions(void)
     fx_t (*volatile min)(fx_t, fx_t) = fx_min;
     fx_t (*volatile max)(fx_t, fx_t) = fx_max;
     fx_t (*volatile clamp)(fx_t, fx_t, fx_t) = fx_clamp;
+    fx_t (*volatile scale)(fx_t, uint32_t) = fx_scale_q32;
     TEST_ASSERT_EQUAL_INT32(FX_MAX, add(FX_MAX, 1));
     TEST_ASSERT_EQUAL_INT32(FX_MIN, sub(FX_MIN, 1));
     TEST_ASSERT_EQUAL_INT32(FX_MAX, neg(FX_MIN));
@@ -503,6 +508,7 @@ static void test_external_definitions(void)
     TEST_ASSERT_EQUAL_INT32(-2, min(-2, 3));
     TEST_ASSERT_EQUAL_INT32(3, max(-2, 3));
     TEST_ASSERT_EQUAL_INT32(5, clamp(9, 1, 5));
+    TEST_ASSERT_EQUAL_INT32(-FX(1.5), scale(-FX(3.0), 0x80000000u));
 }
 
 /* round(a 2^16 / b), ties away from zero, saturated: exact in 64 bits. */
@@ -689,6 +695,97 @@ static void test_hypot_sq(void)
     }
 }
 
+/* round(a k / 2^32), ties toward +inf, in 64 bits: the reference of
+ * fx_scale_q32. */
+static fx_t scale_ref(fx_t a, uint32_t k)
+{
+    int64_t p = (int64_t)a * (int64_t)k + ((int64_t)1 << 31);
+    return (fx_t)(p >= 0 ? p / ((int64_t)1 << 32) : -((-p + ((int64_t)1 << 32) - 1) >> 32));
+}
+
+/* The Q32 scaling against the 64-bit product, on both sides of k = 2^31
+ * (where the M4 form takes k as a negative word and adds a back), at the
+ * ends of a and k, at the ties, and at random; never above |a|. */
+static void test_scale_q32_exact(void)
+{
+    TEST_ASSERT_EQUAL_INT32(0, fx_scale_q32(FX_MAX, 0u));
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_scale_q32(FX_MAX, UINT32_MAX));     /* 2^31 - 1.5 + 2^-32 */
+    TEST_ASSERT_EQUAL_INT32(FX_MIN + 1, fx_scale_q32(FX_MIN, UINT32_MAX)); /* -2^31 + 0.5 */
+    TEST_ASSERT_EQUAL_INT32(1, fx_scale_q32(1, 0x80000000u));              /* 0.5: up */
+    TEST_ASSERT_EQUAL_INT32(0, fx_scale_q32(-1, 0x80000000u));             /* -0.5: up */
+    TEST_ASSERT_EQUAL_INT32(-1, fx_scale_q32(-3, 0x80000000u));            /* -1.5: up */
+    static const int32_t as[] = {FX_MIN, FX_MIN + 1, -FX_ONE, -3, -1, 0, 1, 3, FX_ONE, FX_MAX};
+    static const uint32_t ks[] = {0u,          1u,          0x7FFFFFFFu, 0x80000000u,
+                                  0x80000001u, 0xC0000000u, 0xFFFFFFFEu, 0xFFFFFFFFu};
+    for (unsigned i = 0; i < sizeof as / sizeof as[0]; i++) {
+        for (unsigned j = 0; j < sizeof ks / sizeof ks[0]; j++) {
+            TEST_ASSERT_EQUAL_INT32(scale_ref(as[i], ks[j]), fx_scale_q32(as[i], ks[j]));
+        }
+    }
+    for (int i = 0; i < 100000; i++) {
+        int32_t a = (int32_t)rng() >> (rng() % 32u);
+        uint32_t k = rng() >> (rng() % 32u);
+        fx_t r = fx_scale_q32(a, k);
+        TEST_ASSERT_EQUAL_INT32(scale_ref(a, k), r);
+        TEST_ASSERT_TRUE((r < 0 ? -(int64_t)r : r) <= (a < 0 ? -(int64_t)a : a));
+    }
+}
+
+/* r = round(sqrt(n)) iff r^2 - r < n <= r^2 + r, or FX_MAX for n above
+ * 2^62 - 2^31 (the largest n whose root rounds below 2^31). */
+static void assert_hypot_sq_exact(uint64_t n)
+{
+    fx_t r = fx_hypot_sq(n);
+    if (n > ((uint64_t)1 << 62) - ((uint64_t)1 << 31)) {
+        TEST_ASSERT_EQUAL_INT32(FX_MAX, r);
+        return;
+    }
+    uint64_t u = (uint64_t)r;
+    TEST_ASSERT_TRUE(u * u - u < n || n == 0u);
+    TEST_ASSERT_TRUE(n <= u * u + u);
+}
+
+/* The square root's own edges: every n below 2^16 and around 2^32 (its
+ * 32-bit path and the first n with a high word), around the saturation
+ * threshold, n whose normalised top word is all ones (the Newton step on
+ * the whole value is then at its largest, 2^16, and taken back by one), the
+ * neighbourhoods r^2 and r^2 +- r where the rounding turns. */
+static void test_hypot_sq_edges(void)
+{
+    const uint64_t top = ((uint64_t)1 << 62) - ((uint64_t)1 << 31);
+    TEST_ASSERT_EQUAL_INT32(FX_MAX, fx_hypot_sq(top)); /* 2^31 - 1 */
+    TEST_ASSERT_EQUAL_INT32(FX_MAX - 1, fx_hypot_sq(top - ((uint64_t)1 << 32) + 1u));
+    TEST_ASSERT_EQUAL_INT32(65536, fx_hypot_sq((uint64_t)1 << 32));
+    TEST_ASSERT_EQUAL_INT32(65535, fx_hypot_sq(0xFFFFFFFFu - 65535u)); /* 65535^2 + 65535 */
+    TEST_ASSERT_EQUAL_INT32(65536, fx_hypot_sq(0xFFFFFFFFu - 65534u));
+    for (uint32_t n = 0; n < 65536u; n++) {
+        assert_hypot_sq_exact(n);
+    }
+    for (int i = -2000; i <= 2000; i++) {
+        assert_hypot_sq_exact((uint64_t)((int64_t)((uint64_t)1 << 32) + i));
+        assert_hypot_sq_exact((uint64_t)((int64_t)top + i));
+    }
+    for (int s = 2; s <= 62; s += 2) {
+        for (int i = 0; i < 200; i++) {
+            uint64_t nn =
+                ((uint64_t)0xFFFFFFFFu << 32) | (i < 100 ? 0xFFFFFFFFu - (uint32_t)i : rng());
+            assert_hypot_sq_exact(nn >> s);
+        }
+    }
+    for (int i = 0; i < 20000; i++) {
+        /* r of every size, or next to a power of two */
+        uint32_t b = rng() % 31u;
+        uint64_t r = (i & 1) == 0 ? (uint64_t)(rng() >> b) : ((uint64_t)1 << b) + rng() % 5u - 2u;
+        r = r > 2147483647u ? 2147483647u : r;
+        uint64_t c[3] = {r * r, r * r + r, r * r - r};
+        for (int j = 0; j < 3; j++) {
+            for (int d = -2; d <= 2; d++) {
+                assert_hypot_sq_exact(c[j] + (uint64_t)(int64_t)d);
+            }
+        }
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -711,5 +808,7 @@ int main(void)
     RUN_TEST(test_frac_q32_exact);
     RUN_TEST(test_recip_q30_bound);
     RUN_TEST(test_hypot_sq);
+    RUN_TEST(test_scale_q32_exact);
+    RUN_TEST(test_hypot_sq_edges);
     return UNITY_END();
 }
