@@ -9,12 +9,12 @@ LOOP_BINS   := $(BUILD)/host/owmr-fw $(BUILD)/host_sim/owmr-world
 SUITES += loop
 
 # One runner (one guest boot) serves the whole loop suite.
-suite-loop: $(LOOP_BINS) firmware | setup-venv
+suite-loop: $(LOOP_BINS) $(FW_SLCAN_ELF) | setup-venv
 	@$(OWMR) vcan --buses 2 --timeout 2400 -- $(PY) -m pytest -q -m bus tests/loop tests/firmware/port/posix $(call PYTEST_REPORT,loop) $(PYTEST_ARGS)
 
 # FIRMWARE=pil: the board image on an emulated STM32F405 instead of the Linux build (docs/pil.md).
 FIRMWARE ?= posix
-DEMO_FW  := $(if $(filter pil,$(FIRMWARE)),firmware,)
+DEMO_FW  := $(if $(filter pil,$(FIRMWARE)),$(FW_SLCAN_ELF),)
 
 demo: setup $(LOOP_BINS) $(DEMO_FW)
 	@$(OWMR) vcan --timeout 1800 -- $(OWMR) demo --out $(OUT)/demo --firmware $(FIRMWARE)
@@ -37,7 +37,7 @@ sweep-reference: setup $(LOOP_BINS)
 # Lockstep speed with the firmware on an emulated STM32F405 against owmr-fw, and the
 # frames per second through its serial line (docs/pil.md).
 .PHONY: bench-pil
-bench-pil: setup $(LOOP_BINS) firmware
+bench-pil: setup $(LOOP_BINS) $(FW_SLCAN_ELF)
 	@$(OWMR) vcan --timeout 3600 -- $(PY) tools/bench_pil.py --out $(OUT)/bench-pil $(BENCH_PIL_ARGS)
 
 # The world's lockstep speed and bus load for fleets of 1..16 robots (16 need 4 buses).
