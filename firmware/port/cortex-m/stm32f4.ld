@@ -8,12 +8,16 @@
  * 0x20000000 into reserved address space and faults, instead of silently
  * overwriting .data/.bss. There is no heap: no `end` symbol is defined and
  * nothing provides _sbrk, so a malloc() anywhere fails the link.
+ *
+ * The last 128 KiB sector (11, at 0x080E0000) holds the boot configuration
+ * record (boot_config.h), never code: FLASH ends before it, so an image that
+ * would reach into it fails the link.
  */
 ENTRY(Reset_Handler)
 
 MEMORY
 {
-    FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+    FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 896K
     RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
