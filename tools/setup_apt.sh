@@ -12,6 +12,9 @@ pkgs=(gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm can-uti
 pkgs+=(libpng-dev libyaml-dev)
 # `make lint` (inside `make test`): the formatting check and the static analyser.
 pkgs+=(clang-format cppcheck)
+# `make fuzz` (its short run is a suite of `make test`): libFuzzer, ASan and UBSan
+# come with clang and its runtime libraries.
+pkgs+=(clang libclang-rt-dev)
 
 # The venv needs ensurepip, which Debian ships separately.
 if ! python3 -c 'import ensurepip, venv' 2>/dev/null; then
