@@ -86,6 +86,7 @@ LAYERS := can_protocol/can_protocol.mk \
           host_runtime/host_runtime.mk \
           firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
           host_sim/lcm.mk host_sim/planner.mk host_sim/fahp.mk host_sim/world.mk host_sim/sil.mk \
+          host_sim/gateway/gateway.mk \
           tools/tools.mk tools/vcan.mk tools/mutate.mk
 include $(LAYERS)
 # Writing the image into a board (after target.mk, whose image it writes).
