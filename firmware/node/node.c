@@ -112,6 +112,7 @@ static void out_push(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data)
     if (n->out_len >= NODE_OUTBOX_LEN) {
         n->tx_drops = sat_inc(n->tx_drops);
         n->faults |= NODE_FAULT_TX_DROP;
+        n->dropped = true;
         return;
     }
     node_frame_t *f = &n->out[(n->out_head + n->out_len) % NODE_OUTBOX_LEN];
@@ -275,9 +276,18 @@ static void discard_setpoint(node_t *n)
     n->sp_latch.have_head = false;
 }
 
+/* Every state change: setpoint, pending halves and feed-forward go, and the
+ * Sync window restarts (the next Sync is taken whatever its counter). */
+static void state_changed(node_t *n)
+{
+    discard_setpoint(n);
+    n->sync_any = true;
+}
+
 static void enter_operational(node_t *n)
 {
     n->state = NODE_OPERATIONAL;
+    state_changed(n);
     n->pose_valid = false;
     n->wheel_seen = 0u;
     n->pose_age = 0u;
@@ -297,18 +307,16 @@ static void set_state(node_t *n, node_state_t s)
         enter_operational(n);
     } else {
         n->state = s;
+        state_changed(n);
     }
 }
 
 static void enter_estop(node_t *n)
 {
     if (n->state != NODE_ESTOP) {
-        if (n->state != NODE_FAULT) {
-            n->resume = n->state;
-        }
         n->state = NODE_ESTOP;
         n->faults |= NODE_FAULT_ESTOP;
-        discard_setpoint(n);
+        state_changed(n);
         n->stopping = false;
         zero_wheels(n);
         send_emcy(n, NODE_EMCY_ESTOP);
@@ -325,9 +333,8 @@ static void enter_fault(node_t *n, uint8_t bits, uint16_t code)
     if (n->state == NODE_FAULT || n->state == NODE_ESTOP) {
         return;
     }
-    n->resume = n->state;
     n->state = NODE_FAULT;
-    discard_setpoint(n);
+    state_changed(n);
     n->stopping = false;
     zero_wheels(n);
     send_emcy(n, code);
@@ -341,12 +348,9 @@ static void clear_latch(node_t *n)
     n->faults &= (uint8_t) ~(NODE_FAULT_ESTOP | NODE_FAULT_POSE_TIMEOUT | NODE_FAULT_WHEEL_TIMEOUT |
                              NODE_FAULT_CMD_TIMEOUT | NODE_FAULT_CAN_ERROR | NODE_FAULT_OVERRUN |
                              NODE_FAULT_TX_DROP);
-    const node_state_t back = (n->resume == NODE_OPERATIONAL || n->resume == NODE_STOPPED)
-                                  ? n->resume
-                                  : NODE_PRE_OPERATIONAL;
+    /* Always PRE-OPERATIONAL: driving again needs an NMT start and a new setpoint. */
     n->state = NODE_PRE_OPERATIONAL;
-    set_state(n, back);
-    discard_setpoint(n);
+    state_changed(n);
     n->stopping = false;
     motion_reset(&n->motion);
     n->driving = false;
@@ -363,10 +367,12 @@ static void reset_comm(node_t *n, uint32_t now_ms)
     send_heartbeat(n, now_ms);
     if (s == NODE_FAULT || s == NODE_ESTOP) {
         n->state = s; /* communication reset does not clear a latched fault */
+        state_changed(n);
     } else if (n->cfg.autostart) {
         enter_operational(n);
     } else {
         n->state = NODE_PRE_OPERATIONAL;
+        state_changed(n);
     }
 }
 
@@ -390,6 +396,64 @@ void node_default_config(node_config_t *c)
     c->telemetry_every = 1u;
     c->stop_decel = FX(40.0);
     motion_default_params(&c->motion);
+}
+
+/* The documented range of ConfigCmd parameter id (node.h). @return false for an unknown id. */
+static bool param_range(uint8_t id, fx_t *lo, fx_t *hi)
+{
+    switch (id) {
+    case NODE_PARAM_PID_TRANS_KP:
+    case NODE_PARAM_PID_TRANS_KI:
+    case NODE_PARAM_PID_TRANS_KD:
+    case NODE_PARAM_PID_ROT_KP:
+    case NODE_PARAM_PID_ROT_KI:
+    case NODE_PARAM_PID_ROT_KD:
+        *lo = NODE_CFG_GAIN_MIN;
+        *hi = NODE_CFG_GAIN_MAX;
+        return true;
+    case NODE_PARAM_BLS_TRANS_ALPHA:
+    case NODE_PARAM_BLS_ROT_ALPHA:
+        *lo = NODE_CFG_BLS_ALPHA_MIN;
+        *hi = NODE_CFG_BLS_ALPHA_MAX;
+        return true;
+    case NODE_PARAM_BLS_TRANS_BETA:
+    case NODE_PARAM_BLS_ROT_BETA:
+        *lo = NODE_CFG_BLS_BETA_MIN;
+        *hi = NODE_CFG_BLS_BETA_MAX;
+        return true;
+    case NODE_PARAM_BLS_TRANS_OUT_GAIN:
+    case NODE_PARAM_BLS_ROT_OUT_GAIN:
+        *lo = NODE_CFG_BLS_OUT_GAIN_MIN;
+        *hi = NODE_CFG_BLS_OUT_GAIN_MAX;
+        return true;
+    case NODE_PARAM_BLS_TRANS_ERR_NORM:
+    case NODE_PARAM_BLS_ROT_ERR_NORM:
+        *lo = NODE_CFG_BLS_ERR_NORM_MIN;
+        *hi = NODE_CFG_BLS_ERR_NORM_MAX;
+        return true;
+    case NODE_PARAM_V_MAX:
+        *lo = NODE_CFG_V_MAX_MIN;
+        *hi = NODE_CFG_V_MAX_MAX;
+        return true;
+    case NODE_PARAM_W_MAX:
+        *lo = NODE_CFG_W_MAX_MIN;
+        *hi = NODE_CFG_W_MAX_MAX;
+        return true;
+    case NODE_PARAM_A_MAX:
+        *lo = NODE_CFG_A_MAX_MIN;
+        *hi = NODE_CFG_A_MAX_MAX;
+        return true;
+    case NODE_PARAM_ALPHA_MAX:
+        *lo = NODE_CFG_ALPHA_MAX_MIN;
+        *hi = NODE_CFG_ALPHA_MAX_MAX;
+        return true;
+    case NODE_PARAM_WHEEL_MAX:
+        *lo = NODE_CFG_WHEEL_MAX_MIN;
+        *hi = NODE_CFG_WHEEL_MAX_MAX;
+        return true;
+    default:
+        return false;
+    }
 }
 
 static fx_t *param_ref(motion_params_t *p, uint8_t id)
@@ -546,7 +610,7 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
     }
     n->enabled = true;
     n->state = NODE_BOOT;
-    n->resume = NODE_PRE_OPERATIONAL;
+    n->sync_any = true;
     send_heartbeat(n, now_ms); /* boot-up: nmt_state 0 */
     n->last_diag_ms = now_ms;
     if (c->autostart) {
@@ -671,10 +735,17 @@ static void handle_nmt(node_t *n, const uint8_t *data, uint32_t now_ms)
         }
         break;
     case OWMR_NMT_COMMAND_RESET_NODE: {
-        /* The application restarts: counters, latches and the setpoint go. */
+        /* The application restarts: counters and the setpoint go. A latched
+         * FAULT/E-STOP stays (with its fault bits): only a ModeCmd reset clears it. */
         node_config_t cfg = n->cfg;
+        const node_state_t was = n->state;
+        const uint8_t faults = n->faults;
         if (node_init(n, &cfg, now_ms) != FW_OK) {
             n->faults |= NODE_FAULT_INTERNAL;
+        }
+        if (latched) {
+            n->state = was;
+            n->faults |= faults;
         }
         break;
     }
@@ -725,9 +796,17 @@ static void handle_config(node_t *n, const uint8_t *data)
         reject(n, NODE_REJ_INVALID);
         return;
     }
+    /* Parameters change only while the node cannot drive. */
+    if (n->state != NODE_PRE_OPERATIONAL && n->state != NODE_STOPPED) {
+        reject(n, NODE_REJ_INVALID);
+        return;
+    }
     motion_params_t p = n->cfg.motion;
     fx_t *ref = param_ref(&p, m.param);
-    if (ref == NULL) {
+    fx_t lo = 0;
+    fx_t hi = 0;
+    if (ref == NULL || !param_range(m.param, &lo, &hi) || (fx_t)m.value < lo ||
+        (fx_t)m.value > hi) {
         reject(n, NODE_REJ_INVALID);
         return;
     }
@@ -738,15 +817,36 @@ static void handle_config(node_t *n, const uint8_t *data)
         reject(n, NODE_REJ_INVALID);
         return;
     }
-    /* Accepted: the controllers restart with the new parameters. */
+    /* Accepted: the controllers restart with the new parameters; the previous
+     * command and pose carry over, so the rate limits continue from them. */
+    trial.prev_cmd = n->motion.prev_cmd;
+    trial.prev_pose = n->motion.prev_pose;
+    trial.have_prev = n->motion.have_prev;
     n->cfg.motion = p;
     n->motion = trial;
 }
 
-/* Stores one half in l. @return false if it was refused (counted). */
-static bool handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data,
-                             bool setpoint)
+/* The clock of the pending halves: control periods in lockstep, ms in real time. */
+static uint32_t half_clock(const node_t *n, uint32_t now_ms)
 {
+    return n->cfg.lockstep ? n->steps : now_ms;
+}
+
+/* A half that arrived at `at` may still pair: at most one control period old
+ * (lockstep: one Sync; real time: ceil(1000 / rate_hz) ms). Wrap-aware. */
+static bool half_fresh(const node_t *n, uint32_t at, uint32_t now)
+{
+    const uint32_t period =
+        n->cfg.lockstep ? 1u : (1000u + (uint32_t)n->cfg.rate_hz - 1u) / n->cfg.rate_hz;
+    return (uint32_t)(now - at) <= period;
+}
+
+/* Stores one half in l, dropping the other half if it is too old to pair.
+ * @return false if it was refused (counted). */
+static bool handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t *data,
+                             bool setpoint, uint32_t now_ms)
+{
+    const uint32_t now = half_clock(n, now_ms);
     if (pos) {
         struct owmr_pose_sp_pos_t m; /* PoseSpPos and PoseFbPos share one layout. */
         if (owmr_pose_sp_pos_unpack(&m, data, OWMR_POSE_SP_POS_LENGTH) != 0 ||
@@ -755,7 +855,11 @@ static bool handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
             reject(n, NODE_REJ_INVALID);
             return false;
         }
+        if (l->have_head && !half_fresh(n, l->head_at, now)) {
+            l->have_head = false;
+        }
         l->have_pos = true;
+        l->pos_at = now;
         l->pos_id = m.setpoint_id;
         l->x = raw_to_fx(m.x, OWMR_POSE_SP_POS_X_PER_UNIT);
         l->y = raw_to_fx(m.y, OWMR_POSE_SP_POS_Y_PER_UNIT);
@@ -766,17 +870,21 @@ static bool handle_pose_half(node_t *n, node_latch_t *l, bool pos, const uint8_t
             reject(n, NODE_REJ_INVALID);
             return false;
         }
+        if (l->have_pos && !half_fresh(n, l->pos_at, now)) {
+            l->have_pos = false;
+        }
         l->have_head = true;
+        l->head_at = now;
         l->head_id = m.setpoint_id;
         l->theta = raw_to_fx(m.theta, OWMR_POSE_SP_HEAD_THETA_PER_UNIT);
     }
     return true;
 }
 
-static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
+static void handle_vel_ff(node_t *n, const uint8_t *data)
 {
     struct owmr_vel_ff_t m;
-    if (owmr_vel_ff_unpack(&m, data, OWMR_VEL_FF_LENGTH) != 0 ||
+    if (n->state != NODE_OPERATIONAL || owmr_vel_ff_unpack(&m, data, OWMR_VEL_FF_LENGTH) != 0 ||
         !owmr_vel_ff_vx_is_in_range(m.vx) || !owmr_vel_ff_vy_is_in_range(m.vy) ||
         !owmr_vel_ff_omega_is_in_range(m.omega)) {
         reject(n, NODE_REJ_INVALID);
@@ -785,8 +893,6 @@ static void handle_vel_ff(node_t *n, const uint8_t *data, uint32_t now_ms)
     n->ff.vx = raw_to_fx(m.vx, OWMR_VEL_FF_VX_PER_UNIT);
     n->ff.vy = raw_to_fx(m.vy, OWMR_VEL_FF_VY_PER_UNIT);
     n->ff.wz = raw_to_fx(m.omega, OWMR_VEL_FF_OMEGA_PER_UNIT);
-    n->last_cmd_ms = now_ms;
-    n->last_cmd_step = n->steps;
 }
 
 static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
@@ -833,6 +939,17 @@ static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
     if (!n->cfg.lockstep) {
         return; /* real-time mode: this node is the Sync producer; a foreign Sync is ignored */
     }
+    /* How far ahead of the last accepted Sync, in the counter's cycle 1..240. */
+    const uint32_t cycle = OWMR_SYNC_COUNTER_RAW_MAX - OWMR_SYNC_COUNTER_RAW_MIN + 1u;
+    const uint32_t ahead = (data[0] + cycle - n->sync_counter) % cycle;
+    if (!n->sync_any && (ahead == 0u || ahead > NODE_SYNC_AHEAD_MAX)) {
+        reject(n, NODE_REJ_REPEAT); /* a duplicate or stale Sync runs no step */
+        return;
+    }
+    if (!n->sync_any && ahead > 1u) {
+        n->lost_frames = sat_add(n->lost_frames, ahead - 1u);
+    }
+    n->sync_any = false;
     n->sync_counter = data[0];
     step(n);
 }
@@ -881,20 +998,16 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         break;
     case NODE_RX_SP_POS:
     case NODE_RX_SP_HEAD:
-        if (!handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true)) {
-            break; /* a refused half changes nothing, T_cmd included */
-        }
-        n->last_cmd_ms = now_ms;
-        n->last_cmd_step = n->steps;
-        if (n->state == NODE_OPERATIONAL || n->state == NODE_PRE_OPERATIONAL ||
-            n->state == NODE_STOPPED) {
+        /* Setpoints only in OPERATIONAL; a refused half changes nothing, T_cmd included.
+         * Only a latched setpoint refreshes T_cmd (latch_setpoint). */
+        if (n->state != NODE_OPERATIONAL) {
+            reject(n, NODE_REJ_INVALID);
+        } else if (handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true, now_ms)) {
             latch_setpoint(n, now_ms);
-        } else {
-            n->sp_latch.have_pos = n->sp_latch.have_head = false; /* no setpoint in FAULT/E-STOP */
         }
         break;
     case NODE_RX_VEL_FF:
-        handle_vel_ff(n, data, now_ms);
+        handle_vel_ff(n, data);
         break;
     case NODE_RX_WHEEL_FB1:
     case NODE_RX_WHEEL_FB2:
@@ -904,7 +1017,7 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         break;
     case NODE_RX_POSE_POS:
     case NODE_RX_POSE_HEAD:
-        if (handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false)) {
+        if (handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false, now_ms)) {
             latch_pose(n);
         }
         break;
@@ -927,10 +1040,14 @@ void node_can_error(node_t *n, uint8_t flags, uint32_t now_ms)
     }
     n->can_errors = sat_inc(n->can_errors);
     n->faults |= NODE_FAULT_CAN_ERROR;
+    /* Bus-off and error passive latch FAULT (wheels 0) until a ModeCmd reset. */
     if ((flags & NODE_CANERR_BUSOFF) != 0u) {
-        send_emcy(n, NODE_EMCY_BUSOFF);
+        enter_fault(n, NODE_FAULT_CAN_ERROR, NODE_EMCY_BUSOFF);
     } else if ((flags & NODE_CANERR_PASSIVE) != 0u) {
-        send_emcy(n, NODE_EMCY_CAN_PASSIVE);
+        enter_fault(n, NODE_FAULT_CAN_ERROR, NODE_EMCY_CAN_PASSIVE);
+    }
+    if ((flags & NODE_CANERR_RESTART) != 0u) {
+        send_emcy(n, NODE_EMCY_BUSOFF); /* back on the bus: recovered, FAULT stays latched */
     }
 }
 
@@ -981,9 +1098,21 @@ static void check_feedback(node_t *n)
     }
 }
 
+/* Sustained transmit failure: drops in NODE_TX_FAIL_PERIODS consecutive periods. */
+static void check_tx_failure(node_t *n)
+{
+    n->drop_periods =
+        n->dropped ? (uint8_t)(n->drop_periods < 255u ? n->drop_periods + 1u : 255u) : 0u;
+    n->dropped = false;
+    if (n->drop_periods >= NODE_TX_FAIL_PERIODS) {
+        enter_fault(n, NODE_FAULT_TX_DROP, NODE_EMCY_CAN_PASSIVE);
+    }
+}
+
 static void step(node_t *n)
 {
-    n->steps = sat_inc(n->steps);
+    n->steps++; /* wraps: every use is a wrap-aware difference or a phase */
+    check_tx_failure(n);
     /* Consumer heartbeat, lockstep: T_cmd in control periods of simulated
      * time, checked at the step itself, so the step it trips on depends on the
      * frames received, never on the wall clock. */
@@ -1084,6 +1213,7 @@ void node_tx_dropped(node_t *n, uint32_t count)
     }
     n->tx_drops = sat_add(n->tx_drops, count);
     n->faults |= NODE_FAULT_TX_DROP;
+    n->dropped = true;
 }
 
 bool node_tx_pop(node_t *n, node_frame_t *f)

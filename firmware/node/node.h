@@ -37,6 +37,47 @@
 
 #define NODE_OUTBOX_LEN 32u
 
+/**
+ * Sync counter window (lockstep): a Sync whose counter is 1..NODE_SYNC_AHEAD_MAX
+ * ahead of the last accepted one (modulo the counter's cycle 1..240) runs a
+ * step; the same counter (a duplicate) or one behind (a stale Sync) runs none
+ * and is counted as rej_repeat. Half the cycle: ahead and behind are told apart.
+ */
+#define NODE_SYNC_AHEAD_MAX 120u
+
+/**
+ * Sustained transmit failure: frames dropped (outbox full or reported by the
+ * port through node_tx_dropped()) in each of this many consecutive control
+ * periods make the node FAULT (faults bit TX_DROP, wheels 0).
+ */
+#define NODE_TX_FAIL_PERIODS 10u
+
+/*
+ * ConfigCmd value ranges, Q16.16, inclusive (docs/firmware-node.md). A value
+ * outside its parameter's range is refused (rej_invalid); motion_init()'s own
+ * cross checks (BLS alpha < beta) still apply to the set as a whole.
+ */
+#define NODE_CFG_GAIN_MIN 0                  /**< PID kp, ki, kd. */
+#define NODE_CFG_GAIN_MAX FX(1000.0)         /**< = PIDC_PARAM_MAX. */
+#define NODE_CFG_BLS_ALPHA_MIN 0             /**< BLS alpha (per step). */
+#define NODE_CFG_BLS_ALPHA_MAX (FX_ONE - 1)  /**< Below 1: alpha < beta <= 1. */
+#define NODE_CFG_BLS_BETA_MIN 1              /**< BLS beta (per step), > 0. */
+#define NODE_CFG_BLS_BETA_MAX FX_ONE         /**< At most 1. */
+#define NODE_CFG_BLS_OUT_GAIN_MIN 0          /**< BLS out_gain (m/s or rad/s per MO unit). */
+#define NODE_CFG_BLS_OUT_GAIN_MAX FX(1000.0) /**< = BLS_PARAM_MAX. */
+#define NODE_CFG_BLS_ERR_NORM_MIN FX(0.001)  /**< BLS err_norm (m or rad). */
+#define NODE_CFG_BLS_ERR_NORM_MAX FX(1000.0) /**< = BLS_PARAM_MAX. */
+#define NODE_CFG_V_MAX_MIN FX(0.001)         /**< v_max [m/s]. */
+#define NODE_CFG_V_MAX_MAX FX(10.0)          /**< v_max [m/s]. */
+#define NODE_CFG_W_MAX_MIN FX(0.001)         /**< w_max [rad/s]. */
+#define NODE_CFG_W_MAX_MAX FX(20.0)          /**< w_max [rad/s]. */
+#define NODE_CFG_A_MAX_MIN FX(0.001)         /**< a_max [m/s^2]. */
+#define NODE_CFG_A_MAX_MAX FX(50.0)          /**< a_max [m/s^2]. */
+#define NODE_CFG_ALPHA_MAX_MIN FX(0.001)     /**< alpha_max [rad/s^2]. */
+#define NODE_CFG_ALPHA_MAX_MAX FX(100.0)     /**< alpha_max [rad/s^2]. */
+#define NODE_CFG_WHEEL_MAX_MIN FX(0.001)     /**< wheel_max [rad/s]. */
+#define NODE_CFG_WHEEL_MAX_MAX FX(65.0) /**< wheel_max [rad/s]: within WheelCmd.speed's range. */
+
 /** Node states (FwStatus.node_state). */
 typedef enum {
     NODE_BOOT = OWMR_NODE_STATE_BOOT,
@@ -201,15 +242,22 @@ void node_default_options(node_options_t *o);
  */
 int node_config_from_options(node_config_t *c, const node_options_t *o);
 
-/** Latch of a value sent in two halves tied by an id. */
+/**
+ * Latch of a value sent in two halves tied by an id. A pending half pairs only
+ * with the other half arriving at most one control period later (lockstep: at
+ * most one Sync in between; real time: at most ceil(1000 / rate_hz) ms of the
+ * clock); an older one is dropped when the other half arrives.
+ */
 typedef struct {
-    bool have_pos;   /**< Position half pending. */
-    bool have_head;  /**< Heading half pending. */
-    uint8_t pos_id;  /**< Its id. */
-    uint8_t head_id; /**< Its id. */
-    fx_t x;          /**< Pending x [m]. */
-    fx_t y;          /**< Pending y [m]. */
-    fx_t theta;      /**< Pending theta [rad]. */
+    bool have_pos;    /**< Position half pending. */
+    bool have_head;   /**< Heading half pending. */
+    uint8_t pos_id;   /**< Its id. */
+    uint8_t head_id;  /**< Its id. */
+    uint32_t pos_at;  /**< Arrival of the position half (lockstep: steps; real time: ms). */
+    uint32_t head_at; /**< Arrival of the heading half (same clock). */
+    fx_t x;           /**< Pending x [m]. */
+    fx_t y;           /**< Pending y [m]. */
+    fx_t theta;       /**< Pending theta [rad]. */
 } node_latch_t;
 
 /** The node. */
@@ -217,7 +265,6 @@ typedef struct {
     node_config_t cfg;             /**< Copy of the configuration. */
     motion_t motion;               /**< Motion controller. */
     node_state_t state;            /**< Current state. */
-    node_state_t resume;           /**< State a reset of FAULT/E-STOP returns to. */
     e2e_rx_t rx[NODE_RX_COUNT];    /**< E2E receivers. */
     e2e_tx_t tx[NODE_TX_COUNT];    /**< E2E senders. */
     uint16_t rx_id[NODE_RX_COUNT]; /**< Identifier of each receive slot (from node_id). */
@@ -237,24 +284,27 @@ typedef struct {
     bool enabled;                       /**< Drive enabled (ModeCmd.enable). */
     bool stopping;                      /**< Controlled stop after a commander timeout. */
     bool driving;                       /**< The controller ran in the last step. */
-    uint32_t last_cmd_ms;               /**< Last valid commander heartbeat or setpoint. */
+    uint32_t last_cmd_ms;               /**< Last valid commander heartbeat or latched setpoint. */
     uint32_t last_cmd_step;             /**< steps at that moment (lockstep T_cmd). */
     uint32_t cmd_timeout_steps;         /**< T_cmd in control periods, ceil(T_cmd * rate). */
     fx_t wheels[KIN_NUM_WHEELS];        /**< Last commanded wheel speeds [rad/s]. */
     uint8_t sync_counter;               /**< Counter of the last Sync (0: none yet). */
-    uint32_t steps;                     /**< Control steps run. */
-    uint8_t faults;                     /**< NODE_FAULT_* bits. */
-    uint32_t rej[NODE_REJ_COUNT];       /**< Rejected frames per reason, saturating. */
-    uint32_t can_errors;                /**< CAN error frames, saturating. */
-    uint32_t tx_drops;                  /**< Frames dropped (outbox full or port), saturating. */
-    uint32_t overruns;                  /**< Missed control periods, saturating. */
-    uint32_t lost_frames;               /**< Frames lost as seen from E2E counter steps. */
-    uint32_t last_hb_ms;                /**< Time of the last heartbeat sent. */
-    uint32_t last_diag_ms;              /**< Time of the last FwDiag sent. */
-    motion_telemetry_t tm;              /**< Telemetry of the last step. */
-    node_frame_t out[NODE_OUTBOX_LEN];  /**< Outbox ring. */
-    uint8_t out_head;                   /**< Index of the oldest frame. */
-    uint8_t out_len;                    /**< Frames in the outbox. */
+    bool sync_any;                /**< Lockstep: the next Sync is taken whatever its counter. */
+    uint32_t steps;               /**< Control steps run, wraps (differences are wrap-aware). */
+    bool dropped;                 /**< A frame was dropped since the last step. */
+    uint8_t drop_periods;         /**< Consecutive periods with a dropped frame. */
+    uint8_t faults;               /**< NODE_FAULT_* bits. */
+    uint32_t rej[NODE_REJ_COUNT]; /**< Rejected frames per reason, saturating. */
+    uint32_t can_errors;          /**< CAN error frames, saturating. */
+    uint32_t tx_drops;            /**< Frames dropped (outbox full or port), saturating. */
+    uint32_t overruns;            /**< Missed control periods, saturating. */
+    uint32_t lost_frames;         /**< Frames lost as seen from E2E counter steps. */
+    uint32_t last_hb_ms;          /**< Time of the last heartbeat sent. */
+    uint32_t last_diag_ms;        /**< Time of the last FwDiag sent. */
+    motion_telemetry_t tm;        /**< Telemetry of the last step. */
+    node_frame_t out[NODE_OUTBOX_LEN]; /**< Outbox ring. */
+    uint8_t out_head;                  /**< Index of the oldest frame. */
+    uint8_t out_len;                   /**< Frames in the outbox. */
 } node_t;
 
 /** The documented defaults (docs/firmware-node.md). */
@@ -270,7 +320,11 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms);
 /** Handles one received data frame (any identifier; foreign ones are ignored). */
 void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t now_ms);
 
-/** Reports a CAN error (NODE_CANERR_* flags). */
+/**
+ * Reports a CAN error (NODE_CANERR_* flags). Bus-off and error passive latch
+ * FAULT (wheels 0) until a ModeCmd reset; RESTART (the controller is back on
+ * the bus) sends EMCY 0x8140 and leaves the latch to the commander's reset.
+ */
 void node_can_error(node_t *n, uint8_t flags, uint32_t now_ms);
 
 /**
@@ -285,7 +339,10 @@ void node_poll(node_t *n, uint32_t now_ms);
 /** Real-time mode: the port missed `missed` control periods. */
 void node_overrun(node_t *n, uint32_t missed);
 
-/** The port dropped `count` frames (e.g. ENOBUFS after its bounded retries). */
+/**
+ * The port dropped `count` frames (e.g. ENOBUFS after its bounded retries).
+ * Drops in NODE_TX_FAIL_PERIODS consecutive control periods latch FAULT.
+ */
 void node_tx_dropped(node_t *n, uint32_t count);
 
 /** Takes the oldest frame of the outbox. @return true if one was taken. */

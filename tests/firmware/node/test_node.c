@@ -565,6 +565,7 @@ static void test_realtime_commander_timeout_is_wall_clock(void)
     /* Real time: steps do not count, the wall clock does (T_cmd 500 ms). */
     for (int k = 0; k < 200; k++) {
         (void)node_tick(&n, 100);
+        drain(&n);
     }
     node_poll(&n, 599);
     TEST_ASSERT_FALSE(n.stopping);
@@ -606,7 +607,7 @@ static void test_feedback_timeout_faults_with_zero_wheels(void)
     }
     TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
-    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state); /* never straight back to driving */
     TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_POSE_TIMEOUT);
     TEST_ASSERT_FALSE(n.sp_valid);
 
@@ -671,15 +672,18 @@ static void test_estop_zero_at_once_and_latched_until_reset(void)
     TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
     TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
     TEST_ASSERT_FALSE(n.sp_valid);
-    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]); /* the NMT start */
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]); /* the two halves, the NMT start */
     node_poll(&n, 100);
     drain(&n);
     TEST_ASSERT_EQUAL_HEX8(0x04, find_id(OWMR_HB_FW_ID(N1))->data[0]);
     TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, find_id(OWMR_HB_FW_ID(N1))->data[1]);
-    /* Reset: back to OPERATIONAL without a setpoint; a new one drives again. */
+    /* Reset: back to PRE-OPERATIONAL without a setpoint; an NMT start and a new one
+     * drive again. */
     send_mode(&n, &p, 0, 1, 0, 1, 0);
-    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
     TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_ESTOP);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START, N1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
     send_setpoint(&n, &p, 3000, 0, 0, 3, 0);
     for (int k = 0; k < 5; k++) {
         send_wheel_fb(&n, &p, 0);
@@ -819,6 +823,13 @@ static void test_config_and_controller_switch(void)
     start_driving(&n, &p, c);
     uint8_t b[8];
     struct owmr_config_cmd_t cc = {.param = NODE_PARAM_V_MAX, .value = FX(0.5)};
+    /* Refused while OPERATIONAL (counted, nothing changes); applied in STOPPED. */
+    (void)owmr_config_cmd_pack(b, &cc, sizeof b);
+    send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), n.cfg.motion.v_max);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    n.rej[NODE_REJ_INVALID] = 0;
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
     (void)owmr_config_cmd_pack(b, &cc, sizeof b);
     send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.cfg.motion.v_max);
@@ -828,6 +839,8 @@ static void test_config_and_controller_switch(void)
     send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max);
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START, N1, 0);
+    send_setpoint(&n, &p, 1000, 0, 0, 2, 0);
     send_mode(&n, &p, 1, 1, 0, 0, 0);
     TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, n.motion.ctrl);
     send_mode(&n, &p, 2, 1, 0, 0, 0); /* no controller 2 */
@@ -865,9 +878,11 @@ static void test_config_and_controller_switch(void)
  * frame applied to the wrong field changes one that must stay.
  * lo_ok is the lowest value the controller accepts, lo_bad the highest below it
  * that it refuses; hi_ok / hi_bad the same at the top (hi_bad 0: no top). The
- * edges are those of motion.h, pid.h and bls.h against the defaults: PID gains
- * in [0, 1000]; BLS alpha in [0, beta), beta 0.1 = 6554 LSB; beta in (alpha, 1],
- * alpha 0.05 = 3277 LSB; err_norm and the five limits > 0; out_gain >= 0. */
+ * edges are node.h's ranges (docs/firmware-node.md), with motion.h, pid.h and
+ * bls.h against the defaults: PID gains in [0, 1000]; BLS alpha in [0, beta),
+ * beta 0.1 = 6554 LSB; beta in (alpha, 1], alpha 0.05 = 3277 LSB; out_gain in
+ * [0, 1000]; err_norm in [0.001, 1000]; the five limits from 0.001 to each
+ * one's top. */
 typedef struct {
     uint8_t id;       /* the DBC's number */
     unsigned gen;     /* OWMR_CONFIG_PARAM_* */
@@ -880,6 +895,8 @@ typedef struct {
 
 #define MP_OFF(field) offsetof(motion_params_t, field)
 #define PID_MAX_RAW 65536000 /* 1000.0 */
+#define BLS_MAX_RAW 65536000 /* 1000.0 */
+#define ERR_NORM_MIN_RAW 66  /* 0.001 * 65536 = 65.536 */
 
 static const cfg_case_t CFG_CASES[] = {
     {1, OWMR_CONFIG_PARAM_PID_TRANS_KP, "pid_trans_kp", 0.8, 52429, MP_OFF(pid[0].kp), 0, -1,
@@ -899,22 +916,26 @@ static const cfg_case_t CFG_CASES[] = {
     {17, OWMR_CONFIG_PARAM_BLS_TRANS_BETA, "bls_trans_beta", 0.375, 24576, MP_OFF(bls[0].beta),
      3278, 3277, 65536, 65537},
     {18, OWMR_CONFIG_PARAM_BLS_TRANS_OUT_GAIN, "bls_trans_out_gain", 1.2, 78643,
-     MP_OFF(bls[0].out_gain), 0, -1, 0, 0},
+     MP_OFF(bls[0].out_gain), 0, -1, BLS_MAX_RAW, BLS_MAX_RAW + 1},
     {19, OWMR_CONFIG_PARAM_BLS_TRANS_ERR_NORM, "bls_trans_err_norm", 4.5, 294912,
-     MP_OFF(bls[0].err_norm), 1, 0, 0, 0},
+     MP_OFF(bls[0].err_norm), ERR_NORM_MIN_RAW, ERR_NORM_MIN_RAW - 1, BLS_MAX_RAW, BLS_MAX_RAW + 1},
     {20, OWMR_CONFIG_PARAM_BLS_ROT_ALPHA, "bls_rot_alpha", 0.0625, 4096, MP_OFF(bls[1].alpha), 0,
      -1, 6553, 6554},
     {21, OWMR_CONFIG_PARAM_BLS_ROT_BETA, "bls_rot_beta", 0.5, 32768, MP_OFF(bls[1].beta), 3278,
      3277, 65536, 65537},
     {22, OWMR_CONFIG_PARAM_BLS_ROT_OUT_GAIN, "bls_rot_out_gain", 1.1, 72090,
-     MP_OFF(bls[1].out_gain), 0, -1, 0, 0},
+     MP_OFF(bls[1].out_gain), 0, -1, BLS_MAX_RAW, BLS_MAX_RAW + 1},
     {23, OWMR_CONFIG_PARAM_BLS_ROT_ERR_NORM, "bls_rot_err_norm", 2.75, 180224,
-     MP_OFF(bls[1].err_norm), 1, 0, 0, 0},
-    {32, OWMR_CONFIG_PARAM_V_MAX, "v_max", 1.25, 81920, MP_OFF(v_max), 1, 0, 0, 0},
-    {33, OWMR_CONFIG_PARAM_W_MAX, "w_max", 0.875, 57344, MP_OFF(w_max), 1, 0, 0, 0},
-    {34, OWMR_CONFIG_PARAM_A_MAX, "a_max", 1.5, 98304, MP_OFF(a_max), 1, 0, 0, 0},
-    {35, OWMR_CONFIG_PARAM_ALPHA_MAX, "alpha_max", 3.25, 212992, MP_OFF(alpha_max), 1, 0, 0, 0},
-    {36, OWMR_CONFIG_PARAM_WHEEL_MAX, "wheel_max", 40.5, 2654208, MP_OFF(wheel_max), 1, 0, 0, 0},
+     MP_OFF(bls[1].err_norm), ERR_NORM_MIN_RAW, ERR_NORM_MIN_RAW - 1, BLS_MAX_RAW, BLS_MAX_RAW + 1},
+    /* The limits: at least 0.001 (66 LSB), at most 10 m/s, 20 rad/s, 50 m/s^2,
+     * 100 rad/s^2 and 65 rad/s (WheelCmd.speed reaches 65.534). */
+    {32, OWMR_CONFIG_PARAM_V_MAX, "v_max", 1.25, 81920, MP_OFF(v_max), 66, 65, 655360, 655361},
+    {33, OWMR_CONFIG_PARAM_W_MAX, "w_max", 0.875, 57344, MP_OFF(w_max), 66, 65, 1310720, 1310721},
+    {34, OWMR_CONFIG_PARAM_A_MAX, "a_max", 1.5, 98304, MP_OFF(a_max), 66, 65, 3276800, 3276801},
+    {35, OWMR_CONFIG_PARAM_ALPHA_MAX, "alpha_max", 3.25, 212992, MP_OFF(alpha_max), 66, 65, 6553600,
+     6553601},
+    {36, OWMR_CONFIG_PARAM_WHEEL_MAX, "wheel_max", 40.5, 2654208, MP_OFF(wheel_max), 66, 65,
+     4259840, 4259841},
 };
 #define N_CFG_CASES (sizeof CFG_CASES / sizeof CFG_CASES[0])
 
@@ -1035,6 +1056,9 @@ static void test_config_every_parameter_sets_its_field(void)
         memcpy(&def, (const char *)&n.cfg.motion + c->off, sizeof def);
         TEST_ASSERT_TRUE_MESSAGE(def != c->raw, c->name);
         uint32_t now = 0;
+        /* Refused while OPERATIONAL; parameters change in STOPPED. */
+        assert_config_refused(&n, &p, c, c->raw, &now);
+        send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
         assert_config_applied(&n, &p, c, c->raw, &now);
         /* Out of range: refused, counted, reported, and the value above stays. */
         plant_step(&n, &p, true, true, 0); /* learn again, so a restart would show */
@@ -1052,7 +1076,7 @@ static void test_config_every_parameter_sets_its_field(void)
             assert_config_applied(&n, &p, c, c->hi_ok, &now);
         }
         TEST_ASSERT_EQUAL_UINT32(refused, n.rej[NODE_REJ_INVALID]);
-        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+        TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
     }
 }
 
@@ -1156,9 +1180,10 @@ static void steps(node_t *n, peer_t *p, int k)
     }
 }
 
-/* docs/can-protocol.md: "Latched until replaced, zeroed by a commander timeout".
- * So it stays through an NMT stop and start, a disable and enable and a new
- * setpoint, and goes only when a VelFf replaces it. */
+/* The feed-forward is latched until replaced, and discarded with the setpoint by
+ * a commander timeout and by every state change (docs/firmware-node.md). So it
+ * stays through a disable and enable and a new setpoint, and goes with an NMT
+ * stop: after the start it is 0 until a VelFf brings it again. */
 static void test_vel_ff_latched_until_replaced(void)
 {
     node_config_t c = cfg_lockstep();
@@ -1175,16 +1200,25 @@ static void test_vel_ff_latched_until_replaced(void)
     assert_ff(16384, 0, 0, &n);
     steps(&n, &p, 40); /* 13 steps of the 2 m/s^2 limit to 0.25 m/s */
     assert_wheels_carry_ff("driving");
-    /* NMT stop: wheels ramped to 0, the feed-forward stays latched... */
+    /* NMT stop: wheels ramped to 0, the feed-forward and setpoint discarded... */
     send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
+    assert_ff(0, 0, 0, &n);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    /* ...and refused while STOPPED (counted), so nothing waits for the start. */
+    send_vel_ff(&n, &p, 250, 0, 0, 0);
+    assert_ff(0, 0, 0, &n);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
+    n.rej[NODE_REJ_INVALID] = 0;
     steps(&n, &p, 100);
     TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
     assert_wheels_zero("stopped");
-    assert_ff(16384, 0, 0, &n);
-    /* ...and is in force again after NMT start, without a new VelFf. */
     send_nmt(&n, &p, OWMR_NMT_COMMAND_START, N1, 0);
     steps(&n, &p, 40);
-    assert_wheels_carry_ff("after NMT start");
+    assert_wheels_zero("after NMT start, nothing latched");
+    send_setpoint(&n, &p, 0, 0, 0, 5, 0);
+    send_vel_ff(&n, &p, 250, 0, 0, 0);
+    steps(&n, &p, 40);
+    assert_wheels_carry_ff("after NMT start, a new setpoint and VelFf");
     /* The same across a disable and enable. */
     send_mode(&n, &p, 0, 0, 0, 0, 0);
     steps(&n, &p, 100);
@@ -1242,43 +1276,52 @@ static void test_vel_ff_zeroed_by_commander_timeout(void)
     send_mode(&n, &p, 0, 1, 1, 0, 0);
     assert_ff(0, 0, 0, &n);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START, N1, 0);
     send_setpoint(&n, &p, 0, 0, 0, 3, 0);
     steps(&n, &p, 40);
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
     assert_wheels_zero("after e-stop and reset");
 }
 
-/* Lockstep: a valid VelFf refreshes T_cmd (50 control periods) like a heartbeat. */
-static void test_vel_ff_refreshes_the_commander_timeout(void)
+/* Lockstep: only a latched setpoint or a heartbeat refreshes T_cmd (50 control
+ * periods); a valid VelFf every 10 periods does not keep the robot alive. */
+static void test_vel_ff_does_not_refresh_the_commander_timeout(void)
 {
     node_config_t c = cfg_lockstep();
     node_t n;
     peer_t p;
     start_driving(&n, &p, c);
     p.hb_every = 0;
-    /* 300 periods without a heartbeat or setpoint, a VelFf every 49. */
-    for (int k = 0; k < 300; k++) {
-        if (k % 49 == 0) {
-            send_vel_ff(&n, &p, 0, 0, 0, 0);
-        }
-        plant_step(&n, &p, true, true, 0);
-        TEST_ASSERT_FALSE(n.stopping);
-    }
-    send_vel_ff(&n, &p, 0, 0, 0, 0);
+    send_hb(&n, &p, 0);
     const uint32_t last = n.steps;
     for (int k = 0; k < 49; k++) {
+        if (k % 10 == 0) {
+            send_vel_ff(&n, &p, 0, 0, 0, 0);
+        }
         plant_step(&n, &p, true, true, 0);
         TEST_ASSERT_FALSE(n.stopping);
     }
     plant_step(&n, &p, true, true, 0);
     TEST_ASSERT_TRUE(n.stopping);
     TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
+    /* A latched setpoint does refresh it. */
+    send_setpoint(&n, &p, 1000, 0, 0, 7, 0);
+    TEST_ASSERT_FALSE(n.stopping);
+    const uint32_t latched = n.steps;
+    for (int k = 0; k < 49; k++) {
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32(latched + 50u, n.steps);
 }
 
 /* Lockstep: VelFf frames with a bad CRC, a repeated counter, a wrong DLC, a jump
  * and each value out of the DBC's range (-32768 raw, below -32.767) are refused,
- * counted, change no feed-forward and do not refresh T_cmd: it trips exactly 50
- * periods after the last valid frame. */
+ * counted and change no feed-forward; T_cmd trips exactly 50 periods after the
+ * last heartbeat. */
 static void test_invalid_vel_ff_is_refused_and_does_not_refresh(void)
 {
     node_config_t c = cfg_lockstep();
@@ -1289,6 +1332,7 @@ static void test_invalid_vel_ff_is_refused_and_does_not_refresh(void)
     uint8_t good[8];
     pack_vel_ff(good, 100, 0, 0);
     (void)e2e_tx_protect(&p.ff, good);
+    send_hb(&n, &p, 0);
     node_rx(&n, OWMR_VEL_FF_ID(N1), OWMR_VEL_FF_LENGTH, good, 0);
     const uint32_t last = n.steps;
     const uint8_t c0 = (uint8_t)((p.ff.counter + 15u) % 16u); /* the accepted counter */
@@ -1341,9 +1385,9 @@ static void test_invalid_vel_ff_is_refused_and_does_not_refresh(void)
     TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]);
 }
 
-/* Real time: T_cmd (500 ms of wall clock) runs from the last valid VelFf; a
- * VelFf with a bad CRC or a value out of range later does not move it. */
-static void test_realtime_vel_ff_refreshes_the_commander_timeout(void)
+/* Real time: T_cmd (500 ms of wall clock) runs from the latched setpoint; a valid
+ * VelFf does not move it, nor does one with a bad CRC or a value out of range. */
+static void test_realtime_vel_ff_does_not_refresh_the_commander_timeout(void)
 {
     node_config_t c;
     node_default_config(&c);
@@ -1352,8 +1396,8 @@ static void test_realtime_vel_ff_refreshes_the_commander_timeout(void)
     peer_t p;
     peer_init(&p);
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
-    send_setpoint(&n, &p, 1000, 0, 0, 1, 100);
-    send_vel_ff(&n, &p, 100, 0, 0, 300); /* without it the stop would come at 600 */
+    send_setpoint(&n, &p, 1000, 0, 0, 1, 300);
+    send_vel_ff(&n, &p, 100, 0, 0, 500); /* no refresh: the stop comes at 800 */
     node_poll(&n, 600);
     TEST_ASSERT_FALSE(n.stopping);
     uint8_t b[8];
@@ -1400,7 +1444,10 @@ static void test_refused_setpoint_half_does_not_refresh(void)
     TEST_ASSERT_EQUAL_UINT32(last + 50u, n.steps);
 }
 
-static void test_nmt_reset_node_clears_estop(void)
+/* An e-stop is cleared only by a ModeCmd reset, never by NMT alone: a broadcast
+ * NMT reset node restarts the application (boot-up heartbeat) but the E-STOP and
+ * its fault bit stay, even with autostart; the reset goes to PRE-OPERATIONAL. */
+static void test_nmt_reset_node_keeps_estop(void)
 {
     node_config_t c = cfg_lockstep();
     node_t n;
@@ -1410,11 +1457,24 @@ static void test_nmt_reset_node_clears_estop(void)
     TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
     send_nmt(&n, &p, 0x82, 1, 0); /* reset communication keeps the latch */
     TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    drain(&n);
     send_nmt(&n, &p, 0x81, 0, 0);
-    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state); /* autostart */
-    TEST_ASSERT_EQUAL_UINT8(0, n.faults);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_ESTOP) != 0);
+    TEST_ASSERT_EQUAL_UINT32(0, n.steps); /* the application did restart */
     drain(&n);
     TEST_ASSERT_EQUAL_HEX8(0x00, find_id(OWMR_HB_FW_ID(N1))->data[0]); /* boot-up heartbeat */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START, 0, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
+    plant_step(&n, &p, true, true, 0);
+    int16_t s[4];
+    uint8_t sync, state;
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    TEST_ASSERT_EQUAL_UINT8(NODE_ESTOP, state);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_ESTOP);
 }
 
 static void test_realtime_sync_counter_overruns_and_errors(void)
@@ -1689,6 +1749,8 @@ static void test_emcy_error_register(void)
     c.autostart = true;
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
     drain(&n);
+    peer_t p;
+    peer_init(&p);
     struct owmr_emcy_fw_t e;
     node_can_error(&n, NODE_CANERR_PASSIVE, 1);
     drain(&n);
@@ -1698,10 +1760,15 @@ static void test_emcy_error_register(void)
                            e.error_register);
     TEST_ASSERT_EQUAL_UINT32(1, n.can_errors);
     TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CAN_ERROR) != 0);
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state); /* error passive latches FAULT */
+    send_mode(&n, &p, 0, 1, 0, 1, 2);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    drain(&n);
     node_can_error(&n, NODE_CANERR_BUSOFF | NODE_CANERR_PASSIVE, 2);
     drain(&n);
     last_emcy(&e);
     TEST_ASSERT_EQUAL_HEX16(0x8140, e.error_code);
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
     node_can_error(&n, NODE_CANERR_OTHER, 3);
     drain(&n);
     TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
@@ -1710,11 +1777,11 @@ static void test_emcy_error_register(void)
     node_can_error(&n, 0, 4);
     TEST_ASSERT_EQUAL_UINT32(3, n.can_errors);
     node_can_error(NULL, NODE_CANERR_BUSOFF, 5);
+    send_mode(&n, &p, 0, 1, 0, 1, 5);
+    drain(&n);
 
     /* An e-stop (0xFF20) is a generic error only; its reset is 0x0000 with
      * an empty register. */
-    peer_t p;
-    peer_init(&p);
     send_mode(&n, &p, 0, 1, 1, 0, 6);
     drain(&n);
     last_emcy(&e);
@@ -1955,7 +2022,15 @@ static void test_commander_timeout_only_in_operational(void)
     }
     TEST_ASSERT_FALSE(n.stopping);
     send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
-    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_FALSE(n.sp_valid); /* the stop discarded the setpoint: nothing to watch */
+    for (uint32_t k = 0; k < 2u * n.cmd_timeout_steps; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
+    TEST_ASSERT_FALSE(n.stopping);
+    send_setpoint(&n, &p, 1000, 0, 0, 3, 0);
+    for (uint32_t k = 0; k < n.cmd_timeout_steps; k++) {
+        plant_step(&n, &p, true, true, 0);
+    }
     TEST_ASSERT_TRUE(n.stopping);
     TEST_ASSERT_TRUE((n.faults & NODE_FAULT_CMD_TIMEOUT) != 0);
     /* An e-stop while stopping ends the controlled stop: the wheels are 0. */
@@ -2088,7 +2163,10 @@ static void test_out_of_range_halves_and_wheel_speeds_refused(void)
 /* In PRE-OPERATIONAL and STOPPED a setpoint latches too (to be driven
  * after an NMT start); a ModeCmd reset outside FAULT/E-STOP keeps it and
  * sends no EMCY. */
-static void test_setpoint_latches_before_start_and_survives_a_reset(void)
+/* A setpoint sent in PRE-OPERATIONAL or STOPPED is refused (counted) and never
+ * driven to after an NMT start; one latched in OPERATIONAL survives a ModeCmd
+ * reset outside FAULT/E-STOP (which only clears report bits). */
+static void test_setpoint_refused_before_start_never_driven_to(void)
 {
     node_t n;
     node_config_t c = cfg_lockstep();
@@ -2098,8 +2176,23 @@ static void test_setpoint_latches_before_start_and_survives_a_reset(void)
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
     TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
     send_setpoint(&n, &p, 500, 0, 0, 1, 0);
-    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    TEST_ASSERT_FALSE(n.sp_latch.have_pos || n.sp_latch.have_head);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_INVALID]);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 0);
+    send_setpoint(&n, &p, 500, 0, 0, 2, 0);
+    TEST_ASSERT_EQUAL_UINT32(4, n.rej[NODE_REJ_INVALID]);
     send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    for (int k = 0; k < 30; k++) {
+        plant_step(&n, &p, true, true, 0);
+        int16_t s[4];
+        uint8_t sync, state;
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    }
+    send_setpoint(&n, &p, 500, 0, 0, 3, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
     drain(&n);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
     drain(&n);
@@ -2108,9 +2201,10 @@ static void test_setpoint_latches_before_start_and_survives_a_reset(void)
     TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
 }
 
-/* A lone setpoint half refreshes T_cmd as a whole setpoint does: 40 periods
- * after the latch a half arrives, and 49 more periods still drive. */
-static void test_lone_setpoint_half_refreshes_the_commander_timeout(void)
+/* A lone setpoint half that never latches does not refresh T_cmd: 40 periods
+ * after the latch a half arrives, and T_cmd still trips 50 periods after the
+ * latch. */
+static void test_lone_setpoint_half_does_not_refresh_the_commander_timeout(void)
 {
     node_config_t c = cfg_lockstep();
     node_t n;
@@ -2122,7 +2216,7 @@ static void test_lone_setpoint_half_refreshes_the_commander_timeout(void)
         plant_step(&n, &p, true, true, 0);
     }
     send_sp_pos(&n, &p, 1000, 9); /* no partner: nothing latches */
-    for (int k = 0; k < 49; k++) {
+    for (int k = 0; k < 9; k++) {
         plant_step(&n, &p, true, true, 0);
         TEST_ASSERT_FALSE(n.stopping);
     }
@@ -2255,9 +2349,9 @@ static void test_feedback_forgotten_on_reentering_operational(void)
     TEST_ASSERT_FALSE(n.pose_valid);
 }
 
-/* An e-stop in FAULT keeps the state to return to: OPERATIONAL -> FAULT
- * (feedback silent) -> E-STOP -> reset goes back to OPERATIONAL. */
-static void test_estop_in_fault_resumes_the_state_before(void)
+/* An e-stop in FAULT: OPERATIONAL -> FAULT (feedback silent) -> E-STOP; the reset
+ * goes to PRE-OPERATIONAL, never straight back to OPERATIONAL. */
+static void test_estop_in_fault_resets_to_preoperational(void)
 {
     node_config_t c = cfg_lockstep();
     c.fb_timeout_steps = 3;
@@ -2271,7 +2365,7 @@ static void test_estop_in_fault_resumes_the_state_before(void)
     send_mode(&n, &p, 0, 1, 1, 0, 0);
     TEST_ASSERT_EQUAL_INT(NODE_ESTOP, n.state);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
-    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
 }
 
 /* A reset of communication resynchronises the receivers and keeps the
@@ -2467,9 +2561,8 @@ static void test_frame_fields(void)
     TEST_ASSERT_EQUAL_UINT8(1, last_status().lockstep);
 }
 
-/* A second e-stop changes nothing (no second EMCY, the state to resume
- * kept); the reset clears the T_cmd bit and the feed-forward latched
- * meanwhile. */
+/* A second e-stop changes nothing (no second EMCY); a VelFf in E-STOP is
+ * refused; the reset clears the T_cmd bit and goes to PRE-OPERATIONAL. */
 static void test_second_estop_and_reset_clears(void)
 {
     node_config_t c = cfg_lockstep();
@@ -2488,8 +2581,9 @@ static void test_second_estop_and_reset_clears(void)
     drain(&n);
     TEST_ASSERT_EQUAL_INT(0, count_id(OWMR_EMCY_FW_ID(N1)));
     send_vel_ff(&n, &p, 500, 0, 0, 0);
+    TEST_ASSERT_EQUAL_INT32(0, n.ff.vx);
     send_mode(&n, &p, 0, 1, 0, 1, 0);
-    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
     TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_CMD_TIMEOUT);
     TEST_ASSERT_EQUAL_INT32(0, n.ff.vx);
 }
@@ -2613,9 +2707,9 @@ static void test_wheel_feedback_speed_and_timeout(void)
 }
 
 /* Without a setpoint T_cmd is not armed; feedback is only watched in
- * OPERATIONAL (not in PRE-OPERATIONAL or STOPPED); a setpoint latches in
- * STOPPED; not driving, the telemetry keeps the selected controller and the
- * heading error to the setpoint. */
+ * OPERATIONAL (not in PRE-OPERATIONAL or STOPPED); a setpoint is refused in
+ * STOPPED; not driving (disabled), the telemetry keeps the selected controller
+ * and the heading error to the setpoint. */
 static void test_watches_only_where_they_apply(void)
 {
     node_config_t c = cfg_lockstep();
@@ -2643,8 +2737,11 @@ static void test_watches_only_where_they_apply(void)
         }
         TEST_ASSERT_EQUAL_INT(autostart ? NODE_STOPPED : NODE_PRE_OPERATIONAL, n.state);
     }
-    send_mode(&n, &p, MOTION_CTRL_PID, 1, 0, 0, 0);
+    send_mode(&n, &p, MOTION_CTRL_PID, 0, 0, 0, 0);
     send_setpoint(&n, &p, 0, 0, 500, 1, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
+    send_setpoint(&n, &p, 0, 0, 500, 2, 0);
     TEST_ASSERT_TRUE(n.sp_valid);
     send_pose_fb(&n, &p, 0, 0, 0, 0);
     send_sync(&n, &p);
@@ -2811,8 +2908,10 @@ static void check_isolation(uint8_t self, uint8_t other)
         tap = round == 0 ? &w : NULL;
         send_robot_traffic(&a, &po, om, 0);
         if (round == 0) {
-            /* The same frames reached node `other` and took effect there. */
-            TEST_ASSERT_EQUAL_INT32(FX(1.25), w.cfg.motion.v_max);
+            /* The same frames reached node `other` and took effect there; its
+             * ConfigCmd was refused there for the state (OPERATIONAL), counted. */
+            TEST_ASSERT_EQUAL_UINT32(1, w.rej[NODE_REJ_INVALID]);
+            w.rej[NODE_REJ_INVALID] = 0;
             TEST_ASSERT_EQUAL_INT(MOTION_CTRL_PID, w.motion.ctrl);
             TEST_ASSERT_FALSE(w.enabled);
             TEST_ASSERT_TRUE(w.sp_valid);
@@ -2914,12 +3013,15 @@ static void test_nmt_for_other_nodes_is_ignored_and_broadcast_reaches_node_1(voi
     TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
     send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, 0, 0);
     TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_FALSE(n.sp_valid); /* discarded by the state change */
+    send_setpoint(&n, &p, 1000, 0, 0, 9, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
     drain(&n);
     send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 0);
     drain(&n);
     TEST_ASSERT_NOT_NULL(find_id(OWMR_HB_FW_ID(N1)));
     TEST_ASSERT_EQUAL_HEX8(0x00, find_id(OWMR_HB_FW_ID(N1))->data[0]);
-    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_FALSE(n.sp_valid); /* reset communication is a state change too */
     send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_NODE_CHOICE, 0, 0);
     TEST_ASSERT_FALSE(n.sp_valid); /* the application restarted */
     TEST_ASSERT_EQUAL_UINT32(0, n.steps);
@@ -3133,13 +3235,13 @@ int main(void)
     RUN_TEST(test_estop_needs_the_dlc);
     RUN_TEST(test_default_config);
     RUN_TEST(test_out_of_range_halves_and_wheel_speeds_refused);
-    RUN_TEST(test_setpoint_latches_before_start_and_survives_a_reset);
-    RUN_TEST(test_lone_setpoint_half_refreshes_the_commander_timeout);
+    RUN_TEST(test_setpoint_refused_before_start_never_driven_to);
+    RUN_TEST(test_lone_setpoint_half_does_not_refresh_the_commander_timeout);
     RUN_TEST(test_wheel_timeout_emcy_and_reset_communication_in_fault);
     RUN_TEST(test_telemetry_channels);
     RUN_TEST(test_reports_carry_states_and_counts);
     RUN_TEST(test_feedback_forgotten_on_reentering_operational);
-    RUN_TEST(test_estop_in_fault_resumes_the_state_before);
+    RUN_TEST(test_estop_in_fault_resets_to_preoperational);
     RUN_TEST(test_reset_communication_keeps_ids_and_dlc_checked_first);
     RUN_TEST(test_ramp_down_scales_all_wheels);
     RUN_TEST(test_no_errors_without_a_pose);
@@ -3172,11 +3274,11 @@ int main(void)
     RUN_TEST(test_config_unknown_parameter_is_refused);
     RUN_TEST(test_vel_ff_latched_until_replaced);
     RUN_TEST(test_vel_ff_zeroed_by_commander_timeout);
-    RUN_TEST(test_vel_ff_refreshes_the_commander_timeout);
+    RUN_TEST(test_vel_ff_does_not_refresh_the_commander_timeout);
     RUN_TEST(test_invalid_vel_ff_is_refused_and_does_not_refresh);
-    RUN_TEST(test_realtime_vel_ff_refreshes_the_commander_timeout);
+    RUN_TEST(test_realtime_vel_ff_does_not_refresh_the_commander_timeout);
     RUN_TEST(test_refused_setpoint_half_does_not_refresh);
-    RUN_TEST(test_nmt_reset_node_clears_estop);
+    RUN_TEST(test_nmt_reset_node_keeps_estop);
     RUN_TEST(test_realtime_sync_counter_overruns_and_errors);
     RUN_TEST(test_outbox_overflow_is_counted);
     RUN_TEST(test_closed_loop_reaches_the_paper_goal_bls);
