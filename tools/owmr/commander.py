@@ -71,6 +71,8 @@ class Commander:
         self.mode(estop=True, enable=False)
 
     def reset(self):
+        """ModeCmd reset: clears a latched e-stop or fault. The firmware goes to PRE-OPERATIONAL,
+        never straight back to driving: start_node() and a new setpoint drive again."""
         self.mode(reset=True)
 
     def config(self, param, value):

@@ -98,13 +98,14 @@ def references(sc):
 
 def send_start(cmd, sc, ref_pose, ref_vel):
     """What the commander sends before the first SYNC, once it hears the firmware and the
-    plant: NMT start, the controller, the scenario's gains (one ConfigCmd each, in order),
-    then the setpoint (a reference's step 0, its feed-forward first). Returns the setpoint
-    (x, y, theta) and its id."""
-    cmd.start_node()
+    plant: the controller, the scenario's gains (one ConfigCmd each, in order; the firmware
+    takes them only in PRE-OPERATIONAL or STOPPED), NMT start, then the setpoint (a
+    reference's step 0, its feed-forward first; taken only in OPERATIONAL). Returns the
+    setpoint (x, y, theta) and its id."""
     cmd.mode(controller=p.CONTROLLERS[sc["controller"]])
     for name, value in sc.get("gains", {}).items():
         cmd.config(p.ConfigParam[name.upper()], value)
+    cmd.start_node()
     if ref_pose is not None:
         # Step 0's reference, the feed-forward first: the plant starts stepping on the
         # setpoint, so both are in the firmware before SYNC 0.

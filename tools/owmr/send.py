@@ -2,7 +2,7 @@
 
     owmr send goto X Y THETA   setpoint, then heartbeat and progress until reached
     owmr send estop            e-stop (latched until reset)
-    owmr send reset            clear a latched e-stop or fault
+    owmr send reset            clear a latched e-stop or fault (back to PRE-OPERATIONAL)
     owmr send mode bls|pid     select the controller
     owmr send start|stop       NMT start (OPERATIONAL) or stop
 
@@ -52,7 +52,8 @@ def add_subparser(subparsers):
     g.set_defaults(func=cmd_goto)
 
     for name, helptext in (("estop", "e-stop: wheels to 0 at once, latched until reset"),
-                           ("reset", "clear a latched e-stop or fault"),
+                           ("reset", "clear a latched e-stop or fault: the firmware goes to "
+                                     "PRE-OPERATIONAL; `start` or `goto` drives again"),
                            ("start", "NMT start: the firmware goes OPERATIONAL"),
                            ("stop", "NMT stop: the firmware goes STOPPED")):
         s = sub.add_parser(name, help=helptext)
