@@ -265,3 +265,20 @@ def read_fleet(path):
     return {name: {key: parse(by_kind.get(base, [])) for base, (key, _, parse) in _KINDS.items()}
             for name, by_kind in events.items()}
 
+
+GATEWAY_CHANNEL = "OWMR_GATEWAY"
+
+
+def read_gateway(path, channel=GATEWAY_CHANNEL):
+    """The fault-injecting gateway's records (owmr.gateway_stats_t, docs/faults.md), in log
+    order, as dicts: t_us, spec, seed, syncs, fw_off, plant_off, babbling, final, and to_fw and
+    to_plant, each {kind: count} with the kinds the record names, in its order."""
+    from .lcm_types import PACKAGE_PREFIX  # noqa: F401  (puts the generated types on the path)
+    from owmr_lcmtypes.owmr import gateway_stats_t
+
+    out = []
+    for _, m in read_messages(path, channel, gateway_stats_t):
+        out.append({"t_us": m.t_us, "spec": m.spec, "seed": m.seed, "syncs": m.syncs, "fw_off": m.fw_off,
+                    "plant_off": m.plant_off, "babbling": m.babbling, "final": m.final,
+                    "to_fw": dict(zip(m.kinds, m.to_fw)), "to_plant": dict(zip(m.kinds, m.to_plant))})
+    return out

@@ -61,6 +61,11 @@ def sil_asan_bin():
     return os.path.join(build_dir(), "host_sim", "owmr-sil")
 
 
+def gateway_bin():
+    """The fault-injecting gateway between two CAN buses (host_sim/gateway, docs/faults.md)."""
+    return os.path.join(build_dir(), "host_sim", "owmr-gateway")
+
+
 def planner_bin():
     """The planner as the commander node on a CAN bus."""
     return _variant(os.path.join(build_dir(), "host_sim", "owmr-planner"))

@@ -36,7 +36,7 @@ import signal
 import sys
 import time
 
-from . import paths
+from . import gateway, paths
 from . import protocol as p
 from . import reference, scenario
 from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
@@ -80,6 +80,11 @@ def add_subparser(subparsers):
     parser.add_argument("--firmware", choices=FIRMWARES, default="posix",
                         help="posix: the firmware node as a Linux process (default); pil: the board image on "
                              "an emulated STM32F405 joined to the bus (processor-in-the-loop, docs/pil.md)")
+    parser.add_argument("--inject", metavar="SPEC", default=None,
+                        help="faults between the firmware and the rest, e.g. loss=0.2,dup=0.01,seed=3: the firmware "
+                             "on its own bus behind the fault-injecting gateway (docs/faults.md)")
+    parser.add_argument("--fw-channel", metavar="IFACE", default=None,
+                        help="with --inject: the firmware's bus (default the second of $OWMR_CAN_CHANNELS)")
     parser.add_argument("--plot", action="store_true", help="also write the run's pictures (PNG; GIF for maps)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     add_bus_arguments(parser)
@@ -142,7 +147,7 @@ def ack_window(sc):
     return 1 if scenario.is_reference(sc) else ACK_WINDOW
 
 
-def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="posix"):
+def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="posix", inject=None, fw_channel=None):
     """Runs one scenario on ``channel``; returns the LCM log's path.
 
     The firmware and the plant run as their own processes; this process is
@@ -150,7 +155,8 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
     for the firmware's heartbeat, starts it, selects the controller, sends
     the setpoint and heartbeats until the plant has run the scenario.
     FIRMWARE is "posix" (owmr-fw) or "pil" (the board image on an emulated
-    MCU, owmr.pil).
+    MCU, owmr.pil). With INJECT (a SPEC) the firmware runs on fw_channel behind
+    the fault-injecting gateway (owmr.gateway).
     """
     sc = scenario.from_dict(sc, "scenario")
     ref_pose, ref_vel = references(sc)
@@ -160,7 +166,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
     log = os.path.join(out_dir, "run.lcmlog")
     if os.path.exists(log):
         os.remove(log)
-    fw = firmware_command(sc, channel, firmware, os.path.join(out_dir, "pil"))
+    fw = firmware_command(sc, channel if inject is None else fw_channel, firmware, os.path.join(out_dir, "pil"))
     if firmware == "pil":
         from .pil import sha256
 
@@ -177,6 +183,8 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
                              "--commander-timeout", str(COMMANDER_TIMEOUT_MS)) if lockstep else ()),
                           # an emulated MCU answers a step more slowly than a Linux process
                           *(("--timeout", str(PIL_STEP_TIMEOUT_MS)) if lockstep and firmware == "pil" else ()))
+    if inject is not None and lockstep:
+        plant = gateway.without_status_wait(plant) + gateway.plant_arguments(sc)
     syncs = 0
     proto = p.Protocol()
     status_id = proto.frame_id(p.FW_STATUS)
@@ -221,6 +229,8 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
         with ProcessGroup(out_dir) as group, Commander(bus, proto, on_frame=on_frame) as cmd, \
                 Progress(scenario.steps(sc), quiet=quiet) as progress:
             commander = cmd
+            if inject is not None:
+                group.start("gateway", gateway.command(inject, fw_channel, channel, out_dir))
             group.start("firmware", fw)
             group.start("plant", plant)
             cmd.heartbeat(0.1)
@@ -247,7 +257,9 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
                 progress.update(syncs, dist)
             progress.close()
             if status != 0:
-                raise group.failure("plant", status, "firmware")
+                raise group.failure("plant", status, "firmware", *(("gateway",) if inject is not None else ()))
+            if inject is not None and group.terminate("gateway") != 0:
+                raise group.failure("gateway", group.wait("gateway", 0.0), why="after SIGTERM")
     finally:
         bus.shutdown()
     return log
@@ -267,16 +279,24 @@ def cmd_run(args):
         from .run_planner import cmd_run_map
 
         return cmd_run_map(args, sc)  # the planner as the commander
+    if args.inject is not None and (scenario.is_map(sc) or args.transport == "sil" or args.firmware == "pil"):
+        raise UsageError(f"{args.scenario}: --inject runs a one-robot scenario without a map, the posix firmware "
+                         "on the bus (docs/faults.md)")
     if args.method is not None or args.scale is not None:
         raise UsageError(f"{args.scenario}: --method and --scale are for map scenarios (a planner drives them)")
     out = args.out or os.path.join("out", "run", f"{sc['name']}-{sc['controller']}")
+    fw_channel = None
+    if args.inject is not None:
+        account = gateway.check_spec(args.inject)
+        fw_channel = gateway.firmware_channel(args.fw_channel, bus_config(args)["channel"])
+        print(f"faults: {account}", flush=True)
     if args.transport == "sil":
         from .run_sil import run_scenario_sil
 
         log = run_scenario_sil(sc, out)
     else:
         log = run_scenario(sc, bus_config(args)["channel"], out, quiet=args.quiet, bus_args=args,
-                           firmware=args.firmware)
+                           firmware=args.firmware, inject=args.inject, fw_channel=fw_channel)
     from .lcmlog import read_states
     from .metrics import summary, tracking_summary
 
@@ -300,6 +320,15 @@ def cmd_run(args):
         print(f"{log}: {s['steps']} steps, RMS distance error {s['rms_distance_error_m']:.3f} m, "
               f"settling {settle}, final error {s['final_distance_error_m'] * 1000:.1f} mm / "
               f"{s['final_heading_error_deg']:.2f} deg")
+    if args.inject is not None:
+        from .lcmlog import read_gateway
+
+        records = read_gateway(os.path.join(out, gateway.LOG_NAME))
+        if not records or not records[-1]["final"]:
+            raise OwmrError(f"{os.path.join(out, gateway.LOG_NAME)}: the gateway wrote no final record")
+        missing = int(states["cmd_missing"][-1]) if len(states["t"]) else 0
+        for line in gateway.summary(records[-1]) + [f"plant: {missing} steps missed wheel commands (cmd_missing)"]:
+            print(line)
     if args.plot:
         from .plot import plot_runs
 
