@@ -158,8 +158,10 @@ int sock_recv(sock_t *s, sock_frame_t *out, int timeout_ms)
             }
             s->rx_frames++;
             out->id = (uint16_t)(f.can_id & CAN_SFF_MASK);
-            out->dlc = f.can_dlc > CAN_MAX_DLEN ? (uint8_t)CAN_MAX_DLEN : f.can_dlc;
-            memcpy(out->data, f.data, out->dlc);
+            /* A DLC of 9..15 is passed on as it is, for the reader to reject:
+             * clamped to 8 it would pass as a valid 8-byte frame. */
+            out->dlc = (uint8_t)(f.can_dlc & 0x0Fu);
+            memcpy(out->data, f.data, out->dlc > CAN_MAX_DLEN ? CAN_MAX_DLEN : out->dlc);
             return 1;
         }
         if (n >= 0) {

@@ -40,7 +40,9 @@ typedef struct {
 typedef struct {
     bool is_error;      /* an error frame: err_class, err_flags and data valid, id and dlc 0 */
     uint16_t id;        /* 11-bit identifier */
-    uint8_t dlc;        /* 0..8; data[dlc..7] are 0 */
+    uint8_t dlc;        /* the frame's DLC as received, 0..15 (9..15 only from a faulty
+                           sender: never clamped, the reader rejects it); data[min(dlc,8)..7]
+                           are 0 */
     uint8_t data[8];    /* payload, or the error frame's data (linux/can/error.h) */
     uint32_t err_class; /* CAN_ERR_* class bits of an error frame */
     uint8_t err_flags;  /* SOCK_ERR_* of an error frame */

@@ -245,8 +245,11 @@ def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
     assert all(s["node_state"] == p.NodeState.ESTOP for s in got[p.FW_STATUS])
     assert all(got[name] and max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD)
     commander.reset()
-    got = reader.collect([p.FW_STATUS], 0.5)
-    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL
-    commander.goto(*FAR_GOAL)  # a setpoint after the reset drives again
+    got = reader.collect([p.FW_STATUS, *p.WHEEL_CMD], 0.5)
+    # The reset never goes straight back to driving: PRE-OPERATIONAL, wheels still 0.
+    assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.PRE_OPERATIONAL
+    assert all(max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD if got[name])
+    commander.start_node()
+    commander.goto(*FAR_GOAL)  # NMT start and a setpoint after the reset drive again
     st = wait_moving(reader, procs, timeout=60.0)
     assert not int(st["faults"]) & p.FAULT_ESTOP

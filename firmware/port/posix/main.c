@@ -97,13 +97,42 @@ static int make_timer(long period_ns)
     return fd;
 }
 
-/* Sends everything the node queued; drops are reported back to it. */
-static void flush(node_t *n, sock_t *s, int *fatal)
+/* The interface is down (`ip link set down`, a controller off the bus): the
+ * errors that say so on a write or a read. */
+static int link_down_error(int rc)
+{
+    return rc == -ENETDOWN || rc == -ENXIO || rc == -ENODEV;
+}
+
+/* The link went down: the node hears bus-off (FAULT, latched); the loop goes on
+ * and tries every frame again, so it notices when the link comes back. */
+static void link_lost(node_t *n, const sock_t *s, int *down, int rc)
+{
+    if (!*down) {
+        fprintf(stderr, "owmr-fw: CAN interface '%s' is down (%s): bus-off, retrying\n", s->ifname,
+                strerror(-rc));
+        node_can_error(n, NODE_CANERR_BUSOFF, mono_ms());
+        *down = 1;
+    }
+}
+
+/* Sends everything the node queued; drops are reported back to it. A link that
+ * is down is bus-off for the node, not the end of the process; the first frame
+ * sent after it reports the restart. */
+static void flush(node_t *n, sock_t *s, int *fatal, int *down)
 {
     node_frame_t f;
     while (node_tx_pop(n, &f)) {
         int rc = sock_send(s, f.id, f.data, f.dlc);
+        if (rc == 0 && *down) {
+            *down = 0;
+            fprintf(stderr, "owmr-fw: CAN interface '%s' is up again\n", s->ifname);
+            node_can_error(n, NODE_CANERR_RESTART, mono_ms());
+        }
         if (rc == -ENOBUFS) {
+            node_tx_dropped(n, 1);
+        } else if (link_down_error(rc)) {
+            link_lost(n, s, down, rc);
             node_tx_dropped(n, 1);
         } else if (rc < 0) {
             fprintf(stderr, "owmr-fw: error: write to CAN interface '%s': %s\n", s->ifname,
@@ -293,8 +322,9 @@ int main(int argc, char **argv)
             cfg.motion.ctrl == MOTION_CTRL_PID ? "pid" : "bls", node_state_name(node.state));
 
     int fatal = 0;
+    int down = 0;
     node_state_t logged = node.state;
-    flush(&node, &sock, &fatal);
+    flush(&node, &sock, &fatal, &down);
     while (sig_running && !fatal) {
         struct epoll_event events[4];
         int k = epoll_wait(ep, events, 4, -1);
@@ -315,6 +345,10 @@ int main(int argc, char **argv)
                     if (r == 0) {
                         break;
                     }
+                    if (r < 0 && link_down_error(r)) {
+                        link_lost(&node, &sock, &down, r);
+                        break;
+                    }
                     if (r < 0) {
                         fprintf(stderr, "%s: error: read from CAN interface '%s': %s\n", prog,
                                 channel, strerror(-r));
@@ -327,7 +361,7 @@ int main(int argc, char **argv)
                     } else {
                         node_rx(&node, f.id, f.dlc, f.data, t);
                     }
-                    flush(&node, &sock, &fatal); /* lockstep: answer a Sync at once */
+                    flush(&node, &sock, &fatal, &down); /* lockstep: answer a Sync at once */
                 }
             } else if (fd == ctl || fd == hk) {
                 uint64_t expirations = 0;
@@ -343,7 +377,7 @@ int main(int argc, char **argv)
             }
         }
         node_poll(&node, mono_ms());
-        flush(&node, &sock, &fatal);
+        flush(&node, &sock, &fatal, &down);
         if (verbose && node.state != logged) {
             fprintf(stderr, "%s: state %s -> %s (faults 0x%02X)\n", prog, node_state_name(logged),
                     node_state_name(node.state), node.faults);
