@@ -80,10 +80,8 @@ fx_t bls_si(fx_t rho, fx_t rho_c)
     if (rho <= 0) {
         return 0;
     }
-    if (rho > FX_ONE) {
-        rho = FX_ONE;
-    }
-    fx_t si = rho <= rho_c ? sin_curve(rho) : sig_curve(rho);
+    fx_t r = rho > FX_ONE ? FX_ONE : rho;
+    fx_t si = r <= rho_c ? sin_curve(r) : sig_curve(r);
     return fx_clamp(si, 0, FX_ONE);
 }
 
@@ -155,7 +153,7 @@ static fx_t reward(const bls_t *s, fx_t si)
     }
     uint64_t q = (uint64_t)(uint32_t)si * (uint32_t)s->mo_int; /* <= 2^16 * 2^31 */
     fx_t room = s->p.rew_max - si;                             /* rew_max - 1 <= room < rew_max */
-    if (q == 0 || room <= 0) {
+    if (q == 0u || room <= 0) {
         return s->p.rew_max;
     }
     int sh = __builtin_clzll(q); /* >= 17 */
@@ -178,7 +176,7 @@ static inline fx_t qmul(fx_t a, fx_t b)
     return (fx_t)(((int64_t)a * b + 0x8000) >> 16);
 }
 
-static inline fx_t clamp64(int64_t v, fx_t lo, fx_t hi)
+static inline fx_t clamp_q(int64_t v, fx_t lo, fx_t hi)
 {
     return v < lo ? lo : (v > hi ? hi : (fx_t)v);
 }
@@ -216,9 +214,9 @@ fx_t bls_step(bls_t *s, fx_t err)
     fx_t go = s->g_ofc + mul3_unit(p->beta, si, mo - rew);
     s->g_ofc = go < -p->g_ofc_max ? -p->g_ofc_max : (go > p->g_ofc_max ? p->g_ofc_max : go);
 
-    s->mo_int = clamp64((int64_t)s->mo_int + qmul(mo, p->dt), 0, p->int_max);
+    s->mo_int = clamp_q((int64_t)s->mo_int + qmul(mo, p->dt), 0, p->int_max);
 
-    fx_t u = clamp64(((int64_t)p->out_gain * mo + 0x8000) >> 16, -p->out_max, p->out_max);
+    fx_t u = clamp_q(((int64_t)p->out_gain * mo + 0x8000) >> 16, -p->out_max, p->out_max);
     if (err < 0) {
         u = -u;
     }

@@ -11,6 +11,7 @@
 #include "fx.h"
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 /* ---- helpers ------------------------------------------------------------ */
@@ -39,23 +40,24 @@ static int clz32(uint32_t x)
     return __builtin_clz(x);
 #else
     int n = 0;
-    if (x <= 0x0000FFFFu) {
+    uint32_t y = x;
+    if (y <= 0x0000FFFFu) {
         n += 16;
-        x <<= 16;
+        y <<= 16;
     }
-    if (x <= 0x00FFFFFFu) {
+    if (y <= 0x00FFFFFFu) {
         n += 8;
-        x <<= 8;
+        y <<= 8;
     }
-    if (x <= 0x0FFFFFFFu) {
+    if (y <= 0x0FFFFFFFu) {
         n += 4;
-        x <<= 4;
+        y <<= 4;
     }
-    if (x <= 0x3FFFFFFFu) {
+    if (y <= 0x3FFFFFFFu) {
         n += 2;
-        x <<= 2;
+        y <<= 2;
     }
-    if (x <= 0x7FFFFFFFu) {
+    if (y <= 0x7FFFFFFFu) {
         n += 1;
     }
     return n;
@@ -163,11 +165,11 @@ extern inline fx_t fx_scale_q32(fx_t a, uint32_t k);
  * two 32-bit divisions of 16-bit digits (Knuth's algorithm D as in Hacker's
  * Delight, divlu): each digit estimate is at most two too large.
  */
-static inline uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v)
+static inline uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t d)
 {
     const uint32_t b = 65536u;
-    int s = clz32(v);
-    v <<= s;
+    int s = clz32(d);
+    uint32_t v = d << s;
     uint32_t vn1 = v >> 16;
     uint32_t vn0 = v & 0xFFFFu;
     uint32_t un32 = s == 0 ? u1 : (u1 << s) | (u0 >> (32 - s));
@@ -448,10 +450,10 @@ void fx_sincos_q30(fx_t a, int32_t *s, int32_t *c)
     if (a < 0) {
         sv = -sv;
     }
-    if (s != 0) {
+    if (s != NULL) {
         *s = sv;
     }
-    if (c != 0) {
+    if (c != NULL) {
         *c = cv;
     }
 }
@@ -461,10 +463,10 @@ void fx_sincos(fx_t a, fx_t *s, fx_t *c)
     int32_t sv;
     int32_t cv;
     fx_sincos_q30(a, &sv, &cv);
-    if (s != 0) {
+    if (s != NULL) {
         *s = q30_to_fx(sv);
     }
-    if (c != 0) {
+    if (c != NULL) {
         *c = q30_to_fx(cv);
     }
 }
@@ -633,6 +635,8 @@ fx_t fx_wrap_angle(fx_t a)
         r46 -= TWO_PI_Q46;
     } else if (r46 < -PI_Q46) {
         r46 += TWO_PI_Q46;
+    } else {
+        /* already in [-pi, pi) */
     }
     return (fx_t)asr64(r46 + ((int64_t)1 << 29), 30);
 }

@@ -7,6 +7,7 @@
 #include "kin.h"
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "fw_err.h"
@@ -102,7 +103,7 @@ static int pick_frac(const int64_t *x, int n)
 
 void kin_default_params(kin_params_t *p)
 {
-    if (p == 0) {
+    if (p == NULL) {
         return;
     }
     p->alpha[0] = FX(0.78539816339744831); /* 45 deg */
@@ -121,11 +122,11 @@ static void kin_zero(kin_t *k)
 
 int kin_init(kin_t *k, const kin_params_t *p)
 {
-    if (k == 0) {
+    if (k == NULL) {
         return FW_EFAULT;
     }
     kin_zero(k);
-    if (p == 0) {
+    if (p == NULL) {
         return FW_EFAULT;
     }
     fx_t r = p->wheel_radius_m;
@@ -252,7 +253,7 @@ static fx_t out_round(int64_t acc, int f, unsigned *sat)
 
 int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS])
 {
-    if (k == 0 || w == 0) {
+    if (k == NULL || w == NULL) {
         return FW_EFAULT;
     }
     int f = k->j_frac;
@@ -270,7 +271,7 @@ int kin_inverse(const kin_t *k, fx_t vx, fx_t vy, fx_t wz, fx_t w[KIN_NUM_WHEELS
 
 int kin_forward(const kin_t *k, const fx_t w[KIN_NUM_WHEELS], fx_t *vx, fx_t *vy, fx_t *wz)
 {
-    if (k == 0 || w == 0 || vx == 0 || vy == 0 || wz == 0) {
+    if (k == NULL || w == NULL || vx == NULL || vy == NULL || wz == NULL) {
         return FW_EFAULT;
     }
     int f = k->jp_frac;

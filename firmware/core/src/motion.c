@@ -79,7 +79,7 @@ static void bls_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_C
 {
     out[MOTION_CH_TRANS] = bls_step(&m->bls[MOTION_CH_TRANS], in->dist);
     out[MOTION_CH_ROT] = bls_step(&m->bls[MOTION_CH_ROT], in->heading);
-    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+    for (int c = 0; c < (int)MOTION_CH_COUNT; c++) {
         tm->si[c] = m->bls[c].si;
         tm->rew[c] = m->bls[c].rew;
         tm->mo[c] = m->bls[c].mo;
@@ -104,7 +104,7 @@ static void pid_ctrl_step(motion_t *m, const ctrl_in_t *in, fx_t out[MOTION_CH_C
     }
     out[MOTION_CH_TRANS] = pidc_step(&m->pid[MOTION_CH_TRANS], in->dist, progress);
     out[MOTION_CH_ROT] = pidc_step(&m->pid[MOTION_CH_ROT], in->heading, in->dth);
-    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+    for (int c = 0; c < (int)MOTION_CH_COUNT; c++) {
         tm->si[c] = 0;
         tm->rew[c] = 0;
         tm->mo[c] = out[c];
@@ -150,7 +150,7 @@ int motion_init(motion_t *m, const motion_params_t *p)
     if (rc != FW_OK) {
         return rc;
     }
-    for (int c = 0; c < MOTION_CH_COUNT; c++) {
+    for (int c = 0; c < (int)MOTION_CH_COUNT; c++) {
         bls_params_t bp = p->bls[c];
         pidc_params_t pp = p->pid[c];
         bp.dt = p->dt;
@@ -178,7 +178,7 @@ void motion_reset(motion_t *m)
     if (m == NULL) {
         return;
     }
-    for (int c = 0; c < MOTION_CTRL_COUNT; c++) {
+    for (int c = 0; c < (int)MOTION_CTRL_COUNT; c++) {
         ctrl_table[c].reset(m);
     }
     m->prev_pose.x = 0;
@@ -218,9 +218,7 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
         return;
     }
     motion_telemetry_t local;
-    if (tm == NULL) {
-        tm = &local;
-    }
+    motion_telemetry_t *t = tm != NULL ? tm : &local;
     uint32_t flags = 0;
 
     /* 1. Errors. */
@@ -234,7 +232,7 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     in.mx = 0;
     in.my = 0;
     in.dth = 0;
-    if (m->have_prev) {
+    if (m->have_prev != 0u) {
         in.mx = clampv(fx_sub(pose->x, m->prev_pose.x), -MOVE_LIMIT, MOVE_LIMIT);
         in.my = clampv(fx_sub(pose->y, m->prev_pose.y), -MOVE_LIMIT, MOVE_LIMIT);
         in.dth = fx_wrap_angle(fx_sub(pose->theta, m->prev_pose.theta));
@@ -242,7 +240,7 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
 
     /* 2. Controller. */
     fx_t out[MOTION_CH_COUNT];
-    ctrl_table[m->ctrl].step(m, &in, out, tm);
+    ctrl_table[m->ctrl].step(m, &in, out, t);
     fx_t s = out[MOTION_CH_TRANS] > 0 ? out[MOTION_CH_TRANS] : 0;
     fx_t w = out[MOTION_CH_ROT];
 
@@ -350,13 +348,13 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
     m->prev_pose = *pose;
     m->have_prev = 1;
 
-    tm->ctrl = m->ctrl;
-    tm->dist_err = in.dist;
-    tm->heading_err = in.heading;
-    tm->cmd[MOTION_CH_TRANS] = s;
-    tm->cmd[MOTION_CH_ROT] = out[MOTION_CH_ROT];
-    tm->body.vx = bx;
-    tm->body.vy = by;
-    tm->body.wz = w;
-    tm->flags = flags;
+    t->ctrl = m->ctrl;
+    t->dist_err = in.dist;
+    t->heading_err = in.heading;
+    t->cmd[MOTION_CH_TRANS] = s;
+    t->cmd[MOTION_CH_ROT] = out[MOTION_CH_ROT];
+    t->body.vx = bx;
+    t->body.vy = by;
+    t->body.wz = w;
+    t->flags = flags;
 }

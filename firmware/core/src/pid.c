@@ -1,6 +1,7 @@
 /* PID baseline, one channel. See pid.h and docs/controller.md. */
 #include "pid.h"
 
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "fw_err.h"
@@ -98,13 +99,15 @@ fx_t pidc_step(pidc_t *c, fx_t e, fx_t dy)
     /* Conditional integration: hold the integral while the output is past a
      * limit and the error would push it further. */
     int64_t pre = pt + c->i_term + dterm;
-    int hold = (pre > p->out_max && e > 0) || (pre < p->out_min && e < 0);
+    bool hold = (pre > p->out_max && e > 0) || (pre < p->out_min && e < 0);
     if (!hold && p->ki > 0) {
         int64_t ie = c->ie + (int64_t)e * (int64_t)p->dt;
         if (ie > c->ie_max) {
             ie = c->ie_max;
         } else if (ie < -c->ie_max) {
             ie = -c->ie_max;
+        } else {
+            /* inside the limits */
         }
         c->ie = ie;
     }
