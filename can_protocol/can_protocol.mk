@@ -28,6 +28,8 @@ CAN_C_DEPS     := $(CAN_GEN_C) $(CAN_GEN_H) $(CAN_PROTO_H) $(CAN_E2E_SRC) $(CAN_
 CAN_CFLAGS     := -I$(CAN_INC) -I$(CAN_GEN_DIR)
 CAN_VECTORS    := $(sort $(wildcard can_protocol/vectors/*.json))
 CAN_VECTORS_H  := $(CAN_GEN_DIR)/owmr_vectors.h
+CAN_SEQUENCES  := can_protocol/vectors/e2e_rx/sequences.json
+CAN_SEQUENCES_H := $(CAN_GEN_DIR)/owmr_e2e_sequences.h
 CAN_TEST_DIR   := $(BUILD)/host/tests/can_protocol
 CAN_TESTS      := $(CAN_TEST_DIR)/test_vectors $(CAN_TEST_DIR)/test_e2e
 
@@ -50,9 +52,15 @@ $(CAN_VECTORS_H): can_protocol/tools/vectors_to_c.py $(CAN_VECTORS) | setup-venv
 	@mkdir -p $(@D)
 	$(PY) can_protocol/tools/vectors_to_c.py $@ $(CAN_VECTORS)
 
+# The receiver sequences, written by hand from the rules, for the Unity suite.
+$(CAN_SEQUENCES_H): can_protocol/tools/sequences_to_c.py $(CAN_SEQUENCES) | setup-venv
+	@mkdir -p $(@D)
+	$(PY) can_protocol/tools/sequences_to_c.py $@ $(CAN_SEQUENCES)
+
 # The E2E library's own tests need only the library; the vector tests check
-# the generated codec and identifier rule against the independent vectors.
-$(CAN_TEST_DIR)/%: tests/can_protocol/%.c $(CAN_C_DEPS) $(CAN_VECTORS_H) | setup-unity
+# the generated codec and identifier rule against the independent vectors,
+# and the receiver against the shared sequences.
+$(CAN_TEST_DIR)/%: tests/can_protocol/%.c $(CAN_C_DEPS) $(CAN_VECTORS_H) $(CAN_SEQUENCES_H) | setup-unity
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) -Ifirmware/core/include $(CAN_CFLAGS) $(UNITY_CFLAGS) \
 	  -o $@ $< $(CAN_GEN_C) $(CAN_E2E_SRC) $(UNITY_SRC)

@@ -84,11 +84,14 @@ int e2e_rx_init(e2e_rx_t *rx, const e2e_cfg_t *cfg)
         return FW_EFAULT;
     }
     if (cfg->dlc < E2E_MIN_DLC || cfg->dlc > E2E_MAX_DLC || cfg->max_delta < 1u ||
-        cfg->max_delta >= E2E_COUNTER_MOD) {
+        cfg->max_delta >= E2E_COUNTER_MOD || cfg->sync_counter > E2E_SYNC_COUNTER_MAX) {
         return FW_EINVAL;
     }
     *rx = (e2e_rx_t){0};
     rx->cfg = *cfg;
+    if (rx->cfg.sync_counter < E2E_SYNC_COUNTER_MIN) {
+        rx->cfg.sync_counter = E2E_SYNC_COUNTER_MIN;
+    }
     return FW_OK;
 }
 
@@ -96,7 +99,46 @@ void e2e_rx_resync(e2e_rx_t *rx)
 {
     if (rx != NULL) {
         rx->synced = false;
+        rx->cand = false;
     }
+}
+
+static uint8_t counter_step(uint8_t from, uint8_t to)
+{
+    return (uint8_t)((uint8_t)(to - from) & 0x0Fu);
+}
+
+/* Accepts a frame with this counter: the window follows it, a candidate is dropped. */
+static void accept(e2e_rx_t *rx, uint8_t counter, uint32_t now_ms)
+{
+    rx->synced = true;
+    rx->last_counter = counter;
+    rx->last_ms = now_ms;
+    rx->cand = false;
+    rx->n_ok = sat_inc(rx->n_ok);
+}
+
+/* Whether there is a candidate whose latest frame is at most resync_ms old. */
+static bool candidate_fresh(const e2e_rx_t *rx, uint32_t now_ms)
+{
+    return rx->cand &&
+           (rx->cfg.resync_ms == 0u || (uint32_t)(now_ms - rx->cand_ms) <= rx->cfg.resync_ms);
+}
+
+/* A frame that follows on from the candidate: the sync_counter-th adopts it as
+ * the new window (INITIAL), the ones before are JUMP. */
+static e2e_status_t confirm(e2e_rx_t *rx, uint8_t counter, uint32_t now_ms)
+{
+    rx->cand_n++;
+    if (rx->cand_n >= rx->cfg.sync_counter) {
+        accept(rx, counter, now_ms);
+        rx->n_resync = sat_inc(rx->n_resync);
+        return E2E_OK_INITIAL;
+    }
+    rx->cand_counter = counter;
+    rx->cand_ms = now_ms;
+    rx->n_jump = sat_inc(rx->n_jump);
+    return E2E_ERR_JUMP;
 }
 
 e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint32_t now_ms)
@@ -113,32 +155,33 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         return E2E_ERR_CRC;
     }
     const uint8_t counter = e2e_frame_counter(frame, dlc);
-    if (rx->synced && rx->cfg.resync_ms != 0u &&
-        (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms) {
-        rx->synced = false;
-    }
     if (!rx->synced) {
-        rx->synced = true;
-        rx->last_counter = counter;
-        rx->last_ms = now_ms;
-        rx->n_ok = sat_inc(rx->n_ok);
+        accept(rx, counter, now_ms);
         return E2E_OK_INITIAL;
     }
-    const uint8_t delta = (uint8_t)((counter - rx->last_counter) & 0x0Fu);
-    if (delta == 0u) {
-        rx->n_repeated = sat_inc(rx->n_repeated);
-        return E2E_ERR_REPEATED;
-    }
-    if (delta > rx->cfg.max_delta) {
-        /* Resynchronise on this counter, so the next consecutive frame is
-         * accepted; the silence timer is not refreshed by a rejected frame. */
-        rx->last_counter = counter;
+    const uint8_t delta = counter_step(rx->last_counter, counter);
+    if (delta == 0u || delta > rx->cfg.max_delta) {
+        /* Outside the window. The candidate is asked first: a new sequence may
+         * repeat the last accepted counter (a session that restarts at 0 where
+         * the old one ended at 1). */
+        const bool fresh = candidate_fresh(rx, now_ms);
+        const uint8_t step = counter_step(rx->cand_counter, counter);
+        if (fresh && step >= 1u && step <= rx->cfg.max_delta) {
+            return confirm(rx, counter, now_ms);
+        }
+        if (delta == 0u || (fresh && step == 0u)) {
+            rx->n_repeated = sat_inc(rx->n_repeated);
+            return E2E_ERR_REPEATED;
+        }
+        /* A wrong sequence: remembered as the candidate, the window stays. */
+        rx->cand = true;
+        rx->cand_counter = counter;
+        rx->cand_n = 0u;
+        rx->cand_ms = now_ms;
         rx->n_jump = sat_inc(rx->n_jump);
         return E2E_ERR_JUMP;
     }
-    rx->last_counter = counter;
-    rx->last_ms = now_ms;
-    rx->n_ok = sat_inc(rx->n_ok);
+    accept(rx, counter, now_ms);
     if (delta > 1u) {
         rx->n_lost = sat_add(rx->n_lost, (uint32_t)(delta - 1u));
         return E2E_OK_LOST;

@@ -14,7 +14,7 @@ can_protocol/owmr.dbc with cantools:
   raw limits;
 - the value tables (VAL_TABLE_) as named constants: node states, NMT states
   and commands, controllers, fault bits, EMCY codes, config parameters;
-- the E2E parameters (E2EMaxDeltaCounter, E2EResyncMs).
+- the E2E parameters (E2EMaxDeltaCounter, E2EResyncMs, E2ESyncCounter).
 
 The DBC is checked on the way: a node-addressed message must be listed with
 the identifier and Data ID of node 1, every signal's VAL_ must equal a named
@@ -124,6 +124,7 @@ def load(dbc_path):
         "tables": tables,
         "e2e_max_delta": attr(db, "E2EMaxDeltaCounter"),
         "e2e_resync_ms": attr(db, "E2EResyncMs"),
+        "e2e_sync_counter": attr(db, "E2ESyncCounter"),
         "messages": messages,
     }
 
@@ -161,6 +162,7 @@ def c_header(p, source):
         "/* ---- E2E ---- */",
         f"#define OWMR_E2E_MAX_DELTA {p['e2e_max_delta']}u",
         f"#define OWMR_E2E_RESYNC_MS {p['e2e_resync_ms']}u",
+        f"#define OWMR_E2E_SYNC_COUNTER {p['e2e_sync_counter']}u",
         "",
         "/* ---- messages ---- */",
     ]

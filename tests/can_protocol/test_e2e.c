@@ -8,7 +8,8 @@
 void setUp(void) {}
 void tearDown(void) {}
 
-static const e2e_cfg_t CFG = {.data_id = 0x1120u, .dlc = 5u, .max_delta = 2u, .resync_ms = 1000u};
+static const e2e_cfg_t CFG = {
+    .data_id = 0x1120u, .dlc = 5u, .max_delta = 2u, .resync_ms = 1000u, .sync_counter = 1u};
 
 /* The catalogue check value of CRC-8/SAE-J1850. */
 static void test_crc8_check_value(void)
@@ -113,12 +114,18 @@ static void test_rx_repeated_lost_and_jump(void)
     make_frame(f, 0, 1);
     TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 3));
     TEST_ASSERT_EQUAL_UINT32(1, rx.n_lost);
-    /* 0 -> 3 is a step of 3 > max_delta 2: rejected, resynchronised on 3. */
+    /* 0 -> 3 is a step of 3 > max_delta 2: rejected, the window stays on 0
+     * and 3 is only a candidate... */
     make_frame(f, 3, 2);
     TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, 4));
     TEST_ASSERT_EQUAL_UINT32(1, rx.n_jump);
+    TEST_ASSERT_EQUAL_UINT8(0, rx.last_counter);
+    /* ...which 4, following on from it, confirms: a new sequence. */
     make_frame(f, 4, 3);
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 5));
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 5));
+    TEST_ASSERT_EQUAL_UINT32(1, rx.n_resync);
+    make_frame(f, 5, 4);
+    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 6));
     /* Every step from 3 to 15 is a jump; 1 and 2 are accepted. */
     for (uint8_t d = 3; d < 16; d++) {
         e2e_rx_t r;
@@ -166,21 +173,24 @@ static void test_rx_wrong_dlc(void)
     TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
 }
 
-static void test_rx_resync_after_silence(void)
+/* Silence never reopens the window: a restarted sender's counter 0 is a
+ * repeat after a second, an hour or across the clock wrap; only an explicit
+ * resynchronisation starts the window anew. */
+static void test_rx_silence_keeps_the_window(void)
 {
     e2e_rx_t rx;
     TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
     uint8_t f[5];
     make_frame(f, 0, 0);
     TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u));
-    /* Within the window a restarted sender's counter 0 is a repeat... */
     TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 999u));
-    /* ...after 1000 ms of silence (across the clock wrap) it is INITIAL. */
-    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 1000u));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 1000u));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 3600000u));
+    TEST_ASSERT_EQUAL_UINT32(3, rx.n_repeated);
     /* Explicit resynchronisation. */
     e2e_rx_resync(&rx);
-    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0xFFFFFF00u + 1001u));
-    /* resync_ms 0 never expires. */
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 3600001u));
+    /* resync_ms 0 behaves the same. */
     e2e_cfg_t never = CFG;
     never.resync_ms = 0;
     TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &never));
@@ -188,7 +198,9 @@ static void test_rx_resync_after_silence(void)
     TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0x7FFFFFFFu));
 }
 
-/* Consecutive counters after any history: at least one of two is accepted. */
+/* Consecutive counters after any history: the second of two is always
+ * accepted (a restarted event sender sends each event twice), and the first
+ * one is accepted exactly when it is in the window. */
 static void test_rx_two_consecutive_always_get_through(void)
 {
     for (uint8_t last = 0; last < 16; last++) {
@@ -199,10 +211,12 @@ static void test_rx_two_consecutive_always_get_through(void)
             make_frame(f, last, 0);
             (void)e2e_rx_check(&rx, f, 5, 0);
             make_frame(f, start, 1);
+            const uint8_t step = (uint8_t)((start - last) & 0x0Fu);
             int a = e2e_rx_check(&rx, f, 5, 1);
             make_frame(f, (uint8_t)((start + 1u) % 16u), 1);
             int b = e2e_rx_check(&rx, f, 5, 2);
-            TEST_ASSERT_TRUE(a >= 0 || b >= 0);
+            TEST_ASSERT_TRUE(b >= 0);
+            TEST_ASSERT_EQUAL(step >= 1u && step <= CFG.max_delta, a >= 0);
         }
     }
 }
@@ -284,10 +298,10 @@ static void test_rx_init_max_delta_limits(void)
     e2e_rx_resync(NULL);
 }
 
-/* Accepted frames refresh the silence timer: frames 600 ms apart never
- * resynchronise with resync_ms = 1000, and a silence longer than
- * resync_ms does. */
-static void test_rx_silence_timer(void)
+/* The candidate's timer: frames of a new sequence 600 ms apart confirm it
+ * (resync_ms 1000); 1001 ms apart they never do, each starts a new candidate;
+ * the window's own frames may be any time apart. */
+static void test_rx_candidate_timer(void)
 {
     e2e_rx_t rx;
     TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
@@ -295,11 +309,98 @@ static void test_rx_silence_timer(void)
     make_frame(f, 0, 0);
     TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
     for (uint8_t i = 1; i <= 10; i++) {
-        make_frame(f, i, 0);
-        TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 600u * i));
+        make_frame(f, (uint8_t)(4u + i), 0);
+        TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, 1001u * i));
+        TEST_ASSERT_EQUAL_UINT8(0, rx.last_counter);
     }
-    make_frame(f, 11, 0);
-    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 6000u + 5000u));
+    make_frame(f, 15, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 10010u + 1000u));
+    TEST_ASSERT_EQUAL_UINT32(10, rx.n_jump);
+    make_frame(f, 8, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, 20000u));
+    make_frame(f, 9, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 20600u));
+    make_frame(f, 10, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 20600u + 3600000u));
+    TEST_ASSERT_EQUAL_UINT32(2, rx.n_resync);
+}
+
+/* A single injected frame never moves the window: for every last counter and
+ * every counter outside the window, the genuine sender's next frame is still
+ * accepted, and the candidate is dropped by it. */
+static void test_rx_single_injected_frame_never_moves_the_window(void)
+{
+    for (uint8_t last = 0; last < 16; last++) {
+        for (uint8_t step = 3; step <= 16; step++) {
+            e2e_rx_t rx;
+            (void)e2e_rx_init(&rx, &CFG);
+            uint8_t f[5];
+            make_frame(f, last, 0);
+            TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 0));
+            const uint8_t x = (uint8_t)((last + step) % 16u);
+            make_frame(f, x, 0xEE);
+            const e2e_status_t injected = e2e_rx_check(&rx, f, 5, 1);
+            TEST_ASSERT_TRUE(injected == E2E_ERR_JUMP || injected == E2E_ERR_REPEATED);
+            TEST_ASSERT_EQUAL_UINT8(last, rx.last_counter);
+            make_frame(f, (uint8_t)((last + 1u) % 16u), 1);
+            TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, f, 5, 2));
+            TEST_ASSERT_FALSE(rx.cand);
+            /* The injected counter's successor is no confirmation any more. */
+            make_frame(f, (uint8_t)((x + 1u) % 16u), 0xEE);
+            TEST_ASSERT_TRUE(e2e_rx_check(&rx, f, 5, 3) < 0);
+            TEST_ASSERT_EQUAL_UINT32(0, rx.n_resync);
+        }
+    }
+}
+
+/* A replay, after any silence, of one recorded frame of the last 14 is never
+ * accepted: only counters one or two ahead of the last accepted one are, and
+ * those belong to frames 15 and 14 back (the limit of a 4-bit counter). */
+static void test_rx_replay_of_a_recent_frame_is_rejected(void)
+{
+    static const uint32_t silence[] = {1u, 1000u, 60000u, 3600000u};
+    e2e_rx_t rx;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &CFG));
+    uint8_t log[20][5];
+    for (uint8_t i = 0; i < 20; i++) {
+        make_frame(log[i], (uint8_t)(i % 16u), i);
+        TEST_ASSERT_TRUE(e2e_rx_check(&rx, log[i], 5, 10u * i) >= 0);
+    }
+    for (size_t s = 0; s < sizeof silence / sizeof silence[0]; s++) {
+        for (uint8_t back = 0; back < 14; back++) {
+            e2e_rx_t r = rx;
+            TEST_ASSERT_TRUE(e2e_rx_check(&r, log[19u - back], 5, 190u + silence[s]) < 0);
+            TEST_ASSERT_EQUAL_UINT8(19u % 16u, r.last_counter);
+        }
+        e2e_rx_t r = rx;
+        TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&r, log[4], 5, 190u + silence[s]));
+    }
+}
+
+/* sync_counter 0 is taken as the minimum (a jump is never adopted by itself);
+ * E2E_SYNC_COUNTER_MAX is the largest accepted, and takes that many frames
+ * that follow on. */
+static void test_rx_sync_counter_limits(void)
+{
+    e2e_rx_t rx;
+    e2e_cfg_t c = CFG;
+    c.sync_counter = 0;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    TEST_ASSERT_EQUAL_UINT8(E2E_SYNC_COUNTER_MIN, rx.cfg.sync_counter);
+    c.sync_counter = E2E_SYNC_COUNTER_MAX + 1u;
+    TEST_ASSERT_EQUAL_INT(FW_EINVAL, e2e_rx_init(&rx, &c));
+    c.sync_counter = E2E_SYNC_COUNTER_MAX;
+    TEST_ASSERT_EQUAL_INT(FW_OK, e2e_rx_init(&rx, &c));
+    uint8_t f[5];
+    make_frame(f, 0, 0);
+    (void)e2e_rx_check(&rx, f, 5, 0);
+    for (uint8_t i = 0; i < E2E_SYNC_COUNTER_MAX; i++) {
+        make_frame(f, (uint8_t)(3u + i), 0);
+        TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, i));
+    }
+    make_frame(f, (uint8_t)(3u + E2E_SYNC_COUNTER_MAX), 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 20));
+    TEST_ASSERT_EQUAL_UINT32(1, rx.n_resync);
 }
 
 /* The counts add up and saturate at UINT32_MAX instead of wrapping. */
@@ -330,6 +431,15 @@ static void test_rx_counts_add_up_and_saturate(void)
     TEST_ASSERT_EQUAL_INT(E2E_OK_LOST, e2e_rx_check(&rx, f, 5, 4));
     TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_lost);
 
+    rx.n_resync = UINT32_MAX;
+    rx.n_jump = UINT32_MAX;
+    make_frame(f, 2, 0); /* a jump, then its successor confirms it */
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_JUMP, e2e_rx_check(&rx, f, 5, 4));
+    make_frame(f, 3, 0);
+    TEST_ASSERT_EQUAL_INT(E2E_OK_INITIAL, e2e_rx_check(&rx, f, 5, 4));
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_resync);
+    TEST_ASSERT_EQUAL_UINT32(UINT32_MAX, rx.n_jump);
+
     rx.n_crc = UINT32_MAX - 1u;
     f[4] ^= 1u;
     TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, f, 5, 5));
@@ -350,13 +460,16 @@ int main(void)
     RUN_TEST(test_rx_repeated_lost_and_jump);
     RUN_TEST(test_rx_bad_crc_every_bit);
     RUN_TEST(test_rx_wrong_dlc);
-    RUN_TEST(test_rx_resync_after_silence);
+    RUN_TEST(test_rx_silence_keeps_the_window);
     RUN_TEST(test_rx_two_consecutive_always_get_through);
     RUN_TEST(test_rx_init_rejects_bad_config);
     RUN_TEST(test_frame_crc_and_counter_at_the_dlc_limits);
     RUN_TEST(test_tx_counter_replaces_the_low_nibble);
     RUN_TEST(test_rx_init_max_delta_limits);
-    RUN_TEST(test_rx_silence_timer);
+    RUN_TEST(test_rx_candidate_timer);
+    RUN_TEST(test_rx_single_injected_frame_never_moves_the_window);
+    RUN_TEST(test_rx_replay_of_a_recent_frame_is_rejected);
+    RUN_TEST(test_rx_sync_counter_limits);
     RUN_TEST(test_rx_counts_add_up_and_saturate);
     return UNITY_END();
 }

@@ -12,6 +12,7 @@ from owmr import protocol as p
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
 VECTOR_FILES = sorted(glob.glob(os.path.join(ROOT, "can_protocol", "vectors", "*.json")))
+SEQUENCES_FILE = os.path.join(ROOT, "can_protocol", "vectors", "e2e_rx", "sequences.json")
 
 
 def load_vectors():
@@ -195,10 +196,65 @@ def test_receiver_counter_rules(proto):
     assert rx.check(frames[1], 0.01) == p.OK  # 14 -> 15
     assert rx.check(frames[3], 0.02) == p.OK_LOST  # 15 -> 1 over the wrap: one lost
     assert rx.check(frames[3], 0.03) == "repeated"
-    assert rx.check(frames[2], 0.04) == "jump"  # 1 -> 0 is a step of 15
-    assert rx.check(frames[3], 0.05) == p.OK  # resynchronised on 0
-    # Silence longer than the resync time: the next frame is INITIAL even if repeated.
-    assert rx.check(frames[3], 0.05 + p.RESYNC_S) == p.OK_INITIAL
+    # Silence longer than the resync time reopens nothing: still a repeat.
+    late = 10 * p.RESYNC_S
+    assert rx.check(frames[3], late) == "repeated"
+    # A late frame (1 -> 0, a step of 15) does not move the window: 2 follows on from 1.
+    assert rx.check(frames[2], late + 0.01) == "jump"
+    assert rx.last_counter == 1
+    assert rx.check(frames[4], late + 0.02) == p.OK
+    assert rx.check(frames[5], late + 0.03) == p.OK
+    assert rx.counts == {"ok": 3, "lost": 1, "initial": 1, "dlc": 0, "crc": 0, "repeated": 2, "jump": 1}
+
+
+def load_sequences():
+    with open(SEQUENCES_FILE) as f:
+        doc = json.load(f)
+    return doc, [pytest.param(s, id=s["name"]) for s in doc["sequences"]]
+
+
+SEQ_DOC, SEQUENCES = load_sequences()
+
+
+def test_sequences_are_for_the_dbcs_defaults_and_message(proto):
+    """The sequences' message and defaults are the DBC's, so they test the receiver as deployed."""
+    assert proto.data_id(SEQ_DOC["message"]) == SEQ_DOC["data_id"]
+    assert proto.message(SEQ_DOC["message"]).length == SEQ_DOC["dlc"]
+    assert SEQ_DOC["defaults"] == {"max_delta": p.MAX_DELTA, "sync_counter": p.SYNC_COUNTER,
+                                   "resync_ms": round(p.RESYNC_S * 1000)}
+    assert len(SEQUENCES) >= 10
+
+
+def sequence_frame(index, counter, dlc, data_id):
+    """The frame of step ``index``: its step number in the payload, as the Unity suite builds it."""
+    data = bytearray((index + b) & 0xFF for b in range(dlc - 2)) + bytearray(2)
+    data[-2] = counter
+    data[-1] = p.frame_crc(data_id, data)
+    return bytes(data)
+
+
+@pytest.mark.parametrize("seq", SEQUENCES)
+def test_receiver_sequence(proto, seq):
+    """The shared receiver sequences, step by step (the Unity suite runs them against e2e.c).
+    Times stay in ms: the receiver only compares differences with resync_s."""
+    cfg = dict(SEQ_DOC["defaults"], **seq.get("config", {}))
+    rx = p.E2ERx(proto, SEQ_DOC["message"], max_delta=cfg["max_delta"], resync_s=cfg["resync_ms"],
+                 sync_counter=cfg["sync_counter"])
+    wraps, prev = 0, 0
+    for i, step in enumerate(seq["steps"]):
+        # The C side's clock is a free-running 32-bit ms count; Python's is monotonic.
+        if step["t"] + wraps < prev:
+            wraps += 2**32
+        prev = step["t"] + wraps
+        if step.get("resync"):
+            rx.resync()
+            continue
+        data = sequence_frame(i, step["c"], SEQ_DOC["dlc"], SEQ_DOC["data_id"])
+        if step.get("frame") == "bad_crc":
+            data = data[:-1] + bytes([data[-1] ^ 1])
+        elif step.get("frame") == "short":
+            data = data[:-1]
+        assert rx.check(data, prev) == step["expect"], f"{seq['name']}, step {i} (counter {step['c']})"
 
 
 def test_encode_rejects_bad_input(proto):

@@ -171,6 +171,7 @@ def next_sync_counter(counter):
 COUNTER_MOD = 16
 MAX_DELTA = GEN["e2e_max_delta"]
 RESYNC_S = GEN["e2e_resync_ms"] / 1000.0
+SYNC_COUNTER = GEN["e2e_sync_counter"]
 E2E_SIGNALS = ("counter", "crc")
 
 
@@ -368,33 +369,48 @@ REJECTED = ("dlc", "crc", "repeated", "jump")
 
 
 class E2ERx:
-    """Receiver side of one message, with the firmware's rules (docs/can-protocol.md).
+    """Receiver side of one message, with the firmware's rules (docs/can-protocol.md, e2e.c).
 
     ``check(data, now)`` returns "ok", "lost" or "initial" (accepted) or "dlc",
     "crc", "repeated", "jump" (rejected) and counts each in ``counts``.
     ``now`` is a monotonic time in seconds (default time.monotonic()).
+
+    The window follows the last accepted counter and silence never reopens it.
+    A counter outside it is only a candidate: it is adopted (status "initial")
+    when ``sync_counter`` more frames follow on from it, each within
+    ``max_delta`` counts and ``resync_s`` seconds of the one before (0: no time
+    limit), with no frame of the established sequence in between. A frame that
+    follows on from the candidate counts even if it repeats the last accepted
+    counter. ``resyncs`` counts the sequences adopted.
     """
 
-    def __init__(self, proto, name, max_delta=MAX_DELTA, resync_s=RESYNC_S, node=NODE_FW):
+    def __init__(self, proto, name, max_delta=MAX_DELTA, resync_s=RESYNC_S, node=NODE_FW,
+                 sync_counter=SYNC_COUNTER):
         self.proto = proto
         self.name = name
         self.length = proto.message(name).length
         self.data_id = proto.data_id(name, node)
         self.max_delta = max_delta
         self.resync_s = resync_s
+        self.sync_counter = max(1, int(sync_counter))
         self.synced = False
         self.last_counter = 0
         self.last_time = 0.0
+        self.candidate = None  # (latest counter, frames that followed on, latest time)
         self.counts = {k: 0 for k in (OK, OK_LOST, OK_INITIAL) + REJECTED}
         self.lost = 0
+        self.resyncs = 0
 
     def resync(self):
-        self.synced = False
+        self.synced, self.candidate = False, None
 
     def check(self, data, now=None):
         status = self._check(bytes(data), time.monotonic() if now is None else now)
         self.counts[status] += 1
         return status
+
+    def _accept(self, counter, now):
+        self.synced, self.last_counter, self.last_time, self.candidate = True, counter, now, None
 
     def _check(self, data, now):
         if len(data) != self.length:
@@ -404,22 +420,35 @@ class E2ERx:
         if frame_crc(self.data_id, data) != data[-1]:
             return "crc"
         counter = frame_counter(data)
-        if self.synced and self.resync_s and now - self.last_time >= self.resync_s:
-            self.synced = False
         if not self.synced:
-            self.synced, self.last_counter, self.last_time = True, counter, now
+            self._accept(counter, now)
             return OK_INITIAL
         delta = (counter - self.last_counter) % COUNTER_MOD
-        if delta == 0:
-            return "repeated"
-        self.last_counter = counter
-        if delta > self.max_delta:
-            return "jump"
-        self.last_time = now
+        if delta == 0 or delta > self.max_delta:
+            return self._outside_window(counter, now, delta)
+        self._accept(counter, now)
         if delta > 1:
             self.lost += delta - 1
             return OK_LOST
         return OK
+
+    def _outside_window(self, counter, now, delta):
+        # The candidate is asked first: a new sequence may repeat the last accepted
+        # counter (a session that restarts at 0 where the old one ended at 1).
+        fresh = self.candidate is not None and (not self.resync_s or now - self.candidate[2] <= self.resync_s)
+        step = (counter - self.candidate[0]) % COUNTER_MOD if fresh else None
+        if fresh and 1 <= step <= self.max_delta:
+            followed = self.candidate[1] + 1
+            if followed >= self.sync_counter:
+                self._accept(counter, now)
+                self.resyncs += 1
+                return OK_INITIAL
+            self.candidate = (counter, followed, now)
+            return "jump"
+        if delta == 0 or step == 0:
+            return "repeated"
+        self.candidate = (counter, 0, now)
+        return "jump"
 
 
 class E2EReceiver:
