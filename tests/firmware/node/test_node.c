@@ -3215,6 +3215,376 @@ static void test_options_out_of_range_refused(void)
     TEST_ASSERT_EQUAL_INT(FW_EFAULT, node_config_from_options(&c, NULL));
 }
 
+/* ---- safety paths (docs/firmware-node.md "Safety paths") -------------------------- */
+
+static void send_sp_pos_at(node_t *n, peer_t *p, int32_t x_mm, uint8_t id, uint32_t now)
+{
+    struct owmr_pose_sp_pos_t a = {.x = x_mm, .y = 0, .setpoint_id = id};
+    uint8_t b[8];
+    (void)owmr_pose_sp_pos_pack(b, &a, sizeof b);
+    send(n, &p->sp_pos, OWMR_POSE_SP_POS_ID(p->node), b, now);
+}
+
+static void send_sp_head_at(node_t *n, peer_t *p, int16_t th_mrad, uint8_t id, uint32_t now)
+{
+    struct owmr_pose_sp_head_t h = {.theta = th_mrad, .setpoint_id = id};
+    uint8_t b[8];
+    (void)owmr_pose_sp_head_pack(b, &h, sizeof b);
+    send(n, &p->sp_head, OWMR_POSE_SP_HEAD_ID(p->node), b, now);
+}
+
+/* Lockstep: a pending half pairs with the other half at most one Sync later. A
+ * stale heading half (an old session's, id 5) never combines with a position half
+ * of the same id two Syncs later; one Sync between the halves still latches. */
+static void test_pending_setpoint_half_expires_after_one_sync(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_sp_head_at(&n, &p, 1500, 5, 0);
+    send_sync(&n, &p);
+    send_sync(&n, &p);
+    send_sp_pos_at(&n, &p, 2000, 5, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    TEST_ASSERT_FALSE(n.sp_latch.have_head); /* dropped as too old */
+    TEST_ASSERT_TRUE(n.sp_latch.have_pos);
+    /* Its own partner, one Sync later, latches: x from this half, theta from that. */
+    send_sync(&n, &p);
+    send_sp_head_at(&n, &p, -700, 5, 0);
+    TEST_ASSERT_TRUE(n.sp_valid);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), n.sp.x);
+    TEST_ASSERT_INT32_WITHIN(1, FX(-0.7), n.sp.theta);
+    /* Two Syncs between the halves: nothing latches, the setpoint stays. */
+    send_sp_pos_at(&n, &p, 3000, 6, 0);
+    send_sync(&n, &p);
+    send_sync(&n, &p);
+    send_sp_head_at(&n, &p, 0, 6, 0);
+    TEST_ASSERT_EQUAL_INT32(FX(2.0), n.sp.x);
+    TEST_ASSERT_FALSE(n.sp_latch.have_pos);
+}
+
+/* Real time: one period is ceil(1000 / rate_hz) ms of the clock (10 ms at 100 Hz,
+ * 4 ms at 300 Hz); a half older than that is dropped when the other arrives. The
+ * same holds for the pose feedback halves. */
+static void test_pending_halves_expire_after_one_period_realtime(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_sp_head_at(&n, &p, 0, 9, 1000);
+    send_sp_pos_at(&n, &p, 1000, 9, 1011);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    send_sp_head_at(&n, &p, 0, 9, 1021); /* exactly one period after the position half */
+    TEST_ASSERT_TRUE(n.sp_valid);
+    /* Across the clock's wrap. */
+    send_sp_pos_at(&n, &p, 500, 10, UINT32_MAX - 4u);
+    send_sp_head_at(&n, &p, 0, 10, 5u);
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), n.sp.x);
+    c.rate_hz = 300;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_init(&p);
+    send_sp_pos_at(&n, &p, 1000, 1, 0);
+    send_sp_head_at(&n, &p, 0, 1, 5);
+    TEST_ASSERT_FALSE(n.sp_valid);
+    /* Pose feedback: halves 11 ms apart at 100 Hz never make a pose. */
+    c.rate_hz = 100;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_init(&p);
+    struct owmr_pose_fb_pos_t a = {.x = 1000, .y = 0, .sample_id = 3};
+    struct owmr_pose_fb_head_t h = {.theta = 0, .sample_id = 3};
+    uint8_t b[8];
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 0);
+    (void)owmr_pose_fb_pos_pack(b, &a, sizeof b);
+    send(&n, &p.pfb_pos, OWMR_POSE_FB_POS_ID(N1), b, 11);
+    TEST_ASSERT_FALSE(n.pose_valid);
+    (void)owmr_pose_fb_head_pack(b, &h, sizeof b);
+    send(&n, &p.pfb_head, OWMR_POSE_FB_HEAD_ID(N1), b, 20);
+    TEST_ASSERT_TRUE(n.pose_valid);
+}
+
+/* Every state change discards the latched setpoint, the pending halves and the
+ * feed-forward: NMT stop, pre-operational, start, reset communication, E-STOP,
+ * FAULT. */
+static void test_setpoint_discarded_on_every_state_change(void)
+{
+    const uint8_t nmt[] = {OWMR_NMT_COMMAND_STOP_CHOICE,
+                           OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE,
+                           OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0xFF, 0xFE};
+    for (unsigned i = 0; i < sizeof nmt; i++) {
+        node_t n;
+        peer_t p;
+        node_config_t c = cfg_lockstep();
+        c.fb_timeout_steps = 3;
+        start_driving(&n, &p, c);
+        send_vel_ff(&n, &p, 100, 0, 0, 0);
+        send_sp_pos_at(&n, &p, 4000, 77, 0); /* pending */
+        TEST_ASSERT_TRUE(n.sp_valid && n.sp_latch.have_pos && n.ff.vx != 0);
+        if (nmt[i] == 0xFF) {
+            send_mode(&n, &p, 0, 1, 1, 0, 0); /* E-STOP */
+        } else if (nmt[i] == 0xFE) {
+            for (int k = 0; k < 4; k++) {
+                plant_step(&n, &p, false, true, 0); /* FAULT: pose silent */
+            }
+            TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+        } else {
+            send_nmt(&n, &p, nmt[i], N1, 0);
+        }
+        TEST_ASSERT_FALSE(n.sp_valid);
+        TEST_ASSERT_FALSE(n.sp_latch.have_pos || n.sp_latch.have_head);
+        assert_ff(0, 0, 0, &n);
+    }
+    /* Back from STOPPED: the head half of the pending id 77 latches nothing. */
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, cfg_lockstep());
+    send_sp_pos_at(&n, &p, 4000, 77, 0);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, N1, 0);
+    send_sp_head_at(&n, &p, 0, 77, 0);
+    TEST_ASSERT_FALSE(n.sp_valid);
+}
+
+/* Lockstep: a duplicate or stale Sync (the same counter, or one behind in the
+ * 1..240 cycle) runs no step and is counted as rej_repeat; one ahead by up to 120
+ * runs one step, the Syncs it skipped counted as lost; the cycle wraps 240 -> 1;
+ * after a state change the next Sync is taken whatever its counter. */
+static void test_sync_duplicate_or_stale_runs_no_step(void)
+{
+    node_config_t c = cfg_lockstep();
+    node_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    uint8_t k = 17;
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(1, n.steps);
+    drain(&n);
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0); /* duplicate */
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(0, nout); /* no answer at all */
+    TEST_ASSERT_EQUAL_UINT32(1, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
+    k = 16; /* stale */
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    k = (uint8_t)(17 + 121); /* 121 ahead = 119 behind */
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(1, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_REPEAT]);
+    k = (uint8_t)(17 + 120); /* the farthest ahead */
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(2, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(119, n.lost_frames);
+    k = 240;
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    k = 1; /* wraps */
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(4, n.steps);
+    TEST_ASSERT_EQUAL_UINT8(1, n.sync_counter);
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(4, n.steps);
+    peer_t p;
+    peer_init(&p);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0); /* a new plant session may start anywhere */
+    TEST_ASSERT_EQUAL_UINT32(5, n.steps);
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(5, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(5, n.rej[NODE_REJ_REPEAT]);
+    /* Real time: a foreign Sync is ignored, not counted. */
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    node_rx(&n, OWMR_SYNC_ID, 1, &k, 0);
+    TEST_ASSERT_EQUAL_UINT32(0, n.steps);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_REPEAT]);
+}
+
+/* ConfigCmd is applied only in PRE-OPERATIONAL and STOPPED; in OPERATIONAL, FAULT
+ * and E-STOP it is refused and counted (rej_invalid), the parameters unchanged. */
+static void test_config_refused_unless_stopped_or_preoperational(void)
+{
+    node_config_t c = cfg_lockstep();
+    c.autostart = false;
+    c.fb_timeout_steps = 3;
+    node_t n;
+    peer_t p;
+    peer_init(&p);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(1.0));
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), n.cfg.motion.v_max); /* PRE-OPERATIONAL */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(1.5));
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), n.cfg.motion.v_max); /* STOPPED */
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, N1, 0);
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(0.5));
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]); /* OPERATIONAL */
+    send_wheel_fb(&n, &p, 0);
+    for (int k = 0; k < 4; k++) {
+        send_sync(&n, &p);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(0.5));
+    TEST_ASSERT_EQUAL_UINT32(2, n.rej[NODE_REJ_INVALID]); /* FAULT */
+    send_mode(&n, &p, 0, 1, 1, 0, 0);
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(0.5));
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]); /* E-STOP */
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), n.cfg.motion.v_max);
+    TEST_ASSERT_EQUAL_INT32(FX(1.5), n.motion.p.v_max);
+    send_mode(&n, &p, 0, 1, 0, 1, 0);
+    send_config(&n, &p, NODE_PARAM_V_MAX, FX(0.5));
+    TEST_ASSERT_EQUAL_INT32(FX(0.5), n.motion.p.v_max); /* PRE-OPERATIONAL after the reset */
+    TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]);
+}
+
+/* An applied ConfigCmd keeps the controller's previous command and pose, so the
+ * rate limits go on from them: no step in the commanded velocity. */
+static void test_config_keeps_the_previous_command(void)
+{
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, cfg_lockstep());
+    TEST_ASSERT_TRUE(n.motion.prev_cmd.vx != 0 && n.motion.have_prev != 0);
+    send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    const motion_twist_t prev = n.motion.prev_cmd;
+    const motion_pose_t pose = n.motion.prev_pose;
+    send_config(&n, &p, NODE_PARAM_A_MAX, FX(1.0));
+    TEST_ASSERT_EQUAL_INT32(FX(1.0), n.motion.p.a_max);
+    TEST_ASSERT_EQUAL_INT32(prev.vx, n.motion.prev_cmd.vx);
+    TEST_ASSERT_EQUAL_INT32(prev.vy, n.motion.prev_cmd.vy);
+    TEST_ASSERT_EQUAL_INT32(prev.wz, n.motion.prev_cmd.wz);
+    TEST_ASSERT_EQUAL_INT32(pose.x, n.motion.prev_pose.x);
+    TEST_ASSERT_EQUAL_UINT8(1, n.motion.have_prev);
+    TEST_ASSERT_EQUAL_INT32(fx_mul(FX(1.0), n.motion.p.dt), n.motion.dv_max);
+}
+
+/* Bus-off and error passive are FAULT with zero wheels in the next step (lockstep)
+ * or at once (real time, via FAULT's zero commands every tick); a restart report
+ * sends EMCY 0x8140 and the FAULT stays latched until a ModeCmd reset, which goes
+ * to PRE-OPERATIONAL. */
+static void test_bus_off_and_error_passive_fault_with_zero_wheels(void)
+{
+    const uint8_t flags[] = {NODE_CANERR_BUSOFF, NODE_CANERR_PASSIVE};
+    for (unsigned i = 0; i < sizeof flags; i++) {
+        node_t n;
+        peer_t p;
+        start_driving(&n, &p, cfg_lockstep());
+        node_can_error(&n, NODE_CANERR_OTHER, 0);
+        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state); /* a lone error frame: counted only */
+        node_can_error(&n, flags[i], 0);
+        TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+        TEST_ASSERT_FALSE(n.sp_valid);
+        plant_step(&n, &p, true, true, 0);
+        int16_t s[4];
+        uint8_t sync, state;
+        TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+        TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+        TEST_ASSERT_EQUAL_UINT8(NODE_FAULT, state);
+        node_can_error(&n, NODE_CANERR_RESTART, 0);
+        drain(&n);
+        struct owmr_emcy_fw_t e;
+        last_emcy(&e);
+        TEST_ASSERT_EQUAL_HEX16(NODE_EMCY_BUSOFF, e.error_code);
+        TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+        send_nmt(&n, &p, OWMR_NMT_COMMAND_START_CHOICE, N1, 0);
+        TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+        send_mode(&n, &p, 0, 1, 0, 1, 0);
+        TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+        TEST_ASSERT_EQUAL_UINT8(0, n.faults & NODE_FAULT_CAN_ERROR);
+    }
+}
+
+/* Sustained transmit failure: drops in NODE_TX_FAIL_PERIODS (10) consecutive
+ * control periods are FAULT; 9, or drops with a clean period between, are not. */
+static void test_sustained_tx_drops_fault(void)
+{
+    node_config_t c;
+    node_default_config(&c);
+    c.autostart = true;
+    node_t n;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    for (int round = 0; round < 3; round++) {
+        for (uint32_t k = 0; k + 1u < NODE_TX_FAIL_PERIODS; k++) {
+            node_tx_dropped(&n, 1);
+            (void)node_tick(&n, 0);
+            drain(&n);
+        }
+        (void)node_tick(&n, 0); /* a period without a drop */
+        drain(&n);
+        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    }
+    for (uint32_t k = 0; k < NODE_TX_FAIL_PERIODS; k++) {
+        TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+        node_tx_dropped(&n, 1);
+        (void)node_tick(&n, 0);
+        drain(&n);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+    TEST_ASSERT_TRUE((n.faults & NODE_FAULT_TX_DROP) != 0);
+    int16_t s[4];
+    uint8_t sync, state;
+    (void)node_tick(&n, 0);
+    drain(&n);
+    TEST_ASSERT_EQUAL_INT(4, wheel_cmds(s, &sync, &state));
+    TEST_ASSERT_EQUAL_INT(0, peak_abs(s));
+    /* A full outbox that nobody drains is the same failure. */
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    for (int k = 0; k < 40 && n.state == NODE_OPERATIONAL; k++) {
+        (void)node_tick(&n, 0);
+    }
+    TEST_ASSERT_EQUAL_INT(NODE_FAULT, n.state);
+}
+
+/* steps wraps at 2^32; the lockstep T_cmd check is a wrap-aware difference, so
+ * it still trips exactly ceil(T_cmd * rate) = 50 steps after the refresh. */
+static void test_steps_wrap_keeps_the_lockstep_commander_timeout(void)
+{
+    node_t n;
+    peer_t p;
+    start_driving(&n, &p, cfg_lockstep());
+    p.hb_every = 0;
+    n.steps = UINT32_MAX - 20u;
+    send_hb(&n, &p, 0);
+    for (int k = 0; k < 49; k++) {
+        plant_step(&n, &p, true, true, 0);
+        TEST_ASSERT_FALSE(n.stopping);
+    }
+    TEST_ASSERT_TRUE(n.steps < 100u); /* wrapped */
+    plant_step(&n, &p, true, true, 0);
+    TEST_ASSERT_TRUE(n.stopping);
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)(UINT32_MAX - 20u + 50u), n.steps);
+}
+
+/* A frame with a DLC of 9..15 is rejected as rej_dlc on every identifier the node
+ * takes, Sync included, never read as 8 bytes. */
+static void test_dlc_9_to_15_rejected(void)
+{
+    static node_t n, before;
+    peer_t p;
+    memset(&n, 0, sizeof n);
+    start_driving(&n, &p, cfg_lockstep());
+    uint16_t ids[NODE_RX_COUNT + 1];
+    const uint8_t m = node_rx_ids(&n, ids, (uint8_t)(sizeof ids / sizeof ids[0]));
+    uint8_t b[16];
+    memset(b, 0, sizeof b);
+    b[0] = (uint8_t)(p.sync + 1u); /* a Sync counter that would step */
+    before = n;
+    uint32_t want = 0;
+    for (uint8_t dlc = 9; dlc <= 15; dlc++) {
+        for (uint8_t i = 0; i < m; i++) {
+            node_rx(&n, ids[i], dlc, b, 0);
+            want++;
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT32(want, n.rej[NODE_REJ_DLC]);
+    n.rej[NODE_REJ_DLC] = 0;
+    TEST_ASSERT_EQUAL_MEMORY(&before, &n, sizeof n);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -3292,5 +3662,15 @@ int main(void)
     RUN_TEST(test_options_fb_timeout_rounds_up_to_periods);
     RUN_TEST(test_options_per_rate_decimation_defaults);
     RUN_TEST(test_options_out_of_range_refused);
+    RUN_TEST(test_pending_setpoint_half_expires_after_one_sync);
+    RUN_TEST(test_pending_halves_expire_after_one_period_realtime);
+    RUN_TEST(test_setpoint_discarded_on_every_state_change);
+    RUN_TEST(test_sync_duplicate_or_stale_runs_no_step);
+    RUN_TEST(test_config_refused_unless_stopped_or_preoperational);
+    RUN_TEST(test_config_keeps_the_previous_command);
+    RUN_TEST(test_bus_off_and_error_passive_fault_with_zero_wheels);
+    RUN_TEST(test_sustained_tx_drops_fault);
+    RUN_TEST(test_steps_wrap_keeps_the_lockstep_commander_timeout);
+    RUN_TEST(test_dlc_9_to_15_rejected);
     return UNITY_END();
 }
