@@ -54,6 +54,7 @@ help:
 	@echo "  make bench-sil      the SIL run's speed on the p2p task, beside the bus's"
 	@echo "  make bench-planner  A* against peers, the paper's Table 2"
 	@echo "  make bench-hybrid   hybrid replanning time against full-resolution A*"
+	@echo "  make fuzz           libFuzzer harnesses, FUZZ_SECONDS each (node, E2E, codec, map, scenario)"
 	@echo "  make mutate         mutation score of the firmware C (MUTATE_BUDGET=s, MUTATE_FILES=...)"
 	@echo "  make clean          remove build/ and out/"
 
@@ -87,7 +88,8 @@ LAYERS := can_protocol/can_protocol.mk \
           firmware/firmware.mk firmware/fx_bounds.mk firmware/target.mk firmware/posix.mk \
           host_sim/lcm.mk host_sim/planner.mk host_sim/fahp.mk host_sim/world.mk host_sim/sil.mk \
           host_sim/gateway/gateway.mk \
-          tools/tools.mk tools/vcan.mk tools/mutate.mk
+          tools/tools.mk tools/vcan.mk tools/mutate.mk \
+          tests/fuzz/fuzz.mk
 include $(LAYERS)
 # Writing the image into a board (after target.mk, whose image it writes).
 include firmware/flash.mk
