@@ -18,12 +18,13 @@
  *
  * The receiver follows AUTOSAR E2E Profile 1/11's counter check and sync
  * counter: a counter within 1..max_delta of the last accepted one is accepted
- * (the counter window); an equal one is REPEATED; any other is a wrong
- * sequence (JUMP) that leaves the window where it is and is only remembered as
- * a candidate. The candidate becomes the new window when sync_counter more
- * frames follow on from it (each 1..max_delta after the one before, each at
- * most resync_ms after the one before) with no frame of the established
- * sequence in between. Silence alone never opens the window.
+ * (the counter window); an equal one is REPEATED (unless it confirms a
+ * candidate, below); any other is a wrong sequence (JUMP) that leaves the
+ * window where it is and is only remembered as a candidate. The candidate
+ * becomes the new window when sync_counter more frames follow on from it
+ * (each 1..max_delta after the one before, each at most resync_ms after the
+ * one before) with no frame of the established sequence in between. Silence
+ * alone never opens the window.
  */
 #ifndef OWMR_E2E_H
 #define OWMR_E2E_H
@@ -139,14 +140,15 @@ void e2e_rx_resync(e2e_rx_t *rx);
  *
  * With d = (counter - last_counter) mod 16 after the DLC and CRC checks:
  * - not synced (after init or e2e_rx_resync): INITIAL, the window starts here;
- * - d = 0: REPEATED, nothing changes;
  * - 1 <= d <= max_delta: OK (d = 1) or OK_LOST (d - 1 frames lost); the window
  *   moves and a candidate is dropped;
- * - otherwise, a wrong sequence: if the frame follows on from the candidate
- *   (step 1..max_delta, at most resync_ms after its latest frame) it counts
- *   towards it, and the sync_counter-th such frame is accepted as INITIAL and
- *   becomes the window; a repeat of the candidate's counter is REPEATED; any
- *   other frame starts a new candidate. All but the confirming frame are JUMP.
+ * - otherwise the window stays, and:
+ *   - a frame that follows on from the candidate (step 1..max_delta from its
+ *     latest counter, at most resync_ms after its latest frame) counts towards
+ *     it, even if d = 0; the sync_counter-th is accepted as INITIAL and becomes
+ *     the window, the ones before are JUMP;
+ *   - else d = 0, or the counter of a candidate at most resync_ms old: REPEATED;
+ *   - else JUMP, and the frame becomes the candidate.
  */
 e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint32_t now_ms);
 
