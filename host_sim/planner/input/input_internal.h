@@ -3,7 +3,14 @@
 #ifndef OWMR_INPUT_INTERNAL_H
 #define OWMR_INPUT_INTERNAL_H
 
+#include <stdio.h>
+
 #include "owmr_input/scenario.h"
+
+/* Opens path for reading if it is a regular file, without blocking on a FIFO
+ * (input_file.c). @return the stream, or NULL with *why saying what the file
+ * is ("a FIFO", "a folder", "a device", ...) or strerror's text. */
+FILE *input_open_regular(const char *path, const char **why);
 
 /* The checks across the robots of a scenario with robots: (names unique,
  * start circles apart, node ids per bus) and the node ids and buses into

@@ -10,15 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 #include <yaml.h>
 
-/* True when the open file f is a regular file (not a folder, not a device). */
-static int is_regular(FILE *f)
-{
-    struct stat st;
-    return fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
-}
+#include "input_internal.h"
 
 /* ---- images: 8-bit grey (+ alpha) rows, top row first ---------------------- */
 
@@ -77,7 +71,22 @@ static int parse_dim(const char *s, long max, long *v)
     return PLAN_OK;
 }
 
-static int read_pgm(FILE *f, const char *path, image_t *im, char *err)
+/* The budget is checked from the header's width and height, before any pixel
+ * memory is allocated or any pixel decoded. */
+static int over_budget(const char *path, uint64_t w, uint64_t h, size_t max_cells, char *err)
+{
+    if (w * h <= (uint64_t)max_cells) {
+        return PLAN_OK;
+    }
+    plan_set_detail(err,
+                    "%s: image %llux%llu has %llu cells, more than the budget of %zu "
+                    "(--max-cells raises it, up to %ld)",
+                    path, (unsigned long long)w, (unsigned long long)h, (unsigned long long)(w * h),
+                    max_cells, (long)GRID_MAX_CELLS);
+    return PLAN_ENOMEM;
+}
+
+static int read_pgm(FILE *f, const char *path, size_t max_cells, image_t *im, char *err)
 {
     char tok[32];
     long w, h, maxval;
@@ -91,8 +100,7 @@ static int read_pgm(FILE *f, const char *path, image_t *im, char *err)
         plan_set_detail(err, "%s: malformed PGM header (width, height, maxval)", path);
         return PLAN_EMAP;
     }
-    if (w * h > GRID_MAX_CELLS) {
-        plan_set_detail(err, "%s: image %ldx%ld is too large", path, w, h);
+    if (over_budget(path, (uint64_t)w, (uint64_t)h, max_cells, err) != PLAN_OK) {
         return PLAN_ENOMEM;
     }
     const size_t n = (size_t)w * (size_t)h, bpp = maxval > 255 ? 2 : 1;
@@ -141,7 +149,7 @@ static void png_on_warning(png_structp png, png_const_charp msg)
     (void)msg;
 }
 
-static int read_png(FILE *f, const char *path, image_t *im, char *err)
+static int read_png(FILE *f, const char *path, size_t max_cells, image_t *im, char *err)
 {
     png_ctx_t ctx = {err, path};
     png_structp png =
@@ -166,9 +174,8 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
     png_set_user_limits(png, 1u << 20, 1u << 20);
     png_read_info(png, info);
     const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
-    if ((uint64_t)w * h > (uint64_t)GRID_MAX_CELLS) {
+    if (over_budget(path, w, h, max_cells, err) != PLAN_OK) {
         png_destroy_read_struct(&png, &info, NULL);
-        plan_set_detail(err, "%s: image %ux%u is too large", path, (unsigned)w, (unsigned)h);
         return PLAN_ENOMEM;
     }
     /* Everything becomes 8-bit RGBA. */
@@ -207,11 +214,23 @@ static int read_png(FILE *f, const char *path, image_t *im, char *err)
 int map_load_image(const char *image_path, double occupied_thresh, double free_thresh, int negate,
                    grid_t *g, char err[PLAN_DETAIL_LEN])
 {
+    return map_load_image_budget(image_path, occupied_thresh, free_thresh, negate,
+                                 MAP_MAX_CELLS_DEFAULT, g, err);
+}
+
+int map_load_image_budget(const char *image_path, double occupied_thresh, double free_thresh,
+                          int negate, size_t max_cells, grid_t *g, char err[PLAN_DETAIL_LEN])
+{
     if (g != NULL) {
         memset(g, 0, sizeof *g);
     }
     if (image_path == NULL || g == NULL) {
         plan_set_detail(err, "no image given");
+        return PLAN_EINVAL;
+    }
+    if (max_cells < 1u || max_cells > (size_t)GRID_MAX_CELLS) {
+        plan_set_detail(err, "cell budget %zu is outside 1 .. %ld", max_cells,
+                        (long)GRID_MAX_CELLS);
         return PLAN_EINVAL;
     }
     if (!(occupied_thresh >= 0.0 && occupied_thresh <= 1.0 && free_thresh >= 0.0 &&
@@ -220,14 +239,10 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
                         image_path);
         return PLAN_EMAP;
     }
-    FILE *f = fopen(image_path, "rb");
+    const char *why = "";
+    FILE *f = input_open_regular(image_path, &why);
     if (f == NULL) {
-        plan_set_detail(err, "%s: cannot open map image: %s", image_path, strerror(errno));
-        return PLAN_EMAP;
-    }
-    if (!is_regular(f)) {
-        fclose(f);
-        plan_set_detail(err, "%s: cannot read map image: not a regular file", image_path);
+        plan_set_detail(err, "%s: cannot open map image: %s", image_path, why);
         return PLAN_EMAP;
     }
     unsigned char magic[8] = {0};
@@ -236,9 +251,9 @@ int map_load_image(const char *image_path, double occupied_thresh, double free_t
     image_t im = {0};
     int rc;
     if (got == 8 && png_sig_cmp(magic, 0, 8) == 0) {
-        rc = read_png(f, image_path, &im, err);
+        rc = read_png(f, image_path, max_cells, &im, err);
     } else if (got >= 2 && magic[0] == 'P' && magic[1] == '5') {
-        rc = read_pgm(f, image_path, &im, err);
+        rc = read_pgm(f, image_path, max_cells, &im, err);
     } else {
         plan_set_detail(err, "%s: unsupported map image (binary PGM P5 or PNG expected)",
                         image_path);
@@ -316,6 +331,11 @@ static int scalar_bool(const yaml_node_t *n, int *v)
 
 int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
 {
+    return map_load_budget(yaml_path, MAP_MAX_CELLS_DEFAULT, g, err);
+}
+
+int map_load_budget(const char *yaml_path, size_t max_cells, grid_t *g, char err[PLAN_DETAIL_LEN])
+{
     if (g != NULL) {
         memset(g, 0, sizeof *g);
     }
@@ -323,14 +343,10 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
         plan_set_detail(err, "no map given");
         return PLAN_EINVAL;
     }
-    FILE *f = fopen(yaml_path, "rb");
+    const char *why = "";
+    FILE *f = input_open_regular(yaml_path, &why);
     if (f == NULL) {
-        plan_set_detail(err, "%s: cannot open map YAML: %s", yaml_path, strerror(errno));
-        return PLAN_EMAP;
-    }
-    if (!is_regular(f)) {
-        fclose(f);
-        plan_set_detail(err, "%s: cannot read map YAML: not a regular file", yaml_path);
+        plan_set_detail(err, "%s: cannot open map YAML: %s", yaml_path, why);
         return PLAN_EMAP;
     }
     yaml_parser_t parser;
@@ -424,7 +440,7 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN])
         } else {
             snprintf(path, sizeof path, "%.*s/%s", (int)(slash - yaml_path), yaml_path, img);
         }
-        rc = map_load_image(path, occupied_thresh, free_thresh, negate, g, err);
+        rc = map_load_image_budget(path, occupied_thresh, free_thresh, negate, max_cells, g, err);
         if (rc == PLAN_OK) {
             g->resolution = resolution;
             g->origin_x = ox;

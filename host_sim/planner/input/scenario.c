@@ -47,6 +47,19 @@ static yaml_node_t *node(scn_ctx_t *c, int id)
     return yaml_document_get_node(&c->doc, id);
 }
 
+/* The key k of a mapping of section `where` (sensor, robots, ...) as a
+ * string: a key that is not a plain scalar (a list, a mapping: `? []`) is
+ * refused, never read as one. */
+static int get_key(scn_ctx_t *c, yaml_node_t *k, const char *where, const char **key)
+{
+    if (k == NULL || k->type != YAML_SCALAR_NODE) {
+        return fail(c, k, "the keys of '%s' must be plain words, not a %s", where,
+                    k != NULL && k->type == YAML_SEQUENCE_NODE ? "list" : "mapping");
+    }
+    *key = (const char *)k->data.scalar.value;
+    return PLAN_OK;
+}
+
 static int get_number(scn_ctx_t *c, yaml_node_t *n, const char *key, double *out)
 {
     if (n == NULL || n->type != YAML_SCALAR_NODE) {
@@ -122,7 +135,8 @@ static int parse_sensor(scn_ctx_t *c, yaml_node_t *m, scenario_t *s, int *has_li
     }
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
-        const char *key = (const char *)k->data.scalar.value;
+        const char *key = "";
+        TRY(get_key(c, k, "sensor", &key));
         if (strcmp(key, "range") == 0) {
             TRY(get_number(c, v, "sensor.range", &s->planner.r_s));
             TRY(check_range(c, v, "sensor.range", s->planner.r_s, 0.0, 1e3, 1));
@@ -136,7 +150,7 @@ static int parse_sensor(scn_ctx_t *c, yaml_node_t *m, scenario_t *s, int *has_li
         } else if (strcmp(key, "lidar_rays") == 0) {
             double r;
             TRY(get_number(c, v, "sensor.lidar_rays", &r));
-            TRY(check_range(c, v, "sensor.lidar_rays", r, 8.0, 10000.0, 0));
+            TRY(check_range(c, v, "sensor.lidar_rays", r, SCN_RAYS_MIN, SCN_RAYS_MAX, 0));
             if (r != floor(r)) {
                 return fail(c, v, "'sensor.lidar_rays' must be an integer");
             }
@@ -157,7 +171,8 @@ static int parse_fahp(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
     }
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
-        const char *key = (const char *)k->data.scalar.value;
+        const char *key = "";
+        TRY(get_key(c, k, "fahp", &key));
         if (strcmp(key, "a") == 0) {
             TRY(get_number(c, v, "fahp.a", &s->fahp.a));
         } else if (strcmp(key, "b") == 0) {
@@ -186,7 +201,8 @@ static int parse_planner(scn_ctx_t *c, yaml_node_t *m, scenario_t *s)
     }
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
-        const char *key = (const char *)k->data.scalar.value;
+        const char *key = "";
+        TRY(get_key(c, k, "planner", &key));
         if (strcmp(key, "method") == 0) {
             const char *name = "";
             TRY(get_string(c, v, "planner.method", &name));
@@ -234,7 +250,8 @@ static int parse_obstacle(scn_ctx_t *c, yaml_node_t *m, world_obstacle_t *o)
     int has_shape = 0, has_center = 0, has_radius = 0, has_size = 0;
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
-        const char *key = (const char *)k->data.scalar.value;
+        const char *key = "";
+        TRY(get_key(c, k, "obstacles", &key));
         double vec[2];
         if (strcmp(key, "shape") == 0) {
             const char *name = "";
@@ -328,7 +345,8 @@ static int parse_robot(scn_ctx_t *c, yaml_node_t *m, size_t i, scenario_robot_t 
     int has_name = 0, has_start = 0, has_goal = 0;
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(c, p->key), *v = node(c, p->value);
-        const char *key = (const char *)k->data.scalar.value;
+        const char *key = "";
+        TRY(get_key(c, k, "robots", &key));
         if (strcmp(key, "name") == 0) {
             const char *name = "";
             TRY(get_string(c, v, "name", &name));
@@ -525,6 +543,10 @@ static int parse_root(scn_ctx_t *c, yaml_node_t *root, scenario_t *s)
                 return fail(c, v, "'obstacles' must be a list");
             }
             size_t n = (size_t)(v->data.sequence.items.top - v->data.sequence.items.start);
+            if (n > SCN_OBSTACLES_MAX) {
+                return fail(c, v, "'obstacles' lists %zu obstacles, more than the %d allowed", n,
+                            SCN_OBSTACLES_MAX);
+            }
             free(s->obs);
             s->obs = calloc(n ? n : 1, sizeof(*s->obs));
             s->n_obs = 0;
@@ -623,9 +645,10 @@ int scenario_load(const char *path, scenario_t *s, char err[PLAN_DETAIL_LEN])
     scenario_defaults(s);
     snprintf(s->source, sizeof(s->source), "%s", path);
     scn_ctx_t c = {.path = path, .err = err};
-    FILE *f = fopen(path, "rb");
+    const char *why = "";
+    FILE *f = input_open_regular(path, &why);
     if (f == NULL) {
-        plan_set_detail(err, "%s: cannot open scenario: %s", path, strerror(errno));
+        plan_set_detail(err, "%s: cannot open scenario: %s", path, why);
         return PLAN_ESCENARIO;
     }
     yaml_parser_t parser;

@@ -13,6 +13,13 @@
  * through known free space).
  * Images: binary PGM (P5, maxval <= 65535; 16-bit values are scaled to 8 bits),
  * and PNG of any bit depth / colour type (libpng).
+ *
+ * Hostile input: the YAML and the image must be regular files (a FIFO, a
+ * folder or a device is refused at once, never read or waited on), and an
+ * image's width * height must be within a cell budget, checked from the
+ * image's header before any pixel memory is allocated: MAP_MAX_CELLS_DEFAULT
+ * (10^8 cells, about 0.7 GB while decoding a PNG) unless the caller gives
+ * another, at most GRID_MAX_CELLS (the programs' `--max-cells N`).
  */
 #ifndef OWMR_INPUT_MAP_H
 #define OWMR_INPUT_MAP_H
@@ -25,15 +32,26 @@
 extern "C" {
 #endif
 
+/** The default cell budget of map_load() and map_load_image(). */
+#define MAP_MAX_CELLS_DEFAULT ((size_t)100000000u)
+
 /**
  * Loads the map described by the YAML file at yaml_path into *g (allocated
  * here; grid_free it).
  * @return PLAN_OK; PLAN_EINVAL (yaml_path or g NULL); PLAN_EMAP (a file
  *         unreadable or malformed); PLAN_ENOMEM (image too large or out of
- *         memory). On failure *g is zeroed and a message naming the file and
- *         the problem is written into err (if not NULL).
+ *         memory, or more cells than MAP_MAX_CELLS_DEFAULT). On failure *g is
+ *         zeroed and a message naming the file and the problem is written
+ *         into err (if not NULL).
  */
 int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN]);
+
+/**
+ * map_load() with a cell budget of max_cells (1 .. GRID_MAX_CELLS) instead of
+ * the default.
+ * @return as map_load(); PLAN_EINVAL also for a budget out of range.
+ */
+int map_load_budget(const char *yaml_path, size_t max_cells, grid_t *g, char err[PLAN_DETAIL_LEN]);
 
 /**
  * Loads only an image (PGM or PNG, by content) with the given thresholds.
@@ -43,6 +61,10 @@ int map_load(const char *yaml_path, grid_t *g, char err[PLAN_DETAIL_LEN]);
  */
 int map_load_image(const char *image_path, double occupied_thresh, double free_thresh, int negate,
                    grid_t *g, char err[PLAN_DETAIL_LEN]);
+
+/** map_load_image() with a cell budget (as map_load_budget()). */
+int map_load_image_budget(const char *image_path, double occupied_thresh, double free_thresh,
+                          int negate, size_t max_cells, grid_t *g, char err[PLAN_DETAIL_LEN]);
 
 /**
  * Writes an 8-bit RGB PNG of grid g (free white, blocked black), with cells of

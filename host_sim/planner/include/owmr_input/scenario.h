@@ -14,7 +14,7 @@
  *       range: 2.0                  # r_s: radius of the candidate half-circle
  *       resolution_deg: 10          # delta theta of the candidates
  *       lidar_range: 3.0            # optional, default range + 2 * robot_radius
- *       lidar_rays: 720             # optional, default 720 (0.5 degree)
+ *       lidar_rays: 720             # optional, 8..10000, default 720 (0.5 degree)
  *     fahp: {a: 2, b: 3, c: 2, d: 1, method: chang}   # method chang|buckley
  *     planner:
  *       method: hybrid              # hybrid | fahp | astar
@@ -25,7 +25,7 @@
  *     speed: 1.0                    # m/s of the kinematic robot
  *     time_step: 0.05               # s, integration step of the motion
  *     max_time: 1000                # s, the run stops after this
- *     obstacles:                    # appear during the run, seen only by the LiDAR
+ *     obstacles:                    # appear during the run, seen only by the LiDAR (at most 4096)
  *       - {shape: rect, center: [30, 20], size: [2, 3], appear: 0}
  *       - {shape: circle, center: [40, 12], radius: 0.8, appear: 5,
  *          velocity: [0.0, 0.3], vanish: 60}
@@ -33,6 +33,11 @@
  * The keys of a closed-loop run (`owmr run`: name, controller, duration_s,
  * dt_s, mode, seed, localisation_noise, plant_args, firmware_args) are
  * accepted and left to it, so one file can describe both.
+ *
+ * Hostile input: the file must be a regular file (a FIFO or a folder is
+ * refused at once, never waited on); every key is a plain word (a key such as
+ * `? []` is refused with its line); at most SCN_OBSTACLES_MAX obstacles and
+ * SCN_RAYS_MIN..SCN_RAYS_MAX rays (docs/maps.md lists the bounds).
  *
  * Required: map, start, goal. Defaults: robot_radius 0, sensor range 2,
  * resolution 10 degrees, FAHP a=2 b=3 c=2 d=1 chang, hybrid, scale 1,
@@ -72,10 +77,13 @@
 #include "owmr_search/grid.h"
 #include "owmr_world/world.h"
 
-#define SCN_PATH_LEN 4096    /**< Longest map path. */
-#define SCN_NAME_MAX 16      /**< Longest robot name. */
-#define SCN_BUSES_MAX 8      /**< Most buses of a fleet (what one run may have). */
-#define SCN_NODES_PER_BUS 15 /**< Node ids 1..15 on a bus (a 4-bit field). */
+#define SCN_PATH_LEN 4096      /**< Longest map path. */
+#define SCN_NAME_MAX 16        /**< Longest robot name. */
+#define SCN_BUSES_MAX 8        /**< Most buses of a fleet (what one run may have). */
+#define SCN_NODES_PER_BUS 15   /**< Node ids 1..15 on a bus (a 4-bit field). */
+#define SCN_OBSTACLES_MAX 4096 /**< Most obstacles (each costs every LiDAR ray a test). */
+#define SCN_RAYS_MIN 8         /**< Fewest LiDAR rays per scan. */
+#define SCN_RAYS_MAX 10000     /**< Most LiDAR rays per scan (0.036 degree). */
 
 /** How the robots of a scenario share the world. */
 typedef enum {
