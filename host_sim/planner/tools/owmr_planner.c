@@ -722,7 +722,7 @@ int main(int argc, char **argv)
 
     e2e_rx_t rx_pos, rx_head, rx_hb;
     e2e_cfg_t cfg = {OWMR_POSE_FB_POS_DATA_ID(node), OWMR_POSE_FB_POS_LENGTH, OWMR_E2E_MAX_DELTA,
-                     OWMR_E2E_RESYNC_MS};
+                     OWMR_E2E_RESYNC_MS, OWMR_E2E_SYNC_COUNTER};
     (void)e2e_rx_init(&rx_pos, &cfg);
     cfg.data_id = OWMR_POSE_FB_HEAD_DATA_ID(node);
     cfg.dlc = OWMR_POSE_FB_HEAD_LENGTH;

@@ -82,7 +82,7 @@ int share_rx_init(share_rx_t *r, uint8_t self)
         p->pend_pose_step = -1;
         p->pend_vel_step = -1;
         e2e_cfg_t cfg = {OWMR_ROBOT_SHARE_POSE_DATA_ID(n), OWMR_ROBOT_SHARE_POSE_LENGTH,
-                         OWMR_E2E_MAX_DELTA, OWMR_E2E_RESYNC_MS};
+                         OWMR_E2E_MAX_DELTA, OWMR_E2E_RESYNC_MS, OWMR_E2E_SYNC_COUNTER};
         (void)e2e_rx_init(&p->rx_pose, &cfg);
         cfg.data_id = OWMR_ROBOT_SHARE_VEL_DATA_ID(n);
         cfg.dlc = OWMR_ROBOT_SHARE_VEL_LENGTH;
