@@ -133,12 +133,48 @@ static int parse_prob(const char *key, const char *v, const char *end, uint32_t 
     return 0;
 }
 
+/* ID/ID/...: identifiers 0..0x7FF, decimal or 0x hexadecimal. */
+static int parse_ids(gw_spec_t *s, const char *v, const char *end, char *msg, size_t len)
+{
+    const char *item = v;
+    for (;;) {
+        const char *stop = memchr(item, '/', (size_t)(end - item));
+        if (stop == NULL) {
+            stop = end;
+        }
+        int64_t id = -1;
+        if (stop - item > 2 && item[0] == '0' && (item[1] == 'x' || item[1] == 'X')) {
+            id = 0;
+            for (const char *c = item + 2; c < stop && id >= 0; c++) {
+                const int d = (*c >= '0' && *c <= '9')   ? *c - '0'
+                              : (*c >= 'a' && *c <= 'f') ? *c - 'a' + 10
+                              : (*c >= 'A' && *c <= 'F') ? *c - 'A' + 10
+                                                         : -1;
+                id = d < 0 || id * 16 + d > 0x7FF ? -1 : id * 16 + d;
+            }
+        } else {
+            id = parse_uint(item, stop, 0x7FF);
+        }
+        if (id < 0 || s->n_ids == GW_MAX_IDS) {
+            return fail(msg, len,
+                        "ids=%.*s: expected up to %d identifiers 0..0x7FF separated by '/' "
+                        "(e.g. ids=0x191/0x1a1)",
+                        (int)(end - v), v, GW_MAX_IDS);
+        }
+        s->ids[s->n_ids++] = (uint16_t)id;
+        if (stop == end) {
+            return 0;
+        }
+        item = stop + 1;
+    }
+}
+
 /* One KEY=VALUE; bit is set in *seen so that a key comes once. */
 static int parse_item(gw_spec_t *s, const char *item, const char *end, uint32_t *seen, char *msg,
                       size_t len)
 {
     static const char *const keys[] = {"loss",      "dup",    "reorder", "delay", "flip", "replay",
-                                       "syncflood", "busoff", "babble",  "dir",   "seed"};
+                                       "syncflood", "busoff", "babble",  "dir",   "seed", "ids"};
     const size_t n_keys = sizeof keys / sizeof keys[0];
     const char *eq = memchr(item, '=', (size_t)(end - item));
     if (eq == NULL || eq == item) {
@@ -152,7 +188,7 @@ static int parse_item(gw_spec_t *s, const char *item, const char *end, uint32_t 
     if (k == n_keys) {
         return fail(msg, len,
                     "unknown fault '%.*s' (known: loss, dup, reorder, delay, flip, replay, "
-                    "syncflood, busoff, babble, dir, seed)",
+                    "syncflood, busoff, babble, dir, seed, ids)",
                     (int)klen, item);
     }
     if ((*seen & (1u << k)) != 0u) {
@@ -213,6 +249,8 @@ static int parse_item(gw_spec_t *s, const char *item, const char *end, uint32_t 
         }
         return 0;
     }
+    case 11:
+        return parse_ids(s, v, end, msg, len);
     default: {
         uint64_t seed = 0;
         const char *c = v;
@@ -426,7 +464,10 @@ void gw_rx(gw_t *g, gw_dir_t to, const gw_frame_t *in, uint64_t now_us)
     const bool dup = chance(g, s->dup_ppm);
     const bool replay = chance(g, s->replay_ppm);
     const uint32_t old = below(g, GW_REPLAY_DEPTH);
-    const bool faults = (s->dirs & (1u << to)) != 0u;
+    bool faults = (s->dirs & (1u << to)) != 0u && s->n_ids == 0;
+    for (size_t i = 0; i < s->n_ids && !faults; i++) {
+        faults = s->ids[i] == f.id && (s->dirs & (1u << to)) != 0u;
+    }
 
     if (gw_side_off(g, to) || gw_side_off(g, from)) {
         g->count[to][GW_BUSOFF]++;
@@ -435,7 +476,9 @@ void gw_rx(gw_t *g, gw_dir_t to, const gw_frame_t *in, uint64_t now_us)
     } else if (faults && lose) {
         g->count[to][GW_LOST]++;
     } else {
-        record(g, to, &f);
+        if (faults) {
+            record(g, to, &f); /* replay= sends again only frames the faults act on */
+        }
         if (faults && flip) {
             f.data[bit / 8u] ^= (uint8_t)(1u << (bit % 8u));
             g->count[to][GW_FLIPPED]++;

@@ -23,6 +23,7 @@
 #define GW_MAX_FLOOD 64        /* extra SYNCs per SYNC */
 #define GW_REPLAY_DEPTH 32     /* genuine frames recorded per direction for replay */
 #define GW_MAX_SECONDS 86400u  /* the latest start and the longest length of a window, s */
+#define GW_MAX_IDS 16          /* identifiers ids= may list */
 #define GW_OUTBOX (GW_MAX_HELD + GW_MAX_FLOOD + 8)
 #define GW_SPEC_LEN 256     /* the longest SPEC, characters */
 #define GW_MSG_LEN 160      /* a buffer that holds any gw_spec_parse message */
@@ -62,18 +63,20 @@ typedef struct {
 } gw_window_t;
 
 typedef struct {
-    uint32_t loss_ppm;    /* each frame dropped with this probability */
-    uint32_t dup_ppm;     /* each frame sent twice */
-    uint32_t reorder_ppm; /* each frame sent after the next one of its direction */
-    uint32_t delay_ppm;   /* each frame held for delay_syncs SYNCs */
-    uint32_t delay_syncs; /* 1..GW_MAX_DELAY_SYNCS */
-    uint32_t flip_ppm;    /* one payload bit of each frame inverted */
-    uint32_t replay_ppm;  /* after each frame, an earlier one of its direction sent again */
-    uint32_t flood;       /* extra copies of every SYNC, 0..GW_MAX_FLOOD */
-    uint8_t dirs;         /* directions the per-frame faults act on: bit (1 << gw_dir_t) */
-    gw_window_t busoff;   /* one side off the bus */
-    gw_window_t babble;   /* a babbling node on one side */
-    uint64_t seed;        /* the generator's seed */
+    uint32_t loss_ppm;        /* each frame dropped with this probability */
+    uint32_t dup_ppm;         /* each frame sent twice */
+    uint32_t reorder_ppm;     /* each frame sent after the next one of its direction */
+    uint32_t delay_ppm;       /* each frame held for delay_syncs SYNCs */
+    uint32_t delay_syncs;     /* 1..GW_MAX_DELAY_SYNCS */
+    uint32_t flip_ppm;        /* one payload bit of each frame inverted */
+    uint32_t replay_ppm;      /* after each frame, an earlier one of its direction sent again */
+    uint32_t flood;           /* extra copies of every SYNC, 0..GW_MAX_FLOOD */
+    uint8_t dirs;             /* directions the per-frame faults act on: bit (1 << gw_dir_t) */
+    uint16_t ids[GW_MAX_IDS]; /* identifiers the per-frame faults act on (ids=) */
+    uint8_t n_ids;            /* 0: every identifier */
+    gw_window_t busoff;       /* one side off the bus */
+    gw_window_t babble;       /* a babbling node on one side */
+    uint64_t seed;            /* the generator's seed */
 } gw_spec_t;
 
 /* A standard data frame. */
@@ -102,7 +105,8 @@ typedef struct {
     size_t n_held;
     gw_frame_t slot[GW_DIRS]; /* a frame held back by reorder= */
     bool slot_full[GW_DIRS];
-    gw_frame_t recorded[GW_DIRS][GW_REPLAY_DEPTH]; /* the latest genuine frames, a ring */
+    gw_frame_t recorded[GW_DIRS][GW_REPLAY_DEPTH]; /* the latest genuine frames the faults act
+                                                     on (dir=, ids=), a ring */
     size_t n_recorded[GW_DIRS];
     size_t rec_next[GW_DIRS];
     gw_frame_t out[GW_OUTBOX]; /* frames to send, in order */

@@ -286,8 +286,12 @@ static void print_spec(FILE *out, const gw_spec_t *s, uint32_t bitrate)
         }
     }
     if (n > 0) {
-        fprintf(out, " of the frames %s;",
+        fprintf(out, " of the frames %s",
                 s->dirs == 3 ? "both ways" : (s->dirs == 1 ? "to fw" : "to plant"));
+        for (size_t i = 0; i < s->n_ids; i++) {
+            fprintf(out, "%s0x%03X", i == 0 ? " with ids " : "/", s->ids[i]);
+        }
+        fprintf(out, ";");
     }
     if (s->flood > 0) {
         fprintf(out, " %u extra SYNCs per SYNC;", s->flood);

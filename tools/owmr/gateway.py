@@ -7,11 +7,13 @@ frames cross the faults as well as the control loop's own. The SPEC grammar is t
 gateway's: ``owmr-gateway --check`` reads it, and a bad SPEC is a usage error
 before anything starts.
 
-Faults make steps miss their wheel commands, so the plant of such a run counts
-them (``cmd_missing``) instead of ending the run at the first (``--max-missing``),
-waits at most STEP_TIMEOUT_MS for a step's commands, and does not wait for each
-step's FwStatus (a lost one would end the run). The gateway writes its counts
-to ``gateway.lcmlog`` beside the run's ``run.lcmlog`` (lcmlog.read_gateway).
+Faults make steps miss their wheel commands, so the plant of a lockstep run with
+faults counts them (``cmd_missing``) instead of ending the run at the first
+(``--max-missing``), and waits at most STEP_TIMEOUT_MS for a step's commands. It
+still waits for each step's FwStatus after them (``--wait-status``), so in
+lockstep a FwStatus lost on its way to the plant ends the run (docs/faults.md).
+The gateway writes its counts to ``gateway.lcmlog`` beside the run's
+``run.lcmlog`` (lcmlog.read_gateway).
 """
 
 import os
@@ -66,11 +68,6 @@ def plant_arguments(sc):
     from .scenario import steps
 
     return ["--max-missing", str(steps(sc)), "--timeout", str(STEP_TIMEOUT_MS)]
-
-
-def without_status_wait(argv):
-    """The plant's command line without --wait-status."""
-    return [a for a in argv if a != "--wait-status"]
 
 
 def summary(record):

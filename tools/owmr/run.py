@@ -184,7 +184,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
                           # an emulated MCU answers a step more slowly than a Linux process
                           *(("--timeout", str(PIL_STEP_TIMEOUT_MS)) if lockstep and firmware == "pil" else ()))
     if inject is not None and lockstep:
-        plant = gateway.without_status_wait(plant) + gateway.plant_arguments(sc)
+        plant += gateway.plant_arguments(sc)
     syncs = 0
     proto = p.Protocol()
     status_id = proto.frame_id(p.FW_STATUS)

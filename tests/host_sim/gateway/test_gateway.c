@@ -129,6 +129,9 @@ static void test_spec_refuses_bad_text_with_a_reason(void)
     refused("busoff=fw@1+1,babble=fw@3+1", "same side");
     refused("dir=up", "dir=up: expected fw");
     refused("seed=abc", "seed=abc: expected a whole number");
+    refused("ids=0x800", "ids=0x800: expected up to 16 identifiers");
+    refused("ids=0x191/", "expected up to 16 identifiers");
+    refused("ids=1/2/3/4/5/6/7/8/9/10/11/12/13/14/15/16/17", "expected up to 16");
     refused("seed=18446744073709551616", "expected a whole number");
     char long_spec[GW_SPEC_LEN + 2];
     memset(long_spec, 'a', sizeof long_spec - 1);
@@ -198,6 +201,23 @@ static void test_dir_limits_the_faults_to_one_direction(void)
     gw_rx(&g, GW_TO_PLANT, &in, 0);
     TEST_ASSERT_EQUAL_INT(0, drain(GW_TO_PLANT, NULL));
     TEST_ASSERT_EQUAL_UINT32(1, g.count[GW_TO_PLANT][GW_LOST]);
+}
+
+static void test_ids_limit_the_faults_to_the_listed_identifiers(void)
+{
+    const gw_spec_t s = spec("loss=1,ids=0x191/417/0X1A1");
+    TEST_ASSERT_EQUAL_UINT8(3, s.n_ids);
+    TEST_ASSERT_EQUAL_UINT16(0x191, s.ids[0]);
+    TEST_ASSERT_EQUAL_UINT16(0x1a1, s.ids[1]);
+    TEST_ASSERT_EQUAL_UINT16(0x1a1, s.ids[2]);
+    gw_init(&g, &s, BITRATE);
+    const gw_frame_t listed = frame(0x191, 0), other = frame(0x151, 0);
+    gw_rx(&g, GW_TO_FW, &listed, 0);
+    gw_rx(&g, GW_TO_FW, &other, 0);
+    gw_frame_t out;
+    TEST_ASSERT_EQUAL_INT(1, drain(GW_TO_FW, &out));
+    TEST_ASSERT_EQUAL_UINT16(0x151, out.id);
+    TEST_ASSERT_EQUAL_UINT32(1, g.count[GW_TO_FW][GW_LOST]);
 }
 
 static void test_dup_sends_a_second_identical_copy(void)
@@ -308,8 +328,8 @@ static void test_syncflood_repeats_every_sync_with_its_counter(void)
 static void test_busoff_window_starts_at_the_first_sync_and_loses_both_ways(void)
 {
     start("busoff=fw@1+0.5,seed=1");
-    const uint64_t t0 = 7000000u; /* an arbitrary monotonic time */
-    gw_tick(&g, t0 - 6000000u); /* 1 s into the window if the clock ran from 0 */
+    const uint64_t t0 = 7000000u;                 /* an arbitrary monotonic time */
+    gw_tick(&g, t0 - 6000000u);                   /* 1 s into the window if the clock ran from 0 */
     TEST_ASSERT_FALSE(gw_side_off(&g, GW_TO_FW)); /* no SYNC yet: the clock has not started */
     const gw_frame_t s = sync_frame(1), fb = frame(0x191, 0), cmd = frame(0x111, 0);
     gw_rx(&g, GW_TO_FW, &s, t0);
@@ -377,6 +397,7 @@ int main(void)
     RUN_TEST(test_loss_drops_about_its_share_and_counts_it);
     RUN_TEST(test_the_same_seed_gives_the_same_decisions_and_another_seed_others);
     RUN_TEST(test_dir_limits_the_faults_to_one_direction);
+    RUN_TEST(test_ids_limit_the_faults_to_the_listed_identifiers);
     RUN_TEST(test_dup_sends_a_second_identical_copy);
     RUN_TEST(test_reorder_sends_a_frame_after_the_next_of_its_direction);
     RUN_TEST(test_delay_holds_a_frame_for_n_syncs);
