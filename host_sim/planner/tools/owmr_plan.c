@@ -42,6 +42,8 @@ static void print_usage(FILE *f)
            "  --no-path            leave the path out of the JSON (benchmarks)\n"
            "  --png FILE           draw the map and the path into FILE\n"
            "  --repeat N           plan N times, report the median time (default 1)\n"
+           "  --max-cells N        refuse a map image of more than N cells (default 10^8,\n"
+           "                       at most 2^28), checked before the image is decoded\n"
            "  -h, --help           this text\n"
            "\n"
            "Examples:\n"
@@ -128,11 +130,12 @@ int main(int argc, char **argv)
         {"no-path", no_argument, NULL, 'n'},
         {"png", required_argument, NULL, 'p'},
         {"repeat", required_argument, NULL, 'R'},
+        {"max-cells", required_argument, NULL, 'C'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *start_s = NULL, *goal_s = NULL, *method_s = "astar", *png = NULL, *scenario = NULL;
-    long scale = 1, repeat = 1;
+    long scale = 1, repeat = 1, max_cells = (long)MAP_MAX_CELLS_DEFAULT;
     double radius = 0.0;
     int json = 0, no_path = 0, c;
     char *end;
@@ -175,6 +178,15 @@ int main(int argc, char **argv)
                             optarg, "");
             }
             break;
+        case 'C':
+            errno = 0;
+            max_cells = strtol(optarg, &end, 10);
+            if (errno || end == optarg || *end || max_cells < 1 || max_cells > GRID_MAX_CELLS) {
+                return fail(EXIT_USAGE,
+                            "--max-cells must be an integer in 1..268435456, not '%s'%s", optarg,
+                            "");
+            }
+            break;
         case 'r':
             errno = 0;
             radius = strtod(optarg, &end);
@@ -213,7 +225,7 @@ int main(int argc, char **argv)
 
     grid_t map, cs;
     char err[PLAN_DETAIL_LEN];
-    int rc = map_load(map_path, &map, err);
+    int rc = map_load_budget(map_path, (size_t)max_cells, &map, err);
     if (rc != PLAN_OK) {
         return fail(EXIT_MAP, "%s%s", err, "");
     }

@@ -5,8 +5,10 @@ The tool under test is the ASan/UBSan build."""
 
 import json
 import os
+import struct
 import subprocess
 import sys
+import zlib
 
 import numpy as np
 import pytest
@@ -210,6 +212,59 @@ def test_bad_input_each_gives_its_error(small_map, tmp_path):
         assert "error:" in err, (args, p.stderr)
         for w in words:
             assert w.lower() in err, (args, w, p.stderr)
+
+
+# ---- hostile input: the cell budget, regular files only ------------------------
+
+def png_header_only(w, h):
+    """A PNG whose IHDR claims w x h grey pixels, followed by an empty IDAT."""
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", b""))
+
+
+def test_cell_budget_is_checked_from_the_header(small_map, tmp_path):
+    yaml_path, _ = small_map
+    s, g = ["--start", "-1.9,1.1"], ["--goal", "0.3,4.9"]
+    # 12000 x 10000 = 1.2e8 cells, above the default budget of 1e8: refused
+    # from the header alone (the files hold no pixels at all).
+    (tmp_path / "big.pgm").write_bytes(b"P5\n12000 10000\n255\n")
+    (tmp_path / "big.png").write_bytes(png_header_only(12000, 10000))
+    for image in ("big.pgm", "big.png"):
+        y = write_yaml(tmp_path / f"{image}.yaml", image)
+        p = run_tool([y, *s, *g])
+        no_sanitizer_report(p)
+        assert p.returncode == 3, p.stderr
+        assert "120000000 cells, more than the budget of 100000000" in p.stderr, p.stderr
+        # Raised, the budget lets the header through to the pixel data, which is missing.
+        p = run_tool([y, *s, *g, "--max-cells", "200000000"])
+        no_sanitizer_report(p)
+        assert p.returncode == 3 and "more than the budget" not in p.stderr, p.stderr
+    # The small map is 10 x 8 = 80 cells: a budget of 79 refuses it, 80 plans.
+    p = run_tool([yaml_path, *s, *g, "--max-cells", "79"])
+    assert p.returncode == 3 and "80 cells, more than the budget of 79" in p.stderr, p.stderr
+    p = run_tool([yaml_path, *s, *g, "--max-cells", "80"])
+    assert p.returncode == 0, p.stderr
+    for bad in ("0", "-5", "268435457", "1e6", "x"):
+        p = run_tool([yaml_path, *s, *g, "--max-cells", bad])
+        assert p.returncode == 2 and "--max-cells" in p.stderr, (bad, p.stderr)
+
+
+def test_fifo_or_folder_as_map_or_image_refused_without_blocking(small_map, tmp_path):
+    s, g = ["--start", "-1.9,1.1"], ["--goal", "0.3,4.9"]
+    os.mkfifo(tmp_path / "fifo.yaml")
+    os.mkfifo(tmp_path / "fifo.pgm")
+    (tmp_path / "dir.pgm").mkdir()
+    cases = [(str(tmp_path / "fifo.yaml"), "fifo.yaml: cannot open map YAML: a FIFO"),
+             (write_yaml(tmp_path / "f.yaml", "fifo.pgm"), "fifo.pgm: cannot open map image: a FIFO"),
+             (write_yaml(tmp_path / "d.yaml", "dir.pgm"), "dir.pgm: cannot open map image: a folder"),
+             (str(tmp_path), "cannot open map YAML: a folder")]
+    for y, want in cases:
+        # Opening a FIFO with no writer would block: the timeout fails the test.
+        p = run_tool([y, *s, *g], timeout=20)
+        no_sanitizer_report(p)
+        assert p.returncode == 3 and want in p.stderr, (y, p.stderr)
 
 
 def test_unreachable_goal(tmp_path):

@@ -1,12 +1,15 @@
 /* Unity tests of the scenario loader's robots: the one-robot view of a
  * top-level start and goal, the multi-robot format, node ids and buses by
  * the rule (contiguous blocks of ceil(N / buses), node id j + 1 on a bus),
- * and each refusal naming FILE:LINE. */
+ * and each refusal naming FILE:LINE; and the loader's hostile-input rules:
+ * regular files only, plain keys in every section, the obstacle and ray
+ * bounds. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "owmr_input/scenario.h"
@@ -301,6 +304,83 @@ static void test_start_inside_an_obstacle(void)
     grid_free(&g);
 }
 
+static void test_fifo_and_folder_refused_without_blocking(void)
+{
+    char fifo[160];
+    snprintf(fifo, sizeof(fifo), "%s/fifo.yaml", dir);
+    TEST_ASSERT_EQUAL_INT(0, mkfifo(fifo, 0600));
+    /* With no writer, opening the FIFO for reading would wait forever. */
+    alarm(10);
+    int rc = scenario_load(fifo, &s, detail);
+    alarm(0);
+    unlink(fifo);
+    TEST_ASSERT_EQUAL_INT(PLAN_ESCENARIO, rc);
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(detail, "a FIFO"), detail);
+    TEST_ASSERT_EQUAL_INT(PLAN_ESCENARIO, scenario_load(dir, &s, detail));
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(detail, "a folder"), detail);
+}
+
+/* A key written `? []` (a list) or `? {a: 1}` (a mapping) in a section is
+ * refused with its line, never printed as if it were a string. */
+static void test_nested_keys_must_be_plain_words(void)
+{
+    static const char *const head = "map: m.yaml\nstart: [1, 1]\ngoal: [2, 2]\n";
+    static const struct {
+        const char *section, *body, *want;
+    } cases[] = {
+        {"sensor", "sensor:\n  ? []\n  : 1\n",
+         "the keys of 'sensor' must be plain words, not a list"},
+        {"fahp", "fahp:\n  ? {a: 1}\n  : 1\n",
+         "the keys of 'fahp' must be plain words, not a mapping"},
+        {"planner", "planner:\n  ? [1, 2]\n  : 3\n", "the keys of 'planner' must be plain words"},
+        {"obstacles", "obstacles:\n  - {? [] : 1, shape: circle}\n", "the keys of 'obstacles'"},
+    };
+    char text[512];
+    for (size_t i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        snprintf(text, sizeof(text), "%s%s", head, cases[i].body);
+        refused(load(text), 5, cases[i].want);
+        scenario_free(&s);
+    }
+    refused(load("map: m.yaml\nrobots:\n  - {? [] : R1, start: [1, 1], goal: [2, 2]}\n"), 3,
+            "the keys of 'robots' must be plain words, not a list");
+}
+
+static void test_obstacle_and_ray_bounds(void)
+{
+    /* SCN_OBSTACLES_MAX obstacles load; one more is refused before any is read. */
+    size_t len = 64 + (size_t)(SCN_OBSTACLES_MAX + 1) * 64;
+    char *text = malloc(len);
+    TEST_ASSERT_NOT_NULL(text);
+    for (int extra = 0; extra < 2; extra++) {
+        size_t n =
+            (size_t)snprintf(text, len, "map: m.yaml\nstart: [1, 1]\ngoal: [2, 2]\nobstacles:\n");
+        for (int i = 0; i < SCN_OBSTACLES_MAX + extra; i++) {
+            n += (size_t)snprintf(text + n, len - n,
+                                  "  - {shape: circle, center: [%d, 1], radius: 1}\n", i);
+        }
+        int rc = load(text);
+        if (extra == 0) {
+            TEST_ASSERT_EQUAL_INT_MESSAGE(PLAN_OK, rc, detail);
+            TEST_ASSERT_EQUAL_size_t(SCN_OBSTACLES_MAX, s.n_obs);
+        } else {
+            refused(rc, 5, "'obstacles' lists 4097 obstacles, more than the 4096 allowed");
+        }
+        scenario_free(&s);
+    }
+    free(text);
+    const char *head = "map: m.yaml\nstart: [1, 1]\ngoal: [2, 2]\nsensor: {lidar_rays: ";
+    char buf[160];
+    snprintf(buf, sizeof(buf), "%s%d}\n", head, SCN_RAYS_MAX);
+    TEST_ASSERT_EQUAL_INT_MESSAGE(PLAN_OK, load(buf), detail);
+    TEST_ASSERT_EQUAL_size_t(SCN_RAYS_MAX, s.lidar_rays);
+    scenario_free(&s);
+    snprintf(buf, sizeof(buf), "%s%d}\n", head, SCN_RAYS_MAX + 1);
+    refused(load(buf), 4, "'sensor.lidar_rays' = 10001 is out of range (8 .. 10000)");
+    scenario_free(&s);
+    snprintf(buf, sizeof(buf), "%s%d}\n", head, SCN_RAYS_MIN - 1);
+    refused(load(buf), 4, "out of range");
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -313,5 +393,8 @@ int main(void)
     RUN_TEST(test_missing_start_goal_and_bad_names);
     RUN_TEST(test_robots_with_start_or_goal);
     RUN_TEST(test_start_inside_an_obstacle);
+    RUN_TEST(test_fifo_and_folder_refused_without_blocking);
+    RUN_TEST(test_nested_keys_must_be_plain_words);
+    RUN_TEST(test_obstacle_and_ray_bounds);
     return UNITY_END();
 }
