@@ -49,8 +49,8 @@ typedef struct {
     double wheel_actual[PLANT_NUM_WHEELS];
     int32_t encoder[PLANT_NUM_WHEELS];
     int32_t cmd_missing;
-    int64_t cmd_step[PLANT_NUM_WHEELS]; /**< realtime: the step of each wheel's last command */
-    int32_t cmd_expired; /**< realtime: wheel commands zeroed by the wheel-command timeout */
+    int64_t cmd_step[PLANT_NUM_WHEELS]; /**< the step of each wheel's last command */
+    int32_t cmd_expired;                /**< wheel commands zeroed by the wheel-command timeout */
     unsigned have;       /**< this step: bits 0..3 wheel commands, bit 4 the FwStatus after them */
     int64_t acked;       /**< last step its commander acknowledged, -1 before any */
     int64_t finish_step; /**< the step after which its commander's finish ends its part, -1 */

@@ -64,7 +64,8 @@ typedef struct {
     const char *log_path; /* NULL: no log */
     int timeout_ms;       /* lockstep: wait for the wheel commands of a step */
     int max_missing;      /* lockstep: steps allowed to miss commands before giving up */
-    int wheel_timeout_ms; /* realtime: a wheel command older than this is zeroed; 0 = never */
+    int wheel_timeout_ms; /* a wheel command older than this is zeroed (lockstep: simulated time); 0
+                             = never */
     bool wait_commander;  /* lockstep: also wait for the commander's CmdAck of each Sync */
     int ack_window; /* lockstep: Syncs the commander's CmdAcks may lag behind, 1..ACK_WINDOW_MAX */
     bool wait_status; /* lockstep: a step also waits for the firmware's FwStatus after its commands
@@ -95,8 +96,9 @@ static const cli_opt_t options[] = {
     {0, "max-missing", "N",
      "lockstep: steps that may miss commands (held) before exit 3 (default 0)"},
     {0, "wheel-timeout", "MS",
-     "realtime: a wheel whose last command is older than MS stops, as\n"
-     "a motor driver's watchdog stops it (default 250; 0 = hold)"},
+     "a wheel whose last command is older than MS stops, as a motor\n"
+     "driver's watchdog stops it (default 250; 0 = hold; lockstep: MS of\n"
+     "simulated time, ceil(MS / dt) steps)"},
     {0, "wait-commander", NULL,
      "lockstep: each step also waits for the commander's CmdAck of its\n"
      "SYNC (a planner in the loop); CmdAck finish = 1 ends the run"},
@@ -975,6 +977,10 @@ int main(int argc, char **argv)
         .wait = o.wait,
         .timeout_ms = o.timeout_ms,
         .commander_timeout_ms = o.commander_timeout_ms,
+        .wheel_timeout_steps =
+            o.wheel_timeout_ms == 0
+                ? 0
+                : (int64_t)ceil(o.wheel_timeout_ms * 1e-3 / fleet.robot[0].plant.p.dt - 1e-9),
         .quiet = o.quiet,
         .live = r.lcm_live,
         .live_url = o.lcm_url,

@@ -76,6 +76,7 @@ proto_rx_kind_t ws_rx(ws_t *r, int bus, const proto_frame_t *f, uint32_t now_ms,
     if (kind == PROTO_RX_WHEEL_CMD && rb->proto.bus.wheel_cmd_sync[*wheel] == r->sync_counter) {
         rb->have |= 1u << *wheel;
         rb->cmd[*wheel] = rb->proto.bus.wheel_cmd[*wheel];
+        rb->cmd_step[*wheel] = r->k;
     } else if (kind == PROTO_RX_FW_STATUS && (rb->have & 0xFu) == 0xFu) {
         rb->have |= 0x10u;
     } else if (kind == PROTO_RX_CMD_ACK) {
@@ -469,10 +470,32 @@ int ws_incomplete(ws_t *r, int max_missing)
     return 0;
 }
 
+/* Lockstep: the motor driver's watchdog in simulated time. A wheel whose last
+ * command (for this step's SYNC or an earlier one) is wheel_timeout_steps or
+ * more steps old stops, as a real driver stops when its commands stop; a
+ * shorter gap holds the last command. */
+static void ws_expire_commands(ws_t *r)
+{
+    const int64_t t = r->cfg.wheel_timeout_steps;
+    if (t <= 0) {
+        return;
+    }
+    for (size_t i = 0; i < r->fleet->n_robots; i++) {
+        fleet_robot_t *rb = &r->fleet->robot[i];
+        for (int w = 0; w < PLANT_NUM_WHEELS; w++) {
+            if (rb->cmd[w] != 0.0 && r->k - rb->cmd_step[w] >= t) {
+                rb->cmd[w] = 0.0;
+                rb->cmd_expired++;
+            }
+        }
+    }
+}
+
 int ws_end(ws_t *r, bool *done)
 {
     fleet_t *fl = r->fleet;
     const int64_t k = r->k;
+    ws_expire_commands(r);
     if (ws_publish_all(r) < 0) {
         return -1;
     }

@@ -54,17 +54,19 @@ typedef struct {
 } ws_io_t;
 
 typedef struct {
-    const char *prog;         /**< the program, the first word of every message */
-    bool lockstep;            /**< false: real time (the firmware sends SYNC) */
-    int64_t pose_every;       /**< pose feedback every N steps, >= 1 */
-    int64_t scan_every;       /**< a scan every N steps, >= 1 */
-    bool wait_commander;      /**< lockstep: also wait for each commander's CmdAck */
-    int ack_window;           /**< 1..WS_ACK_WINDOW_MAX */
-    bool wait_status;         /**< lockstep: also wait for the FwStatus after the commands */
-    ws_wait_t wait;           /**< before the first step */
-    int timeout_ms;           /**< for messages: the wait for a step's commands */
-    int commander_timeout_ms; /**< for messages: the wait for a CmdAck */
-    bool quiet;               /**< no collision messages */
+    const char *prog;            /**< the program, the first word of every message */
+    bool lockstep;               /**< false: real time (the firmware sends SYNC) */
+    int64_t pose_every;          /**< pose feedback every N steps, >= 1 */
+    int64_t scan_every;          /**< a scan every N steps, >= 1 */
+    bool wait_commander;         /**< lockstep: also wait for each commander's CmdAck */
+    int ack_window;              /**< 1..WS_ACK_WINDOW_MAX */
+    bool wait_status;            /**< lockstep: also wait for the FwStatus after the commands */
+    ws_wait_t wait;              /**< before the first step */
+    int timeout_ms;              /**< for messages: the wait for a step's commands */
+    int commander_timeout_ms;    /**< for messages: the wait for a CmdAck */
+    int64_t wheel_timeout_steps; /**< lockstep: a wheel whose last command is this many steps
+                                      old stops (the motor driver's watchdog); 0 = hold */
+    bool quiet;                  /**< no collision messages */
     const char *bus_name[FLEET_MAX_BUSES]; /**< each bus's name, for messages */
     lcm_t *live;                           /**< live LCM, or NULL */
     const char *live_url;                  /**< its URL, for messages */

@@ -246,6 +246,23 @@ def test_missing_commands_can_be_held(tmp_path):
     np.testing.assert_allclose(s["wheel_cmd"][-1], w)  # held
 
 
+def test_lockstep_wheel_timeout_stops_a_wheel_whose_commands_stopped(tmp_path):
+    """The motor driver's watchdog in simulated time: commands stop after step 9; --wheel-timeout
+    50 ms at dt 0.01 is 5 steps, so steps 10..13 hold the last command and step 14 on is 0, as a
+    real driver stops. Every missing step is counted (cmd_missing), each wheel expired once."""
+    w = quantised(J @ np.array([0.5, 0.0, 0.0]))
+    peer = Peer(lambda step: w, answer=lambda step: step < 10)
+    proc, log = run_plant(tmp_path, "--wait", "none", "--steps", "20", "--dt", "0.01", "--timeout", "1000",
+                          "--max-missing", "20", "--wheel-timeout", "50", peer=peer)
+    assert proc.returncode == 0, proc.stderr
+    s = lcmlog.read_states(str(log))
+    assert s["cmd_missing"][-1] == 10
+    for k in range(10, 14):
+        np.testing.assert_allclose(s["wheel_cmd"][k], w, err_msg=f"step {k}: held within the timeout")
+    assert not s["wheel_cmd"][14:].any(), "a wheel kept its command past the timeout"
+    assert "wheel commands expired 4" in proc.stderr
+
+
 def test_ack_window_bounds_the_lead_and_ends_on_a_fixed_step(tmp_path):
     """--ack-window 5: the plant never runs more than 5 SYNCs ahead of the CmdAcks, however
     late they come, and a finish in the ack of step 20 ends the run after step 20 + 5 - 1."""
