@@ -457,7 +457,7 @@ void gw_rx(gw_t *g, gw_dir_t to, const gw_frame_t *in, uint64_t now_us)
     gw_frame_t f = *in;
     /* Every decision is drawn for every frame, in one order. */
     const bool lose = chance(g, s->loss_ppm);
-    const bool flip = chance(g, s->flip_ppm) && f.dlc > 0;
+    const bool flip = chance(g, s->flip_ppm) && f.dlc > 0 && !sync;
     const uint32_t bit = below(g, 8u * (f.dlc > 0 ? f.dlc : 1u));
     const bool delay = chance(g, s->delay_ppm);
     const bool reorder = chance(g, s->reorder_ppm);
@@ -476,7 +476,7 @@ void gw_rx(gw_t *g, gw_dir_t to, const gw_frame_t *in, uint64_t now_us)
     } else if (faults && lose) {
         g->count[to][GW_LOST]++;
     } else {
-        if (faults) {
+        if (faults && !sync) {
             record(g, to, &f); /* replay= sends again only frames the faults act on */
         }
         if (faults && flip) {

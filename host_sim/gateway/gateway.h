@@ -68,8 +68,8 @@ typedef struct {
     uint32_t reorder_ppm;     /* each frame sent after the next one of its direction */
     uint32_t delay_ppm;       /* each frame held for delay_syncs SYNCs */
     uint32_t delay_syncs;     /* 1..GW_MAX_DELAY_SYNCS */
-    uint32_t flip_ppm;        /* one payload bit of each frame inverted */
-    uint32_t replay_ppm;      /* after each frame, an earlier one of its direction sent again */
+    uint32_t flip_ppm;        /* one payload bit of each frame but SYNC inverted */
+    uint32_t replay_ppm;      /* after each frame, an earlier one (not a SYNC) sent again */
     uint32_t flood;           /* extra copies of every SYNC, 0..GW_MAX_FLOOD */
     uint8_t dirs;             /* directions the per-frame faults act on: bit (1 << gw_dir_t) */
     uint16_t ids[GW_MAX_IDS]; /* identifiers the per-frame faults act on (ids=) */

@@ -305,6 +305,23 @@ static void test_replay_sends_an_earlier_genuine_frame_again(void)
     TEST_ASSERT_EQUAL_UINT32(1, g.count[GW_TO_FW][GW_REPLAYED]);
 }
 
+static void test_flip_and_replay_leave_sync_alone(void)
+{
+    start("flip=1,replay=1,seed=9");
+    for (uint8_t k = 1; k <= 20; k++) {
+        const gw_frame_t s = sync_frame(k);
+        gw_rx(&g, GW_TO_FW, &s, k);
+        gw_frame_t out;
+        TEST_ASSERT_EQUAL_INT(1, drain(GW_TO_FW, &out));
+        TEST_ASSERT_EQUAL_MEMORY(&s, &out, sizeof s);
+    }
+    const gw_frame_t fb = frame(0x191, 0);
+    gw_rx(&g, GW_TO_FW, &fb, 21);
+    TEST_ASSERT_EQUAL_INT(1, drain(GW_TO_FW, NULL)); /* flipped, and no SYNC to replay */
+    TEST_ASSERT_EQUAL_UINT32(0, g.count[GW_TO_FW][GW_REPLAYED]);
+    TEST_ASSERT_EQUAL_UINT32(1, g.count[GW_TO_FW][GW_FLIPPED]);
+}
+
 static void test_syncflood_repeats_every_sync_with_its_counter(void)
 {
     start("syncflood=5,seed=8");
@@ -403,6 +420,7 @@ int main(void)
     RUN_TEST(test_delay_holds_a_frame_for_n_syncs);
     RUN_TEST(test_flip_inverts_exactly_one_payload_bit);
     RUN_TEST(test_replay_sends_an_earlier_genuine_frame_again);
+    RUN_TEST(test_flip_and_replay_leave_sync_alone);
     RUN_TEST(test_syncflood_repeats_every_sync_with_its_counter);
     RUN_TEST(test_busoff_window_starts_at_the_first_sync_and_loses_both_ways);
     RUN_TEST(test_babbler_fills_the_bus_at_its_bit_rate_and_starves_the_rest);
