@@ -45,6 +45,8 @@ static void print_usage(FILE *f)
                "  --search S     astar or jps (default: the scenario's)\n"
                "  --json         print one JSON object\n"
                "  --png FILE     draw the map, the known obstacles and the travelled route\n"
+               "  --max-cells N  refuse a map image of more than N cells (default 10^8,\n"
+               "                 at most 2^28), checked before the image is decoded\n"
                "  -h, --help     this text\n\n"
                "A scenario with robots: runs them all (interaction: interacting, in one world,\n"
                "the pairs within reach deciding jointly; alone, each in a world of its own)\n"
@@ -424,16 +426,13 @@ static int run_fleet(const char *path, const scenario_t *s, const grid_t *map, i
 int main(int argc, char **argv)
 {
     static const struct option opts[] = {
-        {"method", required_argument, NULL, 'm'},
-        {"scale", required_argument, NULL, 'k'},
-        {"search", required_argument, NULL, 's'},
-        {"json", no_argument, NULL, 'j'},
-        {"png", required_argument, NULL, 'p'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
+        {"method", required_argument, NULL, 'm'}, {"scale", required_argument, NULL, 'k'},
+        {"search", required_argument, NULL, 's'}, {"json", no_argument, NULL, 'j'},
+        {"png", required_argument, NULL, 'p'},    {"max-cells", required_argument, NULL, 'C'},
+        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0},
     };
     const char *method_s = NULL, *search_s = NULL, *png = NULL;
-    long scale = 0;
+    long scale = 0, max_cells = (long)MAP_MAX_CELLS_DEFAULT;
     int json = 0, c;
     char *end;
     opterr = 0;
@@ -458,6 +457,16 @@ int main(int argc, char **argv)
                 fprintf(stderr,
                         "owmr-hybrid: error: --scale must be an integer in 1..1000, not '%s'\n",
                         optarg);
+                return EXIT_USAGE;
+            }
+            break;
+        case 'C':
+            errno = 0;
+            max_cells = strtol(optarg, &end, 10);
+            if (errno || end == optarg || *end || max_cells < 1 || max_cells > GRID_MAX_CELLS) {
+                fprintf(stderr,
+                        "owmr-hybrid: error: --max-cells must be an integer in 1..%ld, not '%s'\n",
+                        (long)GRID_MAX_CELLS, optarg);
                 return EXIT_USAGE;
             }
             break;
@@ -500,7 +509,7 @@ int main(int argc, char **argv)
     }
     grid_t map;
     char merr[PLAN_DETAIL_LEN];
-    if (map_load(s.map_path, &map, merr) != PLAN_OK) {
+    if (map_load_budget(s.map_path, (size_t)max_cells, &map, merr) != PLAN_OK) {
         fprintf(stderr, "owmr-hybrid: error: %s: map: %s\n", path, merr);
         scenario_free(&s);
         return EXIT_INPUT;

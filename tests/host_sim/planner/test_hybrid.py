@@ -393,6 +393,18 @@ def test_bad_command_line(args, needle):
     assert p.returncode == EXIT_USAGE and needle in p.stderr
 
 
+def test_map_cell_budget(tmp_path):
+    """--max-cells: the 800 x 600 warehouse is refused under 480000 cells, runs at it."""
+    scenario = os.path.join(SCENARIOS, "warehouse_static.yaml")
+    p = run(scenario, "--max-cells", "479999", tool=SANTOOL)
+    assert p.returncode == EXIT_INPUT, p.stderr
+    assert "800x600 has 480000 cells, more than the budget of 479999" in p.stderr, p.stderr
+    assert report(scenario, "--max-cells", "480000")["outcome"] == "reached"
+    for bad_value in ("0", "268435457", "many"):
+        p = run("--max-cells", bad_value, scenario, tool=SANTOOL)
+        assert p.returncode == EXIT_USAGE and "--max-cells must be an integer" in p.stderr, p.stderr
+
+
 def test_bad_method_override():
     p = run(os.path.join(SCENARIOS, "warehouse_static.yaml"), "--method", "bug2", tool=SANTOOL)
     assert p.returncode == EXIT_USAGE and "unknown --method 'bug2'" in p.stderr
