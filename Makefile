@@ -56,6 +56,7 @@ help:
 	@echo "  make bench-hybrid   hybrid replanning time against full-resolution A*"
 	@echo "  make fuzz           libFuzzer harnesses, FUZZ_SECONDS each (node, E2E, codec, map, scenario)"
 	@echo "  make mutate         mutation score of the firmware C (MUTATE_BUDGET=s, MUTATE_FILES=...)"
+	@echo "  make soak           randomised fault campaigns over the p2p task through the fault gateway"
 	@echo "  make clean          remove build/ and out/"
 
 # ---- setup ---------------------------------------------------------------

@@ -36,3 +36,10 @@ $(GW_TEST): tests/host_sim/gateway/test_gateway.c $(GW_CORE_SRC) $(GW_HDR) | set
 
 suite-gateway: $(GW_TEST)
 	@echo "--- $(GW_TEST)"; $(GW_TEST)
+
+# ---- make soak: randomised fault campaigns over the p2p task (not in make test) ----
+# owmr soak (tools/owmr/soak.py, docs/faults.md) on two buses; SOAK_ARGS="--seeds 1,2".
+SOAK_ARGS ?=
+.PHONY: soak
+soak: $(GW_BIN) $(WORLD_BIN) $(FW_POSIX_BIN) $(LCM_PY_STAMP) | setup-venv
+	@$(VENV)/bin/owmr vcan --buses 2 --timeout 3600 -- $(VENV)/bin/owmr soak $(SOAK_ARGS)

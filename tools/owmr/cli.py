@@ -22,6 +22,7 @@ COMMANDS = [
     "busload",
     "run",
     "sweep",
+    "soak",
     "compare",
     "reproduce",
     "plot",

@@ -1,0 +1,266 @@
+"""``owmr soak``: randomised fault campaigns over the point-to-point task (``make soak``).
+
+Each campaign is one lockstep run of the paper's point-to-point task
+(host_sim/scenarios/point_to_point.yaml, without localisation noise, so that an
+error is the faults' and not the noise's) with the firmware behind the
+fault-injecting gateway (owmr.gateway, docs/faults.md). The first campaign is
+20 % loss alone; every other draws its SPEC from its seed: loss, duplication,
+reordering, delay, bit flips and replays of the frames to the firmware, at times
+a SYNC flood, and at times one bus-off or babbler window on the firmware's bus.
+The seed list is fixed, so the campaigns are the same on every machine.
+
+After every run it checks the issue's invariants (docs/faults.md, "The soak"):
+
+- every stop condition is followed by zero wheels in time: the firmware's FAULT
+  or E-STOP within one period, its controlled stop on T_cmd within the ramp
+  (the fastest wheel's speed / --stop-decel) and one period, and a window that
+  cuts the firmware off within the motor driver's timeout (the plant's
+  --wheel-timeout) and one period;
+- no setpoint is acted on that was never sent: each TelemErr the firmware sends
+  while driving gives its distance to the goal the commander sent, from the
+  pose of that step's feedback;
+- the robot converges (final error <= 2 cm) when loss is at most 20 % and
+  nothing stopped it;
+- no frame with a bad CRC or counter is acted on: the firmware rejects at least
+  as many frames as the gateway flipped and replayed.
+
+It prints a table of campaign, faults injected, stops, worst stop time and final
+error, writes out/soak/soak.json, and exits 1 if an invariant failed.
+"""
+
+import json
+import math
+import os
+import threading
+
+import numpy as np
+
+from . import gateway, paths, scenario
+from . import protocol as p
+from .bus import add_bus_arguments, bus_config, open_socketcan
+from .errors import OwmrError, UsageError
+from .lcmlog import read_gateway, read_states
+from .metrics import summary
+from .progress import Progress
+
+SEEDS = (1, 2, 3, 4, 5, 6, 7)
+DURATION_S = 20.0
+CONVERGED_M = 0.02
+MAX_CONVERGING_LOSS = 0.2
+# TelemErr's distance against the one computed from the step's pose: a lost or rejected pose
+# feedback leaves the firmware a step or two behind (1.5 m/s x 10 ms a step), far below a
+# setpoint that was never sent (metres away).
+TELEM_TOLERANCE_M = 0.05
+# The nodes' defaults the stop times are held against (docs/firmware-node.md, docs/plant.md).
+STOP_DECEL_RADS2 = 40.0  # owmr-fw --stop-decel
+WHEEL_TIMEOUT_S = 0.25  # owmr-world --wheel-timeout
+FW_OPERATIONAL, FW_FAULT, FW_ESTOP = 2, 4, 5
+FAULT_TCMD = 0x04  # FwStatus faults bit 2: T_cmd expired, controlled stop
+
+
+def add_subparser(subparsers):
+    parser = subparsers.add_parser(
+        "soak", help="randomised fault campaigns over the point-to-point task, invariants checked",
+        description="Runs the point-to-point task once per seed with the firmware behind the fault-injecting "
+        "gateway, checks the fail-safe invariants after every run and prints a table (docs/faults.md). "
+        "Needs two CAN buses: make soak runs it under `owmr vcan --buses 2`.")
+    parser.add_argument("--seeds", default=",".join(map(str, SEEDS)),
+                        help=f"comma-separated campaign seeds (default {','.join(map(str, SEEDS))})")
+    parser.add_argument("--duration", type=float, default=DURATION_S, help="simulated seconds per campaign")
+    parser.add_argument("--out", default=os.path.join("out", "soak"), help="output folder")
+    parser.add_argument("--fw-channel", metavar="IFACE", default=None,
+                        help="the firmware's bus (default the second of $OWMR_CAN_CHANNELS)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    add_bus_arguments(parser)
+    parser.set_defaults(func=cmd_soak)
+
+
+def parse_seeds(text):
+    try:
+        seeds = [int(s) for s in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--seeds {text!r}: expected whole numbers separated by commas") from None
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        raise UsageError(f"--seeds {text!r}: expected distinct whole numbers >= 0")
+    return seeds
+
+
+def campaign_spec(seed, first):
+    """The SPEC of a campaign: 20 % loss alone for the first, else drawn from the seed."""
+    if first:
+        return f"loss=0.2,dir=fw,seed={seed}"
+    rng = np.random.default_rng(seed)
+    items = [f"loss={rng.uniform(0.0, MAX_CONVERGING_LOSS):.3f}", f"dup={rng.uniform(0.0, 0.02):.3f}",
+             f"reorder={rng.uniform(0.0, 0.05):.3f}", f"delay={rng.uniform(0.0, 0.03):.3f}:{rng.integers(1, 4)}",
+             f"flip={rng.uniform(0.0, 0.05):.3f}", f"replay={rng.uniform(0.0, 0.05):.3f}"]
+    if rng.random() < 0.3:
+        items.append(f"syncflood={rng.integers(1, 4)}")
+    window = ("none", "busoff", "babble")[int(rng.integers(0, 3))]
+    if window != "none":
+        items.append(f"{window}=fw@{rng.uniform(0.5, 3.0):.1f}+{rng.uniform(0.2, 1.0):.1f}")
+    return ",".join(items + ["dir=fw", f"seed={seed}"])
+
+
+class TelemRecorder:
+    """Collects the firmware's TelemErr frames (sync_counter, dist) from the plant's bus in a thread."""
+
+    def __init__(self, channel, proto):
+        self.proto = proto
+        self.frame_id = proto.frame_id(p.TELEM_ERR)
+        self.bus = open_socketcan(channel)
+        self.bus.set_filters([{"can_id": self.frame_id, "can_mask": 0x7FF, "extended": False}])
+        self.frames = []
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        while not self.stop.is_set():
+            msg = self.bus.recv(timeout=0.2)
+            if msg is None or msg.arbitration_id != self.frame_id:
+                continue
+            try:
+                _, v = self.proto.decode(msg.arbitration_id, msg.data)
+            except p.ProtocolError:
+                continue
+            self.frames.append((int(v["sync_counter"]), float(v["dist"])))
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+        self.bus.shutdown()
+        return False
+
+
+def window_step(records, key):
+    """The step at which a gateway window (key fw_off or babbling) first opened, or None."""
+    for r in records:
+        if r[key]:
+            return max(0, r["syncs"] - 1)
+    return None
+
+
+def stop_conditions(s, records):
+    """(step, kind, bound in s) of every stop condition of a run."""
+    dt = float(s["dt"][0])
+    state, faults = s["fw_state"], s["fw_faults"]
+    out = []
+    for k in range(1, len(state)):
+        if state[k] in (FW_FAULT, FW_ESTOP) and state[k - 1] not in (FW_FAULT, FW_ESTOP):
+            out.append((k, "FAULT" if state[k] == FW_FAULT else "E-STOP", dt))
+        elif faults[k] & FAULT_TCMD and not faults[k - 1] & FAULT_TCMD and state[k] == FW_OPERATIONAL:
+            fastest = float(np.max(np.abs(s["wheel_cmd"][k - 1])))
+            out.append((k, "T_cmd", fastest / STOP_DECEL_RADS2 + dt))
+    for key, kind in (("fw_off", "bus-off"), ("babbling", "babbler")):
+        k = window_step(records, key)
+        if k is not None and k < len(state):
+            out.append((k, kind, WHEEL_TIMEOUT_S + dt))
+    return sorted(out)
+
+
+def stop_time(s, k):
+    """Seconds from step k to the first step at or after it whose wheel commands are all 0 (None: never)."""
+    still = np.flatnonzero(np.all(s["wheel_cmd"][k:] == 0.0, axis=1))
+    return None if len(still) == 0 else float(still[0]) * float(s["dt"][0])
+
+
+def foreign_setpoint(s, telem, goal):
+    """The first TelemErr whose distance is not the distance to the goal sent, as text, or None."""
+    k = 0
+    n = len(s["t"])
+    for counter, dist in telem:
+        while k < n and s["sync_counter"][k] != counter:
+            k += 1
+        if k == n:
+            break
+        if s["fw_state"][k] == FW_OPERATIONAL and s["setpoint_valid"][k]:
+            expected = float(np.hypot(s["x_meas"][k] - goal[0], s["y_meas"][k] - goal[1]))
+            if abs(dist - expected) > TELEM_TOLERANCE_M:
+                return (f"step {k}: the firmware is {dist:.3f} m from its target, {expected:.3f} m from "
+                        f"the goal sent")
+    return None
+
+
+def check(spec, s, g, records, telem, goal):
+    """The campaign's row: faults injected, stops, worst stop time, final error, and what failed."""
+    final = summary(s)["final_distance_error_m"] if len(s["t"]) else float("nan")
+    stops = stop_conditions(s, records)
+    failed = []
+    worst = 0.0
+    for k, kind, bound in stops:
+        t = stop_time(s, k)
+        if t is None:
+            failed.append(f"{kind} at step {k}: the wheels never reached 0")
+            continue
+        worst = max(worst, t)
+        if t > bound + 1e-9:
+            failed.append(f"{kind} at step {k}: wheels 0 after {t * 1000:.0f} ms, bound {bound * 1000:.0f} ms")
+    why = foreign_setpoint(s, telem, goal)
+    if why:
+        failed.append(f"a setpoint that was never sent: {why}")
+    loss = next((float(i.split("=")[1]) for i in spec.split(",") if i.startswith("loss=")), 0.0)
+    if loss <= MAX_CONVERGING_LOSS and not stops and not final <= CONVERGED_M:
+        failed.append(f"final error {final * 1000:.1f} mm > {CONVERGED_M * 1000:.0f} mm at loss {loss:.0%}")
+    bad = g["to_fw"]["flipped"] + g["to_fw"]["replayed"]
+    rejected = int(s["fw_rejected"][-1]) if len(s["t"]) else 0
+    if rejected < bad:
+        failed.append(f"{bad} frames flipped or replayed, the firmware rejected {rejected}")
+    injected = sum(n for d in ("to_fw", "to_plant") for kind, n in g[d].items() if kind != "forwarded")
+    return {"spec": spec, "faults": injected, "stops": len(stops), "stop_kinds": [kind for _, kind, _ in stops],
+            "worst_stop_s": worst if stops else None, "final_error_m": final,
+            "cmd_missing": int(s["cmd_missing"][-1]) if len(s["t"]) else 0, "rejected": rejected,
+            "failed": failed}
+
+
+def run_campaign(seed, first, channel, fw_channel, out, duration):
+    from .run import run_scenario
+
+    spec = campaign_spec(seed, first)
+    sc = scenario.load(paths.scenario("point_to_point.yaml"), localisation_noise=0.0, duration_s=duration)
+    with TelemRecorder(channel, p.Protocol()) as rec:
+        try:
+            log = run_scenario(sc, channel, out, quiet=True, inject=spec, fw_channel=fw_channel)
+        except OwmrError as exc:
+            return {"spec": spec, "faults": None, "stops": None, "worst_stop_s": None, "final_error_m": None,
+                    "failed": [f"the run failed: {str(exc).splitlines()[0]}"]}
+    records = read_gateway(os.path.join(out, gateway.LOG_NAME))
+    return check(spec, read_states(log), records[-1], records, rec.frames, sc["goal"])
+
+
+def table(rows):
+    lines = [f"{'campaign':>8} {'faults':>7} {'stops':>5} {'worst stop':>10} {'final':>9}  SPEC"]
+    for seed, r in rows:
+        worst = "-" if r["worst_stop_s"] is None else f"{r['worst_stop_s'] * 1000:.0f} ms"
+        final = "-" if r["final_error_m"] is None else f"{r['final_error_m'] * 1000:.1f} mm"
+        faults = "-" if r["faults"] is None else str(r["faults"])
+        stops = "-" if r["stops"] is None else str(r["stops"])
+        lines.append(f"{seed:>8} {faults:>7} {stops:>5} {worst:>10} {final:>9}  {r['spec']}")
+    return lines
+
+
+def cmd_soak(args):
+    seeds = parse_seeds(args.seeds)
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise UsageError(f"--duration {args.duration}: must be > 0")
+    channel = bus_config(args)["channel"]
+    fw_channel = gateway.firmware_channel(args.fw_channel, channel)
+    os.makedirs(args.out, exist_ok=True)
+    rows = []
+    with Progress(len(seeds), quiet=args.quiet) as progress:
+        for i, seed in enumerate(seeds):
+            progress.update(i, f"campaign {seed}")
+            rows.append((seed, run_campaign(seed, i == 0, channel, fw_channel,
+                                            os.path.join(args.out, f"campaign-{seed}"), args.duration)))
+        progress.update(len(seeds), "done")
+    for line in table(rows):
+        print(line)
+    failed = [(seed, f) for seed, r in rows for f in r["failed"]]
+    for seed, f in failed:
+        print(f"campaign {seed}: {f}")
+    with open(os.path.join(args.out, "soak.json"), "w") as f:
+        json.dump([{"campaign": seed, **r} for seed, r in rows], f, indent=2)
+    print(f"soak: {len(rows)} campaigns, {len(failed)} invariant failures; {os.path.join(args.out, 'soak.json')}")
+    return 1 if failed else 0
