@@ -117,3 +117,17 @@ def test_bad_arguments(args, says):
     r = subprocess.run([sys.executable, "-m", "owmr.cli", "soak", *args, "--channel", "vcan0",
                         "--fw-channel", "vcan1"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and says in r.stderr, r.stderr
+
+
+def test_the_picture_has_a_row_per_campaign(tmp_path):
+    s = states()
+    s["wheel_cmd"][:50] = 3.0
+    s["fw_state"][50:] = soak.FW_FAULT
+    row = soak.check("seed=1", s, counts(), [], [], (1.0, 0.0))
+    row["stop_steps"] = [50]
+    path = soak.plot([(1, row, s), (2, {"failed": ["the run failed"]}, None)], str(tmp_path / "soak.png"))
+    from PIL import Image
+
+    with Image.open(path) as im:
+        width, height = im.size
+    assert width == 990 and height == int(2 * 2.2 * 90)

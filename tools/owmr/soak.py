@@ -25,7 +25,9 @@ After every run it checks the issue's invariants (docs/faults.md, "The soak"):
   as many frames as the gateway flipped and replayed.
 
 It prints a table of campaign, faults injected, stops, worst stop time and final
-error, writes out/soak/soak.json, and exits 1 if an invariant failed.
+error, writes out/soak/soak.json and out/soak/soak.png (each campaign's distance
+to the goal and wheel speeds over time, its stop conditions marked), and exits 1
+if an invariant failed.
 """
 
 import json
@@ -225,9 +227,41 @@ def run_campaign(seed, first, channel, fw_channel, out, duration):
             log = run_scenario(sc, channel, out, quiet=True, inject=spec, fw_channel=fw_channel)
         except OwmrError as exc:
             return {"spec": spec, "faults": None, "stops": None, "worst_stop_s": None, "final_error_m": None,
-                    "failed": [f"the run failed: {str(exc).splitlines()[0]}"]}
+                    "failed": [f"the run failed: {str(exc).splitlines()[0]}"]}, None
     records = read_gateway(os.path.join(out, gateway.LOG_NAME))
-    return check(spec, read_states(log), records[-1], records, rec.frames, sc["goal"])
+    s = read_states(log)
+    row = check(spec, s, records[-1], records, rec.frames, sc["goal"])
+    row["stop_steps"] = [k for k, _, _ in stop_conditions(s, records)]
+    return row, s
+
+
+def plot(runs, path):
+    """One row of panels per campaign: distance to the goal and the fastest wheel command
+    over simulated time, each stop condition a vertical line."""
+    from .metrics import distance_error
+    from .plot import pyplot
+
+    plt = pyplot()
+    fig, axes = plt.subplots(len(runs), 2, figsize=(11, 2.2 * len(runs)), squeeze=False, sharex=True)
+    for (seed, row, s), (ax_d, ax_w) in zip(runs, axes):
+        ax_d.set_ylabel(f"campaign {seed}")
+        if s is None or not len(s["t"]):
+            ax_d.text(0.5, 0.5, "the run failed", transform=ax_d.transAxes, ha="center")
+            continue
+        ax_d.semilogy(s["t"], np.maximum(distance_error(s), 1e-4), lw=1)
+        ax_w.plot(s["t"], np.max(np.abs(s["wheel_cmd"]), axis=1), lw=1)
+        for k in row.get("stop_steps", []):
+            for ax in (ax_d, ax_w):
+                ax.axvline(s["t"][k], color="tab:red", lw=0.8)
+        ax_d.axhline(CONVERGED_M, color="grey", lw=0.6, ls="--")
+    axes[0][0].set_title("distance to the goal, m (2 cm dashed)")
+    axes[0][1].set_title("fastest wheel command, rad/s (stop conditions red)")
+    axes[-1][0].set_xlabel("simulated time, s")
+    axes[-1][1].set_xlabel("simulated time, s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def table(rows):
@@ -248,13 +282,15 @@ def cmd_soak(args):
     channel = bus_config(args)["channel"]
     fw_channel = gateway.firmware_channel(args.fw_channel, channel)
     os.makedirs(args.out, exist_ok=True)
-    rows = []
+    runs = []
     with Progress(len(seeds), quiet=args.quiet) as progress:
         for i, seed in enumerate(seeds):
             progress.update(i, f"campaign {seed}")
-            rows.append((seed, run_campaign(seed, i == 0, channel, fw_channel,
-                                            os.path.join(args.out, f"campaign-{seed}"), args.duration)))
+            row, s = run_campaign(seed, i == 0, channel, fw_channel, os.path.join(args.out, f"campaign-{seed}"),
+                                  args.duration)
+            runs.append((seed, row, s))
         progress.update(len(seeds), "done")
+    rows = [(seed, row) for seed, row, _ in runs]
     for line in table(rows):
         print(line)
     failed = [(seed, f) for seed, r in rows for f in r["failed"]]
@@ -262,5 +298,7 @@ def cmd_soak(args):
         print(f"campaign {seed}: {f}")
     with open(os.path.join(args.out, "soak.json"), "w") as f:
         json.dump([{"campaign": seed, **r} for seed, r in rows], f, indent=2)
-    print(f"soak: {len(rows)} campaigns, {len(failed)} invariant failures; {os.path.join(args.out, 'soak.json')}")
+    picture = plot(runs, os.path.join(args.out, "soak.png"))
+    print(f"soak: {len(rows)} campaigns, {len(failed)} invariant failures; {os.path.join(args.out, 'soak.json')}, "
+          f"{picture}")
     return 1 if failed else 0
