@@ -6,9 +6,9 @@
  * lost, duplicated, reordered, delayed, flipped, replayed or forwarded as the
  * seeded SPEC decides. The core's windows take a bus off (`ip link set IFACE
  * down` and up again, done here with SIOCSIFFLAGS) or make a babbling node
- * talk on it. One epoll loop over the two sockets and a 1 ms timer; the
- * counts go to an LCM event log (gateway_stats_t) and to stderr at the end.
- * docs/faults.md describes the SPEC.
+ * talk on it. One epoll loop over the two sockets and a timer (1 ms with a
+ * babbler, else 10 ms); the counts go to an LCM event log (gateway_stats_t) and to stderr at the
+ * end. docs/faults.md describes the SPEC.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -33,7 +33,8 @@
 #include "signals.h"
 #include "socketcan.h"
 
-#define TICK_NS 1000000L /* the babbler's and the windows' clock */
+#define BABBLE_TICK_NS 1000000L /* the clock with a babbler: about 9 frames a tick */
+#define TICK_NS 10000000L       /* the windows' and the records' clock otherwise */
 #define RECORD_EVERY_US 1000000u
 #define MAX_RX_BATCH 64
 #define LOG_CHANNEL "OWMR_GATEWAY"
@@ -329,7 +330,7 @@ static void print_counts(const gw_t *g)
 static int run(run_t *r)
 {
     int ep = epoll_create1(EPOLL_CLOEXEC);
-    int tick = make_timer(TICK_NS);
+    int tick = make_timer(r->gw.spec.babble.len_ms > 0 ? BABBLE_TICK_NS : TICK_NS);
     if (ep < 0 || tick < 0) {
         perror("owmr-gateway: epoll/timerfd");
         return 1;
