@@ -8,6 +8,7 @@ Usage: run_fuzz.py --dir build/fuzz --regressions tests/fuzz/regressions
    run once; any that crashes again fails the run.
 2. The harness searches for S seconds from its seeds (DIR/seeds/NAME/) and
    what earlier runs found (DIR/corpus/NAME/, where new inputs are kept),
+   with the dictionary tests/fuzz/NAME.dict where there is one,
    under an RSS limit of M MB and a 10 s limit per input. A crash, a leak,
    a timeout or an out-of-memory input stops it; the input is written to
    DIR/crashes/NAME/ and its report to DIR/logs/NAME.log.
@@ -26,6 +27,7 @@ import sys
 # Longest input per harness: a node session of ~370 records, a CAN frame for
 # the codec, a small map image.
 MAX_LEN = {"node_rx": 4096, "e2e": 1024, "codec": 64, "map_load": 16384, "scenario": 8192}
+HERE = os.path.dirname(os.path.abspath(__file__))
 EXECS_RE = re.compile(r"^stat::number_of_executed_units:\s*(\d+)", re.M)
 ARTIFACT_RE = re.compile(r"Test unit written to (\S+)")
 
@@ -51,7 +53,10 @@ def search(binary, name, args, log):
     os.makedirs(crashes, exist_ok=True)
     cmd = [binary, f"-max_total_time={args.seconds}", f"-rss_limit_mb={args.rss_limit_mb}", "-timeout=10",
            f"-max_len={MAX_LEN.get(name, 4096)}", "-print_final_stats=1", "-detect_leaks=1",
-           f"-artifact_prefix={crashes}/", corpus, os.path.join(args.dir, "seeds", name)]
+           f"-artifact_prefix={crashes}/"]
+    if os.path.exists(os.path.join(HERE, f"{name}.dict")):
+        cmd.append(f"-dict={os.path.join(HERE, name + '.dict')}")
+    cmd += [corpus, os.path.join(args.dir, "seeds", name)]
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
     log.write(r.stdout)
     m = EXECS_RE.search(r.stdout)
