@@ -66,6 +66,32 @@ static void test_parse_double_refuses_nan_inf_and_garbage(void)
     TEST_ASSERT_EQUAL_DOUBLE(3.0, d);
 }
 
+/* Every spelling strtod reads as NaN or infinity, and a finite-looking
+ * number that overflows: each refused even with the widest bounds, since a
+ * NaN compares false with any bound. */
+static void test_parse_double_refuses_every_nan_and_inf_spelling(void)
+{
+    static const char *const bad[] = {"NAN",    "-nan",   "+NaN",      "nan(123)",   "nan()",
+                                      "INF",    "+inf",   "-Inf",      "Infinity",   "+INFINITY",
+                                      " inf",   "\tnan",  "0x1p99999", "-0x1p99999", "1e309",
+                                      "-1e309", "1e99999"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        double d = 7.0;
+        TEST_ASSERT_NOT_EQUAL_INT_MESSAGE(0, cli_parse_double(bad[i], -HUGE_VAL, HUGE_VAL, &d),
+                                          bad[i]);
+        TEST_ASSERT_NOT_EQUAL_INT_MESSAGE(0, cli_parse_positive(bad[i], HUGE_VAL, &d), bad[i]);
+        TEST_ASSERT_EQUAL_DOUBLE_MESSAGE(7.0, d, bad[i]);
+    }
+    double v[3] = {1.0, 2.0, 3.0};
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cli_parse_doubles("inf,0,0", v, 3));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cli_parse_doubles("0,0,-INFINITY", v, 3));
+    TEST_ASSERT_EQUAL_INT(-EINVAL, cli_parse_doubles("0,NAN(1),0", v, 3));
+    TEST_ASSERT_EQUAL_DOUBLE(2.0, v[1]);
+    /* Large but finite numbers still pass where the bounds allow them. */
+    TEST_ASSERT_EQUAL_INT(0, cli_parse_double("1e308", -HUGE_VAL, HUGE_VAL, &v[0]));
+    TEST_ASSERT_EQUAL_DOUBLE(1e308, v[0]);
+}
+
 static void test_parse_positive_excludes_zero(void)
 {
     double d = 1.0;
@@ -128,7 +154,8 @@ static void test_usage_has_can_utils_shape(void)
         {'h', "help", NULL, "this text"},
     };
     static const char *const examples[] = {"-c vcan0", "--rate 1000"};
-    const cli_usage_t u = {"prog", "[options]", "What it is.", opts, 4, "Exit status: 0 done.", examples, 2};
+    const cli_usage_t u = {
+        "prog", "[options]", "What it is.", opts, 4, "Exit status: 0 done.", examples, 2};
     FILE *f = tmpfile();
     TEST_ASSERT_NOT_NULL(f);
     cli_print_usage(f, &u);
@@ -172,9 +199,10 @@ static void test_usage_with_headings(void)
     const size_t n = fread(buf, 1, sizeof buf - 1, f);
     fclose(f);
     buf[n] = '\0';
-    TEST_ASSERT_EQUAL_STRING("Usage: p [options]\nS.\n\nBus:\n      --channel IF        CAN interface\n"
-                             "\nOutput:\n  -q, --quiet             no summary\n",
-                             buf);
+    TEST_ASSERT_EQUAL_STRING(
+        "Usage: p [options]\nS.\n\nBus:\n      --channel IF        CAN interface\n"
+        "\nOutput:\n  -q, --quiet             no summary\n",
+        buf);
 }
 
 static void test_default_channel_is_the_first_of_the_list(void)
@@ -231,9 +259,11 @@ static void test_open_refuses_bad_names_and_too_many_ids(void)
     uint16_t ids[SOCK_MAX_FILTERS + 1] = {0};
     TEST_ASSERT_EQUAL_INT(-EINVAL, sock_open(&s, "", ids, 1, msg, sizeof msg));
     TEST_ASSERT_EQUAL_INT(-1, s.fd);
-    TEST_ASSERT_EQUAL_INT(-ENAMETOOLONG, sock_open(&s, "a-very-long-interface-name", ids, 1, msg, sizeof msg));
+    TEST_ASSERT_EQUAL_INT(-ENAMETOOLONG,
+                          sock_open(&s, "a-very-long-interface-name", ids, 1, msg, sizeof msg));
     TEST_ASSERT_NOT_NULL(strstr(msg, "'a-very-long-interface-name'"));
-    TEST_ASSERT_EQUAL_INT(-EINVAL, sock_open(&s, "vcan0", ids, SOCK_MAX_FILTERS + 1, msg, sizeof msg));
+    TEST_ASSERT_EQUAL_INT(-EINVAL,
+                          sock_open(&s, "vcan0", ids, SOCK_MAX_FILTERS + 1, msg, sizeof msg));
     TEST_ASSERT_NOT_NULL(strstr(msg, "'vcan0'"));
     TEST_ASSERT_EQUAL_INT(-1, s.fd);
     sock_close(&s); /* closed: left alone */
@@ -275,6 +305,7 @@ int main(void)
     RUN_TEST(test_parse_i64_takes_whole_numbers_in_range);
     RUN_TEST(test_parse_i64_refuses_garbage_and_out_of_range);
     RUN_TEST(test_parse_double_refuses_nan_inf_and_garbage);
+    RUN_TEST(test_parse_double_refuses_every_nan_and_inf_spelling);
     RUN_TEST(test_parse_positive_excludes_zero);
     RUN_TEST(test_parse_doubles_needs_exactly_n_fields);
     RUN_TEST(test_parse_q16_fixed_point);

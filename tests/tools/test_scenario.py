@@ -93,10 +93,10 @@ def test_from_dict_checks_scenarios_built_in_code():
 
 @pytest.mark.parametrize("text, key, problem", [
     # wrong types
-    ("goal: [1, 2, 3]\nseed: abc\n", "seed", "must be an integer >= 0, got 'abc'"),
+    ("goal: [1, 2, 3]\nseed: abc\n", "seed", "must be an integer >= 0 and <= 9223372036854775807, got 'abc'"),
     ("goal: [1, 2, 3]\nseed: 1.5\n", "seed", "must be an integer"),
     ("goal: [1, 2, 3]\nseed: true\n", "seed", "must be an integer"),
-    ("goal: [1, 2, 3]\nduration_s: ten\n", "duration_s", "must be a number > 0, got 'ten'"),
+    ("goal: [1, 2, 3]\nduration_s: ten\n", "duration_s", "must be a number > 0 and <= 1e+07, got 'ten'"),
     ("goal: [1, 2]\n", "goal", "must be [x, y, theta], got [1, 2]"),
     ("goal: [1, two, 3]\n", "goal", "must be [x, y, theta] of finite numbers"),
     ("goal: here\n", "goal", "must be [x, y, theta]"),
@@ -125,15 +125,15 @@ def test_from_dict_checks_scenarios_built_in_code():
     (MAP_BASE + "obstacles:\n  - {shape: circle, center: [1, 1]}\n", "obstacles[0]", "needs a radius"),
     (MAP_BASE + "obstacles:\n  - {shape: rect, center: [1, 1]}\n", "obstacles[0]", "needs size"),
     # NaN and infinity
-    ("goal: [1, 2, 3]\ndt_s: .nan\n", "dt_s", "must be a number > 0, got nan"),
+    ("goal: [1, 2, 3]\ndt_s: .nan\n", "dt_s", "must be a number >= 1e-05 and <= 1, got nan"),
     ("goal: [1, .nan, 3]\n", "goal", "of finite numbers"),
-    ("goal: [1, 2, 3]\nduration_s: .inf\n", "duration_s", "must be a number > 0, got inf"),
+    ("goal: [1, 2, 3]\nduration_s: .inf\n", "duration_s", "must be a number > 0 and <= 1e+07, got inf"),
     (MAP_BASE + "robot_radius: .nan\n", "robot_radius", "must be a number >= 0 and <= 100"),
     # negative (or zero) where a positive number is needed
-    ("goal: [1, 2, 3]\nduration_s: -1\n", "duration_s", "must be a number > 0, got -1"),
-    ("goal: [1, 2, 3]\ndt_s: 0\n", "dt_s", "must be a number > 0, got 0"),
+    ("goal: [1, 2, 3]\nduration_s: -1\n", "duration_s", "must be a number > 0 and <= 1e+07, got -1"),
+    ("goal: [1, 2, 3]\ndt_s: 0\n", "dt_s", "must be a number >= 1e-05 and <= 1, got 0"),
     ("goal: [1, 2, 3]\nlocalisation_noise: -0.1\n", "localisation_noise", "must be a number >= 0 and <= 1"),
-    ("goal: [1, 2, 3]\nseed: -1\n", "seed", "must be an integer >= 0, got -1"),
+    ("goal: [1, 2, 3]\nseed: -1\n", "seed", "must be an integer >= 0 and <= 9223372036854775807, got -1"),
     (MAP_BASE + "robot_radius: -0.3\n", "robot_radius", "must be a number >= 0"),
     (MAP_BASE + "sensor: {range: 0}\n", "sensor.range", "must be a number > 0 and <= 1000, got 0"),
     (MAP_BASE + "obstacles:\n  - {shape: rect, center: [1, 1], size: [1, -2]}\n", "obstacles[0].size[1]",

@@ -50,7 +50,7 @@ def test_send_bad_arguments(args):
     ("- 1\n- 2\n", "expected a mapping"),
     ("goal: [1, 2, 3]\nduration_s: 0\n", "duration_s: must be a number > 0"),
     ("goal: [1, 2, 3]\nseed: abc\n", "seed: must be an integer"),
-    ("goal: [1, 2, 3]\ndt_s: .nan\n", "dt_s: must be a number > 0"),
+    ("goal: [1, 2, 3]\ndt_s: .nan\n", "dt_s: must be a number >= 1e-05"),
     ("map: m.yaml\nstart: [0, 0]\ngoal: [1, 1]\nsensor: {range: -1}\n", "sensor.range: must be a number > 0"),
 ])
 def test_run_bad_scenarios(tmp_path, content, message):

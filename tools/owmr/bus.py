@@ -6,7 +6,6 @@ command drives a virtual bus (``socketcan`` on vcan) and a real adapter
 channel comes from ``OWMR_CAN_CHANNEL``, which ``owmr vcan`` sets.
 """
 
-import argparse
 import os
 
 import can
@@ -72,14 +71,3 @@ def frame_bits(dlc, stuffing=False):
     if stuffing:
         bits += (34 + 8 * dlc - 1) // 4
     return bits
-
-
-def parse_positive(text, what):
-    """argparse type helper: a positive float with a clear message."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{what} must be a number, not {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{what} must be positive, not {text!r}")
-    return value

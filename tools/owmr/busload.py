@@ -22,7 +22,8 @@ import time
 from collections import namedtuple
 
 from . import protocol as p
-from .bus import NOMINAL_BITRATE, add_bus_arguments, frame_bits, open_bus, parse_positive
+from .argtypes import positive_float
+from .bus import NOMINAL_BITRATE, add_bus_arguments, frame_bits, open_bus
 from .errors import UsageError
 
 # A bus carries a robot count when the frames of one step, each with its worst-case stuffing,
@@ -278,11 +279,11 @@ def add_subparser(subparsers):
                     "node and per message (frames counted by their DLC), with the worst case the "
                     "protocol's lockstep model computes beside it. --computed prints the model "
                     "alone, without a bus.")
-    parser.add_argument("--duration", type=lambda s: parse_positive(s, "--duration"), default=10.0,
+    parser.add_argument("--duration", type=positive_float, default=10.0,
                         metavar="S", help="seconds to listen (default 10)")
-    parser.add_argument("--rate", type=lambda s: parse_positive(s, "--rate"), default=100.0, metavar="HZ",
+    parser.add_argument("--rate", type=positive_float, default=100.0, metavar="HZ",
                         help="lockstep rate of the computed worst case (default 100)")
-    parser.add_argument("--nominal-bitrate", type=lambda s: parse_positive(s, "--nominal-bitrate"),
+    parser.add_argument("--nominal-bitrate", type=positive_float,
                         default=float(p.BITRATE), metavar="BIT/S",
                         help=f"bitrate the load is a share of (default {p.BITRATE}, the DBC's)")
     parser.add_argument("--computed", action="store_true",

@@ -17,6 +17,15 @@ import threading
 import time
 
 from . import protocol as p
+from .errors import OwmrError
+
+
+def _finite(what, **values):
+    """OwmrError unless every value is a finite number: NaN passes every range check by
+    comparing false, so it is refused before any clamping."""
+    bad = {k: v for k, v in values.items() if not math.isfinite(v)}
+    if bad:
+        raise OwmrError(f"{what}: {', '.join(f'{k} {v!r}' for k, v in bad.items())} is not a finite number")
 
 
 class Commander:
@@ -83,7 +92,9 @@ class Commander:
     def goto(self, x, y, theta, setpoint_id=None, twice=True):
         """Sends both setpoint halves under a new setpoint id (or the one given); returns the id.
         Each half goes twice (an event from a sender the firmware may not know yet) unless
-        ``twice`` is false, as for a setpoint streamed every step."""
+        ``twice`` is false, as for a setpoint streamed every step. A NaN or infinite coordinate
+        is refused (OwmrError): wrapped and clamped, a NaN heading would become pi."""
+        _finite("setpoint", x=x, y=y, theta=theta)
         theta = math.atan2(math.sin(theta), math.cos(theta))
         theta = max(-3.142, min(3.142, theta))
         if setpoint_id is None:
@@ -96,7 +107,9 @@ class Commander:
         return sid
 
     def vel_ff(self, vx, vy, omega, twice=True):
-        """Sends the velocity feed-forward (world frame, m/s and rad/s; latched by the firmware)."""
+        """Sends the velocity feed-forward (world frame, m/s and rad/s; latched by the firmware);
+        a NaN or infinite component is refused (OwmrError)."""
+        _finite("velocity feed-forward", vx=vx, vy=vy, omega=omega)
         (self._send_twice if twice else self._send)(p.VEL_FF, {"vx": vx, "vy": vy, "omega": omega})
 
     def track(self, pose, vel, twice=False):

@@ -13,6 +13,7 @@ import os
 import shutil
 
 from . import paths, scenario
+from .argtypes import finite_float
 from .bus import add_bus_arguments, bus_config
 from .errors import OwmrError
 from .metrics import summary
@@ -31,8 +32,8 @@ def add_subparser(subparsers):
     parser.add_argument("--out", default=os.path.join("out", "demo"), help="output folder (default out/demo)")
     parser.add_argument("--scenario", default=paths.scenario("point_to_point.yaml"))
     parser.add_argument("--seed", type=int, default=None)
-    parser.add_argument("--noise", type=float, default=None, help="localisation noise fraction")
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    parser.add_argument("--noise", type=finite_float, default=None, help="localisation noise fraction")
+    parser.add_argument("--duration", type=finite_float, default=None, help="simulated seconds")
     parser.add_argument("--firmware", choices=FIRMWARES, default="posix",
                         help="posix: the firmware node as a Linux process (default); pil: the board image on an "
                              "emulated STM32F405 (docs/pil.md)")

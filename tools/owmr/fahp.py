@@ -16,10 +16,10 @@ Exit status: 0 ok, 1 matrix refused (CR above the limit, d too large),
 
 import argparse
 import json
-import math
 import os
 import subprocess
 
+from .argtypes import finite_float
 from .errors import OwmrError, UsageError
 
 METHODS = ("chang", "buckley")
@@ -32,16 +32,6 @@ def default_tool():
     )
 
 
-def number(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise UsageError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise UsageError(f"expected a finite number, got {text!r}")
-    return v
-
-
 def add_subparser(subparsers):
     p = subparsers.add_parser(
         "fahp",
@@ -50,12 +40,12 @@ def add_subparser(subparsers):
         "(refused above 0.1), the fuzzy extents and the weights of O1 closeness, O2 safety, "
         "O3 rotation.",
     )
-    p.add_argument("--a", default="2", help="importance of O1 over O2 (default 2)")
-    p.add_argument("--b", default="3", help="importance of O1 over O3 (default 3)")
-    p.add_argument("--c", default="2", help="importance of O2 over O3 (default 2)")
-    p.add_argument("--d", default="1", help="fuzzy spread, 0 <= d < min(a, b, c) (default 1)")
+    p.add_argument("--a", type=finite_float, default="2", help="importance of O1 over O2 (default 2)")
+    p.add_argument("--b", type=finite_float, default="3", help="importance of O1 over O3 (default 3)")
+    p.add_argument("--c", type=finite_float, default="2", help="importance of O2 over O3 (default 2)")
+    p.add_argument("--d", type=finite_float, default="1", help="fuzzy spread, 0 <= d < min(a, b, c) (default 1)")
     p.add_argument("--method", default="chang", help="chang (the paper's) or buckley")
-    p.add_argument("--cr-max", default="0.1", help="largest accepted consistency ratio (default 0.1)")
+    p.add_argument("--cr-max", type=finite_float, default="0.1", help="largest accepted consistency ratio (default 0.1)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--tool", default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=run)
@@ -89,7 +79,7 @@ def fahp(a=2.0, b=3.0, c=2.0, d=1.0, method="chang", cr_max=0.1, tool=None, json
 
 
 def run(args):
-    vals = {k: number(getattr(args, k)) for k in ("a", "b", "c", "d", "cr_max")}
+    vals = {k: getattr(args, k) for k in ("a", "b", "c", "d", "cr_max")}
     res = fahp(method=args.method, tool=args.tool, json_out=args.json, **vals)
     if args.json:
         print(json.dumps(res))

@@ -27,9 +27,9 @@ import tempfile
 import threading
 
 from . import mcu, paths
+from .argtypes import positive_float
 from .errors import OwmrError, UsageError
 from .progress import Progress
-from .vcan import positive_float
 
 # The on-chip flash of the STM32F405/407 (RM0090 section 3.3): 1 MiB from 0x08000000.
 FLASH_BASE = 0x08000000

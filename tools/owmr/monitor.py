@@ -13,17 +13,18 @@ import sys
 import time
 
 from . import protocol as p
-from .bus import NOMINAL_BITRATE, add_bus_arguments, frame_bits, open_bus, parse_positive
+from .argtypes import positive_float
+from .bus import NOMINAL_BITRATE, add_bus_arguments, frame_bits, open_bus
 
 
 def add_subparser(subparsers):
     parser = subparsers.add_parser("monitor", help="live decoded frames, per-ID rates and bus load",
                                    description=__doc__.split("\n\n")[1])
     parser.add_argument("--frames", action="store_true", help="print every frame, decoded")
-    parser.add_argument("--duration", type=lambda s: parse_positive(s, "--duration"), default=None,
+    parser.add_argument("--duration", type=positive_float, default=None,
                         help="stop after this many seconds")
     parser.add_argument("--count", type=int, default=None, help="stop after this many frames")
-    parser.add_argument("--interval", type=lambda s: parse_positive(s, "--interval"), default=1.0,
+    parser.add_argument("--interval", type=positive_float, default=1.0,
                         help="table refresh period, s (default 1)")
     parser.add_argument("--nominal-bitrate", type=int, default=NOMINAL_BITRATE,
                         help="bitrate the load is computed against (default 1000000)")

@@ -17,7 +17,9 @@ import re
 import subprocess
 
 from . import ctypes_layout
+from .argtypes import finite_float
 from .errors import OwmrError, UsageError
+from .files import check_regular
 
 METHODS = ("astar", "jps", "fahp", "hybrid")
 
@@ -30,14 +32,14 @@ def default_tool():
 
 
 def point(text):
-    """'X,Y' in metres -> (x, y)."""
+    """'X,Y' in metres -> (x, y), both finite."""
     parts = text.split(",")
     try:
         if len(parts) != 2:
             raise ValueError
-        return float(parts[0]), float(parts[1])
-    except ValueError:
-        raise UsageError(f"expected X,Y in metres, not {text!r}") from None
+        return finite_float(parts[0]), finite_float(parts[1])
+    except (ValueError, argparse.ArgumentTypeError):
+        raise UsageError(f"expected X,Y in metres (two finite numbers), not {text!r}") from None
 
 
 def positive_int(text):
@@ -114,6 +116,9 @@ def plan(map_yaml, start, goal, method="astar", scale=1, robot_radius=0.0, png=N
 
 
 def run(args):
+    wrong = check_regular(args.map)
+    if wrong is not None:
+        raise UsageError(f"{args.map}: {wrong}")
     start, goal = point(args.start), point(args.goal)
     scale = positive_int(args.scale)
     if args.robot_radius is not None:
@@ -319,7 +324,11 @@ class GridPlanner:
         return self._take(out)
 
     def load_map(self, yaml_path):
-        """(blocked array with row 0 at the bottom, resolution, origin) or OwmrError."""
+        """(blocked array with row 0 at the bottom, resolution, origin) or OwmrError (a path that
+        is not a regular file too: a FIFO would block the loader)."""
+        wrong = check_regular(yaml_path)
+        if wrong is not None:
+            raise OwmrError(f"{yaml_path}: {wrong}")
         out = self.Grid()
         err = self.C.create_string_buffer(512)
         rc = self.lib.map_load(os.fsencode(yaml_path), self.C.byref(out), err)

@@ -11,6 +11,7 @@ import os
 
 import numpy as np
 
+from .argtypes import positive_float
 from .errors import OwmrError, UsageError
 
 
@@ -34,32 +35,28 @@ def add_subparser(subparsers):
                    help="the run's scenario: robots' radii (footprints) and goals, obstacles; its robots "
                    "must be the log's")
     f.add_argument("--gif", default=None, metavar="OUT.gif", help="also write an animated GIF of the run")
-    f.add_argument("--frame-dt", type=_positive(float), default=None, metavar="S",
+    f.add_argument("--frame-dt", type=positive_float, default=None, metavar="S",
                    help="simulated seconds between GIF frames (default 0.5)")
-    f.add_argument("--fps", type=_positive(float), default=None, help="GIF frames per second (default 10)")
-    f.add_argument("--max-frames", type=_positive(int), default=None, metavar="N",
+    f.add_argument("--fps", type=positive_float, default=None, help="GIF frames per second (default 10)")
+    f.add_argument("--max-frames", type=_positive_int, default=None, metavar="N",
                    help="at most N frames: a longer run is drawn every k-th frame, with a note (default 400)")
-    f.add_argument("--dpi", type=_positive(int), default=None, help="GIF resolution (default 72: 576 pixels wide)")
-    f.add_argument("--footprint-dt", type=_positive(float), default=None, metavar="S",
+    f.add_argument("--dpi", type=_positive_int, default=None, help="GIF resolution (default 72: 576 pixels wide)")
+    f.add_argument("--footprint-dt", type=positive_float, default=None, metavar="S",
                    help="seconds between the footprints of the PNG (default: about 8 along the run)")
     f.add_argument("-q", "--quiet", action="store_true", help="no progress bar while the GIF renders")
     p.set_defaults(func=run)
 
 
-def _positive(kind):
+def _positive_int(text):
     import argparse
 
-    def check(text):
-        try:
-            v = kind(text)
-        except ValueError:
-            v = None
-        if v is None or not v > 0 or (kind is float and not np.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"must be a positive {'integer' if kind is int else 'number'}, "
-                                             f"got {text!r}")
-        return v
-
-    return check
+    try:
+        v = int(text)
+    except ValueError:
+        v = None
+    if v is None or not v > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return v
 
 
 def _load(path):

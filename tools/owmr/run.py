@@ -39,6 +39,7 @@ import time
 from . import gateway, paths
 from . import protocol as p
 from . import reference, scenario
+from .argtypes import finite_float
 from .bus import add_bus_arguments, bus_config, open_bus, open_socketcan
 from .commander import Commander
 from .errors import OwmrError, UsageError
@@ -66,8 +67,8 @@ def add_subparser(subparsers):
     parser.add_argument("--out", default=None, help="output folder (default out/run/NAME-CONTROLLER)")
     parser.add_argument("--controller", choices=sorted(p.CONTROLLERS), default=None)
     parser.add_argument("--seed", type=int, default=None)
-    parser.add_argument("--noise", type=float, default=None, help="localisation noise fraction")
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    parser.add_argument("--noise", type=finite_float, default=None, help="localisation noise fraction")
+    parser.add_argument("--duration", type=finite_float, default=None, help="simulated seconds")
     parser.add_argument("--mode", choices=scenario.MODES, default=None)
     parser.add_argument("--method", choices=("hybrid", "fahp", "astar"), default=None,
                         help="map scenarios: the planners' method instead of the scenario's (astar: "

@@ -69,6 +69,16 @@ what it always was (no ``robots`` view).
 
 Errors in a file name its line (``FILE:LINE: KEY: problem``), taken from
 PyYAML's node marks; a missing top-level key has no line.
+
+Hostile input ends the same way, never in a traceback: every value is
+type-checked, nested ones too; numbers are finite and bounded (seed within
+owmr-world's 0..2^63-1, dt_s within its 1e-5..1 s, duration_s at most 10^7 s,
+at most MAX_OBSTACLES obstacles and MAX_RAYS lidar rays, the C loader's
+budgets); YAML nested past Python's recursion limit, a recursive anchor or a
+file that is not UTF-8 is refused; ``name`` must stay one file name inside the
+output folder (no ``/``, ``\\``, NUL, ``.`` or ``..``: out/run/NAME-CONTROLLER
+cannot leave out/run); and the scenario and its map must be regular files (a
+FIFO is refused without blocking, owmr.files).
 """
 
 import copy
@@ -81,6 +91,7 @@ import yaml
 
 from . import protocol as p
 from .errors import OwmrError, ScenarioError
+from .files import check_regular, open_regular
 from .vcan import MAX_BUSES
 
 MODES = ("lockstep", "realtime")
@@ -96,6 +107,13 @@ MAP_DEFAULTS = {**RUN_DEFAULTS, "duration_s": 300.0, "localisation_noise": 0.0, 
                 "obstacles": []}
 OBSTACLE_DEFAULTS = {"velocity": [0.0, 0.0], "appear": 0.0, "vanish": math.inf}
 FLEET_DEFAULTS = {"interaction": "interacting", "buses": 1}
+# Input budgets, the C loader's too (host_sim/planner/input/scenario.c): the world checks every
+# obstacle against every ray of every robot's scan each step.
+MAX_OBSTACLES = 10000
+MAX_RAYS = 4096
+# The longest run, simulated seconds (the planner's max_time bound): with dt_s >= 1e-5 at most
+# 10^12 steps, within owmr-world's --steps (2^40).
+MAX_DURATION_S = 1e7
 
 
 class _Bad(Exception):
@@ -122,13 +140,21 @@ def _bounds(lo, hi, lo_open):
     return f"a number {'>' if lo_open else '>='} {lo:g} and <= {hi:g}"
 
 
+def _finite(v):
+    """math.isfinite, and False for an integer too large for a float (10**400)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def number(lo=-math.inf, hi=math.inf, lo_open=False):
     """A finite number in lo..hi (lo excluded with lo_open)."""
 
     def check(v):
         if isinstance(v, str) and _NUMBER_TEXT.fullmatch(v.strip()):
             v = float(v)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
             raise _Bad(f"must be {_bounds(lo, hi, lo_open)}, got {v!r}")
         if (v <= lo if lo_open else v < lo) or v > hi:
             raise _Bad(f"must be {_bounds(lo, hi, lo_open)}, got {v!r}")
@@ -147,7 +173,7 @@ def integer(lo, hi=math.inf):
         except _Bad:
             x = None
         if x is None or x != int(x):
-            bound = f"an integer >= {lo:g}" + ("" if hi == math.inf else f" and <= {hi:g}")
+            bound = f"an integer >= {lo:g}" + ("" if hi == math.inf else f" and <= {hi}")
             raise _Bad(f"must be {bound}, got {v!r}")
         return int(x)
 
@@ -166,6 +192,16 @@ def choice(*names):
 def text(v):
     if not isinstance(v, str) or not v:
         raise _Bad(f"must be a non-empty string, got {v!r}")
+    return v
+
+
+def output_name(v):
+    """A run's name: it names the run's folder under the output folder (out/run/NAME-CONTROLLER),
+    so it must stay a single file name there; no separator, no ``..``, no NUL."""
+    if not isinstance(v, str) or not v:
+        raise _Bad(f"must be a non-empty string, got {v!r}")
+    if "/" in v or "\\" in v or "\0" in v or v in (".", ".."):
+        raise _Bad(f"must be a file name inside the output folder (no '/', '\\', NUL, '.' or '..'), got {v!r}")
     return v
 
 
@@ -245,10 +281,14 @@ def mapping(schema, required=(), defaults=None, then=None):
     return check
 
 
-def list_of(each):
+def list_of(each, most=math.inf):
+    """A list of at most ``most`` items, each checked by ``each``."""
+
     def check(v):
         if not isinstance(v, list):
             raise _Bad(f"must be a list, got {v!r}")
+        if len(v) > most:
+            raise _Bad(f"must have at most {most} entries, got {len(v)}")
         out = []
         for i, item in enumerate(v):
             try:
@@ -263,12 +303,12 @@ def list_of(each):
 # ---- the schema ----------------------------------------------------------------------------
 
 RUN_KEYS = {
-    "name": text,
+    "name": output_name,
     "controller": choice(*p.CONTROLLERS),
-    "duration_s": number(0.0, lo_open=True),
-    "dt_s": number(0.0, lo_open=True),
+    "duration_s": number(0.0, MAX_DURATION_S, lo_open=True),
+    "dt_s": number(1e-5, 1.0),  # owmr-world's --dt range
     "mode": choice(*MODES),
-    "seed": integer(0),
+    "seed": integer(0, 2**63 - 1),  # owmr-world's and owmr-sil's --seed range
     "localisation_noise": number(0.0, 1.0),  # owmr-world's --noise range
     "plant_args": arguments,
     "firmware_args": arguments,
@@ -341,7 +381,7 @@ MAP_KEYS = {
     "goal": pose(2),
     "robot_radius": number(0.0, 100.0),
     "sensor": mapping({"range": number(0.0, 1e3, lo_open=True), "resolution_deg": number(0.25, 180.0),
-                       "lidar_range": number(0.0, 1e3, lo_open=True), "lidar_rays": integer(8, 10000)}),
+                       "lidar_range": number(0.0, 1e3, lo_open=True), "lidar_rays": integer(8, MAX_RAYS)}),
     "fahp": mapping({"a": number(), "b": number(), "c": number(), "d": number(),
                      "method": choice("chang", "buckley")}),
     "planner": mapping({"method": choice("hybrid", "fahp", "astar"), "search": choice("astar", "jps"),
@@ -351,7 +391,7 @@ MAP_KEYS = {
     "time_step": number(0.0, 10.0, lo_open=True),
     "max_time": number(0.0, 1e7, lo_open=True),
     "obstacles": list_of(mapping(OBSTACLE_KEYS, required=("shape", "center"), defaults=OBSTACLE_DEFAULTS,
-                                 then=_obstacle_shape)),
+                                 then=_obstacle_shape), most=MAX_OBSTACLES),
 }
 
 
@@ -586,20 +626,25 @@ def _map_checks_of_robots(sc, source, lines):
 
 # ---- loading -------------------------------------------------------------------------------
 
-def _line_index(node, key="", out=None):
+def _line_index(node, key="", out=None, above=()):
     """{key path: 1-based line} of every key and list item under a PyYAML node (the key's line
-    for a mapping entry), key paths spelled as the checks spell them (``robots[1].name``)."""
+    for a mapping entry), key paths spelled as the checks spell them (``robots[1].name``).
+    ``above`` are the nodes on the way down: an alias of one of them (``a: &x [*x]``) is a
+    cycle, indexed once."""
     out = {} if out is None else out
     if key and key not in out:
         out[key] = node.start_mark.line + 1
+    if any(node is n for n in above):
+        return out
+    above = (*above, node)
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
             sub = _join(key, str(k.value)) if key else str(k.value)
             out.setdefault(sub, k.start_mark.line + 1)
-            _line_index(v, sub, out)
+            _line_index(v, sub, out, above)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _line_index(item, _join(key, f"[{i}]"), out)
+            _line_index(item, _join(key, f"[{i}]"), out, above)
     return out
 
 
@@ -617,10 +662,18 @@ def _line(lines, key):
 
 
 def _parse(path):
-    """(the YAML mapping in path, its line index), or ScenarioError."""
+    """(the YAML mapping in path, its line index), or ScenarioError. Only a regular file is read:
+    a FIFO or a folder is refused without blocking."""
     try:
-        with open(path) as f:
+        f = open_regular(path)
+    except OSError as exc:
+        raise ScenarioError(path, None, f"cannot read scenario: {exc.strerror}") from None
+    except ValueError as exc:
+        raise ScenarioError(path, None, f"cannot read scenario: it {exc}") from None
+    try:
+        with f:
             loader = yaml.SafeLoader(f)
+            loader.name = path  # marks name the file, not the descriptor
             try:
                 node = loader.get_single_node()
                 data = loader.construct_document(node) if node is not None else None
@@ -628,6 +681,10 @@ def _parse(path):
                 loader.dispose()
     except OSError as exc:
         raise ScenarioError(path, None, f"cannot read scenario: {exc.strerror}") from None
+    except RecursionError:
+        raise ScenarioError(path, None, "nested too deeply") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(path, None, f"not UTF-8 text: {exc.reason} at byte {exc.start}") from None
     except yaml.YAMLError as exc:
         raise ScenarioError(path, None, f"not valid YAML: {exc}") from None
     if not isinstance(data, dict):
@@ -716,9 +773,16 @@ def load(path, kind=None, **overrides):
                             else "this takes a point-to-point scenario, not a map scenario")
     sc = from_dict(data, path, lines, **overrides)
     if is_map(sc):
-        sc.setdefault("name", os.path.splitext(os.path.basename(path))[0])
+        if "name" not in sc:
+            try:
+                sc["name"] = output_name(os.path.splitext(os.path.basename(path))[0])
+            except _Bad as exc:
+                raise ScenarioError(path, "name", f"(the file's stem, the default) {exc.problem}") from None
         sc["path"] = os.path.abspath(path)
         sc["map_yaml"] = os.path.normpath(os.path.join(os.path.dirname(sc["path"]), sc["map"]))
+        wrong = check_regular(sc["map_yaml"])
+        if wrong is not None:
+            raise ScenarioError(path, "map", f"cannot read {sc['map_yaml']}: {wrong}", _line(lines, "map"))
     if has_robots(sc):
         _map_checks_of_robots(sc, path, lines)
     return sc

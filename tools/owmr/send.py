@@ -17,7 +17,8 @@ import sys
 import time
 
 from . import protocol as p
-from .bus import add_bus_arguments, open_bus, parse_positive
+from .argtypes import finite_float, positive_float
+from .bus import add_bus_arguments, open_bus
 from .commander import Commander
 from .errors import OwmrError
 from .progress import Progress
@@ -32,20 +33,20 @@ def add_subparser(subparsers):
     sub.required = True
 
     g = sub.add_parser("goto", help="drive to a pose and show progress until it is reached")
-    g.add_argument("x", type=float, help="target x, m (world frame)")
-    g.add_argument("y", type=float, help="target y, m")
-    g.add_argument("theta", type=float, help="target heading, rad")
+    g.add_argument("x", type=finite_float, help="target x, m (world frame)")
+    g.add_argument("y", type=finite_float, help="target y, m")
+    g.add_argument("theta", type=finite_float, help="target heading, rad")
     g.add_argument("--controller", choices=sorted(p.CONTROLLERS), default=None,
                    help="select BLS or PID first (default: keep the current one)")
-    g.add_argument("--timeout", type=lambda s: parse_positive(s, "--timeout"), default=60.0,
+    g.add_argument("--timeout", type=positive_float, default=60.0,
                    help="give up after this many seconds, exit 1 (default 60)")
-    g.add_argument("--tolerance", type=lambda s: parse_positive(s, "--tolerance"), default=0.02,
+    g.add_argument("--tolerance", type=positive_float, default=0.02,
                    help="distance that counts as reached, m (default 0.02)")
-    g.add_argument("--tolerance-deg", type=lambda s: parse_positive(s, "--tolerance-deg"), default=1.0,
+    g.add_argument("--tolerance-deg", type=positive_float, default=1.0,
                    help="heading error that counts as reached, degrees (default 1)")
     g.add_argument("--keep", action="store_true",
                    help="keep heartbeating after the target is reached, until Ctrl-C or SIGTERM")
-    g.add_argument("--heartbeat-ms", type=lambda s: parse_positive(s, "--heartbeat-ms"), default=float(p.GEN_CYCLE_MS[p.HB_CMD]),
+    g.add_argument("--heartbeat-ms", type=positive_float, default=float(p.GEN_CYCLE_MS[p.HB_CMD]),
                    help=f"commander heartbeat period (default {p.GEN_CYCLE_MS[p.HB_CMD]} ms, the DBC's)")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     add_bus_arguments(g)

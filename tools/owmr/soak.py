@@ -39,6 +39,7 @@ import numpy as np
 
 from . import gateway, paths, scenario
 from . import protocol as p
+from .argtypes import finite_float
 from .bus import add_bus_arguments, bus_config, open_socketcan
 from .errors import OwmrError, UsageError
 from .lcmlog import read_gateway, read_states
@@ -68,7 +69,7 @@ def add_subparser(subparsers):
         "Needs two CAN buses: make soak runs it under `owmr vcan --buses 2`.")
     parser.add_argument("--seeds", default=",".join(map(str, SEEDS)),
                         help=f"comma-separated campaign seeds (default {','.join(map(str, SEEDS))})")
-    parser.add_argument("--duration", type=float, default=DURATION_S, help="simulated seconds per campaign")
+    parser.add_argument("--duration", type=finite_float, default=DURATION_S, help="simulated seconds per campaign")
     parser.add_argument("--out", default=os.path.join("out", "soak"), help="output folder")
     parser.add_argument("--fw-channel", metavar="IFACE", default=None,
                         help="the firmware's bus (default the second of $OWMR_CAN_CHANNELS)")

@@ -16,6 +16,7 @@ import re
 import sys
 
 from . import vcan_native
+from .argtypes import positive_float
 from .errors import OwmrError, UsageError
 
 # Buses one run may have: the world simulator drives at most 8 (8 x 15 robots by node ids).
@@ -34,17 +35,6 @@ examples:
 
 def log(message):
     print(message, file=sys.stderr, flush=True)
-
-
-def positive_float(text):
-    """argparse type: a number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
-    return value
 
 
 def _bus_count(text):
