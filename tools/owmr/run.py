@@ -252,7 +252,7 @@ def run_scenario(sc, channel, out_dir, quiet=False, bus_args=None, firmware="pos
                 status = group.wait("plant", 0.0)
                 if status is not None:
                     break
-                group.check_alive("firmware")
+                group.check_alive("firmware", *(("gateway",) if inject is not None else ()))
                 cmd.poll(0.2)
                 dist = None if cmd.telem is None else f"distance to target {cmd.telem['dist']:.3f} m"
                 progress.update(syncs, dist)
