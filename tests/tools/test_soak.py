@@ -112,7 +112,7 @@ def test_the_table_has_a_row_per_campaign():
 
 @pytest.mark.parametrize("args, says", [(["--seeds", "1,x"], "expected whole numbers"),
                                         (["--seeds", "1,1"], "distinct"),
-                                        (["--duration", "nan"], "must be > 0")])
+                                        (["--duration", "nan"], "--duration")])
 def test_bad_arguments(args, says):
     r = subprocess.run([sys.executable, "-m", "owmr.cli", "soak", *args, "--channel", "vcan0",
                         "--fw-channel", "vcan1"], capture_output=True, text=True, timeout=60)

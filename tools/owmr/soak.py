@@ -18,7 +18,8 @@ After every run it checks the issue's invariants (docs/faults.md, "The soak"):
   --wheel-timeout) and one period;
 - no setpoint is acted on that was never sent: each TelemErr the firmware sends
   while driving gives its distance to the goal the commander sent, from the
-  pose of that step's feedback;
+  pose of that step's feedback or of one of the 20 steps before (a lost pose
+  feedback leaves the firmware on an older one), within 2 cm;
 - the robot converges (final error <= 2 cm) when loss is at most 20 % and
   nothing stopped it;
 - no frame with a bad CRC or counter is acted on: the firmware rejects at least
@@ -50,10 +51,11 @@ SEEDS = (1, 2, 3, 4, 5, 6, 7)
 DURATION_S = 20.0
 CONVERGED_M = 0.02
 MAX_CONVERGING_LOSS = 0.2
-# TelemErr's distance against the one computed from the step's pose: a lost or rejected pose
-# feedback leaves the firmware a step or two behind (1.5 m/s x 10 ms a step), far below a
-# setpoint that was never sent (metres away).
-TELEM_TOLERANCE_M = 0.05
+# TelemErr's distance against the ones computed from the poses of its step and the steps before:
+# a lost or rejected pose feedback leaves the firmware on an older pose, TELEM_LAG_STEPS at most;
+# a setpoint that was never sent is metres away, not TELEM_TOLERANCE_M.
+TELEM_TOLERANCE_M = 0.02
+TELEM_LAG_STEPS = 20
 # The nodes' defaults the stop times are held against (docs/firmware-node.md, docs/plant.md).
 STOP_DECEL_RADS2 = 40.0  # owmr-fw --stop-decel
 WHEEL_TIMEOUT_S = 0.25  # owmr-world --wheel-timeout
@@ -180,10 +182,11 @@ def foreign_setpoint(s, telem, goal):
         if k == n:
             break
         if s["fw_state"][k] == FW_OPERATIONAL and s["setpoint_valid"][k]:
-            expected = float(np.hypot(s["x_meas"][k] - goal[0], s["y_meas"][k] - goal[1]))
-            if abs(dist - expected) > TELEM_TOLERANCE_M:
-                return (f"step {k}: the firmware is {dist:.3f} m from its target, {expected:.3f} m from "
-                        f"the goal sent")
+            j = max(0, k - TELEM_LAG_STEPS)
+            expected = np.hypot(s["x_meas"][j:k + 1] - goal[0], s["y_meas"][j:k + 1] - goal[1])
+            if np.min(np.abs(dist - expected)) > TELEM_TOLERANCE_M:
+                return (f"step {k}: the firmware is {dist:.3f} m from its target, {float(expected[-1]):.3f} m "
+                        f"from the goal sent")
     return None
 
 
