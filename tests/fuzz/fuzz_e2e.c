@@ -1,9 +1,9 @@
 /* libFuzzer harness: the E2E receiver (can_protocol/include/e2e.h) over
  * sequences of e2e_rx_check() calls.
  *
- * Input: a 5-byte configuration (Data ID low and high, DLC, max_delta, the
- * resynchronisation time in 100 ms, 0 = never; raw, so e2e_rx_init()'s own
- * refusals are exercised too), then records of 11 bytes:
+ * Input: a 6-byte configuration (Data ID low and high, DLC, max_delta, the
+ * candidate gap resync_ms in 100 ms, 0 = no limit, sync_counter; raw, so
+ * e2e_rx_init()'s own refusals are exercised too), then records of 11 bytes:
  *
  *   dt     milliseconds the clock advances (0..249), or 1..6 s for 250..255;
  *   flags  bit 0: a genuine frame (the sender's next counter and the right
@@ -18,7 +18,9 @@
  * accepted frame, n_dlc, n_crc, n_repeated, n_jump); an accepted frame leaves
  * the receiver synchronised on its counter at this time; E2E_OK is a step of
  * 1, E2E_OK_LOST a step of 2..max_delta with n_lost grown by the frames
- * missed. A violation aborts. */
+ * missed; a rejected frame never moves the window (synced, last_counter,
+ * last_ms); a synchronised receiver starts a new window (INITIAL) only as a
+ * confirmed resynchronisation (n_resync). A violation aborts. */
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,7 +28,7 @@
 
 #include "e2e.h"
 
-#define CFG_LEN 5u
+#define CFG_LEN 6u
 #define REC_LEN 11u
 
 static void violated(const char *what, int status, long value)
@@ -87,8 +89,15 @@ static void check_one(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint32_t 
                                   rx->n_lost != before.n_lost + (uint32_t)(step - 1u))) {
             violated("E2E_OK_LOST inconsistent with the counter step", st, step);
         }
+        if (st == E2E_OK_INITIAL && before.synced && rx->n_resync != before.n_resync + 1u) {
+            violated("a synchronised receiver restarted without a confirmed resync", st,
+                     (long)rx->n_resync);
+        }
     } else if (rx->n_ok != before.n_ok) {
         violated("a rejected frame counted as accepted", st, (long)rx->n_ok);
+    } else if (rx->synced != before.synced || rx->last_counter != before.last_counter ||
+               rx->last_ms != before.last_ms) {
+        violated("a rejected frame moved the window", st, (long)rx->last_counter);
     }
     bool known = true;
     const uint32_t now_count = status_count(rx, st, &known),
@@ -106,7 +115,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *in, size_t size)
     const e2e_cfg_t cfg = {.data_id = (uint16_t)(in[0] | in[1] << 8),
                            .dlc = in[2],
                            .max_delta = in[3],
-                           .resync_ms = (uint32_t)in[4] * 100u};
+                           .resync_ms = (uint32_t)in[4] * 100u,
+                           .sync_counter = in[5]};
     e2e_rx_t rx;
     if (e2e_rx_init(&rx, &cfg) != 0) {
         return 0;

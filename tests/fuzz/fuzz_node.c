@@ -21,10 +21,14 @@
  * (docs/firmware-node.md): the state is one of PRE-OPERATIONAL, OPERATIONAL,
  * STOPPED, FAULT, E-STOP; every wheel command |w| <= the largest wheel_max
  * configured so far (a ConfigCmd that lowers it during a controlled stop
- * leaves the ramp above the new value until it ends); wheels 0 in FAULT and E-STOP; the controller
- * run by a step only in OPERATIONAL; the outbox within NODE_OUTBOX_LEN and every frame sent a
- * classic frame (11-bit identifier, DLC <= 8). A violation aborts, which libFuzzer reports as a
- * crash with the input that caused it. */
+ * leaves the ramp above the new value until it ends); wheels 0 in FAULT and
+ * E-STOP; the controller run by a step only in OPERATIONAL; the outbox within
+ * NODE_OUTBOX_LEN and every frame sent a classic frame (11-bit identifier,
+ * DLC <= 8); and the safety paths' transitions: a setpoint latched only in
+ * OPERATIONAL and never kept across a state change, FAULT and E-STOP left
+ * only by a ModeCmd reset to PRE-OPERATIONAL, bus-off and error passive
+ * latching FAULT, a ConfigCmd applied only in PRE-OPERATIONAL or STOPPED. A
+ * violation aborts, which libFuzzer reports as a crash with its input. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -93,6 +97,38 @@ static void check_invariants(rig_t *r, uint32_t steps_before)
     }
 }
 
+static bool latched(node_state_t s)
+{
+    return s == NODE_FAULT || s == NODE_ESTOP;
+}
+
+/* The transitions docs/firmware-node.md allows ("Safety paths", "Bus faults"),
+ * from the state before a record: `rx_id` the identifier it delivered (-1:
+ * none), `canerr` the CAN error flags it reported (0: none). */
+static void check_transition(rig_t *r, node_state_t was, const motion_params_t *was_motion,
+                             int rx_id, uint8_t canerr)
+{
+    const node_t *n = &r->node;
+    if (n->sp_valid && n->state != NODE_OPERATIONAL) {
+        violated(r, "a setpoint latched outside OPERATIONAL", (long)n->state);
+    }
+    if (n->sp_valid && n->state != was) {
+        violated(r, "a setpoint kept across a state change", (long)was);
+    }
+    if (latched(was) && !latched(n->state) &&
+        (rx_id != (int)n->rx_id[NODE_RX_MODE] || n->state != NODE_PRE_OPERATIONAL)) {
+        violated(r, "FAULT/E-STOP left other than by a ModeCmd reset to PRE-OPERATIONAL",
+                 (long)was);
+    }
+    if ((canerr & (NODE_CANERR_BUSOFF | NODE_CANERR_PASSIVE)) != 0u && !latched(n->state)) {
+        violated(r, "bus-off or error passive did not latch FAULT", (long)canerr);
+    }
+    if (rx_id == (int)n->rx_id[NODE_RX_CONFIG] && was != NODE_PRE_OPERATIONAL &&
+        was != NODE_STOPPED && memcmp(&n->cfg.motion, was_motion, sizeof *was_motion) != 0) {
+        violated(r, "ConfigCmd applied outside PRE-OPERATIONAL/STOPPED", (long)was);
+    }
+}
+
 static void rig_init(rig_t *r, const char *name, bool lockstep, uint8_t options)
 {
     memset(r, 0, sizeof *r);
@@ -116,11 +152,16 @@ static void rig_init(rig_t *r, const char *name, bool lockstep, uint8_t options)
 static void rig_record(rig_t *r, const uint8_t *rec, uint32_t now)
 {
     const uint32_t steps_before = r->node.steps;
+    const node_state_t was = r->node.state;
+    const motion_params_t was_motion = r->node.cfg.motion;
+    int rx_id = -1;
+    uint8_t canerr = 0u;
     const uint8_t sel = rec[1], which = sel & 0x0Fu;
     uint8_t dlc = rec[2] & 0x0Fu, data[8];
     memcpy(data, rec + 3, sizeof data);
     if (which == 15u) {
-        node_can_error(&r->node, data[0], now);
+        canerr = data[0];
+        node_can_error(&r->node, canerr, now);
     } else {
         uint16_t id;
         if (which == 14u) {
@@ -140,6 +181,7 @@ static void rig_record(rig_t *r, const uint8_t *rec, uint32_t now)
                 (void)e2e_tx_protect(&r->sender[slot], data);
             }
         }
+        rx_id = id;
         node_rx(&r->node, id, dlc, data, now);
     }
     if ((sel & 0x20u) != 0u && !r->node.cfg.lockstep) {
@@ -153,6 +195,7 @@ static void rig_record(rig_t *r, const uint8_t *rec, uint32_t now)
     }
     node_poll(&r->node, now);
     check_invariants(r, steps_before);
+    check_transition(r, was, &was_motion, rx_id, canerr);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *in, size_t size)

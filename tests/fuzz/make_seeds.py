@@ -85,13 +85,13 @@ def node_seeds(db):
 def e2e_seeds(db):
     mode = db.get_message_by_name("ModeCmd")
     # Any Data ID will do: the harness's genuine sender uses the same one.
-    cfg = struct.pack("<HBBB", 0x1101, mode.length, 3, 10)
+    cfg = struct.pack("<HBBBB", 0x1101, mode.length, 3, 10, 1)
     genuine = lambda dt: bytes([dt, 1, mode.length]) + bytes(8)
     recs = [genuine(10) for _ in range(5)]
     recs.append(bytes([10, 0, mode.length]) + bytes([1, 0, 0, 0x5A, 0, 0, 0, 0]))  # bad CRC
     recs.append(bytes([10, 2, mode.length]) + bytes(8))  # right CRC, its own counter (a repeat)
     recs += [genuine(250), genuine(5), bytes([5, 4 | 1, mode.length]) + bytes(8)]
-    return {"mode_cmd": cfg + b"".join(recs), "dlc_8": struct.pack("<HBBB", 0x1111, 8, 1, 0) + genuine(1) * 3}
+    return {"mode_cmd": cfg + b"".join(recs), "dlc_8": struct.pack("<HBBBB", 0x1111, 8, 1, 0, 3) + genuine(1) * 3}
 
 
 def codec_seeds(db):
