@@ -240,9 +240,9 @@ int kin_init(kin_t *k, const kin_params_t *p)
  */
 static fx_t out_round(int64_t acc, int f, unsigned *sat)
 {
-    acc += (int64_t)1 << (f - 1);
-    uint32_t lo = (uint32_t)acc;
-    int32_t hi = (int32_t)(acc >> 32);
+    const int64_t a = acc + ((int64_t)1 << (f - 1));
+    uint32_t lo = (uint32_t)a;
+    int32_t hi = (int32_t)(a >> 32);
     fx_t r = (fx_t)((lo >> f) | ((uint32_t)hi << (32 - f)));
     if ((hi >> f) != (r < 0 ? -1 : 0)) { /* bits 63..31+f not all equal: overflow */
         *sat += 1u;

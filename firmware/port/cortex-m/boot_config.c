@@ -38,29 +38,31 @@ boot_config_status_t boot_config_parse(const uint8_t *blob, size_t len, node_opt
     if (blob == NULL || len < BOOT_CONFIG_HEADER_LEN || le(blob, 4) != BOOT_CONFIG_MAGIC) {
         return defaults(o, BOOT_CONFIG_NONE);
     }
-    if (le(blob + 4, 2) != BOOT_CONFIG_VERSION || le(blob + 6, 2) != BOOT_CONFIG_PAYLOAD_LEN ||
+    if (le(&blob[4], 2) != BOOT_CONFIG_VERSION || le(&blob[6], 2) != BOOT_CONFIG_PAYLOAD_LEN ||
         len < BOOT_CONFIG_LEN) {
         return defaults(o, BOOT_CONFIG_BAD_LAYOUT);
     }
     const size_t body = BOOT_CONFIG_HEADER_LEN + BOOT_CONFIG_PAYLOAD_LEN;
-    if (boot_config_crc32(blob, body) != le(blob + body, 4)) {
+    if (boot_config_crc32(blob, body) != le(&blob[body], 4)) {
         return defaults(o, BOOT_CONFIG_CRC);
     }
-    const uint8_t *p = blob + BOOT_CONFIG_HEADER_LEN;
-    const uint8_t mode = p[1], ctrl = p[4], autostart = p[5];
+    const uint8_t *p = &blob[BOOT_CONFIG_HEADER_LEN];
+    const uint8_t mode = p[1];
+    const uint8_t ctrl = p[4];
+    const uint8_t autostart = p[5];
     node_options_t v = {
         .node_id = p[0],
         .lockstep = mode == 1u,
-        .rate_hz = (uint16_t)le(p + 2, 2),
+        .rate_hz = (uint16_t)le(&p[2], 2),
         .controller = ctrl == 1u ? MOTION_CTRL_PID : MOTION_CTRL_BLS,
         .autostart = autostart == 1u,
-        .cmd_timeout_ms = le(p + 6, 4),
-        .fb_timeout_ms = le(p + 10, 4),
-        .heartbeat_ms = le(p + 14, 4),
-        .e2e_resync_ms = le(p + 18, 4),
-        .stop_decel = (fx_t)le(p + 22, 4),
-        .telemetry_every = (int16_t)le(p + 26, 2),
-        .status_every = (int16_t)le(p + 28, 2),
+        .cmd_timeout_ms = le(&p[6], 4),
+        .fb_timeout_ms = le(&p[10], 4),
+        .heartbeat_ms = le(&p[14], 4),
+        .e2e_resync_ms = le(&p[18], 4),
+        .stop_decel = (fx_t)le(&p[22], 4),
+        .telemetry_every = (int16_t)le(&p[26], 2),
+        .status_every = (int16_t)le(&p[28], 2),
     };
     node_config_t c;
     if (mode > 1u || ctrl > 1u || autostart > 1u || node_config_from_options(&c, &v) != FW_OK) {

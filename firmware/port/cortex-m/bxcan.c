@@ -33,8 +33,9 @@ int bxcan_bit_timing(uint32_t pclk_hz, uint32_t bitrate, uint16_t sample_permill
         sample_permille > 900u || sjw > 4u) {
         return FW_EINVAL;
     }
-    if (sjw == 0u) {
-        sjw = 1u;
+    uint32_t sjw_tq = sjw;
+    if (sjw_tq == 0u) {
+        sjw_tq = 1u;
     }
     uint32_t best = 0u;
     uint32_t best_err = UINT32_MAX;
@@ -60,7 +61,7 @@ int bxcan_bit_timing(uint32_t pclk_hz, uint32_t bitrate, uint16_t sample_permill
             uint32_t sp = (1000u * (1u + ts1)) / tq;
             uint32_t err = sp > sample_permille ? sp - sample_permille : sample_permille - sp;
             if (err < best_err) {
-                uint32_t j = sjw < ts2 ? sjw : ts2;
+                uint32_t j = sjw_tq < ts2 ? sjw_tq : ts2;
                 best_err = err;
                 best = ((uint32_t)(brp - 1u) & BXCAN_BTR_BRP_MASK) |
                        ((ts1 - 1u) << BXCAN_BTR_TS1_SHIFT) | ((ts2 - 1u) << BXCAN_BTR_TS2_SHIFT) |
@@ -118,20 +119,20 @@ int bxcan_init(bxcan_t *dev, volatile bxcan_regs_t *regs, const bxcan_config_t *
     }
 
     uint32_t mcr = BXCAN_MCR_INRQ;
-    if (cfg->auto_bus_off) {
+    if (cfg->auto_bus_off != 0u) {
         mcr |= BXCAN_MCR_ABOM;
     }
-    if (cfg->no_retransmit) {
+    if (cfg->no_retransmit != 0u) {
         mcr |= BXCAN_MCR_NART;
     }
-    if (cfg->tx_fifo_order) {
+    if (cfg->tx_fifo_order != 0u) {
         mcr |= BXCAN_MCR_TXFP;
     }
     regs->MCR = mcr; /* DBF cleared: keep running while a debugger halts the core. */
-    if (cfg->loopback) {
+    if (cfg->loopback != 0u) {
         btr |= BXCAN_BTR_LBKM;
     }
-    if (cfg->silent) {
+    if (cfg->silent != 0u) {
         btr |= BXCAN_BTR_SILM;
     }
     regs->BTR = btr;
@@ -172,11 +173,11 @@ int hal_can_stop(bxcan_t *dev)
 /* Identifier in the TIR/RIR/filter register layout. */
 static uint32_t id_reg(uint32_t id, uint8_t flags)
 {
-    if (flags & HAL_CAN_FLAG_EXT) {
+    if ((flags & HAL_CAN_FLAG_EXT) != 0u) {
         return (id << BXCAN_ID_EXID_SHIFT) | BXCAN_ID_IDE |
-               ((flags & HAL_CAN_FLAG_RTR) ? BXCAN_ID_RTR : 0u);
+               (((flags & HAL_CAN_FLAG_RTR) != 0u) ? BXCAN_ID_RTR : 0u);
     }
-    return (id << BXCAN_ID_STID_SHIFT) | ((flags & HAL_CAN_FLAG_RTR) ? BXCAN_ID_RTR : 0u);
+    return (id << BXCAN_ID_STID_SHIFT) | (((flags & HAL_CAN_FLAG_RTR) != 0u) ? BXCAN_ID_RTR : 0u);
 }
 
 static bool id_fits(uint32_t id, uint8_t flags)
@@ -263,7 +264,9 @@ int bxcan_fmi_to_bank(const bxcan_t *dev, uint8_t fifo, uint8_t fmi, uint8_t *ba
         return FW_EINVAL;
     }
     const volatile bxcan_regs_t *r = dev->regs;
-    uint32_t ffa = r->FFA1R, fs = r->FS1R, fm = r->FM1R;
+    uint32_t ffa = r->FFA1R;
+    uint32_t fs = r->FS1R;
+    uint32_t fm = r->FM1R;
     uint32_t banks = (r->FMR & BXCAN_FMR_CAN2SB_MASK) >> BXCAN_FMR_CAN2SB_SHIFT;
     if (banks > BXCAN_FILTER_BANKS) {
         banks = BXCAN_FILTER_BANKS;
@@ -275,7 +278,7 @@ int bxcan_fmi_to_bank(const bxcan_t *dev, uint8_t fifo, uint8_t fmi, uint8_t *ba
         }
         /* Numbers per bank: 32-bit mask 1, 32-bit list 2, 16-bit mask 2, 16-bit list 4. */
         uint32_t n = ((fs >> b) & 1u) ? 1u : 2u;
-        if ((fm >> b) & 1u) {
+        if (((fm >> b) & 1u) != 0u) {
             n *= 2u;
         }
         if (fmi < first + n) {
@@ -301,7 +304,7 @@ int hal_can_send(bxcan_t *dev, const hal_can_frame_t *frame, uint8_t *mailbox)
         return FW_EPERM;
     }
     volatile bxcan_regs_t *r = dev->regs;
-    if (r->ESR & BXCAN_ESR_BOFF) {
+    if ((r->ESR & BXCAN_ESR_BOFF) != 0u) {
         return FW_EIO;
     }
     uint32_t tsr = r->TSR;
@@ -332,13 +335,14 @@ int hal_can_tx_poll(bxcan_t *dev, uint8_t *done_mask, uint8_t *failed_mask)
         return FW_EFAULT;
     }
     uint32_t tsr = dev->regs->TSR;
-    uint8_t done = 0, failed = 0;
+    uint8_t done = 0;
+    uint8_t failed = 0;
     uint32_t clear = 0;
     for (uint8_t m = 0; m < BXCAN_TX_MAILBOXES; m++) {
         if (!(tsr & BXCAN_TSR_RQCP(m))) {
             continue;
         }
-        if (tsr & BXCAN_TSR_TXOK(m)) {
+        if ((tsr & BXCAN_TSR_TXOK(m)) != 0u) {
             done |= (uint8_t)(1u << m);
             dev->tx_ok++;
         } else {
@@ -368,7 +372,7 @@ int hal_can_tx_abort(bxcan_t *dev, uint8_t mailbox)
     if (mailbox >= BXCAN_TX_MAILBOXES) {
         return FW_EINVAL;
     }
-    if (dev->regs->TSR & BXCAN_TSR_TME(mailbox)) {
+    if ((dev->regs->TSR & BXCAN_TSR_TME(mailbox)) != 0u) {
         return FW_EALREADY;
     }
     dev->regs->TSR = BXCAN_TSR_ABRQ(mailbox);
@@ -386,11 +390,11 @@ int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *fi
     volatile bxcan_regs_t *r = dev->regs;
     uint32_t rfr = r->RFR[fifo];
     uint32_t clear_ovr = rfr & BXCAN_RFR_FOVR;
-    if (clear_ovr) {
+    if (clear_ovr != 0u) {
         dev->rx_overruns++;
     }
     if ((rfr & BXCAN_RFR_FMP_MASK) == 0u) {
-        if (clear_ovr) {
+        if (clear_ovr != 0u) {
             r->RFR[fifo] = BXCAN_RFR_FOVR;
         }
         return FW_EAGAIN;
@@ -404,13 +408,13 @@ int hal_can_recv(bxcan_t *dev, uint8_t fifo, hal_can_frame_t *frame, uint8_t *fi
     r->RFR[fifo] = BXCAN_RFR_RFOM | clear_ovr;
 
     uint8_t flags = 0;
-    if (rir & BXCAN_ID_IDE) {
+    if ((rir & BXCAN_ID_IDE) != 0u) {
         flags |= HAL_CAN_FLAG_EXT;
         frame->id = rir >> BXCAN_ID_EXID_SHIFT;
     } else {
         frame->id = rir >> BXCAN_ID_STID_SHIFT;
     }
-    if (rir & BXCAN_ID_RTR) {
+    if ((rir & BXCAN_ID_RTR) != 0u) {
         flags |= HAL_CAN_FLAG_RTR;
     }
     frame->flags = flags;
@@ -435,12 +439,14 @@ int hal_can_status(bxcan_t *dev, hal_can_status_t *status)
     }
     uint32_t esr = dev->regs->ESR;
     hal_can_state_t state = HAL_CAN_ERROR_ACTIVE;
-    if (esr & BXCAN_ESR_BOFF) {
+    if ((esr & BXCAN_ESR_BOFF) != 0u) {
         state = HAL_CAN_BUS_OFF;
-    } else if (esr & BXCAN_ESR_EPVF) {
+    } else if ((esr & BXCAN_ESR_EPVF) != 0u) {
         state = HAL_CAN_ERROR_PASSIVE;
-    } else if (esr & BXCAN_ESR_EWGF) {
+    } else if ((esr & BXCAN_ESR_EWGF) != 0u) {
         state = HAL_CAN_ERROR_WARNING;
+    } else {
+        /* error-active */
     }
     *status = (hal_can_status_t){
         .state = state,

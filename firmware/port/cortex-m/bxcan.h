@@ -80,13 +80,13 @@ typedef struct {
     bxcan_filter_bank_t filter[BXCAN_FILTER_BANKS]; /**< 0x240..0x31C */
 } bxcan_regs_t;
 
-_Static_assert(offsetof(bxcan_regs_t, BTR) == 0x01C, "bxCAN BTR offset");
-_Static_assert(offsetof(bxcan_regs_t, tx) == 0x180, "bxCAN TX mailbox offset");
-_Static_assert(offsetof(bxcan_regs_t, rx) == 0x1B0, "bxCAN RX mailbox offset");
-_Static_assert(offsetof(bxcan_regs_t, FMR) == 0x200, "bxCAN FMR offset");
-_Static_assert(offsetof(bxcan_regs_t, FA1R) == 0x21C, "bxCAN FA1R offset");
-_Static_assert(offsetof(bxcan_regs_t, filter) == 0x240, "bxCAN filter bank offset");
-_Static_assert(sizeof(bxcan_regs_t) == 0x320, "bxCAN register block size");
+_Static_assert(offsetof(bxcan_regs_t, BTR) == 0x01Cu, "bxCAN BTR offset");
+_Static_assert(offsetof(bxcan_regs_t, tx) == 0x180u, "bxCAN TX mailbox offset");
+_Static_assert(offsetof(bxcan_regs_t, rx) == 0x1B0u, "bxCAN RX mailbox offset");
+_Static_assert(offsetof(bxcan_regs_t, FMR) == 0x200u, "bxCAN FMR offset");
+_Static_assert(offsetof(bxcan_regs_t, FA1R) == 0x21Cu, "bxCAN FA1R offset");
+_Static_assert(offsetof(bxcan_regs_t, filter) == 0x240u, "bxCAN filter bank offset");
+_Static_assert(sizeof(bxcan_regs_t) == 0x320u, "bxCAN register block size");
 
 #define BXCAN1_BASE 0x40006400u
 

@@ -162,6 +162,8 @@ void can_port_poll(void)
             pending.bus_off = 1u;
         } else if (last_state == HAL_CAN_BUS_OFF) {
             pending.restarted = 1u;
+        } else {
+            /* no change worth an event */
         }
         last_state = st.state;
     }

@@ -68,7 +68,8 @@ void SysTick_Handler(void)
 /* Free-running milliseconds from SysTick's count and its current value. */
 static uint32_t now_ms(void)
 {
-    uint32_t t, cvr;
+    uint32_t t;
+    uint32_t cvr;
     do {
         t = ticks;
         cvr = SYSTICK->CVR;
@@ -102,13 +103,13 @@ static void report_port_events(uint32_t t)
         node_can_error(&node, NODE_CANERR_OTHER, t);
     }
     uint8_t flags = 0u;
-    if (ev.passive) {
+    if (ev.passive != 0u) {
         flags |= NODE_CANERR_PASSIVE;
     }
-    if (ev.bus_off) {
+    if (ev.bus_off != 0u) {
         flags |= NODE_CANERR_BUSOFF;
     }
-    if (ev.restarted) {
+    if (ev.restarted != 0u) {
         flags |= NODE_CANERR_RESTART;
     }
     if (flags != 0u) {
@@ -196,7 +197,7 @@ int main(void)
         node_poll(&node, t);
         flush();
         can_port_poll();
-        if (loop_healthy()) {
+        if (loop_healthy() != 0) {
             iwdg_refresh();
         }
         /* Sleep unless work is waiting; with interrupts masked, an interrupt

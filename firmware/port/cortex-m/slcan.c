@@ -131,7 +131,8 @@ slcan_event_t slcan_rx_byte(slcan_t *s, uint8_t c, hal_can_frame_t *frame)
     }
     if (c != (uint8_t)'\r') {
         if (s->len < SLCAN_LINE_MAX) {
-            s->line[s->len++] = (char)c;
+            s->line[s->len] = (char)c;
+            s->len++;
         } else {
             s->overlong = true;
         }
@@ -142,6 +143,8 @@ slcan_event_t slcan_rx_byte(slcan_t *s, uint8_t c, hal_can_frame_t *frame)
         ev = drop(s, SLCAN_ERR_OVERLONG);
     } else if (s->len > 0u) {
         ev = decode_line(s, frame);
+    } else {
+        /* an empty line: nothing */
     }
     s->len = 0u;
     s->overlong = false;
@@ -167,15 +170,23 @@ size_t slcan_format(const hal_can_frame_t *frame, char *out, size_t cap)
         return 0u;
     }
     size_t k = 0u;
-    out[k++] = 't';
-    out[k++] = hex_digits[(frame->id >> 8) & 0xFu];
-    out[k++] = hex_digits[(frame->id >> 4) & 0xFu];
-    out[k++] = hex_digits[frame->id & 0xFu];
-    out[k++] = (char)('0' + frame->dlc);
+    out[k] = 't';
+    k++;
+    out[k] = hex_digits[(frame->id >> 8) & 0xFu];
+    k++;
+    out[k] = hex_digits[(frame->id >> 4) & 0xFu];
+    k++;
+    out[k] = hex_digits[frame->id & 0xFu];
+    k++;
+    out[k] = (char)('0' + frame->dlc);
+    k++;
     for (uint8_t i = 0; i < frame->dlc; i++) {
-        out[k++] = hex_digits[frame->data[i] >> 4];
-        out[k++] = hex_digits[frame->data[i] & 0xFu];
+        out[k] = hex_digits[frame->data[i] >> 4];
+        k++;
+        out[k] = hex_digits[frame->data[i] & 0xFu];
+        k++;
     }
-    out[k++] = '\r';
+    out[k] = '\r';
+    k++;
     return k;
 }

@@ -124,8 +124,8 @@ void Default_Handler(void)
 #ifdef OWMR_SEMIHOST
     uint32_t ipsr;
     __asm volatile("mrs %0, ipsr" : "=r"(ipsr));
-    printf("FAULT: unhandled exception %lu\n", (unsigned long)(ipsr & 0x1ffu));
-    fflush(stdout);
+    (void)printf("FAULT: unhandled exception %lu\n", (unsigned long)(ipsr & 0x1ffu));
+    (void)fflush(stdout);
     _Exit(3);
 #else
     for (;;) {

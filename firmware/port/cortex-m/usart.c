@@ -65,7 +65,8 @@ size_t usart1_read(uint8_t *buf, size_t max)
     size_t k = 0u;
     const uint32_t head = rx_head;
     while (k < max && rx_tail != head) {
-        buf[k++] = rx_ring[rx_tail % USART_RX_RING];
+        buf[k] = rx_ring[rx_tail % USART_RX_RING];
+        k++;
         rx_tail++;
     }
     return k;
