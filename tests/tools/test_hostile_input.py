@@ -7,6 +7,7 @@ obstacle and ray counts are bounded."""
 import argparse
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -233,20 +234,33 @@ def map_dict(**more):
     return {"map": "m.yaml", "start": [1, 1], "goal": [2, 2], **more}
 
 
-def test_obstacles_are_bounded():
+def _c_bound(name):
+    """A #define of the C scenario loader's header: the Python check must use the same budget."""
+    header = os.path.join(HERE, "..", "..", "host_sim", "planner", "include", "owmr_input", "scenario.h")
+    with open(header) as f:
+        m = re.search(rf"^#define {name} (\d+)", f.read(), re.M)
+    assert m, name
+    return int(m.group(1))
+
+
+def test_obstacles_are_bounded_as_in_the_c_loader():
+    most = _c_bound("SCN_OBSTACLES_MAX")
+    assert scenario.MAX_OBSTACLES == most
     one = {"shape": "circle", "center": [5.0, 5.0], "radius": 0.5}
-    sc = scenario.from_dict(map_dict(obstacles=[one] * scenario.MAX_OBSTACLES), "test")
-    assert len(sc["obstacles"]) == scenario.MAX_OBSTACLES == 10000
-    with pytest.raises(ScenarioError, match=r"obstacles: must have at most 10000 entries, got 10001"):
-        scenario.from_dict(map_dict(obstacles=[one] * (scenario.MAX_OBSTACLES + 1)), "test")
+    sc = scenario.from_dict(map_dict(obstacles=[one] * most), "test")
+    assert len(sc["obstacles"]) == most
+    with pytest.raises(ScenarioError, match=rf"obstacles: must have at most {most} entries, got {most + 1}"):
+        scenario.from_dict(map_dict(obstacles=[one] * (most + 1)), "test")
 
 
-def test_rays_per_scan_are_bounded():
-    assert scenario.MAX_RAYS == 4096
-    sc = scenario.from_dict(map_dict(sensor={"lidar_rays": 4096}), "test")
-    assert sc["sensor"]["lidar_rays"] == 4096
-    with pytest.raises(ScenarioError, match=r"sensor.lidar_rays: must be an integer >= 8 and <= 4096"):
-        scenario.from_dict(map_dict(sensor={"lidar_rays": 4097}), "test")
+def test_rays_per_scan_are_bounded_as_in_the_c_loader():
+    most = _c_bound("SCN_RAYS_MAX")
+    assert scenario.MAX_RAYS == most
+    sc = scenario.from_dict(map_dict(sensor={"lidar_rays": most}), "test")
+    assert sc["sensor"]["lidar_rays"] == most
+    with pytest.raises(ScenarioError, match=rf"sensor.lidar_rays: must be an integer >= {_c_bound('SCN_RAYS_MIN')} "
+                                            rf"and <= {most}"):
+        scenario.from_dict(map_dict(sensor={"lidar_rays": most + 1}), "test")
 
 
 # ---- NaN and infinity on every command line ---------------------------------------------------

@@ -107,10 +107,11 @@ MAP_DEFAULTS = {**RUN_DEFAULTS, "duration_s": 300.0, "localisation_noise": 0.0, 
                 "obstacles": []}
 OBSTACLE_DEFAULTS = {"velocity": [0.0, 0.0], "appear": 0.0, "vanish": math.inf}
 FLEET_DEFAULTS = {"interaction": "interacting", "buses": 1}
-# Input budgets, the C loader's too (host_sim/planner/input/scenario.c): the world checks every
-# obstacle against every ray of every robot's scan each step.
-MAX_OBSTACLES = 10000
-MAX_RAYS = 4096
+# Input budgets, the C loader's (SCN_OBSTACLES_MAX, SCN_RAYS_MAX in
+# host_sim/planner/include/owmr_input/scenario.h): the world checks every obstacle against
+# every ray of every robot's scan each step.
+MAX_OBSTACLES = 4096
+MAX_RAYS = 10000
 # The longest run, simulated seconds (the planner's max_time bound): with dt_s >= 1e-5 at most
 # 10^12 steps, within owmr-world's --steps (2^40).
 MAX_DURATION_S = 1e7
