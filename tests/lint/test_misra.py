@@ -7,9 +7,9 @@ receiver the node links (can_protocol/src/e2e.c), with the headers they
 include. firmware/misra.supp
 lists the deviations in cppcheck's suppressions format, each rule with its
 scope (the whole firmware, a folder or a file). Its section "to fix" holds
-findings of files that are being changed elsewhere: they are listed here as
-pending (the test is an expected failure that prints them) until the entry
-matches nothing, and then the entry must go.
+findings of files that are being changed elsewhere: they are listed as
+pending (a warning in the run's summary, one line per finding) until the
+entry matches nothing, and then the entry must go.
 
 A deviation that no longer matches a finding fails the check too: the list
 stays as short as the code allows. Without the rule texts (which MISRA
@@ -23,6 +23,7 @@ import re
 import shlex
 import subprocess
 import tempfile
+import warnings
 
 import pytest
 
@@ -34,6 +35,12 @@ DOC = "docs/misra.md"
 PENDING_HEADER = "# ---- to fix"
 FILES = os.environ.get("OWMR_LINT_FILES", "").split()
 CPPCHECK_FLAGS = shlex.split(os.environ.get("OWMR_CPPCHECK_FLAGS", ""))
+
+
+class MisraPending(UserWarning):
+    """The findings of the files under "to fix": shown in the warnings summary of the run."""
+
+
 FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>-?\d+): (?P<id>[\w.-]+): (?P<message>.*)$")
 
 
@@ -140,4 +147,5 @@ def test_pending_findings_of_files_being_changed():
                        "remove them (and their rows in docs/misra.md):\n" + "\n".join(stale))
     listed = [f"{f}:{n}: [{i}]" for f, n, i in findings if any(entry_matches(e, (f, n, i)) for e in pending)]
     if listed:
-        pytest.xfail(f"{len(listed)} MISRA findings to fix in files being changed elsewhere:\n" + "\n".join(listed))
+        warnings.warn(MisraPending(f"{len(listed)} MISRA findings to fix (firmware/misra.supp, "
+                                   "section 'to fix'):\n" + "\n".join(listed)))

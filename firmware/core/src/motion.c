@@ -218,7 +218,10 @@ void motion_step(motion_t *m, const motion_pose_t *pose, const motion_pose_t *ta
         return;
     }
     motion_telemetry_t local;
-    motion_telemetry_t *t = tm != NULL ? tm : &local;
+    motion_telemetry_t *t = tm;
+    if (t == NULL) {
+        t = &local;
+    }
     uint32_t flags = 0;
 
     /* 1. Errors. */
