@@ -88,7 +88,8 @@ def _frames(script):
 def test_the_script_streams_the_circle_a_step_ahead(tmp_path):
     """On SYNC k: the heartbeat every 10 SYNCs, VelFf and both setpoint halves of step k + 1
     (the circle's formula, here), then CmdAck with SYNC k's counter; before the first SYNC:
-    NMT start, the controller, step 0's VelFf and setpoint."""
+    the controller (and gains) while the firmware is PRE-OPERATIONAL, NMT start, then step
+    0's VelFf and setpoint, which the firmware takes only in OPERATIONAL."""
     run_scenario_sil({**_circle(), "duration_s": 3.0}, str(tmp_path))
     proto = p.Protocol()
     frames = _frames(tmp_path / SCRIPT_NAME)
@@ -102,7 +103,7 @@ def test_the_script_streams_the_circle_a_step_ahead(tmp_path):
         assert c == [i % 16 for i in range(len(c))], n
 
     start = [n for k, n, _ in decoded if k == -1]
-    assert start == [p.HB_CMD, p.NMT, p.NMT, p.MODE_CMD, p.MODE_CMD, p.VEL_FF, p.VEL_FF,
+    assert start == [p.HB_CMD, p.MODE_CMD, p.MODE_CMD, p.NMT, p.NMT, p.VEL_FF, p.VEL_FF,
                      p.POSE_SP_POS, p.POSE_SP_POS, p.POSE_SP_HEAD, p.POSE_SP_HEAD]
     steps = 300
     radius, speed, lsb = 2.0, 0.5, 0.0005 + 1e-9
