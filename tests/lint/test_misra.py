@@ -87,15 +87,17 @@ def analyse():
     """(findings, unmatched deviations): one cppcheck run with the MISRA addon, the deviations
     suppressed and the pending entries not, so their findings are seen."""
     deviations, _ = read_suppressions()
-    with tempfile.NamedTemporaryFile("w", suffix=".supp", delete=False) as f:
-        f.write("\n".join(deviations) + "\n")
-    try:
+    # The addon's dump files go to a folder of this run's own, not beside the sources, where a
+    # second run in the same tree would overwrite them.
+    with tempfile.TemporaryDirectory(prefix="owmr-misra-") as work:
+        supp = os.path.join(work, "deviations.supp")
+        with open(supp, "w") as f:
+            f.write("\n".join(deviations) + "\n")
         done = subprocess.run(
-            ["cppcheck", "--quiet", "--std=c11", "--addon=misra", "--enable=information", f"--suppressions-list={f.name}",
-             "--template={file}:{line}: {id}: {message}", *CPPCHECK_FLAGS, *sources()],
+            ["cppcheck", "--quiet", "--std=c11", "--addon=misra", "--enable=information", f"--suppressions-list={supp}",
+             f"--cppcheck-build-dir={work}", "--template={file}:{line}: {id}: {message}", *CPPCHECK_FLAGS,
+             *sources()],
             capture_output=True, text=True, cwd=ROOT)
-    finally:
-        os.unlink(f.name)
     findings, unmatched = set(), []
     for line in done.stderr.splitlines():
         m = FINDING.match(line.strip())
