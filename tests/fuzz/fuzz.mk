@@ -25,7 +25,7 @@ FUZZ_NAMES     := node_rx e2e codec map_load scenario
 FUZZ_BINS      := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 FUZZ_SEEDS     := $(FUZZ_DIR)/seeds/.owmr-stamp
 FUZZ_SAN       := -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-FUZZ_CFLAGS    := -std=c11 -O1 -g $(HOST_WARN) $(FUZZ_SAN)
+FUZZ_CFLAGS    := -std=c11 -O2 -g $(HOST_WARN) $(FUZZ_SAN)
 FUZZ_RUN        = $(PY) $(FUZZ_SRC_DIR)/run_fuzz.py --dir $(FUZZ_DIR) --regressions $(FUZZ_SRC_DIR)/regressions \
                   --seconds $(FUZZ_SECONDS) --rss-limit-mb $(FUZZ_RSS_MB)
 # cantools' generated round-trip checks, renamed so fuzz_codec.c calls them.
@@ -54,7 +54,7 @@ $(FUZZ_CODEC_GEN): $(CAN_DBC) requirements.txt | setup-venv
 # its warnings (they print an int with %ld), against the codec in build/gen.
 $(FUZZ_DIR)/fuzz_codec: $(FUZZ_SRC_DIR)/fuzz_codec.c $(FUZZ_CODEC_GEN) $(CAN_GEN_C) $(CAN_GEN_H)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -O1 -g -w $(FUZZ_SAN) -I$(CAN_GEN_DIR) \
+	$(FUZZ_CC) -std=c11 -O2 -g -w $(FUZZ_SAN) -I$(CAN_GEN_DIR) \
 	  -DLLVMFuzzerTestOneInput=owmr_codec_roundtrip -c -o $(FUZZ_DIR)/gen/owmr_fuzzer.o $(FUZZ_CODEC_GEN)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -I$(CAN_GEN_DIR) -o $@ $< $(FUZZ_DIR)/gen/owmr_fuzzer.o $(CAN_GEN_C)
 
