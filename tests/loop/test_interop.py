@@ -45,7 +45,7 @@ def test_candump_log_decodes_with_cantools(channel, tmp_path):
     assert out.count("Sync(") >= 200
 
 
-def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto):
+def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto, tmp_path):
     procs.start("firmware", firmware_cmd(channel, "--mode", "realtime", "--rate", "100",
                                          "--cmd-timeout", "1500", "--fb-timeout", "1000"))
     procs.start("plant", plant_cmd(channel, "--mode", "realtime", "--dt", "0.01", "--steps", "0",
@@ -59,9 +59,16 @@ def test_handmade_cansend_frames_command_the_firmware(procs, channel, bus, proto
             cansend(channel, *handmade.nmt_start(node=1, counter=counter))
         for counter in (0, 1):
             cansend(channel, *handmade.mode_cmd(controller=1, enable=1, counter=counter))
-        for counter in (0, 1):
-            cansend(channel, *handmade.pose_sp_pos(1.5, -0.8, sid=42, counter=counter))
-            cansend(channel, *handmade.pose_sp_head(0.5, sid=42, counter=counter))
+        # The two halves of a setpoint pair only within one control period (10 ms here,
+        # docs/firmware-node.md), closer than two cansend processes follow each other:
+        # canplayer sends the hand-made frames of one candump-format file back to back.
+        halves = tmp_path / "setpoint.log"
+        with open(halves, "w") as f:
+            for counter in (0, 1):
+                for frame_id, data in (handmade.pose_sp_pos(1.5, -0.8, sid=42, counter=counter),
+                                       handmade.pose_sp_head(0.5, sid=42, counter=counter)):
+                    f.write(f"(0.000000) {channel} {frame_id:03X}#{bytes(data).hex().upper()}\n")
+        subprocess.run(["canplayer", "-t", "-g", "0", "-I", str(halves)], check=True, timeout=30)
         got = reader.collect([p.FW_STATUS, p.TELEM_ERR], 1.0)
         assert got[p.FW_STATUS][-1]["setpoint_valid"] == 1, got[p.FW_STATUS][-1]
         assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.OPERATIONAL

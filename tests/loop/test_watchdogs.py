@@ -250,6 +250,13 @@ def test_estop_latches_until_reset(procs, channel, bus, proto, commander):
     assert got[p.FW_STATUS][-1]["node_state"] == p.NodeState.PRE_OPERATIONAL
     assert all(max_speed(got[name]) == 0.0 for name in p.WHEEL_CMD if got[name])
     commander.start_node()
-    commander.goto(*FAR_GOAL)  # NMT start and a setpoint after the reset drive again
+    # NMT start and a setpoint after the reset drive again. The firmware pairs the two halves
+    # only within one control period: on a starved guest a pair can come too far apart, so
+    # the setpoint goes again until FwStatus confirms it, as `owmr send goto` does.
+    sid = commander.goto(*FAR_GOAL)
+    for _ in range(10):
+        if commander.wait_for(lambda c: c.status is not None and c.status["setpoint_valid"], 1.0):
+            break
+        commander.goto(*FAR_GOAL, setpoint_id=sid)
     st = wait_moving(reader, procs, timeout=60.0)
     assert not int(st["faults"]) & p.FAULT_ESTOP

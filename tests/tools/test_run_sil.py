@@ -104,7 +104,7 @@ def test_the_script_streams_the_circle_a_step_ahead(tmp_path):
 
     start = [n for k, n, _ in decoded if k == -1]
     assert start == [p.HB_CMD, p.MODE_CMD, p.MODE_CMD, p.NMT, p.NMT, p.VEL_FF, p.VEL_FF,
-                     p.POSE_SP_POS, p.POSE_SP_POS, p.POSE_SP_HEAD, p.POSE_SP_HEAD]
+                     p.POSE_SP_POS, p.POSE_SP_HEAD, p.POSE_SP_POS, p.POSE_SP_HEAD]
     steps = 300
     radius, speed, lsb = 2.0, 0.5, 0.0005 + 1e-9
     for k in range(steps):

@@ -101,9 +101,11 @@ class Commander:
             self._setpoint_id = self._setpoint_id % 255 + 1
             setpoint_id = self._setpoint_id
         sid = setpoint_id
-        send = self._send_twice if twice else self._send
-        send(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
-        send(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
+        # Position and heading half by half: the firmware pairs two halves only within one
+        # control period (docs/firmware-node.md), so each pair goes out back to back.
+        for _ in range(2 if twice else 1):
+            self._send(p.POSE_SP_POS, {"x": x, "y": y, "setpoint_id": sid})
+            self._send(p.POSE_SP_HEAD, {"theta": theta, "setpoint_id": sid})
         return sid
 
     def vel_ff(self, vx, vy, omega, twice=True):

@@ -101,6 +101,11 @@ def _faults(bits):
     return ",".join(names) or "none"
 
 
+# How long goto waits for the firmware to confirm its setpoint (FwStatus.setpoint_valid)
+# before it sends it again.
+SETPOINT_RESEND_S = 0.5
+
+
 def cmd_goto(args):
     # SIGTERM (e.g. from `owmr run`) ends the command like Ctrl-C: heartbeat off.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
@@ -114,8 +119,8 @@ def cmd_goto(args):
             c.wait_for(lambda c: c.status is not None, 0.3)
             c.mode()
         sid = c.goto(args.x, args.y, args.theta)
-        start = time.monotonic()
-        reached = False
+        start = last_sent = time.monotonic()
+        reached = confirmed = False
         while True:
             now = time.monotonic()
             if now - start > args.timeout and not reached:
@@ -125,6 +130,12 @@ def cmd_goto(args):
             if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
                 raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
                                 f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
+            confirmed = confirmed or bool(s is not None and s["setpoint_valid"])
+            if not confirmed and now - last_sent >= SETPOINT_RESEND_S:
+                # Not latched yet (its halves too far apart on a busy machine, or the firmware
+                # not OPERATIONAL yet when they came): the same setpoint again.
+                c.goto(args.x, args.y, args.theta, setpoint_id=sid)
+                last_sent = now
             ok = (s is not None and t is not None and s["setpoint_valid"]
                   and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head)
             progress.update(text=_progress(s, t, now - start))
