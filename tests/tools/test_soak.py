@@ -70,13 +70,38 @@ def test_a_controlled_stop_may_take_its_ramp():
     assert row["worst_stop_s"] == pytest.approx(0.09)
 
 
-def test_wheels_that_never_stop_after_a_bus_off_fail():
+def test_commands_missing_for_the_drivers_timeout_must_leave_the_wheels_at_0():
     s = states()
     s["wheel_cmd"][:] = 2.0
-    records = [{"fw_off": False, "babbling": False, "syncs": 10}, {"fw_off": True, "babbling": False, "syncs": 41}]
+    s["cmd_missing"][40:] = np.arange(1, 61)  # no commands from step 40 on, the wheels held
+    row = soak.check("busoff=fw@1+1,seed=1", s, counts(), [], [], (1.0, 0.0))
+    assert row["stop_kinds"] == ["no commands"]
+    assert any("no commands at step 40: the wheels never reached 0" in f for f in row["failed"])
+    s["wheel_cmd"][64:] = 0.0  # the driver's 250 ms watchdog: 0 from the 25th missing step on
+    row = soak.check("busoff=fw@1+1,seed=1", s, counts(), [], [], (1.0, 0.0))
+    assert row["failed"] == [] and row["worst_stop_s"] == pytest.approx(0.24)
+
+
+def test_a_short_gap_in_the_commands_is_no_stop():
+    s = states()
+    s["wheel_cmd"][:] = 2.0
+    s["cmd_missing"][40:] = np.minimum(np.arange(1, 61), 5)  # five steps missed, then commands again
+    assert soak.check("seed=1", s, counts(), [], [], (1.0, 0.0))["stops"] == 0
+
+
+def test_the_time_from_a_window_to_zero_wheels_is_reported():
+    s = states()
+    s["wheel_cmd"][:60] = 2.0
+    s["fw_state"][60:] = soak.FW_FAULT
+    records = [{"fw_off": False, "plant_off": False, "babbling": False, "syncs": 10},
+               {"fw_off": True, "plant_off": False, "babbling": False, "syncs": 56}]
     row = soak.check("busoff=fw@1+1,seed=1", s, counts(), records, [], (1.0, 0.0))
-    assert row["stops"] == 1 and row["stop_kinds"] == ["bus-off"]
-    assert any("bus-off at step 40: the wheels never reached 0" in f for f in row["failed"])
+    assert row["window_step"] == 55 and row["window_to_zero_s"] == pytest.approx(0.05)
+    assert row["failed"] == [] and row["stop_kinds"] == ["FAULT"]
+    s["fw_state"][60:] = soak.FW_OPERATIONAL
+    s["wheel_cmd"][60:] = 2.0  # the drive went on after the window
+    row = soak.check("babble=fw@1+1,seed=1", s, counts(), records, [], (1.0, 0.0))
+    assert row["window_to_zero_s"] is None and "held" in soak.table([(1, row)])[1]
 
 
 def test_a_distance_to_another_target_is_a_setpoint_never_sent():

@@ -13,9 +13,9 @@ After every run it checks the issue's invariants (docs/faults.md, "The soak"):
 
 - every stop condition is followed by zero wheels in time: the firmware's FAULT
   or E-STOP within one period, its controlled stop on T_cmd within the ramp
-  (the fastest wheel's speed / --stop-decel) and one period, and a window that
-  cuts the firmware off within the motor driver's timeout (the plant's
-  --wheel-timeout) and one period;
+  (the fastest wheel's speed / --stop-decel) and one period, and commands that
+  stop arriving for the motor driver's timeout (the plant's --wheel-timeout)
+  within that timeout and one period;
 - no setpoint is acted on that was never sent: each TelemErr the firmware sends
   while driving gives its distance to the goal the commander sent, from the
   pose of that step's feedback or of one of the 20 steps before (a lost pose
@@ -25,8 +25,8 @@ After every run it checks the issue's invariants (docs/faults.md, "The soak"):
 - no frame with a bad CRC or counter is acted on: the firmware rejects at least
   as many frames as the gateway flipped and replayed.
 
-It prints a table of campaign, faults injected, stops, worst stop time and final
-error, writes out/soak/soak.json and out/soak/soak.png (each campaign's distance
+It prints a table of campaign, faults injected, stops, worst stop time, the time
+from a bus-off or babbler window's first step to zero wheels, and final error, writes out/soak/soak.json and out/soak/soak.png (each campaign's distance
 to the goal and wheel speeds over time, its stop conditions marked), and exits 1
 if an invariant failed.
 """
@@ -140,29 +140,34 @@ class TelemRecorder:
         return False
 
 
-def window_step(records, key):
-    """The step at which a gateway window (key fw_off or babbling) first opened, or None."""
+def window_step(records):
+    """The step at which a gateway window (bus-off or babbler) first opened, or None: the SYNCs
+    the gateway had seen by then."""
     for r in records:
-        if r[key]:
+        if r["fw_off"] or r["plant_off"] or r["babbling"]:
             return max(0, r["syncs"] - 1)
     return None
 
 
-def stop_conditions(s, records):
-    """(step, kind, bound in s) of every stop condition of a run."""
+def stop_conditions(s):
+    """(step, kind, bound in s) of every stop condition of a run: the firmware entering FAULT or
+    E-STOP, its controlled stop on T_cmd, and the plant's wheel commands missing for the motor
+    driver's timeout (in lockstep a window of the gateway is a few steps of simulated time)."""
     dt = float(s["dt"][0])
     state, faults = s["fw_state"], s["fw_faults"]
+    missed = np.diff(s["cmd_missing"], prepend=0) > 0
+    timeout_steps = int(np.ceil(WHEEL_TIMEOUT_S / dt - 1e-9))
     out = []
+    streak = 0
     for k in range(1, len(state)):
         if state[k] in (FW_FAULT, FW_ESTOP) and state[k - 1] not in (FW_FAULT, FW_ESTOP):
             out.append((k, "FAULT" if state[k] == FW_FAULT else "E-STOP", dt))
         elif faults[k] & FAULT_TCMD and not faults[k - 1] & FAULT_TCMD and state[k] == FW_OPERATIONAL:
             fastest = float(np.max(np.abs(s["wheel_cmd"][k - 1])))
             out.append((k, "T_cmd", fastest / STOP_DECEL_RADS2 + dt))
-    for key, kind in (("fw_off", "bus-off"), ("babbling", "babbler")):
-        k = window_step(records, key)
-        if k is not None and k < len(state):
-            out.append((k, kind, WHEEL_TIMEOUT_S + dt))
+        streak = streak + 1 if missed[k] else 0
+        if streak == timeout_steps:
+            out.append((k - timeout_steps + 1, "no commands", WHEEL_TIMEOUT_S + dt))
     return sorted(out)
 
 
@@ -193,7 +198,9 @@ def foreign_setpoint(s, telem, goal):
 def check(spec, s, g, records, telem, goal):
     """The campaign's row: faults injected, stops, worst stop time, final error, and what failed."""
     final = summary(s)["final_distance_error_m"] if len(s["t"]) else float("nan")
-    stops = stop_conditions(s, records)
+    stops = stop_conditions(s)
+    opened = window_step(records)
+    window_to_zero = None if opened is None or opened >= len(s["t"]) else stop_time(s, opened)
     failed = []
     worst = 0.0
     for k, kind, bound in stops:
@@ -216,7 +223,8 @@ def check(spec, s, g, records, telem, goal):
         failed.append(f"{bad} frames flipped or replayed, the firmware rejected {rejected}")
     injected = sum(n for d in ("to_fw", "to_plant") for kind, n in g[d].items() if kind != "forwarded")
     return {"spec": spec, "faults": injected, "stops": len(stops), "stop_kinds": [kind for _, kind, _ in stops],
-            "worst_stop_s": worst if stops else None, "final_error_m": final,
+            "worst_stop_s": worst if stops else None, "window_step": opened, "window_to_zero_s": window_to_zero,
+            "final_error_m": final,
             "cmd_missing": int(s["cmd_missing"][-1]) if len(s["t"]) else 0, "rejected": rejected,
             "failed": failed}
 
@@ -232,10 +240,12 @@ def run_campaign(seed, first, channel, fw_channel, out, duration):
         except OwmrError as exc:
             return {"spec": spec, "faults": None, "stops": None, "worst_stop_s": None, "final_error_m": None,
                     "failed": [f"the run failed: {str(exc).splitlines()[0]}"]}, None
+    with open(os.path.join(out, "telem.json"), "w") as f:
+        json.dump(rec.frames, f)  # the TelemErr frames the check used: (sync_counter, dist)
     records = read_gateway(os.path.join(out, gateway.LOG_NAME))
     s = read_states(log)
     row = check(spec, s, records[-1], records, rec.frames, sc["goal"])
-    row["stop_steps"] = [k for k, _, _ in stop_conditions(s, records)]
+    row["stop_steps"] = [k for k, _, _ in stop_conditions(s)]
     return row, s
 
 
@@ -269,13 +279,17 @@ def plot(runs, path):
 
 
 def table(rows):
-    lines = [f"{'campaign':>8} {'faults':>7} {'stops':>5} {'worst stop':>10} {'final':>9}  SPEC"]
+    lines = [f"{'campaign':>8} {'faults':>7} {'stops':>5} {'worst stop':>10} {'window->0':>9} {'final':>9}  SPEC"]
     for seed, r in rows:
         worst = "-" if r["worst_stop_s"] is None else f"{r['worst_stop_s'] * 1000:.0f} ms"
+        if r.get("window_step") is None:
+            window = "-"
+        else:
+            window = "held" if r["window_to_zero_s"] is None else f"{r['window_to_zero_s'] * 1000:.0f} ms"
         final = "-" if r["final_error_m"] is None else f"{r['final_error_m'] * 1000:.1f} mm"
         faults = "-" if r["faults"] is None else str(r["faults"])
         stops = "-" if r["stops"] is None else str(r["stops"])
-        lines.append(f"{seed:>8} {faults:>7} {stops:>5} {worst:>10} {final:>9}  {r['spec']}")
+        lines.append(f"{seed:>8} {faults:>7} {stops:>5} {worst:>10} {window:>9} {final:>9}  {r['spec']}")
     return lines
 
 
