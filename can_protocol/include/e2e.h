@@ -23,8 +23,10 @@
  * window where it is and is only remembered as a candidate. The candidate
  * becomes the new window when sync_counter more frames follow on from it
  * (each 1..max_delta after the one before, each at most resync_ms after the
- * one before) with no frame of the established sequence in between. Silence
- * alone never opens the window.
+ * one before) with no frame of the established sequence in between. A
+ * candidate that began behind the window (late or replayed frames look so) is
+ * adopted only once the window has been quiet for resync_ms. Silence alone
+ * never opens the window.
  */
 #ifndef OWMR_E2E_H
 #define OWMR_E2E_H
@@ -43,6 +45,9 @@
 /** Largest confirmation count accepted by e2e_rx_init: a longer candidate would
  * have to pass through the window (whose frames drop it) within 16 counts. */
 #define E2E_SYNC_COUNTER_MAX 8u
+/** A counter 0..E2E_BEHIND_MAX steps before the window's (half the ring) is
+ * behind it: what a late or replayed frame of the sequence carries. */
+#define E2E_BEHIND_MAX 7u
 
 /** Result of a receive check. Values >= 0 accept the frame, < 0 reject it. */
 typedef enum {
@@ -83,6 +88,7 @@ typedef struct {
     bool cand;            /**< A wrong-sequence frame is waiting for confirmation. */
     uint8_t cand_counter; /**< Counter of the candidate sequence's latest frame. */
     uint8_t cand_n;   /**< Frames that followed on from the candidate's first, 0..sync_counter. */
+    bool cand_behind; /**< The candidate began behind the window (late or replayed frames?). */
     uint32_t cand_ms; /**< Time of the candidate sequence's latest frame. */
     uint32_t n_ok;    /**< Accepted frames, saturating. */
     uint32_t n_lost;  /**< Frames lost as seen from counter steps, saturating. */
@@ -146,7 +152,9 @@ void e2e_rx_resync(e2e_rx_t *rx);
  *   - a frame that follows on from the candidate (step 1..max_delta from its
  *     latest counter, at most resync_ms after its latest frame) counts towards
  *     it, even if d = 0; the sync_counter-th is accepted as INITIAL and becomes
- *     the window, the ones before are JUMP;
+ *     the window, the ones before are JUMP (REPEATED if d = 0). A candidate
+ *     that began 0..E2E_BEHIND_MAX counts behind last_counter is adopted only
+ *     if no frame was accepted for resync_ms (never with resync_ms 0);
  *   - else d = 0, or the counter of a candidate at most resync_ms old: REPEATED;
  *   - else JUMP, and the frame becomes the candidate.
  */

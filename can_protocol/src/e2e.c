@@ -125,18 +125,29 @@ static bool candidate_fresh(const e2e_rx_t *rx, uint32_t now_ms)
            (rx->cfg.resync_ms == 0u || (uint32_t)(now_ms - rx->cand_ms) <= rx->cfg.resync_ms);
 }
 
-/* A frame that follows on from the candidate: the sync_counter-th adopts it as
- * the new window (INITIAL), the ones before are JUMP. */
-static e2e_status_t confirm(e2e_rx_t *rx, uint8_t counter, uint32_t now_ms)
+/* A frame that follows on from the candidate. The sync_counter-th adopts it as
+ * the new window (INITIAL), the ones before are JUMP. A candidate that began
+ * behind the window looks like late or replayed frames of the sequence, so it
+ * is adopted only once the window has been quiet for resync_ms (never with
+ * resync_ms 0); until then its frames are rejected but still followed. */
+static e2e_status_t confirm(e2e_rx_t *rx, uint8_t counter, uint8_t delta, uint32_t now_ms)
 {
-    rx->cand_n++;
-    if (rx->cand_n >= rx->cfg.sync_counter) {
+    if (rx->cand_n < rx->cfg.sync_counter) {
+        rx->cand_n++;
+    }
+    const bool quiet =
+        rx->cfg.resync_ms != 0u && (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms;
+    if (rx->cand_n >= rx->cfg.sync_counter && (!rx->cand_behind || quiet)) {
         accept(rx, counter, now_ms);
         rx->n_resync = sat_inc(rx->n_resync);
         return E2E_OK_INITIAL;
     }
     rx->cand_counter = counter;
     rx->cand_ms = now_ms;
+    if (delta == 0u) {
+        rx->n_repeated = sat_inc(rx->n_repeated);
+        return E2E_ERR_REPEATED;
+    }
     rx->n_jump = sat_inc(rx->n_jump);
     return E2E_ERR_JUMP;
 }
@@ -167,7 +178,7 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         const bool fresh = candidate_fresh(rx, now_ms);
         const uint8_t step = counter_step(rx->cand_counter, counter);
         if (fresh && step >= 1u && step <= rx->cfg.max_delta) {
-            return confirm(rx, counter, now_ms);
+            return confirm(rx, counter, delta, now_ms);
         }
         if (delta == 0u || (fresh && step == 0u)) {
             rx->n_repeated = sat_inc(rx->n_repeated);
@@ -177,6 +188,7 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         rx->cand = true;
         rx->cand_counter = counter;
         rx->cand_n = 0u;
+        rx->cand_behind = counter_step(counter, rx->last_counter) <= E2E_BEHIND_MAX;
         rx->cand_ms = now_ms;
         rx->n_jump = sat_inc(rx->n_jump);
         return E2E_ERR_JUMP;

@@ -198,25 +198,34 @@ static void test_rx_silence_keeps_the_window(void)
     TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, f, 5, 0x7FFFFFFFu));
 }
 
-/* Consecutive counters after any history: the second of two is always
- * accepted (a restarted event sender sends each event twice), and the first
- * one is accepted exactly when it is in the window. */
+/* Two consecutive counters after any history. Once the window has been quiet
+ * for resync_ms (a sender that restarts), the second of the two is always
+ * accepted, and the first exactly when it is in the window. Within resync_ms
+ * (the sequence may still be alive) a pair that begins behind the window, as
+ * replayed or late frames do, is refused whole; any other pair gets its second
+ * frame through. */
 static void test_rx_two_consecutive_always_get_through(void)
 {
-    for (uint8_t last = 0; last < 16; last++) {
-        for (uint8_t start = 0; start < 16; start++) {
-            e2e_rx_t rx;
-            (void)e2e_rx_init(&rx, &CFG);
-            uint8_t f[5];
-            make_frame(f, last, 0);
-            (void)e2e_rx_check(&rx, f, 5, 0);
-            make_frame(f, start, 1);
-            const uint8_t step = (uint8_t)((start - last) & 0x0Fu);
-            int a = e2e_rx_check(&rx, f, 5, 1);
-            make_frame(f, (uint8_t)((start + 1u) % 16u), 1);
-            int b = e2e_rx_check(&rx, f, 5, 2);
-            TEST_ASSERT_TRUE(b >= 0);
-            TEST_ASSERT_EQUAL(step >= 1u && step <= CFG.max_delta, a >= 0);
+    static const uint32_t gap[] = {CFG.resync_ms, 1u};
+    for (size_t g = 0; g < sizeof gap / sizeof gap[0]; g++) {
+        for (uint8_t last = 0; last < 16; last++) {
+            for (uint8_t start = 0; start < 16; start++) {
+                e2e_rx_t rx;
+                (void)e2e_rx_init(&rx, &CFG);
+                uint8_t f[5];
+                make_frame(f, last, 0);
+                (void)e2e_rx_check(&rx, f, 5, 0);
+                const uint8_t step = (uint8_t)((start - last) & 0x0Fu);
+                const uint8_t back = (uint8_t)((last - start) & 0x0Fu);
+                const bool in_window = step >= 1u && step <= CFG.max_delta;
+                make_frame(f, start, 1);
+                const int a = e2e_rx_check(&rx, f, 5, gap[g]);
+                make_frame(f, (uint8_t)((start + 1u) % 16u), 1);
+                const int b = e2e_rx_check(&rx, f, 5, gap[g]);
+                TEST_ASSERT_EQUAL(in_window, a >= 0);
+                const bool refused = gap[g] < CFG.resync_ms && back >= 1u && back <= E2E_BEHIND_MAX;
+                TEST_ASSERT_EQUAL(!refused, b >= 0);
+            }
         }
     }
 }

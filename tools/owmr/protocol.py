@@ -172,6 +172,7 @@ COUNTER_MOD = 16
 MAX_DELTA = GEN["e2e_max_delta"]
 RESYNC_S = GEN["e2e_resync_ms"] / 1000.0
 SYNC_COUNTER = GEN["e2e_sync_counter"]
+BEHIND_MAX = 7  # a counter 0..7 steps before the window's is behind it (e2e.h E2E_BEHIND_MAX)
 E2E_SIGNALS = ("counter", "crc")
 
 
@@ -396,7 +397,7 @@ class E2ERx:
         self.synced = False
         self.last_counter = 0
         self.last_time = 0.0
-        self.candidate = None  # (latest counter, frames that followed on, latest time)
+        self.candidate = None  # (latest counter, frames that followed on, latest time, began behind)
         self.counts = {k: 0 for k in (OK, OK_LOST, OK_INITIAL) + REJECTED}
         self.lost = 0
         self.resyncs = 0
@@ -438,16 +439,19 @@ class E2ERx:
         fresh = self.candidate is not None and (not self.resync_s or now - self.candidate[2] <= self.resync_s)
         step = (counter - self.candidate[0]) % COUNTER_MOD if fresh else None
         if fresh and 1 <= step <= self.max_delta:
-            followed = self.candidate[1] + 1
-            if followed >= self.sync_counter:
+            followed, behind = min(self.candidate[1] + 1, self.sync_counter), self.candidate[3]
+            # A candidate that began behind the window looks like late or replayed frames:
+            # adopted only once the window has been quiet for resync_s (never with 0).
+            quiet = bool(self.resync_s) and now - self.last_time >= self.resync_s
+            if followed >= self.sync_counter and (not behind or quiet):
                 self._accept(counter, now)
                 self.resyncs += 1
                 return OK_INITIAL
-            self.candidate = (counter, followed, now)
-            return "jump"
+            self.candidate = (counter, followed, now, behind)
+            return "repeated" if delta == 0 else "jump"
         if delta == 0 or step == 0:
             return "repeated"
-        self.candidate = (counter, 0, now)
+        self.candidate = (counter, 0, now, (self.last_counter - counter) % COUNTER_MOD <= BEHIND_MAX)
         return "jump"
 
 
