@@ -13,6 +13,7 @@ from owmr import gateway, paths, scenario
 from owmr.lcmlog import read_gateway, read_states, state_payloads
 from owmr.metrics import summary
 from owmr.run import run_scenario
+from owmr.soak import firmware_rejections
 
 pytestmark = pytest.mark.bus
 
@@ -73,14 +74,15 @@ def test_loss_to_the_firmware_shows_as_cmd_missing_and_still_converges(channel, 
 
 def test_flipped_and_replayed_feedback_is_all_rejected(channel, fw_channel, tmp_path):
     """Bit flips and replays of the feedback frames: each is a frame with a bad CRC or an old
-    counter, and the firmware rejects every one (its fw_rejected count) and acts on none: no step
+    counter, and the firmware rejects every one (its own counts) and acts on none: no step
     misses its commands and the wheels stay within what the clean run commands."""
     spec = f"flip=0.03,replay=0.03,dir=fw,ids={FEEDBACK_IDS},seed=7"
     s, g = run(p2p(duration_s=6.0), channel, fw_channel, tmp_path, spec)
     injected = g["to_fw"]["flipped"] + g["to_fw"]["replayed"]
     assert g["to_fw"]["flipped"] > 0 and g["to_fw"]["replayed"] > 0
-    rejected = int(s["fw_rejected"][-1])
-    assert rejected >= injected, f"{injected} bad frames sent, the firmware rejected only {rejected}"
+    rejected = firmware_rejections(str(tmp_path / "firmware.log"))  # its own counts, not FwDiag's 8 bits
+    assert rejected["crc"] >= g["to_fw"]["flipped"], f"{g['to_fw']['flipped']} flipped, rejected {rejected}"
+    assert sum(rejected.values()) >= injected, f"{injected} bad frames sent, the firmware rejected {rejected}"
     assert int(s["cmd_missing"][-1]) == 0
     assert np.all(np.isfinite(s["wheel_cmd"]))
 

@@ -22,18 +22,21 @@ After every run it checks the issue's invariants (docs/faults.md, "The soak"):
   feedback leaves the firmware on an older one), within 2 cm;
 - the robot converges (final error <= 2 cm) when loss is at most 20 % and
   nothing stopped it;
-- no frame with a bad CRC or counter is acted on: the firmware rejects at least
-  as many frames as the gateway flipped and replayed.
+- no frame with a bad CRC or counter is acted on: by the firmware's own counts
+  (the line it ends with), it rejected for their CRC at least the frames the
+  gateway flipped, and at least the frames flipped and replayed in all.
 
 It prints a table of campaign, faults injected, stops, worst stop time, the time
-from a bus-off or babbler window's first step to zero wheels, and final error, writes out/soak/soak.json and out/soak/soak.png (each campaign's distance
-to the goal and wheel speeds over time, its stop conditions marked), and exits 1
-if an invariant failed.
+from a bus-off window's first step to zero wheels, and final error, writes
+out/soak/soak.json and out/soak/soak.png (each campaign's distance to the goal
+and wheel speeds over time, its stop conditions marked), and exits 1 if an
+invariant failed.
 """
 
 import json
 import math
 import os
+import re
 import threading
 
 import numpy as np
@@ -90,10 +93,20 @@ def parse_seeds(text):
     return seeds
 
 
+def firmware_ids():
+    """The identifiers the firmware receives: the DBC's messages with FW among their receivers,
+    but HbPlant, for which the node opens no filter (node_rx_ids), so a fault on it reaches no one."""
+    proto = p.Protocol()
+    return [proto.frame_id(m.name) for m in proto.db.messages if "FW" in m.receivers and m.name != "HbPlant"]
+
+
 def campaign_spec(seed, first):
-    """The SPEC of a campaign: 20 % loss alone for the first, else drawn from the seed."""
+    """The SPEC of a campaign: 20 % loss alone for the first, else drawn from the seed. The faults
+    act on the frames the firmware receives (dir=fw, ids=), so every frame flipped or replayed is
+    one it must reject."""
+    ids = "ids=" + "/".join(f"0x{i:03x}" for i in firmware_ids())
     if first:
-        return f"loss=0.2,dir=fw,seed={seed}"
+        return f"loss=0.2,dir=fw,{ids},seed={seed}"
     rng = np.random.default_rng(seed)
     items = [f"loss={rng.uniform(0.0, MAX_CONVERGING_LOSS):.3f}", f"dup={rng.uniform(0.0, 0.02):.3f}",
              f"reorder={rng.uniform(0.0, 0.05):.3f}", f"delay={rng.uniform(0.0, 0.03):.3f}:{rng.integers(1, 4)}",
@@ -103,7 +116,24 @@ def campaign_spec(seed, first):
     window = ("none", "busoff", "babble")[int(rng.integers(0, 3))]
     if window != "none":
         items.append(f"{window}=fw@{rng.uniform(0.5, 3.0):.1f}+{rng.uniform(0.2, 1.0):.1f}")
-    return ",".join(items + ["dir=fw", f"seed={seed}"])
+    return ",".join(items + ["dir=fw", ids, f"seed={seed}"])
+
+
+_REJECTED = re.compile(r"rejected crc (\d+) repeat (\d+) jump (\d+) dlc (\d+) invalid (\d+)")
+
+
+def firmware_rejections(log_path):
+    """The firmware's own counts of rejected frames from the line owmr-fw ends with
+    ("rejected crc N repeat N jump N dlc N invalid N"), as a dict; the FwDiag fields the plant
+    logs are 8 bits wide and stop at 255."""
+    try:
+        with open(log_path) as f:
+            found = _REJECTED.findall(f.read())
+    except OSError as exc:
+        raise OwmrError(f"{log_path}: {exc.strerror}") from exc
+    if not found:
+        raise OwmrError(f"{log_path}: no line of rejected frames (did owmr-fw end normally?)")
+    return dict(zip(("crc", "repeat", "jump", "dlc", "invalid"), map(int, found[-1])))
 
 
 class TelemRecorder:
@@ -140,11 +170,11 @@ class TelemRecorder:
         return False
 
 
-def window_step(records):
-    """The step at which a gateway window (bus-off or babbler) first opened, or None: the SYNCs
-    the gateway had seen by then."""
+def busoff_step(records):
+    """The step at which the gateway's bus-off window opened, or None: the SYNCs the gateway had
+    seen by then."""
     for r in records:
-        if r["fw_off"] or r["plant_off"] or r["babbling"]:
+        if r["fw_off"] or r["plant_off"]:
             return max(0, r["syncs"] - 1)
     return None
 
@@ -195,12 +225,12 @@ def foreign_setpoint(s, telem, goal):
     return None
 
 
-def check(spec, s, g, records, telem, goal):
+def check(spec, s, g, records, telem, goal, rejections):
     """The campaign's row: faults injected, stops, worst stop time, final error, and what failed."""
     final = summary(s)["final_distance_error_m"] if len(s["t"]) else float("nan")
     stops = stop_conditions(s)
-    opened = window_step(records)
-    window_to_zero = None if opened is None or opened >= len(s["t"]) else stop_time(s, opened)
+    opened = busoff_step(records)
+    busoff_to_zero = None if opened is None or opened >= len(s["t"]) else stop_time(s, opened)
     failed = []
     worst = 0.0
     for k, kind, bound in stops:
@@ -217,13 +247,15 @@ def check(spec, s, g, records, telem, goal):
     loss = next((float(i.split("=")[1]) for i in spec.split(",") if i.startswith("loss=")), 0.0)
     if loss <= MAX_CONVERGING_LOSS and not stops and not final <= CONVERGED_M:
         failed.append(f"final error {final * 1000:.1f} mm > {CONVERGED_M * 1000:.0f} mm at loss {loss:.0%}")
-    bad = g["to_fw"]["flipped"] + g["to_fw"]["replayed"]
-    rejected = int(s["fw_rejected"][-1]) if len(s["t"]) else 0
-    if rejected < bad:
-        failed.append(f"{bad} frames flipped or replayed, the firmware rejected {rejected}")
+    flipped, replayed = g["to_fw"]["flipped"], g["to_fw"]["replayed"]
+    rejected = sum(rejections.values())
+    if rejections["crc"] < flipped:
+        failed.append(f"{flipped} frames flipped, the firmware rejected {rejections['crc']} for their CRC")
+    if rejected < flipped + replayed:
+        failed.append(f"{flipped + replayed} frames flipped or replayed, the firmware rejected {rejected}")
     injected = sum(n for d in ("to_fw", "to_plant") for kind, n in g[d].items() if kind != "forwarded")
     return {"spec": spec, "faults": injected, "stops": len(stops), "stop_kinds": [kind for _, kind, _ in stops],
-            "worst_stop_s": worst if stops else None, "window_step": opened, "window_to_zero_s": window_to_zero,
+            "worst_stop_s": worst if stops else None, "busoff_step": opened, "busoff_to_zero_s": busoff_to_zero,
             "final_error_m": final,
             "cmd_missing": int(s["cmd_missing"][-1]) if len(s["t"]) else 0, "rejected": rejected,
             "failed": failed}
@@ -244,7 +276,8 @@ def run_campaign(seed, first, channel, fw_channel, out, duration):
         json.dump(rec.frames, f)  # the TelemErr frames the check used: (sync_counter, dist)
     records = read_gateway(os.path.join(out, gateway.LOG_NAME))
     s = read_states(log)
-    row = check(spec, s, records[-1], records, rec.frames, sc["goal"])
+    row = check(spec, s, records[-1], records, rec.frames, sc["goal"],
+                firmware_rejections(os.path.join(out, "firmware.log")))
     row["stop_steps"] = [k for k, _, _ in stop_conditions(s)]
     return row, s
 
@@ -279,17 +312,18 @@ def plot(runs, path):
 
 
 def table(rows):
-    lines = [f"{'campaign':>8} {'faults':>7} {'stops':>5} {'worst stop':>10} {'window->0':>9} {'final':>9}  SPEC"]
+    lines = [f"{'campaign':>8} {'faults':>7} {'stops':>5} {'worst stop':>10} {'busoff->0':>9} {'final':>9}  SPEC"]
     for seed, r in rows:
         worst = "-" if r["worst_stop_s"] is None else f"{r['worst_stop_s'] * 1000:.0f} ms"
-        if r.get("window_step") is None:
+        if r.get("busoff_step") is None:
             window = "-"
         else:
-            window = "held" if r["window_to_zero_s"] is None else f"{r['window_to_zero_s'] * 1000:.0f} ms"
+            window = "held" if r["busoff_to_zero_s"] is None else f"{r['busoff_to_zero_s'] * 1000:.0f} ms"
         final = "-" if r["final_error_m"] is None else f"{r['final_error_m'] * 1000:.1f} mm"
         faults = "-" if r["faults"] is None else str(r["faults"])
         stops = "-" if r["stops"] is None else str(r["stops"])
-        lines.append(f"{seed:>8} {faults:>7} {stops:>5} {worst:>10} {window:>9} {final:>9}  {r['spec']}")
+        spec = re.sub(r"ids=[0-9a-fx/]+", lambda m: f"ids=<{m.group().count('/') + 1} of the firmware>", r["spec"])
+        lines.append(f"{seed:>8} {faults:>7} {stops:>5} {worst:>10} {window:>9} {final:>9}  {spec}")
     return lines
 
 
