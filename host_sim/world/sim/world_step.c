@@ -77,7 +77,9 @@ proto_rx_kind_t ws_rx(ws_t *r, int bus, const proto_frame_t *f, uint32_t now_ms,
         rb->have |= 1u << *wheel;
         rb->cmd[*wheel] = rb->proto.bus.wheel_cmd[*wheel];
         rb->cmd_step[*wheel] = r->k;
-    } else if (kind == PROTO_RX_FW_STATUS && (rb->have & 0xFu) == 0xFu) {
+    } else if (kind == PROTO_RX_FW_STATUS && (r->all & 0x10u) != 0u && (rb->have & 0xFu) == 0xFu) {
+        /* only a step that waits for FwStatus (--wait-status) counts it: without it
+         * the bit would make `have` pass `all` and the step never end */
         rb->have |= 0x10u;
     } else if (kind == PROTO_RX_CMD_ACK) {
         /* The step it acknowledges is the one in the window whose SYNC counter
