@@ -23,8 +23,9 @@ tuned (docs/controller.md "Fair comparison"):
 3. **Robustness.** The tuned gains on ROBUST_TASKS x ``--robust-seeds``
    under a wheel radius 5 % smaller and larger than the firmware's nominal
    0.05 m, motor lag x2 and localisation noise 0, 3, 6 and 10 %. 20 % frame
-   loss needs a fault gateway between the nodes, which the project does not
-   have: that condition is listed in ``not_run`` with the reason.
+   loss needs the fault gateway between two buses (``owmr run --inject``),
+   which a SIL run has no place for: that condition is listed in ``not_run``
+   with the reason (``owmr soak`` runs it on the bus, docs/faults.md).
 
 Every run is a SIL run (owmr.sweep.run, the same bytes as the bus). The
 gains reach the firmware as ConfigCmd frames (scenario key ``gains:``), the
@@ -98,8 +99,9 @@ CONDITIONS = {
     "noise 10 %": {"localisation_noise": 0.10},
 }
 NOT_RUN = [{"condition": "frame loss 20 %",
-            "reason": "needs a fault gateway that drops frames between the nodes; the project has none "
-                      "yet, and the SIL's in-memory bus delivers every frame"}]
+            "reason": "needs the fault gateway between two CAN buses (owmr run --inject, docs/faults.md); "
+                      "these are SIL runs, whose in-memory bus delivers every frame. owmr soak's first "
+                      "campaign is the point-to-point task under 20 % loss on the bus"}]
 
 # The tuned gains: ConfigParam name -> (lower, upper bound); the start is the firmware's default.
 PARAMS = {
