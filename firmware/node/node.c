@@ -43,6 +43,7 @@ static slot_desc_t rx_desc(node_rx_slot_t slot, uint8_t node)
         [NODE_RX_POSE_POS] = RX_SLOT(OWMR_POSE_FB_POS, node),
         [NODE_RX_POSE_HEAD] = RX_SLOT(OWMR_POSE_FB_HEAD, node),
         [NODE_RX_HB_CMD] = RX_SLOT(OWMR_HB_CMD, node),
+        [NODE_RX_NMT_ALL] = RX_FIXED(OWMR_NMT),
     };
     return d[slot];
 }
@@ -964,6 +965,26 @@ static int slot_of(const node_t *n, uint16_t id)
     return -1;
 }
 
+/* The receiver of an NMT frame. Every robot's commander sends on 0x000 with its own
+ * counter, so the frames of one identifier interleave several sequences: a frame with a
+ * valid CRC addressed to another node is ignored (-1) before its counter is looked at,
+ * a broadcast (node id 0) goes to its own receiver, and this node's receiver sees only
+ * its commander's sequence. A frame with a bad DLC or CRC is checked (and counted) on
+ * the addressed receiver, whose window a rejected frame does not move. */
+static int nmt_slot(const node_t *n, const uint8_t *data, uint8_t dlc)
+{
+    struct owmr_nmt_t m;
+    if (dlc != OWMR_NMT_LENGTH ||
+        data[dlc - 1u] != e2e_frame_crc(n->rx[NODE_RX_NMT].cfg.data_id, data, dlc) ||
+        owmr_nmt_unpack(&m, data, OWMR_NMT_LENGTH) != 0) {
+        return (int)NODE_RX_NMT;
+    }
+    if (m.node_id == 0u) {
+        return (int)NODE_RX_NMT_ALL;
+    }
+    return m.node_id == n->cfg.node_id ? (int)NODE_RX_NMT : -1;
+}
+
 void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t now_ms)
 {
     if (n == NULL) {
@@ -978,6 +999,9 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         return;
     }
     int slot = slot_of(n, id);
+    if (slot == (int)NODE_RX_NMT) {
+        slot = nmt_slot(n, data, dlc);
+    }
     if (slot < 0) {
         return;
     }
@@ -991,6 +1015,7 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
     }
     switch ((node_rx_slot_t)slot) {
     case NODE_RX_NMT:
+    case NODE_RX_NMT_ALL:
         handle_nmt(n, data, now_ms);
         break;
     case NODE_RX_CONFIG:
@@ -1237,7 +1262,9 @@ uint8_t node_rx_ids(const node_t *n, uint16_t *ids, uint8_t max)
         ids[k++] = OWMR_SYNC_ID;
     }
     for (int i = 0; i < (int)NODE_RX_COUNT && k < max; i++) {
-        ids[k++] = n->rx_id[i];
+        if (i != (int)NODE_RX_NMT_ALL) {
+            ids[k++] = n->rx_id[i];
+        }
     }
     return k;
 }

@@ -161,8 +161,12 @@ typedef enum {
     NODE_RX_POSE_POS,
     NODE_RX_POSE_HEAD,
     NODE_RX_HB_CMD,
+    NODE_RX_NMT_ALL, /**< Broadcast NMT (node id 0): 0x000 like NODE_RX_NMT, its own window. */
     NODE_RX_COUNT
 } node_rx_slot_t;
+
+/** Identifiers received besides Sync: the two NMT receivers share 0x000. */
+#define NODE_RX_ID_COUNT ((uint8_t)NODE_RX_COUNT - 1u)
 
 /** Transmit slots, one E2E sender each. */
 typedef enum {

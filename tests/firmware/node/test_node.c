@@ -1521,7 +1521,7 @@ static void test_realtime_sync_counter_overruns_and_errors(void)
     /* Every received identifier follows the node id, the consumed heartbeat too. */
     uint16_t ids[32];
     uint8_t k = node_rx_ids(&n, ids, 32);
-    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1, k);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_ID_COUNT + 1, k);
     int seen = 0;
     for (int i = 0; i < k; i++) {
         seen += ids[i] == OWMR_HB_CMD_ID(5);
@@ -1802,15 +1802,15 @@ static void test_rx_ids(void)
     node_config_t c;
     node_default_config(&c);
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
-    uint16_t ids[NODE_RX_COUNT + 4];
+    uint16_t ids[NODE_RX_ID_COUNT + 4];
     memset(ids, 0, sizeof ids);
-    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u,
-                            node_rx_ids(&n, ids, (uint8_t)(NODE_RX_COUNT + 4u)));
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_ID_COUNT + 1u,
+                            node_rx_ids(&n, ids, (uint8_t)(NODE_RX_ID_COUNT + 4u)));
     TEST_ASSERT_EQUAL_HEX16(OWMR_SYNC_ID, ids[0]);
-    for (unsigned i = 0; i < NODE_RX_COUNT; i++) {
+    for (unsigned i = 0; i < NODE_RX_ID_COUNT; i++) {
         TEST_ASSERT_EQUAL_HEX16(n.rx_id[i], ids[i + 1u]);
     }
-    TEST_ASSERT_EQUAL_HEX16(0, ids[NODE_RX_COUNT + 1u]);
+    TEST_ASSERT_EQUAL_HEX16(0, ids[NODE_RX_ID_COUNT + 1u]);
     TEST_ASSERT_EQUAL_UINT8(1, node_rx_ids(&n, ids, 1));
     TEST_ASSERT_EQUAL_UINT8(0, node_rx_ids(&n, ids, 0));
     TEST_ASSERT_EQUAL_UINT8(0, node_rx_ids(NULL, ids, 8));
@@ -2379,13 +2379,13 @@ static void test_reset_communication_keeps_ids_and_dlc_checked_first(void)
     peer_t p;
     peer_init(&p);
     TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
-    uint16_t before[NODE_RX_COUNT + 1];
-    uint16_t after[NODE_RX_COUNT + 1];
-    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u, node_rx_ids(&n, before, NODE_RX_COUNT + 1u));
+    uint16_t before[NODE_RX_ID_COUNT + 1];
+    uint16_t after[NODE_RX_ID_COUNT + 1];
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_ID_COUNT + 1u, node_rx_ids(&n, before, NODE_RX_ID_COUNT + 1u));
     const node_t copy = n;
     send_nmt(&n, &p, OWMR_NMT_COMMAND_RESET_COMMUNICATION_CHOICE, 0, 1);
-    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1u, node_rx_ids(&n, after, NODE_RX_COUNT + 1u));
-    TEST_ASSERT_EQUAL_HEX16_ARRAY(before, after, NODE_RX_COUNT + 1u);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_ID_COUNT + 1u, node_rx_ids(&n, after, NODE_RX_ID_COUNT + 1u));
+    TEST_ASSERT_EQUAL_HEX16_ARRAY(before, after, NODE_RX_ID_COUNT + 1u);
     TEST_ASSERT_EQUAL_HEX16_ARRAY(copy.tx_id, n.tx_id, NODE_TX_COUNT);
     for (unsigned i = 0; i < NODE_TX_COUNT; i++) {
         TEST_ASSERT_EQUAL_HEX16(copy.tx[i].data_id, n.tx[i].data_id);
@@ -2982,6 +2982,124 @@ static void test_frames_of_robot_1_are_ignored_by_node_15(void)
 
 /* NMT addressed to another node (robot 2, robot 1's commander, the plant) changes nothing in
  * node 1, not even a reset; NMT to node id 0 reaches it. */
+/* Two robots on one bus: each commander addresses its own robot on 0x000 with its
+ * own NMT counter, and both firmwares see every frame. The sequences interleave
+ * (commander 2's counter runs 5 ahead), yet every command reaches its node, with
+ * no rejection and no lost frame on either. */
+static void test_nmt_two_commanders_interleaved_both_accepted(void)
+{
+    static node_t n1, n2;
+    node_config_t c1, c2;
+    node_default_config(&c1);
+    node_default_config(&c2);
+    c2.node_id = 2;
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n1, &c1, 0));
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n2, &c2, 0));
+    peer_t p1, p2;
+    peer_init_node(&p1, N1);
+    peer_init_node(&p2, 2);
+    p2.nmt.counter = 5;
+    const uint8_t cmds[] = {OWMR_NMT_COMMAND_START_CHOICE, OWMR_NMT_COMMAND_STOP_CHOICE,
+                            OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE,
+                            OWMR_NMT_COMMAND_START_CHOICE};
+    const node_state_t want[] = {NODE_OPERATIONAL, NODE_STOPPED, NODE_PRE_OPERATIONAL,
+                                 NODE_OPERATIONAL};
+    tap = &n2;
+    for (unsigned i = 0; i < sizeof cmds; i++) {
+        send_nmt(&n1, &p1, cmds[i], N1, 10u * i);
+        TEST_ASSERT_EQUAL_INT(want[i], n1.state);
+        send_nmt(&n1, &p2, cmds[i], 2, 10u * i + 5u);
+        TEST_ASSERT_EQUAL_INT(want[i], n2.state);
+    }
+    tap = NULL;
+    const node_t *both[] = {&n1, &n2};
+    for (unsigned k = 0; k < 2u; k++) {
+        for (int r = 0; r < (int)NODE_REJ_COUNT; r++) {
+            TEST_ASSERT_EQUAL_UINT32(0, both[k]->rej[r]);
+        }
+        TEST_ASSERT_EQUAL_UINT32(0, both[k]->lost_frames);
+        TEST_ASSERT_EQUAL_UINT32(sizeof cmds, both[k]->rx[NODE_RX_NMT].n_ok);
+        TEST_ASSERT_EQUAL_UINT32(0, both[k]->rx[NODE_RX_NMT_ALL].n_ok);
+    }
+}
+
+/* A CRC-valid NMT frame for another node is ignored before the counter check: neither
+ * NMT receiver moves, so this node's commander's next frame follows on (E2E_OK, no
+ * frame lost). A corrupted frame is counted as a CRC rejection, window unmoved. */
+static void test_nmt_for_another_node_leaves_the_window(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_t own, other;
+    peer_init_node(&own, N1);
+    peer_init_node(&other, 2);
+    other.nmt.counter = 9;
+    send_nmt(&n, &own, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+    const e2e_rx_t addressed = n.rx[NODE_RX_NMT];
+    const e2e_rx_t broadcast = n.rx[NODE_RX_NMT_ALL];
+    for (uint32_t i = 0; i < 6u; i++) {
+        send_nmt(&n, &other, OWMR_NMT_COMMAND_START_CHOICE, 2, 1u + i);
+    }
+    TEST_ASSERT_EQUAL_MEMORY(&addressed, &n.rx[NODE_RX_NMT], sizeof addressed);
+    TEST_ASSERT_EQUAL_MEMORY(&broadcast, &n.rx[NODE_RX_NMT_ALL], sizeof broadcast);
+    TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+    struct owmr_nmt_t m = {.command = OWMR_NMT_COMMAND_START_CHOICE, .node_id = 2};
+    uint8_t b[8];
+    (void)owmr_nmt_pack(b, &m, sizeof b);
+    (void)e2e_tx_protect(&other.nmt, b);
+    b[OWMR_NMT_LENGTH - 1u] ^= 0x5Au;
+    node_rx(&n, OWMR_NMT_ID, OWMR_NMT_LENGTH, b, 8);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_CRC]);
+    TEST_ASSERT_EQUAL_UINT8(addressed.last_counter, n.rx[NODE_RX_NMT].last_counter);
+    TEST_ASSERT_FALSE(n.rx[NODE_RX_NMT].cand);
+    send_nmt(&n, &own, OWMR_NMT_COMMAND_START_CHOICE, N1, 9);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT32(addressed.n_ok + 1u, n.rx[NODE_RX_NMT].n_ok);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rx[NODE_RX_NMT].n_lost);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rej[NODE_REJ_JUMP] + n.rej[NODE_REJ_REPEAT]);
+}
+
+/* Broadcast NMT (node id 0) has its own receiver: its sender's counter and this
+ * commander's addressed one interleave without disturbing each other, and a replayed
+ * broadcast is a repeat on the broadcast receiver only. */
+static void test_nmt_broadcast_has_its_own_receiver(void)
+{
+    node_t n;
+    node_config_t c;
+    node_default_config(&c);
+    TEST_ASSERT_EQUAL_INT(FW_OK, node_init(&n, &c, 0));
+    peer_t own, bcast;
+    peer_init_node(&own, N1);
+    peer_init_node(&bcast, N1);
+    bcast.nmt.counter = 11;
+    send_nmt(&n, &own, OWMR_NMT_COMMAND_START_CHOICE, N1, 0);
+    send_nmt(&n, &bcast, OWMR_NMT_COMMAND_STOP_CHOICE, 0, 1);
+    TEST_ASSERT_EQUAL_INT(NODE_STOPPED, n.state);
+    send_nmt(&n, &own, OWMR_NMT_COMMAND_START_CHOICE, N1, 2);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+    send_nmt(&n, &bcast, OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE, 0, 3);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rx[NODE_RX_NMT].n_ok);
+    TEST_ASSERT_EQUAL_UINT32(2, n.rx[NODE_RX_NMT_ALL].n_ok);
+    TEST_ASSERT_EQUAL_UINT8(1, n.rx[NODE_RX_NMT].last_counter);
+    TEST_ASSERT_EQUAL_UINT8(12, n.rx[NODE_RX_NMT_ALL].last_counter);
+    for (int r = 0; r < (int)NODE_REJ_COUNT; r++) {
+        TEST_ASSERT_EQUAL_UINT32(0, n.rej[r]);
+    }
+    /* The last broadcast again, as a replay: refused on its own receiver. */
+    bcast.nmt.counter = 12;
+    send_nmt(&n, &bcast, OWMR_NMT_COMMAND_START_CHOICE, 0, 4);
+    TEST_ASSERT_EQUAL_INT(NODE_PRE_OPERATIONAL, n.state);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_REPEAT]);
+    TEST_ASSERT_EQUAL_UINT32(1, n.rx[NODE_RX_NMT_ALL].n_repeated);
+    TEST_ASSERT_EQUAL_UINT32(0, n.rx[NODE_RX_NMT].n_repeated);
+    send_nmt(&n, &own, OWMR_NMT_COMMAND_START_CHOICE, N1, 5);
+    TEST_ASSERT_EQUAL_INT(NODE_OPERATIONAL, n.state);
+}
+
 static void test_nmt_for_other_nodes_is_ignored_and_broadcast_reaches_node_1(void)
 {
     node_t n;
@@ -3083,7 +3201,7 @@ static void test_robot_share_frames_are_never_commands(void)
 
     uint16_t ids[32];
     const uint8_t k = node_rx_ids(&n, ids, 32);
-    TEST_ASSERT_EQUAL_UINT8(NODE_RX_COUNT + 1, k);
+    TEST_ASSERT_EQUAL_UINT8(NODE_RX_ID_COUNT + 1, k);
     for (int i = 0; i < k; i++) {
         const uint16_t fc = OWMR_FRAME_FC(ids[i]);
         TEST_ASSERT_TRUE(fc != OWMR_ROBOT_SHARE_POSE_FC && fc != OWMR_ROBOT_SHARE_VEL_FC &&
@@ -3567,7 +3685,7 @@ static void test_dlc_9_to_15_rejected(void)
     peer_t p;
     memset(&n, 0, sizeof n);
     start_driving(&n, &p, cfg_lockstep());
-    uint16_t ids[NODE_RX_COUNT + 1];
+    uint16_t ids[NODE_RX_ID_COUNT + 1];
     const uint8_t m = node_rx_ids(&n, ids, (uint8_t)(sizeof ids / sizeof ids[0]));
     uint8_t b[16];
     memset(b, 0, sizeof b);
@@ -3657,6 +3775,9 @@ int main(void)
     RUN_TEST(test_frames_of_robot_1_are_ignored_by_node_2);
     RUN_TEST(test_frames_of_robot_1_are_ignored_by_node_15);
     RUN_TEST(test_nmt_for_other_nodes_is_ignored_and_broadcast_reaches_node_1);
+    RUN_TEST(test_nmt_two_commanders_interleaved_both_accepted);
+    RUN_TEST(test_nmt_for_another_node_leaves_the_window);
+    RUN_TEST(test_nmt_broadcast_has_its_own_receiver);
     RUN_TEST(test_robot_share_frames_are_never_commands);
     RUN_TEST(test_options_defaults_are_owmr_fw_defaults);
     RUN_TEST(test_options_fb_timeout_rounds_up_to_periods);
