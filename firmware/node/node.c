@@ -790,6 +790,16 @@ static void handle_mode(node_t *n, const uint8_t *data, e2e_status_t st)
     }
 }
 
+/* No wheel commanded and no controlled stop under way. */
+static bool wheels_at_rest(const node_t *n)
+{
+    bool rest = !n->stopping;
+    for (int i = 0; i < KIN_NUM_WHEELS; i++) {
+        rest = rest && n->wheels[i] == 0;
+    }
+    return rest;
+}
+
 static void handle_config(node_t *n, const uint8_t *data)
 {
     struct owmr_config_cmd_t m;
@@ -797,8 +807,10 @@ static void handle_config(node_t *n, const uint8_t *data)
         reject(n, NODE_REJ_INVALID);
         return;
     }
-    /* Parameters change only while the node cannot drive. */
-    if (n->state != NODE_PRE_OPERATIONAL && n->state != NODE_STOPPED) {
+    /* Parameters change only while the node cannot drive and its wheels are at rest: the
+     * ramp to zero after a stop runs on the old limits, and a lowered wheel_max must not
+     * find wheels still turning faster than it allows. */
+    if ((n->state != NODE_PRE_OPERATIONAL && n->state != NODE_STOPPED) || !wheels_at_rest(n)) {
         reject(n, NODE_REJ_INVALID);
         return;
     }

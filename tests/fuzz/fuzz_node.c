@@ -19,16 +19,15 @@
  *
  * After every record, node_poll() runs and the outbox is drained. Invariants
  * (docs/firmware-node.md): the state is one of PRE-OPERATIONAL, OPERATIONAL,
- * STOPPED, FAULT, E-STOP; every wheel command |w| <= the largest wheel_max
- * configured so far (a ConfigCmd that lowers it during a controlled stop
- * leaves the ramp above the new value until it ends); wheels 0 in FAULT and
- * E-STOP; the controller run by a step only in OPERATIONAL; the outbox within
- * NODE_OUTBOX_LEN and every frame sent a classic frame (11-bit identifier,
- * DLC <= 8); and the safety paths' transitions: a setpoint latched only in
- * OPERATIONAL and never kept across a state change, FAULT and E-STOP left
- * only by a ModeCmd reset to PRE-OPERATIONAL, bus-off and error passive
- * latching FAULT, a ConfigCmd applied only in PRE-OPERATIONAL or STOPPED. A
- * violation aborts, which libFuzzer reports as a crash with its input. */
+ * STOPPED, FAULT, E-STOP; every wheel command |w| <= the current wheel_max
+ * (a ConfigCmd is refused while the wheels turn, so a lowered limit never
+ * finds the ramp to zero above it); wheels 0 in FAULT and E-STOP; the controller run by a step only
+ * in OPERATIONAL; the outbox within NODE_OUTBOX_LEN and every frame sent a classic frame (11-bit
+ * identifier, DLC <= 8); and the safety paths' transitions: a setpoint latched only in OPERATIONAL
+ * and never kept across a state change, FAULT and E-STOP left only by a ModeCmd reset to
+ * PRE-OPERATIONAL, bus-off and error passive latching FAULT, a ConfigCmd applied only in
+ * PRE-OPERATIONAL or STOPPED with the wheels at rest. A violation aborts, which libFuzzer reports
+ * as a crash with its input. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,7 +46,6 @@ typedef struct {
     uint8_t n_ids;
     e2e_tx_t sender[NODE_RX_COUNT]; /* the genuine sender of each receive slot */
     uint8_t sync_counter;
-    fx_t wheel_max; /* the largest wheel_max configured so far (boot or ConfigCmd) */
 } rig_t;
 
 static void violated(const rig_t *r, const char *what, long value)
@@ -70,10 +68,7 @@ static void check_invariants(rig_t *r, uint32_t steps_before)
     default:
         violated(r, "illegal node state", (long)n->state);
     }
-    if (n->cfg.motion.wheel_max > r->wheel_max) {
-        r->wheel_max = n->cfg.motion.wheel_max;
-    }
-    const fx_t max = r->wheel_max;
+    const fx_t max = n->cfg.motion.wheel_max;
     for (int i = 0; i < (int)KIN_NUM_WHEELS; i++) {
         if (n->wheels[i] > max || n->wheels[i] < -max) {
             violated(r, "wheel command beyond wheel_max", (long)n->wheels[i]);
@@ -106,7 +101,7 @@ static bool latched(node_state_t s)
  * from the state before a record: `rx_id` the identifier it delivered (-1:
  * none), `canerr` the CAN error flags it reported (0: none). */
 static void check_transition(rig_t *r, node_state_t was, const motion_params_t *was_motion,
-                             int rx_id, uint8_t canerr)
+                             bool was_turning, int rx_id, uint8_t canerr)
 {
     const node_t *n = &r->node;
     if (n->sp_valid && n->state != NODE_OPERATIONAL) {
@@ -126,6 +121,10 @@ static void check_transition(rig_t *r, node_state_t was, const motion_params_t *
     if (rx_id == (int)n->rx_id[NODE_RX_CONFIG] && was != NODE_PRE_OPERATIONAL &&
         was != NODE_STOPPED && memcmp(&n->cfg.motion, was_motion, sizeof *was_motion) != 0) {
         violated(r, "ConfigCmd applied outside PRE-OPERATIONAL/STOPPED", (long)was);
+    }
+    if (rx_id == (int)n->rx_id[NODE_RX_CONFIG] && was_turning &&
+        memcmp(&n->cfg.motion, was_motion, sizeof *was_motion) != 0) {
+        violated(r, "ConfigCmd applied while the wheels turn", (long)was);
     }
 }
 
@@ -149,11 +148,22 @@ static void rig_init(rig_t *r, const char *name, bool lockstep, uint8_t options)
     check_invariants(r, r->node.steps);
 }
 
+/* Wheels commanded, or a controlled stop under way. */
+static bool turning(const node_t *n)
+{
+    bool any = n->stopping;
+    for (int i = 0; i < (int)KIN_NUM_WHEELS; i++) {
+        any = any || n->wheels[i] != 0;
+    }
+    return any;
+}
+
 static void rig_record(rig_t *r, const uint8_t *rec, uint32_t now)
 {
     const uint32_t steps_before = r->node.steps;
     const node_state_t was = r->node.state;
     const motion_params_t was_motion = r->node.cfg.motion;
+    const bool was_turning = turning(&r->node);
     int rx_id = -1;
     uint8_t canerr = 0u;
     const uint8_t sel = rec[1], which = sel & 0x0Fu;
@@ -195,7 +205,7 @@ static void rig_record(rig_t *r, const uint8_t *rec, uint32_t now)
     }
     node_poll(&r->node, now);
     check_invariants(r, steps_before);
-    check_transition(r, was, &was_motion, rx_id, canerr);
+    check_transition(r, was, &was_motion, was_turning, rx_id, canerr);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *in, size_t size)

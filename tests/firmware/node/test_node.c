@@ -277,6 +277,21 @@ static void start_driving(node_t *n, peer_t *p, node_config_t c)
     drain(n);
 }
 
+static bool wheels_turn(const node_t *n)
+{
+    return (n->wheels[0] | n->wheels[1] | n->wheels[2] | n->wheels[3]) != 0;
+}
+
+/* Lockstep periods until the ramp to zero has stopped the wheels (ConfigCmd waits
+ * for it). */
+static void ramp_to_rest(node_t *n, peer_t *p)
+{
+    for (int k = 0; k < 400 && wheels_turn(n); k++) {
+        plant_step(n, p, true, true, 0);
+    }
+    TEST_ASSERT_FALSE(wheels_turn(n));
+}
+
 /* ---- tests ---------------------------------------------------------------------- */
 
 static void test_boot_without_autostart_waits_in_preop(void)
@@ -830,6 +845,7 @@ static void test_config_and_controller_switch(void)
     TEST_ASSERT_EQUAL_UINT32(1, n.rej[NODE_REJ_INVALID]);
     n.rej[NODE_REJ_INVALID] = 0;
     send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
+    ramp_to_rest(&n, &p);
     (void)owmr_config_cmd_pack(b, &cc, sizeof b);
     send(&n, &p.config, OWMR_CONFIG_CMD_ID(N1), b, 0);
     TEST_ASSERT_EQUAL_INT32(FX(0.5), n.cfg.motion.v_max);
@@ -1059,6 +1075,7 @@ static void test_config_every_parameter_sets_its_field(void)
         /* Refused while OPERATIONAL; parameters change in STOPPED. */
         assert_config_refused(&n, &p, c, c->raw, &now);
         send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP, N1, 0);
+        ramp_to_rest(&n, &p);
         assert_config_applied(&n, &p, c, c->raw, &now);
         /* Out of range: refused, counted, reported, and the value above stays. */
         plant_step(&n, &p, true, true, 0); /* learn again, so a restart would show */
@@ -3559,6 +3576,45 @@ static void test_config_refused_unless_stopped_or_preoperational(void)
     TEST_ASSERT_EQUAL_UINT32(3, n.rej[NODE_REJ_INVALID]);
 }
 
+/* Driving, then NMT stop or pre-operational: the ramp to zero still turns the
+ * wheels, so a ConfigCmd (here a wheel_max below the wheels' speed) is refused and
+ * counted (rej_invalid) until every wheel is 0; the ramp runs on the old limits.
+ * Once at rest, the same frame is taken. */
+static void test_config_refused_while_the_wheels_turn(void)
+{
+    const uint8_t cmds[] = {OWMR_NMT_COMMAND_STOP_CHOICE,
+                            OWMR_NMT_COMMAND_ENTER_PREOPERATIONAL_CHOICE};
+    const int32_t low = 0x500; /* 0.0195 rad/s */
+    for (unsigned i = 0; i < sizeof cmds; i++) {
+        node_t n;
+        peer_t p;
+        start_driving(&n, &p, cfg_lockstep());
+        send_nmt(&n, &p, cmds[i], N1, 0);
+        plant_step(&n, &p, true, true, 0);
+        const fx_t wheel_max = n.cfg.motion.wheel_max;
+        fx_t peak = 0;
+        for (int w = 0; w < 4; w++) {
+            peak = fx_max(peak, fx_abs(n.wheels[w]));
+        }
+        TEST_ASSERT_TRUE(peak > low); /* the finding: turning faster than the new limit */
+        uint32_t refused = 0;
+        int k = 0;
+        for (; k < 400 && wheels_turn(&n); k++) {
+            send_config(&n, &p, NODE_PARAM_WHEEL_MAX, low);
+            refused++;
+            TEST_ASSERT_EQUAL_UINT32(refused, n.rej[NODE_REJ_INVALID]);
+            TEST_ASSERT_EQUAL_INT32(wheel_max, n.cfg.motion.wheel_max);
+            TEST_ASSERT_EQUAL_INT32(wheel_max, n.motion.p.wheel_max);
+            plant_step(&n, &p, true, true, 0);
+        }
+        TEST_ASSERT_TRUE(refused > 1u); /* the ramp took several periods */
+        TEST_ASSERT_TRUE(k < 400);
+        send_config(&n, &p, NODE_PARAM_WHEEL_MAX, low);
+        TEST_ASSERT_EQUAL_UINT32(refused, n.rej[NODE_REJ_INVALID]);
+        TEST_ASSERT_EQUAL_INT32(low, n.cfg.motion.wheel_max);
+    }
+}
+
 /* An applied ConfigCmd keeps the controller's previous command and pose, so the
  * rate limits go on from them: no step in the commanded velocity. */
 static void test_config_keeps_the_previous_command(void)
@@ -3568,6 +3624,7 @@ static void test_config_keeps_the_previous_command(void)
     start_driving(&n, &p, cfg_lockstep());
     TEST_ASSERT_TRUE(n.motion.prev_cmd.vx != 0 && n.motion.have_prev != 0);
     send_nmt(&n, &p, OWMR_NMT_COMMAND_STOP_CHOICE, N1, 0);
+    ramp_to_rest(&n, &p);
     const motion_twist_t prev = n.motion.prev_cmd;
     const motion_pose_t pose = n.motion.prev_pose;
     send_config(&n, &p, NODE_PARAM_A_MAX, FX(1.0));
@@ -3789,6 +3846,7 @@ int main(void)
     RUN_TEST(test_sync_duplicate_or_stale_runs_no_step);
     RUN_TEST(test_config_refused_unless_stopped_or_preoperational);
     RUN_TEST(test_config_keeps_the_previous_command);
+    RUN_TEST(test_config_refused_while_the_wheels_turn);
     RUN_TEST(test_bus_off_and_error_passive_fault_with_zero_wheels);
     RUN_TEST(test_sustained_tx_drops_fault);
     RUN_TEST(test_steps_wrap_keeps_the_lockstep_commander_timeout);
