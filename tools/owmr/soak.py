@@ -9,7 +9,7 @@ reordering, delay, bit flips and replays of the frames to the firmware, at times
 a SYNC flood, and at times one bus-off or babbler window on the firmware's bus.
 The seed list is fixed, so the campaigns are the same on every machine.
 
-After every run it checks the issue's invariants (docs/faults.md, "The soak"):
+After every run it checks the fail-safe invariants (docs/faults.md, "The soak"):
 
 - every stop condition is followed by zero wheels in time: the firmware's FAULT
   or E-STOP within one period, its controlled stop on T_cmd within the ramp
