@@ -3,18 +3,19 @@
 
 #include "fw_err.h"
 
-static uint32_t sat_inc(uint32_t v)
+static uint32_t count_inc(uint32_t v)
 {
     return v == UINT32_MAX ? v : v + 1u;
 }
 
-static uint32_t sat_add(uint32_t v, uint32_t d)
+static uint32_t count_add(uint32_t v, uint32_t d)
 {
     return v > UINT32_MAX - d ? UINT32_MAX : v + d;
 }
 
-uint8_t e2e_crc8_update(uint8_t crc, const uint8_t *data, size_t len)
+uint8_t e2e_crc8_update(uint8_t crc_in, const uint8_t *data, size_t len)
 {
+    uint8_t crc = crc_in;
     for (size_t i = 0; i < len; i++) {
         crc = (uint8_t)(crc ^ data[i]);
         for (int bit = 0; bit < 8; bit++) {
@@ -40,7 +41,7 @@ uint8_t e2e_frame_crc(uint16_t data_id, const uint8_t *frame, uint8_t dlc)
     }
     const uint8_t id[2] = {(uint8_t)(data_id & 0xFFu), (uint8_t)(data_id >> 8)};
     uint8_t crc = e2e_crc8_update(E2E_CRC8_INIT, id, sizeof id);
-    crc = e2e_crc8_update(crc, frame, (size_t)(dlc - 1u));
+    crc = e2e_crc8_update(crc, frame, (size_t)dlc - 1u);
     return (uint8_t)(crc ^ E2E_CRC8_XOROUT);
 }
 
@@ -115,7 +116,7 @@ static void accept(e2e_rx_t *rx, uint8_t counter, uint32_t now_ms)
     rx->last_counter = counter;
     rx->last_ms = now_ms;
     rx->cand = false;
-    rx->n_ok = sat_inc(rx->n_ok);
+    rx->n_ok = count_inc(rx->n_ok);
 }
 
 /* Whether there is a candidate whose latest frame is at most resync_ms old. */
@@ -139,16 +140,16 @@ static e2e_status_t confirm(e2e_rx_t *rx, uint8_t counter, uint8_t delta, uint32
         rx->cfg.resync_ms != 0u && (uint32_t)(now_ms - rx->last_ms) >= rx->cfg.resync_ms;
     if (rx->cand_n >= rx->cfg.sync_counter && (!rx->cand_behind || quiet)) {
         accept(rx, counter, now_ms);
-        rx->n_resync = sat_inc(rx->n_resync);
+        rx->n_resync = count_inc(rx->n_resync);
         return E2E_OK_INITIAL;
     }
     rx->cand_counter = counter;
     rx->cand_ms = now_ms;
     if (delta == 0u) {
-        rx->n_repeated = sat_inc(rx->n_repeated);
+        rx->n_repeated = count_inc(rx->n_repeated);
         return E2E_ERR_REPEATED;
     }
-    rx->n_jump = sat_inc(rx->n_jump);
+    rx->n_jump = count_inc(rx->n_jump);
     return E2E_ERR_JUMP;
 }
 
@@ -158,11 +159,11 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         return E2E_ERR_DLC;
     }
     if (frame == NULL || dlc != rx->cfg.dlc) {
-        rx->n_dlc = sat_inc(rx->n_dlc);
+        rx->n_dlc = count_inc(rx->n_dlc);
         return E2E_ERR_DLC;
     }
     if (e2e_frame_crc(rx->cfg.data_id, frame, dlc) != frame[dlc - 1u]) {
-        rx->n_crc = sat_inc(rx->n_crc);
+        rx->n_crc = count_inc(rx->n_crc);
         return E2E_ERR_CRC;
     }
     const uint8_t counter = e2e_frame_counter(frame, dlc);
@@ -181,7 +182,7 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
             return confirm(rx, counter, delta, now_ms);
         }
         if (delta == 0u || (fresh && step == 0u)) {
-            rx->n_repeated = sat_inc(rx->n_repeated);
+            rx->n_repeated = count_inc(rx->n_repeated);
             return E2E_ERR_REPEATED;
         }
         /* A wrong sequence: remembered as the candidate, the window stays. */
@@ -190,12 +191,12 @@ e2e_status_t e2e_rx_check(e2e_rx_t *rx, const uint8_t *frame, uint8_t dlc, uint3
         rx->cand_n = 0u;
         rx->cand_behind = counter_step(counter, rx->last_counter) <= E2E_BEHIND_MAX;
         rx->cand_ms = now_ms;
-        rx->n_jump = sat_inc(rx->n_jump);
+        rx->n_jump = count_inc(rx->n_jump);
         return E2E_ERR_JUMP;
     }
     accept(rx, counter, now_ms);
     if (delta > 1u) {
-        rx->n_lost = sat_add(rx->n_lost, (uint32_t)(delta - 1u));
+        rx->n_lost = count_add(rx->n_lost, (uint32_t)delta - 1u);
         return E2E_OK_LOST;
     }
     return E2E_OK;

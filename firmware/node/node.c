@@ -10,6 +10,10 @@
 
 #define TELEM_STATUS_EVERY_MAX 1000u
 
+/* The Sync counter's cycle, 1..240, as unsigned bytes like the counter. */
+#define SYNC_MIN ((uint8_t)OWMR_SYNC_COUNTER_RAW_MIN)
+#define SYNC_MAX ((uint8_t)OWMR_SYNC_COUNTER_RAW_MAX)
+
 /* The identifiers of node n's frames, by the DBC's rule (build/gen/owmr_protocol.h). */
 #define RX_SLOT(msg, node)                                                                         \
     {                                                                                              \
@@ -255,7 +259,8 @@ static void send_wheels(node_t *n)
         m.sync_counter = n->sync_counter;
         m.node_state = (uint8_t)n->state;
         /* The four channels share one layout. */
-        out_e2e(n, (node_tx_slot_t)(NODE_TX_WHEEL1 + i), n->tx_id[NODE_TX_WHEEL1 + i], buf,
+        const int slot = (int)NODE_TX_WHEEL1 + i;
+        out_e2e(n, (node_tx_slot_t)slot, n->tx_id[slot], buf,
                 owmr_wheel_cmd1_pack(buf, &m, sizeof buf));
     }
 }
@@ -624,6 +629,12 @@ int node_init(node_t *n, const node_config_t *c, uint32_t now_ms)
 
 /* ---- receive ------------------------------------------------------------------------ */
 
+/* The E2E check let the frame through (OK, OK_LOST, OK_INITIAL). */
+static bool accepted(e2e_status_t st)
+{
+    return (int)st >= 0;
+}
+
 static void reject(node_t *n, node_rej_t why)
 {
     n->rej[why] = sat_inc(n->rej[why]);
@@ -771,7 +782,7 @@ static void handle_mode(node_t *n, const uint8_t *data, e2e_status_t st)
         enter_estop(n);
         return;
     }
-    if (st < 0) {
+    if (!accepted(st)) {
         return;
     }
     if (!owmr_mode_cmd_controller_is_in_range(m.controller)) {
@@ -814,7 +825,8 @@ static void handle_config(node_t *n, const uint8_t *data)
         reject(n, NODE_REJ_INVALID);
         return;
     }
-    motion_params_t p = n->cfg.motion;
+    motion_params_t p;
+    p = n->cfg.motion;
     fx_t *ref = param_ref(&p, m.param);
     fx_t lo = 0;
     fx_t hi = 0;
@@ -918,7 +930,7 @@ static void handle_wheel_fb(node_t *n, int i, const uint8_t *data)
     }
     n->wheel_fb[i] = raw_to_fx(m.speed, OWMR_WHEEL_FB1_SPEED_PER_UNIT);
     n->encoder[i] = m.encoder;
-    n->wheel_seen |= (uint8_t)(1u << i);
+    n->wheel_seen |= (uint8_t)(1u << (uint32_t)i);
     n->wheel_age[i] = 0u;
 }
 
@@ -945,7 +957,7 @@ static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
         reject(n, NODE_REJ_DLC);
         return;
     }
-    if (data[0] < OWMR_SYNC_COUNTER_RAW_MIN || data[0] > OWMR_SYNC_COUNTER_RAW_MAX) {
+    if (data[0] < SYNC_MIN || data[0] > SYNC_MAX) {
         reject(n, NODE_REJ_INVALID);
         return;
     }
@@ -953,7 +965,7 @@ static void handle_sync(node_t *n, uint8_t dlc, const uint8_t *data)
         return; /* real-time mode: this node is the Sync producer; a foreign Sync is ignored */
     }
     /* How far ahead of the last accepted Sync, in the counter's cycle 1..240. */
-    const uint32_t cycle = OWMR_SYNC_COUNTER_RAW_MAX - OWMR_SYNC_COUNTER_RAW_MIN + 1u;
+    const uint32_t cycle = (uint32_t)SYNC_MAX - SYNC_MIN + 1u;
     const uint32_t ahead = (data[0] + cycle - n->sync_counter) % cycle;
     if (!n->sync_any && (ahead == 0u || ahead > NODE_SYNC_AHEAD_MAX)) {
         reject(n, NODE_REJ_REPEAT); /* a duplicate or stale Sync runs no step */
@@ -1018,11 +1030,12 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
         return;
     }
     e2e_status_t st = check(n, (node_rx_slot_t)slot, data, dlc, now_ms);
-    if (slot == NODE_RX_MODE && (st >= 0 || st == E2E_ERR_REPEATED || st == E2E_ERR_JUMP)) {
+    if (slot == (int)NODE_RX_MODE &&
+        (accepted(st) || st == E2E_ERR_REPEATED || st == E2E_ERR_JUMP)) {
         handle_mode(n, data, st);
         return;
     }
-    if (st < 0) {
+    if (!accepted(st)) {
         return;
     }
     switch ((node_rx_slot_t)slot) {
@@ -1039,8 +1052,11 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
          * Only a latched setpoint refreshes T_cmd (latch_setpoint). */
         if (n->state != NODE_OPERATIONAL) {
             reject(n, NODE_REJ_INVALID);
-        } else if (handle_pose_half(n, &n->sp_latch, slot == NODE_RX_SP_POS, data, true, now_ms)) {
-            latch_setpoint(n, now_ms);
+        } else {
+            if (handle_pose_half(n, &n->sp_latch, slot == (int)NODE_RX_SP_POS, data, true,
+                                 now_ms)) {
+                latch_setpoint(n, now_ms);
+            }
         }
         break;
     case NODE_RX_VEL_FF:
@@ -1050,11 +1066,11 @@ void node_rx(node_t *n, uint16_t id, uint8_t dlc, const uint8_t *data, uint32_t 
     case NODE_RX_WHEEL_FB2:
     case NODE_RX_WHEEL_FB3:
     case NODE_RX_WHEEL_FB4:
-        handle_wheel_fb(n, slot - NODE_RX_WHEEL_FB1, data);
+        handle_wheel_fb(n, slot - (int)NODE_RX_WHEEL_FB1, data);
         break;
     case NODE_RX_POSE_POS:
     case NODE_RX_POSE_HEAD:
-        if (handle_pose_half(n, &n->fb_latch, slot == NODE_RX_POSE_POS, data, false, now_ms)) {
+        if (handle_pose_half(n, &n->fb_latch, slot == (int)NODE_RX_POSE_POS, data, false, now_ms)) {
             latch_pose(n);
         }
         break;
@@ -1082,6 +1098,8 @@ void node_can_error(node_t *n, uint8_t flags, uint32_t now_ms)
         enter_fault(n, NODE_FAULT_CAN_ERROR, NODE_EMCY_BUSOFF);
     } else if ((flags & NODE_CANERR_PASSIVE) != 0u) {
         enter_fault(n, NODE_FAULT_CAN_ERROR, NODE_EMCY_CAN_PASSIVE);
+    } else {
+        /* another error frame: counted and reported (the sticky fault bit) only */
     }
     if ((flags & NODE_CANERR_RESTART) != 0u) {
         send_emcy(n, NODE_EMCY_BUSOFF); /* back on the bus: recovered, FAULT stays latched */
@@ -1123,7 +1141,8 @@ static void check_feedback(node_t *n)
         code = NODE_EMCY_POSE_TIMEOUT;
     }
     for (int i = 0; i < KIN_NUM_WHEELS; i++) {
-        if ((n->wheel_seen & (1u << i)) != 0u && n->wheel_age[i] >= n->cfg.fb_timeout_steps) {
+        if ((n->wheel_seen & (1u << (uint32_t)i)) != 0u &&
+            n->wheel_age[i] >= n->cfg.fb_timeout_steps) {
             bits |= NODE_FAULT_WHEEL_TIMEOUT;
             if (code == 0u) {
                 code = NODE_EMCY_WHEEL_TIMEOUT;
@@ -1207,9 +1226,7 @@ int node_tick(node_t *n, uint32_t now_ms)
     if (n->cfg.lockstep) {
         return FW_EPERM;
     }
-    n->sync_counter = n->sync_counter >= OWMR_SYNC_COUNTER_RAW_MAX
-                          ? (uint8_t)OWMR_SYNC_COUNTER_RAW_MIN
-                          : (uint8_t)(n->sync_counter + 1u);
+    n->sync_counter = n->sync_counter >= SYNC_MAX ? SYNC_MIN : (uint8_t)(n->sync_counter + 1u);
     out_push(n, OWMR_SYNC_ID, OWMR_SYNC_LENGTH, &n->sync_counter);
     step(n);
     return FW_OK;
@@ -1271,11 +1288,13 @@ uint8_t node_rx_ids(const node_t *n, uint16_t *ids, uint8_t max)
     }
     uint8_t k = 0u;
     if (k < max) {
-        ids[k++] = OWMR_SYNC_ID;
+        ids[k] = OWMR_SYNC_ID;
+        k++;
     }
     for (int i = 0; i < (int)NODE_RX_COUNT && k < max; i++) {
         if (i != (int)NODE_RX_NMT_ALL) {
-            ids[k++] = n->rx_id[i];
+            ids[k] = n->rx_id[i];
+            k++;
         }
     }
     return k;

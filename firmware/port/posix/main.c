@@ -86,7 +86,7 @@ static int make_timer(long period_ns)
         return -1;
     }
     struct itimerspec it;
-    memset(&it, 0, sizeof it);
+    (void)memset(&it, 0, sizeof it);
     it.it_interval.tv_sec = period_ns / 1000000000L;
     it.it_interval.tv_nsec = period_ns % 1000000000L;
     it.it_value = it.it_interval;
@@ -99,7 +99,7 @@ static int make_timer(long period_ns)
 
 /* The interface is down (`ip link set down`, a controller off the bus): the
  * errors that say so on a write or a read. */
-static int link_down_error(int rc)
+static bool link_down_error(int rc)
 {
     return rc == -ENETDOWN || rc == -ENXIO || rc == -ENODEV;
 }
@@ -109,8 +109,8 @@ static int link_down_error(int rc)
 static void link_lost(node_t *n, const sock_t *s, int *down, int rc)
 {
     if (!*down) {
-        fprintf(stderr, "owmr-fw: CAN interface '%s' is down (%s): bus-off, retrying\n", s->ifname,
-                strerror(-rc));
+        (void)fprintf(stderr, "owmr-fw: CAN interface '%s' is down (%s): bus-off, retrying\n",
+                      s->ifname, strerror(-rc));
         node_can_error(n, NODE_CANERR_BUSOFF, mono_ms());
         *down = 1;
     }
@@ -126,7 +126,7 @@ static void flush(node_t *n, sock_t *s, int *fatal, int *down)
         int rc = sock_send(s, f.id, f.data, f.dlc);
         if (rc == 0 && *down) {
             *down = 0;
-            fprintf(stderr, "owmr-fw: CAN interface '%s' is up again\n", s->ifname);
+            (void)fprintf(stderr, "owmr-fw: CAN interface '%s' is up again\n", s->ifname);
             node_can_error(n, NODE_CANERR_RESTART, mono_ms());
         }
         if (rc == -ENOBUFS) {
@@ -135,10 +135,12 @@ static void flush(node_t *n, sock_t *s, int *fatal, int *down)
             link_lost(n, s, down, rc);
             node_tx_dropped(n, 1);
         } else if (rc < 0) {
-            fprintf(stderr, "owmr-fw: error: write to CAN interface '%s': %s\n", s->ifname,
-                    strerror(-rc));
+            (void)fprintf(stderr, "owmr-fw: error: write to CAN interface '%s': %s\n", s->ifname,
+                          strerror(-rc));
             *fatal = 1;
             return;
+        } else {
+            /* sent */
         }
     }
 }
@@ -187,17 +189,18 @@ int main(int argc, char **argv)
             break;
         }
         int64_t v = 0;
-        int bad = 0;
+        bool bad = false;
         const char *what = NULL;
         switch (opt) {
         case 'c':
             channel = optarg;
-            if (*channel == '\0' || strlen(channel) >= SOCK_IFNAME_LEN) {
-                bad = 1, what = "--channel needs an interface name of 1..15 characters";
+            if (*channel == '\0' || strlen(channel) >= (size_t)SOCK_IFNAME_LEN) {
+                bad = true;
+                what = "--channel needs an interface name of 1..15 characters";
             }
             break;
         case 'n':
-            bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0,
+            bad = cli_parse_i64(optarg, OWMR_NODE_ID_MIN, OWMR_NODE_ID_MAX, &v) != 0;
             what = "--node-id must be 1..15";
             o.node_id = (uint8_t)v;
             break;
@@ -207,11 +210,13 @@ int main(int argc, char **argv)
             } else if (strcmp(optarg, "realtime") == 0) {
                 o.lockstep = false;
             } else {
-                bad = 1, what = "--mode must be lockstep or realtime";
+                bad = true;
+                what = "--mode must be lockstep or realtime";
             }
             break;
         case 'r':
-            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0, what = "--rate must be 1..1000 Hz";
+            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0;
+            what = "--rate must be 1..1000 Hz";
             o.rate_hz = (uint16_t)v;
             break;
         case OPT_CONTROLLER:
@@ -220,43 +225,45 @@ int main(int argc, char **argv)
             } else if (strcmp(optarg, "pid") == 0) {
                 o.controller = MOTION_CTRL_PID;
             } else {
-                bad = 1, what = "--controller must be bls or pid";
+                bad = true;
+                what = "--controller must be bls or pid";
             }
             break;
         case 'a':
             o.autostart = true;
             break;
         case OPT_CMD_TO:
-            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0,
+            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0;
             what = "--cmd-timeout must be 1..3600000 ms";
             o.cmd_timeout_ms = (uint32_t)v;
             break;
         case OPT_FB_TO:
-            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0,
+            bad = cli_parse_i64(optarg, 1, 3600000, &v) != 0;
             what = "--fb-timeout must be 1..3600000 ms";
             o.fb_timeout_ms = (uint32_t)v;
             break;
         case OPT_HB:
-            bad = cli_parse_i64(optarg, 1, 65535, &v) != 0,
+            bad = cli_parse_i64(optarg, 1, 65535, &v) != 0;
             what = "--heartbeat must be 1..65535 ms";
             o.heartbeat_ms = (uint32_t)v;
             break;
         case OPT_RESYNC:
-            bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0,
+            bad = cli_parse_i64(optarg, 0, 3600000, &v) != 0;
             what = "--e2e-resync must be 0..3600000 ms";
             o.e2e_resync_ms = (uint32_t)v;
             break;
         case OPT_DECEL:
-            bad = cli_parse_q16(optarg, 1000, &o.stop_decel) != 0,
+            bad = cli_parse_q16(optarg, 1000, &o.stop_decel) != 0;
             what = "--stop-decel must be a number in (0, 1000] rad/s^2";
             break;
         case OPT_TELEM:
-            bad = cli_parse_i64(optarg, 0, 1000, &v) != 0,
+            bad = cli_parse_i64(optarg, 0, 1000, &v) != 0;
             what = "--telemetry-every must be 0..1000";
             o.telemetry_every = (int32_t)v;
             break;
         case OPT_STATUS:
-            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0, what = "--status-every must be 1..1000";
+            bad = cli_parse_i64(optarg, 1, 1000, &v) != 0;
+            what = "--status-every must be 1..1000";
             o.status_every = (int32_t)v;
             break;
         case 'v':
@@ -284,17 +291,17 @@ int main(int argc, char **argv)
         rc = node_init(&node, &cfg, mono_ms());
     }
     if (rc != FW_OK) {
-        fprintf(stderr, "%s: error: bad configuration (node_init: %d)\n", prog, rc);
+        (void)fprintf(stderr, "%s: error: bad configuration (node_init: %d)\n", prog, rc);
         return 2;
     }
 
-    uint16_t ids[NODE_RX_COUNT + 1];
+    uint16_t ids[NODE_RX_ID_COUNT + 1u];
     uint8_t n_ids = node_rx_ids(&node, ids, (uint8_t)(sizeof ids / sizeof ids[0]));
     sock_t sock;
     char msg[SOCK_MSG_LEN];
     rc = sock_open(&sock, channel, ids, n_ids, msg, sizeof msg);
     if (rc < 0) {
-        fprintf(stderr, "%s: error: %s\n", prog, msg);
+        (void)fprintf(stderr, "%s: error: %s\n", prog, msg);
         return 1;
     }
 
@@ -302,7 +309,7 @@ int main(int argc, char **argv)
 
     int ep = epoll_create1(EPOLL_CLOEXEC);
     int hk = make_timer(HOUSEKEEPING_NS);
-    int ctl = cfg.lockstep ? -1 : make_timer(1000000000L / cfg.rate_hz);
+    int ctl = cfg.lockstep ? -1 : make_timer(1000000000L / (long)cfg.rate_hz);
     if (ep < 0 || hk < 0 || (!cfg.lockstep && ctl < 0)) {
         perror("owmr-fw: epoll/timerfd");
         sock_close(&sock);
@@ -317,9 +324,9 @@ int main(int argc, char **argv)
         ev.data.fd = ctl;
         epoll_ctl(ep, EPOLL_CTL_ADD, ctl, &ev);
     }
-    fprintf(stderr, "%s: node %u on %s, %s, %u Hz, %s, %s\n", prog, cfg.node_id, channel,
-            cfg.lockstep ? "lockstep" : "realtime", cfg.rate_hz,
-            cfg.motion.ctrl == MOTION_CTRL_PID ? "pid" : "bls", node_state_name(node.state));
+    (void)fprintf(stderr, "%s: node %u on %s, %s, %u Hz, %s, %s\n", prog, cfg.node_id, channel,
+                  cfg.lockstep ? "lockstep" : "realtime", cfg.rate_hz,
+                  cfg.motion.ctrl == MOTION_CTRL_PID ? "pid" : "bls", node_state_name(node.state));
 
     int fatal = 0;
     int down = 0;
@@ -350,8 +357,8 @@ int main(int argc, char **argv)
                         break;
                     }
                     if (r < 0) {
-                        fprintf(stderr, "%s: error: read from CAN interface '%s': %s\n", prog,
-                                channel, strerror(-r));
+                        (void)fprintf(stderr, "%s: error: read from CAN interface '%s': %s\n", prog,
+                                      channel, strerror(-r));
                         fatal = 1;
                         break;
                     }
@@ -374,23 +381,25 @@ int main(int argc, char **argv)
                     }
                     (void)node_tick(&node, mono_ms());
                 }
+            } else {
+                /* no other descriptor is registered */
             }
         }
         node_poll(&node, mono_ms());
         flush(&node, &sock, &fatal, &down);
         if (verbose && node.state != logged) {
-            fprintf(stderr, "%s: state %s -> %s (faults 0x%02X)\n", prog, node_state_name(logged),
-                    node_state_name(node.state), node.faults);
+            (void)fprintf(stderr, "%s: state %s -> %s (faults 0x%02X)\n", prog,
+                          node_state_name(logged), node_state_name(node.state), node.faults);
             logged = node.state;
         }
     }
-    fprintf(stderr,
-            "%s: exit: %u steps, state %s, faults 0x%02X, overruns %u, tx drops %u (retries %u), "
-            "rejected crc %u repeat %u jump %u dlc %u invalid %u, can errors %u\n",
-            prog, node.steps, node_state_name(node.state), node.faults, node.overruns,
-            node.tx_drops, sock.tx_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT],
-            node.rej[NODE_REJ_JUMP], node.rej[NODE_REJ_DLC], node.rej[NODE_REJ_INVALID],
-            node.can_errors);
+    (void)fprintf(
+        stderr,
+        "%s: exit: %u steps, state %s, faults 0x%02X, overruns %u, tx drops %u (retries %u), "
+        "rejected crc %u repeat %u jump %u dlc %u invalid %u, can errors %u\n",
+        prog, node.steps, node_state_name(node.state), node.faults, node.overruns, node.tx_drops,
+        sock.tx_retries, node.rej[NODE_REJ_CRC], node.rej[NODE_REJ_REPEAT], node.rej[NODE_REJ_JUMP],
+        node.rej[NODE_REJ_DLC], node.rej[NODE_REJ_INVALID], node.can_errors);
     if (ctl >= 0) {
         close(ctl);
     }
