@@ -3,6 +3,12 @@
 Each module listed in COMMANDS defines ``add_subparser(subparsers)``, which
 registers its parser and sets ``func`` to a callable taking the parsed args
 and returning an exit status.
+
+Only the module of the subcommand named on the command line is imported, so
+``owmr send estop`` does not pay for the plotting and planning modules'
+imports. ``owmr --help``, no subcommand or an unknown one import them all, so
+the listing and argparse's messages stay the same; ``owmr --version`` imports
+none.
 """
 
 import argparse
@@ -30,8 +36,25 @@ COMMANDS = [
     "flash",
 ]
 
+# Options of the top-level parser that come before the subcommand's name.
+_GLOBAL_FLAGS = ("--debug",)
 
-def build_parser():
+
+def _named_command(argv):
+    """The subcommand modules to import for ``argv``: the one named, none for a bare
+    ``--version``, or all of them (help, no subcommand, an unknown one)."""
+    for arg in argv:
+        if arg in _GLOBAL_FLAGS:
+            continue
+        if arg == "--version":
+            return []
+        if arg in COMMANDS:
+            return [arg]
+        break
+    return COMMANDS
+
+
+def build_parser(commands=COMMANDS):
     parser = argparse.ArgumentParser(
         prog="owmr",
         description="Tools for the owmr omni-wheel mobile robot.",
@@ -40,13 +63,14 @@ def build_parser():
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.required = True
-    for name in COMMANDS:
+    for name in commands:
         importlib.import_module(f".{name}", __package__).add_subparser(subparsers)
     return parser
 
 
 def main(argv=None):
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_named_command(argv))
     args = parser.parse_args(argv)
     try:
         status = args.func(args)
