@@ -6,6 +6,12 @@ prints its JSON (``--json``) or a short summary. Coordinates are metres in
 the ROS map frame of the map: ``origin`` is the pose of the lower-left pixel
 and y points up. Write a negative coordinate as ``--start=-1.5,2``.
 
+``--png FILE`` draws the plan with metric axes, a scale bar, the obstacles
+and the inflated obstacles, the path or the numbered sub-goals and a legend
+(owmr.plan_figure), from the configuration space the tool writes with
+``--cspace``; a plan that fails is drawn too, with its reason. ``--raw-png
+FILE`` is the tool's own picture, one pixel per cell.
+
 Exit status: 0 planned, 2 bad argument, 3 bad map, 4 start or goal outside
 the map or in an obstacle, 5 goal unreachable, 6 method not available.
 """
@@ -15,6 +21,7 @@ import json
 import os
 import re
 import subprocess
+import sys
 
 from . import ctypes_layout
 from .argtypes import finite_float
@@ -79,7 +86,12 @@ def add_subparser(subparsers):
                    help="inflate obstacles by R metres (default: the scenario's, else 0)")
     p.add_argument("--scenario", default=None, metavar="FILE", help="scenario YAML (fahp, hybrid; robot radius)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--png", metavar="FILE", default=None, help="draw the map and the path into FILE")
+    p.add_argument("--png", metavar="FILE", default=None,
+                   help="draw the plan into FILE: metric axes, scale bar, obstacles and inflated obstacles, "
+                   "path or numbered sub-goals, legend (also for a plan that fails)")
+    p.add_argument("--raw-png", metavar="FILE", default=None,
+                   help="the planner tool's own picture into FILE: one pixel per cell, path red, start green, "
+                   "goal blue")
     p.add_argument("--tool", default=None, help=argparse.SUPPRESS)
     # Let "--start -1.5,2" through: argparse takes only plain numbers like
     # "-1.5" for negative values, and an X,Y pair is not one.
@@ -88,8 +100,9 @@ def add_subparser(subparsers):
 
 
 def plan(map_yaml, start, goal, method="astar", scale=1, robot_radius=0.0, png=None,
-         scenario=None, tool=None, repeat=1, with_path=True):
-    """Runs owmr-plan; returns its JSON result as a dict or raises OwmrError."""
+         scenario=None, tool=None, repeat=1, with_path=True, cspace=None):
+    """Runs owmr-plan; returns its JSON result as a dict or raises OwmrError. png is the tool's
+    own picture; cspace a file for the configuration space (owmr.plan_figure.read_cspace)."""
     tool = tool or default_tool()
     if not os.access(tool, os.X_OK):
         raise OwmrError(f"the planner tool is not built ({tool}): run `make setup`")
@@ -100,6 +113,8 @@ def plan(map_yaml, start, goal, method="astar", scale=1, robot_radius=0.0, png=N
         cmd.append("--no-path")
     if png:
         cmd += ["--png", png]
+    if cspace:
+        cmd += ["--cspace", cspace]
     if scenario:
         cmd += ["--scenario", scenario]
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -129,8 +144,12 @@ def run(args):
         r = load(args.scenario, kind="map")["robot_radius"]
     else:
         r = 0.0
-    res = plan(args.map, start, goal, method=args.method, scale=scale, robot_radius=r,
-               png=args.png, scenario=args.scenario, tool=args.tool)
+    request = dict(method=args.method, scale=scale, robot_radius=r, png=args.raw_png,
+                   scenario=args.scenario, tool=args.tool)
+    if args.png:
+        res = _plan_and_draw(args.map, start, goal, args.png, request)
+    else:
+        res = plan(args.map, start, goal, **request)
     if args.json:
         print(json.dumps(res))
     else:
@@ -138,9 +157,32 @@ def run(args):
               f"{res['expanded']} nodes expanded, {res['time_ms']:.3f} ms")
         print(f"map {res['map']}: {res['width']}x{res['height']} cells of {res['resolution']:.3f} m, "
               f"scale {res['scale']}, robot radius {res['robot_radius']:.3f} m")
-        if args.png:
-            print(f"picture: {args.png}")
+        for picture in (args.png, args.raw_png):
+            if picture:
+                print(f"picture: {picture}")
     return 0
+
+
+def _plan_and_draw(map_yaml, start, goal, png, request):
+    """plan() with the picture of owmr.plan_figure in png; a plan that fails for its start, goal
+    or route (exit 4, 5) is drawn with the reason before its error is raised."""
+    import tempfile
+
+    from . import plan_figure as pf
+
+    with tempfile.TemporaryDirectory(prefix="owmr-plan-") as tmp:
+        cspace_file = os.path.join(tmp, "cspace.pgm")
+        try:
+            res = plan(map_yaml, start, goal, cspace=cspace_file, **request)
+        except OwmrError as exc:
+            if getattr(exc, "exit_code", None) in (4, 5) and os.path.isfile(cspace_file):
+                failed = {"method": request["method"], "map": map_yaml, "start": list(start),
+                          "goal": list(goal), "scale": request["scale"], "robot_radius": request["robot_radius"]}
+                pf.write_plan_png(failed, pf.read_cspace(cspace_file), png, error=str(exc))
+                print(f"picture: {png}", file=sys.stderr)
+            raise
+        pf.write_plan_png(res, pf.read_cspace(cspace_file), png)
+    return res
 
 
 # ---- the C library from Python (ctypes), for tests and benchmarks -----------

@@ -41,6 +41,10 @@ static void print_usage(FILE *f)
            "  --json               print one JSON object instead of a summary\n"
            "  --no-path            leave the path out of the JSON (benchmarks)\n"
            "  --png FILE           draw the map and the path into FILE\n"
+           "  --cspace FILE        write the grid the search runs on (the map inflated by\n"
+           "                       the robot radius) into FILE as an 8-bit PGM, top row\n"
+           "                       first: 0 obstacle, 128 inflated, 255 free (its comment\n"
+           "                       line: resolution and origin)\n"
            "  --repeat N           plan N times, report the median time (default 1)\n"
            "  --max-cells N        refuse a map image of more than N cells (default 10^8,\n"
            "                       at most 2^28), checked before the image is decoded\n"
@@ -93,6 +97,29 @@ static void mark(uint8_t *ov, const grid_t *g, grid_cell_t c, int32_t r, uint8_t
     }
 }
 
+/* The configuration space as a PGM (P5, top row first): 0 where the map has an
+ * obstacle, 128 where only the inflation blocks the cell, 255 where it is free.
+ * A comment line gives the resolution and the origin (m). */
+static int write_cspace(const char *file, const grid_t *map, const grid_t *cs)
+{
+    FILE *f = fopen(file, "wb");
+    if (f == NULL) {
+        return fail(EXIT_INTERNAL, "cannot write %s: %s", file, strerror(errno));
+    }
+    fprintf(f, "P5\n# resolution %.17g origin %.17g %.17g\n%d %d\n255\n", map->resolution,
+            map->origin_x, map->origin_y, map->width, map->height);
+    for (int32_t y = map->height - 1; y >= 0; y--) {
+        for (int32_t x = 0; x < map->width; x++) {
+            const size_t i = (size_t)y * (size_t)map->width + (size_t)x;
+            fputc(map->cells[i] ? 0 : (cs->cells[i] ? 128 : 255), f);
+        }
+    }
+    if (ferror(f) != 0 || fclose(f) != 0) {
+        return fail(EXIT_INTERNAL, "cannot write %s: %s", file, strerror(errno));
+    }
+    return 0;
+}
+
 static int draw_png(const char *file, const grid_t *map, const grid_t *cs, const plan_path_t *p,
                     grid_cell_t s, grid_cell_t t, int have_path)
 {
@@ -129,12 +156,14 @@ int main(int argc, char **argv)
         {"json", no_argument, NULL, 'j'},
         {"no-path", no_argument, NULL, 'n'},
         {"png", required_argument, NULL, 'p'},
+        {"cspace", required_argument, NULL, 'c'},
         {"repeat", required_argument, NULL, 'R'},
         {"max-cells", required_argument, NULL, 'C'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *start_s = NULL, *goal_s = NULL, *method_s = "astar", *png = NULL, *scenario = NULL;
+    const char *cspace = NULL;
     long scale = 1, repeat = 1, max_cells = (long)MAP_MAX_CELLS_DEFAULT;
     double radius = 0.0;
     int json = 0, no_path = 0, c;
@@ -162,6 +191,9 @@ int main(int argc, char **argv)
             break;
         case 'p':
             png = optarg;
+            break;
+        case 'c':
+            cspace = optarg;
             break;
         case 'k':
             errno = 0;
@@ -233,6 +265,12 @@ int main(int argc, char **argv)
     if (rc != PLAN_OK) {
         grid_free(&map);
         return fail(EXIT_INTERNAL, "inflating the map: %s%s", plan_strerror(rc), "");
+    }
+    /* Written before planning, so that a failed plan can still be drawn. */
+    if (cspace != NULL && write_cspace(cspace, &map, &cs) != 0) {
+        grid_free(&cs);
+        grid_free(&map);
+        return EXIT_INTERNAL;
     }
     plan_request_t rq = {
         .map = &map,

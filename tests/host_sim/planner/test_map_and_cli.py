@@ -121,7 +121,7 @@ def test_owmr_plan_json_and_png(small_map, tmp_path):
     png = tmp_path / "out.png"
     env = dict(os.environ, OWMR_PLAN=TOOL)
     p = subprocess.run(OWMR + ["plan", yaml_path, "--start=-1.9,1.1", "--goal", "0.3,4.9",
-                               "--method", "jps", "--json", "--png", str(png)],
+                               "--method", "jps", "--json", "--raw-png", str(png)],
                        capture_output=True, text=True, env=env, timeout=60)
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout)
