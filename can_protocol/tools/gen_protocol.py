@@ -10,16 +10,23 @@ can_protocol/owmr.dbc with cantools:
   plus node id, NodeIdBits wide), as a macro per message taking the node id,
   and the E2E Data ID that moves with it;
 - the DLC and the cycle time (GenMsgCycleTime) of every message;
-- per signal its scale as an integer count per unit where it is 1/n, and its
-  raw limits;
+- per signal everything a codec needs (start bit, length, signedness,
+  scale, offset, physical and raw limits, unit, value table), so that
+  owmr.protocol encodes and decodes frames from this module alone, without
+  cantools or the DBC at run time; its scale also as an integer count per
+  unit where it is 1/n;
+- per message its receivers and whether it carries the E2E fields (counter
+  and CRC, with the Data ID);
 - the value tables (VAL_TABLE_) as named constants: node states, NMT states
   and commands, controllers, fault bits, EMCY codes, config parameters;
 - the E2E parameters (E2EMaxDeltaCounter, E2EResyncMs, E2ESyncCounter).
 
 The DBC is checked on the way: a node-addressed message must be listed with
 the identifier and Data ID of node 1, every signal's VAL_ must equal a named
-value table, Data IDs must be unique for every node id. A violation is an
-error naming the message.
+value table, Data IDs must be unique for every node id, a protected message
+must have both E2E fields, and every signal must be one the Python codec
+packs (little-endian integers, no multiplexing). A violation is an error
+naming the message.
 
 Usage: gen_protocol.py DBC OUT.h OUT.py
 """
@@ -78,8 +85,12 @@ def load(dbc_path):
             "cycle_ms": attr(m, "GenMsgCycleTime", 0),
             "data_id": data_id,
             "senders": list(m.senders),
+            "receivers": sorted({r for s in m.signals for r in s.receivers}),
+            "protected": data_id is not None,
             "signals": [],
         }
+        if data_id is not None and not set(E2E_SIGNALS) <= {s.name for s in m.signals}:
+            raise DbcError(f"{m.name}: has an E2EDataID, so it needs the signals {' and '.join(E2E_SIGNALS)}")
         if addressed and m.frame_id & mask != LISTED_NODE:
             raise DbcError(f"{m.name}: node-addressed, so it must be listed with node {LISTED_NODE}'s "
                            f"identifier, not 0x{m.frame_id:03X}")
@@ -92,6 +103,9 @@ def load(dbc_path):
                     raise DbcError(f"{m.name}: E2E Data ID 0x{key:04X} also belongs to {data_ids[key]}")
                 data_ids[key] = m.name
         for s in m.signals:
+            if s.byte_order != "little_endian" or s.is_float or s.is_multiplexer or s.multiplexer_ids:
+                raise DbcError(f"{m.name}.{s.name}: only little-endian integer signals without "
+                               f"multiplexing are supported")
             scale = Fraction(str(s.scale))
             raw_min = round((Fraction(str(s.minimum)) - Fraction(str(s.offset))) / scale)
             raw_max = round((Fraction(str(s.maximum)) - Fraction(str(s.offset))) / scale)
@@ -108,6 +122,8 @@ def load(dbc_path):
                 "signed": s.is_signed,
                 "scale": float(s.scale),
                 "offset": float(s.offset),
+                # Scale and offset both integers: decoded values are ints, as cantools gives them.
+                "integer": scale.denominator == 1 and Fraction(str(s.offset)).denominator == 1,
                 "per_unit": int(1 / scale) if scale != 0 and (1 / scale).denominator == 1 else None,
                 "minimum": float(s.minimum),
                 "maximum": float(s.maximum),

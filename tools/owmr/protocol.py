@@ -1,8 +1,14 @@
 """The owmr CAN protocol in Python: the DBC, node ids and E2E protection.
 
-The DBC (``can_protocol/owmr.dbc``) is the single source of truth; this module
-loads it with cantools and adds what a DBC cannot say: the E2E fields (CRC and
-alive counter, docs/can-protocol.md) and the node-relative identifiers.
+The DBC (``can_protocol/owmr.dbc``) is the single source of truth. The
+generator (can_protocol/tools/gen_protocol.py) writes its facts into
+build/gen/owmr_protocol.py: every message and signal with its layout,
+scaling, limits, unit and value table. This module encodes and decodes from
+that generated module alone, so a command that only sends a frame pays for
+neither cantools nor parsing the DBC; it adds what a DBC cannot say: the E2E
+fields (CRC and alive counter, docs/can-protocol.md) and the node-relative
+identifiers. ``Protocol.db`` (the cantools database) is still there for code
+that needs one, loaded on first use.
 
 Typical use::
 
@@ -18,7 +24,9 @@ Typical use::
 
 Lower level: ``proto.encode(name, values, counter) -> bytes`` fills counter and
 CRC, ``proto.decode(frame_id, data) -> (name, values)`` checks DLC and CRC and
-raises E2EError, ``crc8(data)`` is CRC-8/SAE-J1850.
+raises E2EError, ``crc8(data)`` is CRC-8/SAE-J1850. Names, units and value
+tables: ``proto.signals(name)``, ``proto.unit(name, signal)``,
+``proto.choices(name, signal)`` and ``proto.describe(name, values)``.
 """
 
 import enum
@@ -27,9 +35,6 @@ import os
 import subprocess
 import sys
 import time
-
-import cantools
-from crccheck.crc import Crc8SaeJ1850
 
 from .errors import OwmrError
 
@@ -176,9 +181,25 @@ BEHIND_MAX = 7  # a counter 0..7 steps before the window's is behind it (e2e.h E
 E2E_SIGNALS = ("counter", "crc")
 
 
+def _crc8_table(poly=0x1D):
+    table = []
+    for byte in range(256):
+        reg = byte
+        for _ in range(8):
+            reg = ((reg << 1) ^ poly) & 0xFF if reg & 0x80 else (reg << 1) & 0xFF
+        table.append(reg)
+    return bytes(table)
+
+
+_CRC8_TABLE = _crc8_table()
+
+
 def crc8(data):
     """CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF); check value 0x4B."""
-    return Crc8SaeJ1850.calc(bytes(data))
+    reg = 0xFF
+    for byte in bytes(data):
+        reg = _CRC8_TABLE[reg ^ byte]
+    return reg ^ 0xFF
 
 
 def frame_crc(data_id, data):
@@ -205,40 +226,63 @@ class E2EError(ProtocolError):
 
 
 class Protocol:
-    """The DBC with E2E-aware encode and decode.
+    """The DBC with E2E-aware encode and decode, from the generated module.
 
-    ``db`` is the cantools database. Messages are named as in the DBC
-    (the constants above). The DBC lists node-addressed messages with node 1's
-    identifier; ``frame_id(name, node)`` and ``data_id(name, node)`` apply the
-    generated rule (function code plus node id) for any robot, and ``decode``
-    reads the node from the identifier.
+    Messages are named as in the DBC (the constants above). The DBC lists
+    node-addressed messages with node 1's identifier; ``frame_id(name, node)``
+    and ``data_id(name, node)`` apply the generated rule (function code plus
+    node id) for any robot, and ``decode`` reads the node from the identifier.
+    ``db`` and ``message(name)`` give the cantools database and Message, loaded
+    on first use; encoding and decoding never need them.
     """
 
-    def __init__(self, dbc_path=DBC_PATH):
-        try:
-            self.db = cantools.database.load_file(dbc_path, strict=True)
-        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
-            raise OwmrError(f"cannot load the CAN database {dbc_path}: {exc}") from exc
-        self.dbc_path = dbc_path
-        self._by_name = {m.name: m for m in self.db.messages}
+    dbc_path = DBC_PATH
+
+    def __init__(self):
+        self._db = None
         self._fixed = {m["frame_id"]: m["name"] for m in GEN["messages"] if not m["node_addressed"]}
         self._by_fc = {m["fc"]: m["name"] for m in GEN["messages"] if m["node_addressed"]}
 
     # -- lookup --
+    @property
+    def names(self):
+        """The message names, in identifier order."""
+        return [m["name"] for m in GEN["messages"]]
+
+    def _gen(self, name):
+        try:
+            return _MESSAGES[name]
+        except KeyError:
+            raise ProtocolError(f"no message {name!r} in {os.path.basename(self.dbc_path)} "
+                                f"(messages: {', '.join(self.names)})") from None
+
+    @property
+    def db(self):
+        """The cantools database of the DBC (loaded on first use)."""
+        if self._db is None:
+            import cantools
+
+            try:
+                self._db = cantools.database.load_file(self.dbc_path, strict=True)
+            except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
+                raise OwmrError(f"cannot load the CAN database {self.dbc_path}: {exc}") from exc
+        return self._db
+
     def message(self, name):
         """The cantools Message called ``name``."""
-        try:
-            return self._by_name[name]
-        except KeyError:
-            raise ProtocolError(f"no message {name!r} in {os.path.basename(self.dbc_path)}") from None
+        self._gen(name)
+        return self.db.get_message_by_name(name)
+
+    def length(self, name):
+        """The DLC of ``name``."""
+        return self._gen(name)["dlc"]
 
     def is_node_addressed(self, name):
-        self.message(name)
-        return _MESSAGES[name]["node_addressed"]
+        return self._gen(name)["node_addressed"]
 
     def frame_id(self, name, node=NODE_FW):
         """The identifier of ``name`` for robot ``node`` (ignored for fixed identifiers)."""
-        gen = _MESSAGES[self.message(name).name]
+        gen = self._gen(name)
         if not gen["node_addressed"]:
             return gen["frame_id"]
         return (gen["fc"] << NODE_ID_BITS) | _node(node)
@@ -257,45 +301,83 @@ class Protocol:
 
     def data_id(self, name, node=NODE_FW):
         """The implicit E2E Data ID of a message for robot ``node``, or None (Sync)."""
-        gen = _MESSAGES[self.message(name).name]
+        gen = self._gen(name)
         if gen["data_id"] is None:
             return None
         return gen["data_id"] - NODE_FW + _node(node) if gen["node_addressed"] else gen["data_id"]
 
     def is_protected(self, name):
-        return self.data_id(name) is not None
+        return self._gen(name)["protected"]
 
     def payload_signals(self, name):
         """Signal names of a message other than the E2E fields."""
         protected = self.is_protected(name)
-        return [s.name for s in self.message(name).signals if not (protected and s.name in E2E_SIGNALS)]
+        return [s["name"] for s in self._gen(name)["signals"] if not (protected and s["name"] in E2E_SIGNALS)]
+
+    # -- names, units and value tables --
+    def signals(self, name):
+        """The generated description of each signal of ``name`` (dicts: name, start, length,
+        signed, scale, offset, minimum, maximum, raw_min, raw_max, unit, table), E2E fields
+        included."""
+        return list(self._gen(name)["signals"])
+
+    def signal(self, name, signal):
+        """The generated description of one signal; ProtocolError naming the valid ones."""
+        for s in self._gen(name)["signals"]:
+            if s["name"] == signal:
+                return s
+        raise ProtocolError(f"{name} has no signal {signal!r} (signals: "
+                            f"{', '.join(s['name'] for s in self._gen(name)['signals'])})")
+
+    def unit(self, name, signal):
+        """The unit of a signal ('' if it has none)."""
+        return self.signal(name, signal)["unit"]
+
+    def choices(self, name, signal):
+        """A signal's value table as {raw value: name}, or None."""
+        table = self.signal(name, signal)["table"]
+        return dict(GEN["tables"][table]) if table else None
+
+    def describe(self, name, values):
+        """[(signal, value, unit, choice name or None)] of decoded ``values``, in DBC order."""
+        rows = []
+        for s in self._gen(name)["signals"]:
+            if s["name"] in values:
+                value = values[s["name"]]
+                table = GEN["tables"].get(s["table"]) if s["table"] else None
+                choice = table.get(int(value)) if table is not None and value == int(value) else None
+                rows.append((s["name"], value, s["unit"], choice))
+        return rows
 
     # -- encode / decode --
     def encode(self, name, values, counter=0, node=NODE_FW):
         """The payload bytes of ``name`` with physical ``values``.
 
-        Every non-E2E signal must be given. For protected messages ``counter``
-        (0..15) is written and the CRC computed; values outside the DBC range
-        raise ProtocolError.
+        Every non-E2E signal must be given, as a number or as the name of an
+        entry of its value table. For protected messages ``counter`` (0..15) is
+        written and the CRC computed; values outside the DBC range raise
+        ProtocolError.
         """
-        m = self.message(name)
+        gen = self._gen(name)
         values = dict(values)
-        protected = self.is_protected(name)
+        protected = gen["protected"]
         if protected:
             for key in E2E_SIGNALS:
                 values.pop(key, None)
             values["counter"] = int(counter) % COUNTER_MOD
             values["crc"] = 0
-        missing = [s.name for s in m.signals if s.name not in values]
+        names = [s["name"] for s in gen["signals"]]
+        missing = [n for n in names if n not in values]
         if missing:
             raise ProtocolError(f"{name}: missing signal(s) {', '.join(missing)}")
-        unknown = sorted(set(values) - {s.name for s in m.signals})
+        unknown = sorted(set(values) - set(names))
         if unknown:
             raise ProtocolError(f"{name}: unknown signal(s) {', '.join(unknown)}")
-        try:
-            data = bytearray(m.encode(values, scaling=True, padding=False, strict=True))
-        except (cantools.database.EncodeError, ValueError, KeyError) as exc:
-            raise ProtocolError(f"{name}: {exc}") from exc
+        word = 0
+        for s in gen["signals"]:
+            raw = _to_raw(name, s, values[s["name"]])
+            word |= (raw & ((1 << s["length"]) - 1)) << s["start"]
+        data = bytearray(word.to_bytes(gen["dlc"], "little"))
         if protected:
             data[-1] = frame_crc(self.data_id(name, node), data)
         return bytes(data)
@@ -305,26 +387,31 @@ class Protocol:
 
         ``name`` decodes a frame sent on another identifier (e.g. a heartbeat
         of another CANopen node id). With ``check`` a wrong DLC or CRC raises
-        E2EError; an unknown identifier raises ProtocolError.
+        E2EError; an unknown identifier raises ProtocolError. Without it a
+        short frame gives the signals it holds, a long one is cut to the DLC.
+        Values are ints where scale and offset are integers, floats otherwise.
         """
         name = name or self.name_of(frame_id)
         if name is None:
             raise ProtocolError(f"unknown CAN identifier 0x{frame_id:03X}")
-        m = self.message(name)
-        node = self.node_of(frame_id) if self.is_node_addressed(name) else NODE_FW
+        gen = self._gen(name)
+        node = self.node_of(frame_id) if gen["node_addressed"] else NODE_FW
         node = node or NODE_FW
         data = bytes(data)
         if check:
-            if len(data) != m.length:
-                raise E2EError(f"{m.name}: DLC {len(data)}, expected {m.length}", "dlc")
-            data_id = self.data_id(m.name, node)
+            if len(data) != gen["dlc"]:
+                raise E2EError(f"{name}: DLC {len(data)}, expected {gen['dlc']}", "dlc")
+            data_id = self.data_id(name, node)
             if data_id is not None and frame_crc(data_id, data) != data[-1]:
-                raise E2EError(f"{m.name}: bad CRC 0x{data[-1]:02X}", "crc")
-        try:
-            values = m.decode(data, decode_choices=False, scaling=True, allow_truncated=not check)
-        except (cantools.database.DecodeError, ValueError) as exc:
-            raise ProtocolError(f"{m.name}: {exc}") from exc
-        return m.name, values
+                raise E2EError(f"{name}: bad CRC 0x{data[-1]:02X}", "crc")
+        data = data[:gen["dlc"]]
+        bits = 8 * len(data)
+        word = int.from_bytes(data, "little")
+        values = {}
+        for s in gen["signals"]:
+            if s["start"] + s["length"] <= bits:
+                values[s["name"]] = _to_physical(s, (word >> s["start"]) & ((1 << s["length"]) - 1))
+        return name, values
 
     def can_message(self, name, values, counter=0, frame_id=None, node=NODE_FW):
         """A python-can Message carrying ``encode(name, values, counter, node)``."""
@@ -335,6 +422,53 @@ class Protocol:
             data=self.encode(name, values, counter, node),
             is_extended_id=False,
         )
+
+
+def _to_raw(message, s, value):
+    """The raw integer of a physical value (or value-table name), with the DBC's range check
+    (cantools' rule: a value of the signal's table passes; a tolerance of 1e-6 scale)."""
+    table = GEN["tables"].get(s["table"]) if s["table"] else None
+    if isinstance(value, str):
+        by_name = {v: k for k, v in (table or {}).items()}
+        if value not in by_name:
+            valid = f" (one of {', '.join(by_name)})" if by_name else " (it has no value table)"
+            raise ProtocolError(f"{message}: signal {s['name']} has no value {value!r}{valid}")
+        return by_name[value]
+    if isinstance(value, bool):
+        value = int(value)
+    if not isinstance(value, (int, float)):
+        raise ProtocolError(f"{message}: signal {s['name']}: {value!r} is not a number")
+    if s["integer"]:
+        scale, offset = int(s["scale"]), int(s["offset"])
+        quotient, remainder = divmod(value - offset, scale)
+        raw = quotient if remainder == 0 else (value - offset) / scale
+    else:
+        raw = (value - s["offset"]) / s["scale"]
+    try:
+        raw = round(raw)
+    except (ValueError, OverflowError):
+        raise ProtocolError(f"{message}: signal {s['name']}: {value!r} is not a finite number") from None
+    if table is not None and raw in table:
+        return raw
+    tolerance = abs(s["scale"]) * 1e-6
+    if not s["minimum"] - tolerance <= value <= s["maximum"] + tolerance:
+        raise ProtocolError(f"{message}: signal {s['name']} value {value} is outside "
+                            f"{_num(s['minimum'])}..{_num(s['maximum'])}"
+                            + (f" {s['unit']}" if s["unit"] else ""))
+    return raw
+
+
+def _to_physical(s, raw):
+    if s["signed"] and raw >> (s["length"] - 1):
+        raw -= 1 << s["length"]
+    if s["integer"]:
+        return raw * int(s["scale"]) + int(s["offset"])
+    return raw * s["scale"] + s["offset"]
+
+
+def _num(x):
+    """A limit as written in the DBC: 300, not 300.0."""
+    return f"{x:g}" if x == int(x) else repr(x)
 
 
 class E2ETx:
@@ -389,7 +523,7 @@ class E2ERx:
                  sync_counter=SYNC_COUNTER):
         self.proto = proto
         self.name = name
-        self.length = proto.message(name).length
+        self.length = proto.length(name)
         self.data_id = proto.data_id(name, node)
         self.max_delta = max_delta
         self.resync_s = resync_s
