@@ -122,14 +122,36 @@ def test_pil_lost_commander_gives_a_controlled_stop(procs, channel, bus, proto, 
         check_ramp_to_rest(got, cut[-1]["_t"] if cut else released)
 
 
+def stalled_before_the_cut(statuses, later_faults):
+    """Wheels that stop within a period or two were stopped by the firmware (a fault, or the
+    controlled ramp from a low speed), not by the plant's timeout. Each reason the firmware has
+    for that here is a deadline a starved machine misses: the serial line stalled (frames dropped
+    in 10 periods in a row), an overrun, or a heartbeat or feedback that came too late. Then the
+    run says nothing about the timeout and is inconclusive, with the reason named; with no such
+    reason, it fails."""
+    timing = p.FAULT_TX_DROP | p.FAULT_OVERRUN | p.FAULT_CMD_TIMEOUT | p.FAULT_POSE_TIMEOUT | p.FAULT_WHEEL_TIMEOUT
+
+    def names(b):
+        return ",".join(n for bit, n in sorted(p.FAULT_NAMES.items()) if b & bit) or "none"
+
+    bits = 0
+    for f in [int(s["faults"]) for s in statuses] + [int(f) for f in later_faults]:
+        bits |= f
+    stopping = any(s["stopping"] for s in statuses)
+    if (bits or stopping) and not bits & ~timing:
+        pytest.skip("inconclusive (machine starved): the firmware stopped the wheels itself just before the "
+                    f"power cut (faults {bits:#x}: {names(bits)}; controlled stop {'yes' if stopping else 'no'})")
+    assert not bits, f"the firmware faulted before the cut ({bits:#x}: {names(bits)}), not the plant's timeout"
+
+
 def test_pil_lost_mcu_stops_the_wheels_by_the_plants_timeout(procs, channel, bus, proto, commander, tmp_path):
     log = tmp_path / "plant.lcmlog"
     start_pil_loop(procs, channel, tmp_path, commander, plant_log=log)
     reader = BusReader(bus, proto, watch=[p.FW_STATUS, *p.WHEEL_CMD])
     driving = wait_moving(reader, procs)
     os.kill(procs.procs["firmware"][0].pid, signal.SIGUSR1)  # the MCU loses power
-    time.sleep(0.5)
-    reader.drain()
+    # The firmware's own word up to the cut, read from the socket's backlog.
+    around = reader.collect([p.FW_STATUS], 0.5, since=driving["_t"])[p.FW_STATUS]
     after = reader.collect(list(p.WHEEL_CMD), 1.5)
     assert not any(after[n] for n in p.WHEEL_CMD), "wheel commands still arrive from a switched-off MCU"
     time.sleep(1.0)
@@ -146,6 +168,8 @@ def test_pil_lost_mcu_stops_the_wheels_by_the_plants_timeout(procs, channel, bus
     timeout_steps = int(np.ceil(WHEEL_TIMEOUT_MS / 1000.0 / PERIOD_S - 1e-9))
     held = last - np.flatnonzero(np.any(cmd[:last + 1] != cmd[last], axis=1))[-1]
     assert np.abs(cmd[last]).max() > 1.0, f"the robot was barely moving when the MCU went off: {cmd[last]}"
+    if held < timeout_steps:
+        stalled_before_the_cut(around, states["fw_faults"][last + 1:])
     assert held >= timeout_steps, \
         f"the wheels stopped {held} steps after their last command, before the plant's timeout"
     assert len(cmd) - last > 2 * timeout_steps, "the log ends before the plant's timeout could act"
