@@ -24,6 +24,7 @@ COMMANDS = [
     "plan",
     "fahp",
     "send",
+    "frame",
     "monitor",
     "busload",
     "run",
