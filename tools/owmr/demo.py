@@ -4,7 +4,9 @@ Runs host_sim/scenarios/point_to_point.yaml once per controller with
 ``owmr run``'s machinery (firmware, plant and commander on a real SocketCAN
 bus; run it under ``owmr vcan --``, as ``make demo`` does), then prints the
 RMS error and settling time of both beside the paper's figures and writes
-out/demo/: the LCM logs, trajectory/error/wheel PNGs and summary.json.
+out/demo/: the LCM logs, trajectory/error/wheel PNGs and summary.json. In
+the pictures BLS is solid with circles and PID dashed with squares, and an
+inset zooms on where the two settle.
 See owmr.metrics for how RMS error and settling time are defined.
 """
 
@@ -69,8 +71,8 @@ def cmd_demo(args):
         results[ctrl] = {**summary(states), "log": os.path.basename(final_log), "paper": PAPER[ctrl]}
         runs.append((ctrl.upper(), states))
     pngs = plot_runs(runs, os.path.join(args.out, "demo.png"),
-                     title="(0,0,0) -> (12 m, 11 m, 2pi/3), 3 % localisation noise")
-    pngs += plot_runs(runs, os.path.join(args.out, "demo.png"), split=True)
+                     title="(0,0,0) -> (12 m, 11 m, 2pi/3), 3 % localisation noise", settling_inset=True)
+    pngs += plot_runs(runs, os.path.join(args.out, "demo.png"), split=True, settling_inset=True)
     summary_doc = {
         "scenario": os.path.relpath(args.scenario),
         "rms_definition": "sqrt(mean over all control steps of the squared true distance to the target), m",

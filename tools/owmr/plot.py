@@ -2,6 +2,11 @@
 
 Reads a run's LCM event log (the plant's state on every step) and draws
 three figures next to each other in one PNG, or three PNGs with ``--split``.
+Behind the time plots, bands shade the firmware's state (OPERATIONAL,
+STOPPED, E-STOP, FAULT: the logged fw_state, else the heartbeat's NMT state),
+dotted lines mark where the setpoint changes, and no error is drawn before
+the first setpoint. Several runs are told apart by colour, line style and
+markers; ``make demo`` adds an inset zooming on where they settle.
 A fleet's log (its robots' channels suffixed with their names) is drawn as
 one picture of the whole run and, with ``--gif``, as an animated GIF
 (owmr.plot_fleet); ``--gif`` animates a one-robot log too.
@@ -74,23 +79,127 @@ def wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
+# How the runs of one picture are told apart: colour, line style and a marker every few points.
+RUN_STYLES = [
+    {"color": "#1f5fbf", "ls": "-", "marker": "o"},
+    {"color": "#e0621b", "ls": "--", "marker": "s"},
+    {"color": "#2a9d3a", "ls": "-.", "marker": "^"},
+    {"color": "#8e44ad", "ls": ":", "marker": "D"},
+]
+MARKS_PER_LINE = 12
+WHEEL_COLOURS = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a"]
+
+# The firmware states shaded behind the time plots (fw_state; the heartbeat's NMT state where the
+# node state is unknown), and their colours.
+BAND_COLOURS = {"OPERATIONAL": "#cdeccd", "STOPPED": "#d9d9d9", "E-STOP": "#f4a6a6", "FAULT": "#f7c873"}
+# One run's bands fill the plot's height; with several runs each gets a strip of this height.
+STRIP = 0.035
+# More setpoint changes than this are a streamed reference: only its first and last are marked.
+MAX_SETPOINT_MARKS = 20
+
+
+def run_style(i, n_points):
+    """Line style of run i: colour, line style and its marker every n_points / MARKS_PER_LINE."""
+    return dict(RUN_STYLES[i % len(RUN_STYLES)], markevery=max(1, n_points // MARKS_PER_LINE), ms=4)
+
+
+def node_states(s):
+    """The firmware's state per step as a band name (BAND_COLOURS) or None: fw_state, or where that
+    is unknown (-1) the NMT state of its heartbeat (operational, stopped)."""
+    from .protocol import NmtState, NodeState
+
+    names = {NodeState.OPERATIONAL: "OPERATIONAL", NodeState.STOPPED: "STOPPED", NodeState.ESTOP: "E-STOP",
+             NodeState.FAULT: "FAULT"}
+    nmt = {NmtState.OPERATIONAL: "OPERATIONAL", NmtState.STOPPED: "STOPPED"}
+    fw, hb = s["fw_state"], s["fw_nmt_state"]
+    return [names.get(int(f)) if f >= 0 else nmt.get(int(h)) for f, h in zip(fw, hb)]
+
+
+def state_bands(s):
+    """[(t0, t1, name)]: the stretches of equal firmware state; a step's state lasts until the next
+    step (the last one until the log's end). Stretches without a banded state are left out."""
+    t, states = np.asarray(s["t"], dtype=float), node_states(s)
+    bands, first = [], 0
+    for k in range(1, len(t) + 1):
+        if k == len(t) or states[k] != states[first]:
+            if states[first] is not None:
+                bands.append((float(t[first]), float(t[min(k, len(t) - 1)]), states[first]))
+            first = k
+    return bands
+
+
+def setpoint_changes(s):
+    """Indices of the steps where the setpoint changes: the first valid one, then every step whose
+    target differs from the step before."""
+    valid = np.asarray(s["setpoint_valid"], dtype=bool)
+    target = np.column_stack([s["target_x"], s["target_y"], s["target_theta"]])
+    new = valid.copy()
+    new[1:] &= ~valid[:-1] | np.any(target[1:] != target[:-1], axis=1)
+    return np.nonzero(new)[0]
+
+
 def errors(s):
-    """Distance and heading error of the true pose against the setpoint, per step."""
-    dist = np.hypot(s["target_x"] - s["x"], s["target_y"] - s["y"])
-    head = wrap(s["target_theta"] - s["theta"])
+    """Distance and heading error of the true pose against the setpoint, per step; NaN (not drawn)
+    while no setpoint has been seen."""
+    valid = np.asarray(s["setpoint_valid"], dtype=bool)
+    dist = np.where(valid, np.hypot(s["target_x"] - s["x"], s["target_y"] - s["y"]), np.nan)
+    head = np.where(valid, wrap(s["target_theta"] - s["theta"]), np.nan)
     return dist, head
 
 
+def draw_bands(ax, runs):
+    """The firmware state bands of every run behind ax's curves: one run over the whole height,
+    several as strips along the bottom, labelled. Returns legend handles of the states shown."""
+    from matplotlib.patches import Patch
+
+    shown = []
+    for i, (label, s) in enumerate(runs):
+        y0, y1 = (0.0, 1.0) if len(runs) == 1 else (i * STRIP, (i + 1) * STRIP)
+        for t0, t1, name in state_bands(s):
+            ax.axvspan(t0, t1, ymin=y0, ymax=y1, color=BAND_COLOURS[name], alpha=0.55 if len(runs) == 1 else 0.75,
+                       lw=0, zorder=0, gid=f"band:{label}:{name}")
+            shown += [] if name in shown else [name]
+        if len(runs) > 1:
+            ax.text(0.005, (y0 + y1) / 2, label, transform=ax.transAxes, fontsize=6, va="center", zorder=1)
+    return [Patch(fc=BAND_COLOURS[n], label=n) for n in BAND_COLOURS if n in shown]
+
+
+def draw_setpoint_changes(ax, runs):
+    """Vertical lines where each run's setpoint changes (a streamed reference: where it starts and
+    ends). Returns the legend handle, or none when no run has a setpoint."""
+    from matplotlib.lines import Line2D
+
+    marked, streamed = 0, False
+    for i, (label, s) in enumerate(runs):
+        k = setpoint_changes(s)
+        if len(k) > MAX_SETPOINT_MARKS:
+            k, streamed = k[[0, -1]], True
+        for j in k:
+            ax.axvline(s["t"][j], color=RUN_STYLES[i % len(RUN_STYLES)]["color"], ls=":", lw=1.1, zorder=1,
+                       gid=f"setpoint:{label}")
+        marked += len(k)
+    what = "streamed setpoint: first and last" if streamed else "setpoint change"
+    return [Line2D([], [], color="k", ls=":", lw=1.1, label=what)] if marked else []
+
+
 def draw_trajectory(ax, runs):
-    for label, s in runs:
-        ax.plot(s["x"], s["y"], label=f"{label} true")
+    for i, (label, s) in enumerate(runs):
+        st = run_style(i, len(s["x"]))
+        ax.plot(s["x"], s["y"], label=f"{label} true", lw=1.5, **st)
         if "x_meas" in s:
-            ax.plot(s["x_meas"], s["y_meas"], ".", ms=1, alpha=0.3, label=f"{label} measured")
+            ax.plot(s["x_meas"], s["y_meas"], ".", ms=1, alpha=0.25, color=st["color"], label=f"{label} measured")
     s0 = runs[0][1]
-    if np.ptp(s0["target_x"]) > 0 or np.ptp(s0["target_y"]) > 0:  # a moving reference: its path
-        ax.plot(s0["target_x"], s0["target_y"], "k--", lw=1, label="reference")
-    ax.plot(s0["x"][0], s0["y"][0], "bo", label="start")
-    ax.plot(s0["target_x"][-1], s0["target_y"][-1], "r*", ms=12, label="target")
+    valid = np.asarray(s0["setpoint_valid"], dtype=bool)
+    tx, ty = s0["target_x"][valid], s0["target_y"][valid]
+    changes = setpoint_changes(s0)
+    if len(changes) > MAX_SETPOINT_MARKS:  # a moving reference: its path
+        ax.plot(tx, ty, "k--", lw=1, label="reference")
+    elif len(changes) > 1:
+        ax.plot(s0["target_x"][changes[:-1]], s0["target_y"][changes[:-1]], "*", ms=9, mfc="none", mec="r",
+                label="earlier setpoints")
+    ax.plot(s0["x"][0], s0["y"][0], "ko", mfc="w", ms=7, label="start")
+    if len(tx):
+        ax.plot(tx[-1], ty[-1], "r*", ms=12, label="target")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -99,28 +208,112 @@ def draw_trajectory(ax, runs):
     ax.set_title("trajectory")
 
 
-def draw_errors(ax, runs):
-    ax2 = ax.twinx()
-    for label, s in runs:
-        dist, head = errors(s)
-        (line,) = ax.plot(s["t"], dist, label=f"{label} distance")
-        ax2.plot(s["t"], np.degrees(head), "--", color=line.get_color(), label=f"{label} heading")
-    ax.set_xlabel("t [s]")
+def draw_distance(ax, runs, inset=False):
+    """Distance error against time, the state bands and setpoint changes behind it; with inset,
+    a zoom on the settling region."""
+    lines = []
+    for i, (label, s) in enumerate(runs):
+        dist, _ = errors(s)
+        (line,) = ax.plot(s["t"], dist, label=f"{label}", lw=1.5, zorder=3, **run_style(i, len(dist)))
+        lines.append(line)
+    extra = draw_bands(ax, runs) + draw_setpoint_changes(ax, runs)
     ax.set_ylabel("distance error [m]")
-    ax2.set_ylabel("heading error [deg] (dashed)")
     ax.grid(True)
-    ax.legend(fontsize=7, loc="upper right")
-    ax.set_title("pose error")
+    ax.set_title("pose error (not drawn before the first setpoint)")
+    if inset:
+        draw_settling_inset(ax, runs)
+    ax.legend(handles=lines + extra, fontsize=7, loc="center left" if inset else "best")
+
+
+def draw_heading(ax, runs):
+    """Heading error against time, with the same bands and setpoint marks as the distance."""
+    for i, (label, s) in enumerate(runs):
+        _, head = errors(s)
+        ax.plot(s["t"], np.degrees(head), label=f"{label}", lw=1.2, zorder=3, **run_style(i, len(head)))
+    draw_bands(ax, runs)
+    draw_setpoint_changes(ax, runs)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("heading error [deg]")
+    ax.grid(True)
+
+
+def draw_errors(ax, runs, inset=False):
+    """Distance (ax) and heading error (an axis below it, sharing t)."""
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    below = make_axes_locatable(ax).append_axes("bottom", size="45%", pad=0.35, sharex=ax)
+    draw_distance(ax, runs, inset)
+    draw_heading(below, runs)
+    ax.tick_params(labelbottom=False)
+    return below
+
+
+def draw_settling_inset(ax, runs):
+    """An inset of ax zooming on where the runs settle: the settling band (owmr.metrics) as a line,
+    each run's settling time marked. Returns the inset axes, or None if no run has a setpoint."""
+    from .metrics import SETTLING_BAND, settling_time
+
+    ends, settle, d0 = [], [], None
+    for _, s in runs:
+        dist, _ = errors(s)
+        ok = np.nonzero(np.isfinite(dist))[0]
+        if len(ok) == 0:
+            continue
+        d0 = dist[ok[0]] if d0 is None else max(d0, dist[ok[0]])
+        sub = {k: v[ok] for k, v in s.items() if isinstance(v, np.ndarray) and len(v) == len(dist)}
+        ts = settling_time(sub)
+        settle.append(None if ts is None else float(s["t"][ok[0]]) + ts)
+        ends.append(float(s["t"][-1]))
+    if d0 is None:
+        return None
+    band = SETTLING_BAND * d0
+    known = [t for t in settle if t is not None]
+    t_end = max(ends)
+    t0 = min(known) if known else t_end - 0.3 * (t_end - float(runs[0][1]["t"][0]))
+    t0 = max(float(runs[0][1]["t"][0]), t0 - 0.25 * (t_end - t0))
+    inset = ax.inset_axes([0.45, 0.4, 0.52, 0.55])
+    inset.set_gid("settling inset")
+    for i, (label, s) in enumerate(runs):
+        dist, _ = errors(s)
+        inset.plot(s["t"], dist, lw=1.3, **run_style(i, len(dist)))
+        if i < len(settle) and settle[i] is not None:
+            inset.axvline(settle[i], color=RUN_STYLES[i % len(RUN_STYLES)]["color"], ls=RUN_STYLES[i]["ls"], lw=1,
+                          gid=f"settled:{label}")
+            inset.annotate(f"{label} settled {settle[i] - float(s['t'][0]):.2f} s", (settle[i], 2.6 * band), fontsize=6,
+                           rotation=90, ha="right", va="top", color=RUN_STYLES[i % len(RUN_STYLES)]["color"])
+    inset.axhline(band, color="0.3", ls="--", lw=0.9, gid="settling band")
+    inset.text(t_end, band, f"{SETTLING_BAND:.0%} band {band:.2f} m", fontsize=6, ha="right", va="bottom")
+    inset.set_xlim(t0, t_end)
+    inset.set_ylim(0.0, 3.0 * band)
+    inset.tick_params(labelsize=6)
+    inset.set_title("settling (zoom)", fontsize=7)
+    inset.grid(True, lw=0.4)
+    ax.indicate_inset_zoom(inset, edgecolor="0.4")
+    return inset
 
 
 def draw_wheels(ax, runs):
-    for label, s in runs:
-        for i in range(s["wheel_actual"].shape[1]):
-            ax.plot(s["t"], s["wheel_actual"][:, i], label=f"{label} w{i + 1}")
+    """Wheel speeds: colour per wheel, line style and marker per run."""
+    from matplotlib.lines import Line2D
+
+    for i, (label, s) in enumerate(runs):
+        st = run_style(i, len(s["t"]))
+        st.pop("color")
+        if len(runs) == 1:  # the colours tell the wheels apart; markers would only crowd them
+            st.pop("marker")
+        for w in range(s["wheel_actual"].shape[1]):
+            ax.plot(s["t"], s["wheel_actual"][:, w], color=WHEEL_COLOURS[w % len(WHEEL_COLOURS)], lw=1, zorder=3,
+                    gid=f"wheel:{label}:{w + 1}", **dict(st, ms=3))
+    extra = draw_bands(ax, runs) + draw_setpoint_changes(ax, runs)
+    handles = [Line2D([], [], color=c, lw=1.5, label=f"w{w + 1}") for w, c in enumerate(WHEEL_COLOURS)]
+    if len(runs) > 1:
+        handles += [Line2D([], [], color="k", ls=RUN_STYLES[i % len(RUN_STYLES)]["ls"],
+                           marker=RUN_STYLES[i % len(RUN_STYLES)]["marker"], ms=4, label=label)
+                    for i, (label, _) in enumerate(runs)]
     ax.set_xlabel("t [s]")
     ax.set_ylabel("wheel speed [rad/s]")
     ax.grid(True)
-    ax.legend(fontsize=6, ncol=2)
+    ax.legend(handles=handles + extra, fontsize=6, ncol=2)
     ax.set_title("wheel speeds (actual)")
 
 
@@ -175,42 +368,48 @@ def pyplot():
     return plt
 
 
-def plot_runs(runs, output, title=None, split=False, map_yaml=None):
+def plot_runs(runs, output, title=None, split=False, map_yaml=None, settling_inset=False):
     """Draws runs, a list of (label, states), into output (a .png path), with the map of
-    map_yaml behind the trajectory if given. Returns the files."""
+    map_yaml behind the trajectory if given, and with settling_inset a zoom on where the
+    distance errors settle. Returns the files."""
     plt = pyplot()
-    drawers = [("trajectory", draw_trajectory), ("error", draw_errors), ("wheels", draw_wheels)]
     written = []
-    if split:
-        stem = output[:-4] if output.endswith(".png") else output
-        for name, draw in drawers:
-            fig, ax = plt.subplots(figsize=(6, 5))
-            if map_yaml and draw is draw_trajectory:
-                draw_map(ax, map_yaml)
-            draw(ax, runs)
-            if map_yaml and draw is draw_trajectory:
-                zoom_to_runs(ax, runs)
-            if title:
-                fig.suptitle(title)
-            fig.tight_layout()
+    for fig, name in figures(plt, runs, split, map_yaml, settling_inset):
+        if title:
+            fig.suptitle(title)
+        if split:
+            stem = output[:-4] if output.endswith(".png") else output
             path = f"{stem}_{name}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            written.append(path)
-        return written
-    fig, axes = plt.subplots(1, 3, figsize=(17, 5))
-    for ax, (_, draw) in zip(axes, drawers):
-        if map_yaml and draw is draw_trajectory:
-            draw_map(ax, map_yaml)
-        draw(ax, runs)
-        if map_yaml and draw is draw_trajectory:
-            zoom_to_runs(ax, runs)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(output, dpi=110)
-    plt.close(fig)
-    return [output]
+        else:
+            path = output
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def figures(plt, runs, split=False, map_yaml=None, settling_inset=False):
+    """[(figure, name)]: one figure with the trajectory, the errors and the wheel speeds side by
+    side, or with split one figure each (names trajectory, error, wheels)."""
+    if split:
+        axes = {}
+        out = []
+        for name in ("trajectory", "error", "wheels"):
+            fig, axes[name] = plt.subplots(figsize=(6, 5))
+            out.append((fig, name))
+    else:
+        fig, row = plt.subplots(1, 3, figsize=(17, 5))
+        axes = dict(zip(("trajectory", "error", "wheels"), row))
+        out = [(fig, "all")]
+    if map_yaml:
+        draw_map(axes["trajectory"], map_yaml)
+    draw_trajectory(axes["trajectory"], runs)
+    if map_yaml:
+        zoom_to_runs(axes["trajectory"], runs)
+    draw_errors(axes["error"], runs, inset=settling_inset)
+    draw_wheels(axes["wheels"], runs)
+    return out
 
 
 def run(args):
