@@ -32,6 +32,7 @@ Usage: gen_protocol.py DBC OUT.h OUT.py
 """
 
 import os
+import py_compile
 import re
 import sys
 from fractions import Fraction
@@ -250,6 +251,9 @@ def main(argv):
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     write(out_h, c_header(p, source))
     write(out_py, py_module(p, source))
+    # Its bytecode too, so a tool that imports it never compiles 100 kB of literals, also where
+    # Python writes no bytecode itself (PYTHONDONTWRITEBYTECODE, a read-only build folder).
+    py_compile.compile(out_py, doraise=True)
 
 
 if __name__ == "__main__":

@@ -4,8 +4,13 @@
 command drives a virtual bus (``socketcan`` on vcan) and a real adapter
 (``pcan``, ``kvaser``, ``socketcan`` on can0, ...). Without ``--channel`` the
 channel comes from ``OWMR_CAN_CHANNEL``, which ``owmr vcan`` sets.
+
+Every bus is opened here, so a kernel without SocketCAN or a missing
+interface is said the same way by every tool, as the C tools say it: where
+to run the command instead, or how to make the interface.
 """
 
+import errno
 import os
 
 import can
@@ -47,9 +52,8 @@ def open_bus(args, **kwargs):
     try:
         return can.Bus(**config)
     except (can.CanError, OSError, ValueError, ImportError) as exc:
-        raise OwmrError(
-            f"cannot open CAN bus (interface {config['interface']}, channel {config['channel']}): {exc}"
-        ) from exc
+        raise OwmrError(f"cannot open CAN bus (interface {config['interface']}, channel {config['channel']}): "
+                        f"{explain(exc, config['interface'], config['channel'])}") from exc
 
 
 def open_socketcan(channel):
@@ -57,7 +61,22 @@ def open_socketcan(channel):
     try:
         return can.Bus(interface="socketcan", channel=channel)
     except (OSError, can.CanError) as exc:
-        raise OwmrError(f"cannot open CAN interface {channel}: {exc}") from exc
+        raise OwmrError(f"cannot open CAN interface {channel}: {explain(exc, 'socketcan', channel)}") from exc
+
+
+def explain(exc, interface, channel):
+    """What a failure to open a bus means for the user: for SocketCAN, a kernel without it
+    (EAFNOSUPPORT) points to the virtual bus runner, a missing interface (ENODEV) says how to
+    add it; anything else is the library's own message."""
+    code = getattr(exc, "errno", None)
+    if interface == "socketcan" and code == errno.EAFNOSUPPORT:
+        return ("this kernel has no SocketCAN (errno 97, EAFNOSUPPORT); run the command on a "
+                "virtual bus: `owmr vcan -- CMD ...`, or `owmr vcan exec -- CMD ...` in a running "
+                "`owmr vcan up` session (docs/vcan.md)")
+    if interface == "socketcan" and code == errno.ENODEV:
+        return (f"no CAN interface {channel} (ip link add dev {channel} type vcan && "
+                f"ip link set up {channel}, as root; or run inside `owmr vcan --`)")
+    return str(exc)
 
 
 def frame_bits(dlc, stuffing=False):

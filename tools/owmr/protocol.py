@@ -32,7 +32,6 @@ tables: ``proto.signals(name)``, ``proto.unit(name, signal)``,
 import enum
 import importlib.util
 import os
-import subprocess
 import sys
 import time
 
@@ -54,6 +53,8 @@ def _generated():
     except OSError:
         stale = True
     if stale:
+        import subprocess
+
         header = os.path.join(GEN_DIR, "owmr_protocol.h")
         done = subprocess.run([sys.executable, GEN_TOOL, DBC_PATH, header, path], capture_output=True, text=True)
         if done.returncode != 0:
