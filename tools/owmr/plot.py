@@ -147,9 +147,10 @@ def errors(s):
     return dist, head
 
 
-def draw_bands(ax, runs):
+def draw_bands(ax, runs, names=True):
     """The firmware state bands of every run behind ax's curves: one run over the whole height,
-    several as strips along the bottom, labelled. Returns legend handles of the states shown."""
+    several as strips along the bottom (with names, labelled with the runs' names). Returns legend
+    handles of the states shown."""
     from matplotlib.patches import Patch
 
     shown = []
@@ -159,7 +160,7 @@ def draw_bands(ax, runs):
             ax.axvspan(t0, t1, ymin=y0, ymax=y1, color=BAND_COLOURS[name], alpha=0.55 if len(runs) == 1 else 0.75,
                        lw=0, zorder=0, gid=f"band:{label}:{name}")
             shown += [] if name in shown else [name]
-        if len(runs) > 1:
+        if len(runs) > 1 and names:
             ax.text(0.005, (y0 + y1) / 2, label, transform=ax.transAxes, fontsize=6, va="center", zorder=1)
     return [Patch(fc=BAND_COLOURS[n], label=n) for n in BAND_COLOURS if n in shown]
 
@@ -230,7 +231,7 @@ def draw_heading(ax, runs):
     for i, (label, s) in enumerate(runs):
         _, head = errors(s)
         ax.plot(s["t"], np.degrees(head), label=f"{label}", lw=1.2, zorder=3, **run_style(i, len(head)))
-    draw_bands(ax, runs)
+    draw_bands(ax, runs, names=False)
     draw_setpoint_changes(ax, runs)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("heading error [deg]")
@@ -241,7 +242,7 @@ def draw_errors(ax, runs, inset=False):
     """Distance (ax) and heading error (an axis below it, sharing t)."""
     from mpl_toolkits.axes_grid1 import make_axes_locatable
 
-    below = make_axes_locatable(ax).append_axes("bottom", size="45%", pad=0.35, sharex=ax)
+    below = make_axes_locatable(ax).append_axes("bottom", size="40%", pad=0.3, sharex=ax)
     draw_distance(ax, runs, inset)
     draw_heading(below, runs)
     ax.tick_params(labelbottom=False)
@@ -278,17 +279,16 @@ def draw_settling_inset(ax, runs):
         inset.plot(s["t"], dist, lw=1.3, **run_style(i, len(dist)))
         if i < len(settle) and settle[i] is not None:
             inset.axvline(settle[i], color=RUN_STYLES[i % len(RUN_STYLES)]["color"], ls=RUN_STYLES[i]["ls"], lw=1,
-                          gid=f"settled:{label}")
-            inset.annotate(f"{label} settled {settle[i] - float(s['t'][0]):.2f} s", (settle[i], 2.6 * band), fontsize=6,
-                           rotation=90, ha="right", va="top", color=RUN_STYLES[i % len(RUN_STYLES)]["color"])
-    inset.axhline(band, color="0.3", ls="--", lw=0.9, gid="settling band")
-    inset.text(t_end, band, f"{SETTLING_BAND:.0%} band {band:.2f} m", fontsize=6, ha="right", va="bottom")
+                          gid=f"settled:{label}", label=f"{label} settled at {settle[i] - float(s['t'][0]):.2f} s")
+    inset.axhline(band, color="0.3", ls="--", lw=0.9, gid="settling band",
+                  label=f"{SETTLING_BAND:.0%} band: {band:.2f} m")
+    inset.legend(fontsize=6, loc="upper right", framealpha=0.85)
     inset.set_xlim(t0, t_end)
     inset.set_ylim(0.0, 3.0 * band)
     inset.tick_params(labelsize=6)
     inset.set_title("settling (zoom)", fontsize=7)
     inset.grid(True, lw=0.4)
-    ax.indicate_inset_zoom(inset, edgecolor="0.4")
+    ax.indicate_inset_zoom(inset, edgecolor="0.4").set_gid("settling zoom")
     return inset
 
 
