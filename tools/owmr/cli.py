@@ -21,6 +21,9 @@ from .errors import OwmrError
 # Subcommand modules of this package, in the order `owmr --help` lists them.
 COMMANDS = [
     "vcan",
+    "up",
+    "down",
+    "ps",
     "plan",
     "fahp",
     "send",
