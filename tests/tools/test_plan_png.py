@@ -23,6 +23,7 @@ ORIGIN = (-3.0, 1.5)
 RADIUS = 0.6
 PAPER_MAP = os.path.join(paths.ROOT, "host_sim", "maps", "paper_warehouse.yaml")
 PAPER_STATIC = os.path.join(paths.ROOT, "host_sim", "scenarios", "paper_warehouse_static.yaml")
+PAPER_DYNAMIC = os.path.join(paths.ROOT, "host_sim", "scenarios", "paper_warehouse_dynamic.yaml")
 
 
 def blocked_map():
@@ -116,8 +117,8 @@ def test_read_cspace_refuses_other_files(tmp_path, content, why):
 
 # ---- the figure ----------------------------------------------------------------------------
 
-def figure_of(res, cspace, error=None):
-    fig = pf.plan_figure(res, cspace, error)
+def figure_of(res, cspace, error=None, obstacles=()):
+    fig = pf.plan_figure(res, cspace, error, obstacles)
     return fig, fig.axes[0]
 
 
@@ -182,6 +183,43 @@ def test_hybrid_subgoals_are_joined_in_order_and_numbered(tmp_path):
         assert not by_gid(ax, "path")
     finally:
         pyplot().close(fig)
+
+
+def test_scenario_obstacles_are_drawn_where_they_appear(small_map, tmp_path):
+    res, cspace = planned(small_map, tmp_path)
+    obstacles = [
+        {"shape": "rect", "center": [1.0, 4.0], "size": [1.0, 0.5], "appear": 3.0, "vanish": float("inf"),
+         "velocity": [0.0, 0.0]},
+        {"shape": "circle", "center": [4.0, 3.0], "radius": 0.4, "appear": 2.0, "vanish": float("inf"),
+         "velocity": [0.2, -0.1]},
+    ]
+    fig, ax = figure_of(res, cspace, obstacles=obstacles)
+    try:
+        (rect,) = by_gid(ax, "obstacle:0")
+        assert (rect.get_x(), rect.get_y(), rect.get_width(), rect.get_height()) == pytest.approx((0.5, 3.75, 1.0, 0.5))
+        (disc,) = by_gid(ax, "obstacle:1")
+        assert disc.center == pytest.approx((4.0, 3.0)) and disc.radius == pytest.approx(0.4)
+        times = sorted(t.get_text() for t in ax.texts if t.get_text().endswith(" s"))
+        assert times == ["2 s", "3 s"]
+        arrows = [t for t in ax.texts if t.get_text() == "" and t.arrow_patch is not None]
+        assert len(arrows) == 1 and arrows[0].xy == pytest.approx((4.0 + 0.2 * pf.MOVING_ARROW_S,
+                                                                   3.0 - 0.1 * pf.MOVING_ARROW_S))
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert f"scenario obstacle (from the time shown; arrow: its next {pf.MOVING_ARROW_S:g} s)" in labels
+    finally:
+        pyplot().close(fig)
+
+
+def test_cli_draws_the_scenarios_obstacles(tmp_path, capsys, monkeypatch):
+    drawn = []
+    real = pf.plan_figure
+    monkeypatch.setattr(pf, "plan_figure", lambda *a, **k: drawn.append(real(*a, **k)) or drawn[-1])
+    status, _, err = owmr(capsys, "plan", PAPER_MAP, "--start", "15,16.5", "--goal", "43.5,16.5", "--method", "hybrid",
+                          "--scenario", PAPER_DYNAMIC, "--png", str(tmp_path / "p.png"))
+    assert status == 0, err
+    (fig,) = drawn
+    assert len(by_gid(fig.axes[0], "obstacle:0")) == 1 and len(by_gid(fig.axes[0], "obstacle:1")) == 1
+    assert "robot radius 0.3 m" in fig.axes[0].get_title()  # the scenario's
 
 
 def test_failed_plan_figure_has_the_reason_and_no_route(small_map, tmp_path):

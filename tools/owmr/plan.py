@@ -136,18 +136,18 @@ def run(args):
         raise UsageError(f"{args.map}: {wrong}")
     start, goal = point(args.start), point(args.goal)
     scale = positive_int(args.scale)
-    if args.robot_radius is not None:
-        r = radius(args.robot_radius)
-    elif args.scenario:
+    r = radius(args.robot_radius) if args.robot_radius is not None else None
+    sc = None
+    if args.scenario and (r is None or args.png):  # its robot radius, its obstacles for the picture
         from .scenario import load
 
-        r = load(args.scenario, kind="map")["robot_radius"]
-    else:
-        r = 0.0
+        sc = load(args.scenario, kind="map")
+    if r is None:
+        r = sc["robot_radius"] if sc is not None else 0.0
     request = dict(method=args.method, scale=scale, robot_radius=r, png=args.raw_png,
                    scenario=args.scenario, tool=args.tool)
     if args.png:
-        res = _plan_and_draw(args.map, start, goal, args.png, request)
+        res = _plan_and_draw(args.map, start, goal, args.png, request, sc["obstacles"] if sc is not None else ())
     else:
         res = plan(args.map, start, goal, **request)
     if args.json:
@@ -163,9 +163,10 @@ def run(args):
     return 0
 
 
-def _plan_and_draw(map_yaml, start, goal, png, request):
-    """plan() with the picture of owmr.plan_figure in png; a plan that fails for its start, goal
-    or route (exit 4, 5) is drawn with the reason before its error is raised."""
+def _plan_and_draw(map_yaml, start, goal, png, request, obstacles=()):
+    """plan() with the picture of owmr.plan_figure in png (with the scenario's obstacles); a plan
+    that fails for its start, goal or route (exit 4, 5) is drawn with the reason before its error
+    is raised."""
     import tempfile
 
     from . import plan_figure as pf
@@ -178,10 +179,10 @@ def _plan_and_draw(map_yaml, start, goal, png, request):
             if getattr(exc, "exit_code", None) in (4, 5) and os.path.isfile(cspace_file):
                 failed = {"method": request["method"], "map": map_yaml, "start": list(start),
                           "goal": list(goal), "scale": request["scale"], "robot_radius": request["robot_radius"]}
-                pf.write_plan_png(failed, pf.read_cspace(cspace_file), png, error=str(exc))
+                pf.write_plan_png(failed, pf.read_cspace(cspace_file), png, error=str(exc), obstacles=obstacles)
                 print(f"picture: {png}", file=sys.stderr)
             raise
-        pf.write_plan_png(res, pf.read_cspace(cspace_file), png)
+        pf.write_plan_png(res, pf.read_cspace(cspace_file), png, obstacles=obstacles)
     return res
 
 

@@ -27,6 +27,8 @@ INFLATED_COLOUR = "#f5c77e"
 OBSTACLE_COLOUR = "#3a3a3a"
 PATH_COLOUR = "#1f5fbf"
 START_COLOUR = "#2ca02c"
+SCENARIO_COLOUR = "#8c564b"
+MOVING_ARROW_S = 5.0
 GOAL_COLOUR = "#d62728"
 # At most this many sub-goal numbers are written; a longer route is numbered every k-th.
 MAX_NUMBERS = 25
@@ -120,6 +122,32 @@ def draw_ends(ax, start, goal):
     return [s, g]
 
 
+def draw_obstacles(ax, obstacles):
+    """A scenario's obstacles (owmr.scenario, kind map) where they appear, hatched, with the time
+    they appear and, for a moving one, an arrow of where it goes in MOVING_ARROW_S. Returns the
+    legend handles."""
+    from matplotlib.patches import Patch
+
+    from .plot_fleet import obstacle_centre, obstacle_patch
+
+    for j, obs in enumerate(obstacles):
+        x, y = obstacle_centre(obs, float(obs["appear"]))
+        ax.add_patch(obstacle_patch(obs, x, y, fc=SCENARIO_COLOUR, ec="k", hatch="//", alpha=0.7, lw=0.8, zorder=2,
+                                    gid=f"obstacle:{j}"))
+        vx, vy = obs["velocity"]
+        if vx or vy:
+            ax.annotate("", (x + vx * MOVING_ARROW_S, y + vy * MOVING_ARROW_S), xytext=(x, y), zorder=2,
+                        arrowprops=dict(arrowstyle="->", color=SCENARIO_COLOUR, lw=1))
+        ax.annotate(f"{float(obs['appear']):g} s", (x, y), fontsize=6, ha="center", va="center", zorder=6,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="w", alpha=0.75, lw=0))
+    if not obstacles:
+        return []
+    moving = any(o["velocity"][0] or o["velocity"][1] for o in obstacles)
+    arrow = f"; arrow: its next {MOVING_ARROW_S:g} s" if moving else ""
+    return [Patch(fc=SCENARIO_COLOUR, ec="k", hatch="//", alpha=0.7,
+                  label=f"scenario obstacle (from the time shown{arrow})")]
+
+
 def draw_scale_bar(ax, width_m):
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
@@ -144,10 +172,10 @@ def title_of(res, grid, error=None):
             f"{res['expanded']} nodes expanded\n{where}")
 
 
-def draw_plan(ax, res, cspace, error=None):
+def draw_plan(ax, res, cspace, error=None, obstacles=()):
     """Everything of one plan on ax: res is owmr-plan's JSON (for a failed plan, a dict with the
     request's method, start, goal, map, scale and robot radius), cspace what read_cspace returns,
-    error the reason a plan failed. Returns the legend handles."""
+    error the reason a plan failed, obstacles the scenario's. Returns the legend handles."""
     from matplotlib.patches import Patch
 
     cells, resolution, origin = cspace
@@ -155,6 +183,7 @@ def draw_plan(ax, res, cspace, error=None):
     draw_cspace(ax, cells, resolution, origin)
     handles = [Patch(fc=OBSTACLE_COLOUR, label="obstacle (map)"),
                Patch(fc=INFLATED_COLOUR, ec="0.6", label=f"inflated by the robot radius {res['robot_radius']:g} m")]
+    handles += draw_obstacles(ax, list(obstacles))
     handles += draw_route(ax, res) if error is None else []
     handles += draw_ends(ax, res["start"], res["goal"])
     draw_scale_bar(ax, w * resolution)
@@ -169,23 +198,23 @@ def draw_plan(ax, res, cspace, error=None):
     return handles
 
 
-def plan_figure(res, cspace, error=None):
+def plan_figure(res, cspace, error=None, obstacles=()):
     """The matplotlib figure of a plan (see draw_plan)."""
     from .plot import pyplot
 
     plt = pyplot()
     h, w = cspace[0].shape
     fig, ax = plt.subplots(figsize=(10, min(max(10 * h / w, 3.0), 14.0) + 1.6))
-    draw_plan(ax, res, cspace, error)
+    draw_plan(ax, res, cspace, error, obstacles)
     fig.tight_layout()
     return fig
 
 
-def write_plan_png(res, cspace, output, error=None):
+def write_plan_png(res, cspace, output, error=None, obstacles=()):
     """Draws the plan into the PNG output; returns output."""
     from .plot import pyplot
 
-    fig = plan_figure(res, cspace, error)
+    fig = plan_figure(res, cspace, error, obstacles)
     try:
         fig.savefig(output, dpi=120)
     except OSError as exc:
