@@ -38,7 +38,8 @@ def cmd_down(args):
     killed = state.stop(doc, grace=args.grace)
     for e in doc["processes"]:
         status, _ = state.exit_status(e["name"])
-        how = describe_status(status) + (" after SIGKILL" if e["name"] in killed else "")
+        how = (f"killed with SIGKILL, still running {args.grace:g} s after SIGTERM" if e["name"] in killed
+               else describe_status(status))
         verb = "stopped" if e["name"] in live else "had already ended:"
         print(f"{verb} {e['name']} (pid {e['pid']}), {how}; log {state.log_path(e['name'])}")
     state.remove()

@@ -182,18 +182,21 @@ def _supervisor(state, commands, wfd):
         log = os.open(os.path.join(state.dir, SUPERVISOR_LOG), os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
         os.dup2(log, 1)
         os.dup2(log, 2)
+        sys.stdout = sys.stderr = os.fdopen(log, "w", buffering=1)
         stop = []
         for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
             signal.signal(sig, lambda n, _: stop.append(n))
         with ProcessGroup(state.dir) as group:
             try:
-                procs = [{"name": name, "pid": group.start(name, argv).pid, "argv": argv, "started": time.time()}
-                         for name, argv in commands]
+                procs = []
+                for name, argv in commands:
+                    pid = group.start(name, argv).pid
+                    # read at once: a node that has ended already has none, and counts as ended
+                    procs.append({"name": name, "pid": pid, "argv": argv, "started": time.time(),
+                                  "start_ticks": start_ticks(pid)})
             except OwmrError as exc:
                 os.write(wfd, json.dumps({"error": str(exc)}).encode())
                 raise
-            for e in procs:
-                e["start_ticks"] = start_ticks(e["pid"])
             os.write(wfd, json.dumps({"processes": procs}).encode())
             os.close(wfd)
             started = ", ".join(f"{e['name']} {e['pid']}" for e in procs)

@@ -26,6 +26,8 @@ STATE = "state.json"
 SUPERVISOR_LOG = "up.log"
 # How long `owmr down` waits after SIGTERM before it sends SIGKILL.
 GRACE_S = 5.0
+# How long the supervisor has to write the exit statuses once its nodes have ended.
+SUPERVISOR_GRACE_S = 3.0
 
 
 def default_dir():
@@ -137,7 +139,8 @@ class State:
     @staticmethod
     def alive(entry):
         """Whether the recorded process (a dict with pid and start_ticks) still runs."""
-        return entry.get("pid") is not None and start_ticks(entry["pid"]) == entry.get("start_ticks")
+        ticks = start_ticks(entry["pid"]) if entry.get("pid") is not None else None
+        return ticks is not None and ticks == entry.get("start_ticks")
 
     def exit_status(self, name):
         """(status, time) from NAME.exit, written by the supervisor when the process ended, or
@@ -171,22 +174,36 @@ class State:
         return [e for e in entries if self.alive(e)]
 
     def stop(self, doc, grace=GRACE_S):
-        """SIGTERM to every recorded process still running (the nodes, then their supervisor),
-        SIGKILL to those still running after grace s; returns the names killed with SIGKILL."""
+        """Stops the recorded processes still running: SIGTERM to the nodes, SIGKILL to those
+        still running after grace s; then their supervisor, which ends by itself once it has
+        written their exit statuses (SIGTERM, then SIGKILL, if it does not). Returns the names
+        of the nodes that needed SIGKILL."""
         live = self.running(doc)
-        for e in live:
-            _signal(e, signal.SIGTERM)
-        deadline = time.monotonic() + grace
-        while any(self.alive(e) for e in live) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        killed = [e["name"] for e in live if self.alive(e)]
-        for e in live:
-            if self.alive(e):
-                _signal(e, signal.SIGKILL)
-        deadline = time.monotonic() + 2.0
-        while any(self.alive(e) for e in live) and time.monotonic() < deadline:
-            time.sleep(0.05)
+        nodes = [e for e in live if e["name"] != "supervisor"]
+        killed = _terminate(nodes, grace)
+        _terminate([e for e in live if e["name"] == "supervisor"], SUPERVISOR_GRACE_S, first=None)
         return killed
+
+
+def _wait_gone(entries, timeout):
+    deadline = time.monotonic() + timeout
+    while any(State.alive(e) for e in entries) and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+
+def _terminate(entries, grace, first=signal.SIGTERM):
+    """first (None: no signal, the processes end by themselves) to entries, SIGKILL to those
+    still running after grace s; the names of those killed."""
+    for e in entries:
+        if first is not None:
+            _signal(e, first)
+    _wait_gone(entries, grace)
+    killed = [e["name"] for e in entries if State.alive(e)]
+    for e in entries:
+        if State.alive(e):
+            _signal(e, signal.SIGKILL)
+    _wait_gone(entries, 2.0)
+    return killed
 
 
 def _signal(entry, sig):
