@@ -21,11 +21,21 @@ from .errors import OwmrError, UsageError
 
 # Buses one run may have: the world simulator drives at most 8 (8 x 15 robots by node ids).
 MAX_BUSES = 8
+# `owmr vcan VERB`: the bus session's commands (owmr.vcan_session); any
+# other first word is the command of a throwaway run.
+SESSION_VERBS = ("up", "exec", "shell", "down", "status")
 # Folders the guest covers with tmpfs; a working directory there is only
 # visible inside when it is in a writable folder.
 GUEST_TMPFS = ("/tmp", "/var/tmp", "/run", "/dev/shm")
 
 EPILOG = """\
+a bus session that stays (see `owmr vcan VERB --help`):
+  owmr vcan up [--buses N] [--name NAME] [--writable DIR]   start it and return
+  owmr vcan exec [--name NAME] -- COMMAND [ARGS...]           run a command on it, from any terminal
+  owmr vcan shell [--name NAME]                               an interactive shell on it
+  owmr vcan status                                            list the sessions
+  owmr vcan down [--name NAME | --all]                        stop it
+
 examples:
   owmr vcan -- candump -n 1 vcan0
   owmr vcan -- sh -c 'candump -n 1 $OWMR_CAN_CHANNEL & sleep 1; cansend $OWMR_CAN_CHANNEL 123#DEADBEEF; wait'
@@ -85,8 +95,8 @@ def _add_arguments(parser):
     parser.add_argument("--timeout", type=positive_float, metavar="S",
                         help="kill the command (and the guest) S seconds after it started; exit 124")
     parser.add_argument("--writable", action="append", default=[], metavar="DIR",
-                        help="guest only: folder mounted read-write at its own path "
-                             "(default: the project folder around the working directory); repeatable")
+                        help="guest only: another folder mounted read-write at its own path, besides "
+                             "the project folder around the working directory; repeatable")
     parser.add_argument("--mode", choices=("auto", "native", "guest"),
                         default=os.environ.get("OWMR_VCAN_MODE", "auto"),
                         help="force a path (default auto, or $OWMR_VCAN_MODE)")
@@ -133,7 +143,24 @@ def choose_path(mode, keep, create):
     return "guest", native_no
 
 
+def merge_writable(dirs):
+    """The folders to mount read-write: real paths, each once, none inside another."""
+    merged = []
+    for d in sorted({os.path.realpath(d) for d in dirs}, key=len):
+        if not any(_inside(d, m) for m in merged):
+            merged.append(d)
+    return merged
+
+
 def main(args):
+    if args.command and args.command[0] in SESSION_VERBS:
+        given = [o for o, v in (("--buses", args.buses), ("--keep-channel", args.keep_channel),
+                                ("--timeout", args.timeout), ("--writable", args.writable),
+                                ("--prepare", args.prepare)) if v]
+        if given:
+            raise UsageError(f"{given[0]} goes after the verb: owmr vcan {args.command[0]} [OPTIONS]")
+        from . import vcan_session
+        return vcan_session.main(args.command[0], args.command[1:])
     if args.prepare:
         if args.mode == "auto" and vcan_native.unavailable_reason([], 1) is None:
             log("owmr vcan: the native path works here; the guest needs no cache")
@@ -163,10 +190,10 @@ def main(args):
         return vcan_native.run(command, keep, create, env, cwd, args.timeout, log)
 
     channels = guest_channels(keep, create)
-    writable = [os.path.realpath(d) for d in args.writable] or [project_folder(cwd)]
-    for d in writable:
+    for d in args.writable:
         if not os.path.isdir(d):
             raise UsageError(f"--writable {d}: no such directory")
+    writable = merge_writable([project_folder(cwd)] + args.writable)
     if any(_inside(cwd, t) for t in GUEST_TMPFS) and not any(_inside(cwd, w) for w in writable):
         raise UsageError(f"the working directory {cwd} is under a folder the guest covers with tmpfs; "
                          f"add --writable {cwd}")

@@ -357,8 +357,44 @@ def _tail(path, lines=25):
     return ""
 
 
-def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd=2):
-    """Boots the guest, runs ARGV in it, returns its exit status."""
+def qemu_argv(qemu, vmlinuz, image, rundir, console, out_w, err_w, ctl, order):
+    """QEMU's command line for a guest: the kernel console into CONSOLE, the
+    command's stdout and stderr into the descriptors OUT_W and ERR_W, the
+    control FIFOs CTL.in/.out, the host root read-only, the run share RUNDIR,
+    the MCU ports, and the writable folders ORDER (parents first)."""
+    qargs = [
+        qemu, "-nodefaults", "-no-user-config", "-no-reboot", "-display", "none", "-vga", "none",
+        "-net", "none", "-M", "pc", "-accel", "tcg,thread=multi", "-cpu", os.environ.get("OWMR_VCAN_QEMU_CPU", "max"),
+        "-smp", str(GUEST_CPUS), "-m", str(GUEST_MEMORY_MIB),
+        "-kernel", vmlinuz, "-initrd", image, "-append", " ".join(KERNEL_ARGS),
+        "-chardev", f"file,id=con,path={_q(console)}", "-serial", "chardev:con",
+        "-device", "virtio-serial-pci,id=vser",
+        "-chardev", f"file,id=out,path=/proc/self/fd/{out_w}",
+        "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_STDOUT},chardev=out,name=owmr.stdout",
+        "-chardev", f"file,id=err,path=/proc/self/fd/{err_w}",
+        "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_STDERR},chardev=err,name=owmr.stderr",
+        "-chardev", f"pipe,id=ctl,path={_q(ctl)}",
+        "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_CONTROL},chardev=ctl,name=owmr.control",
+        "-device", "virtio-rng-pci",
+        "-fsdev", "local,id=root,path=/,security_model=none,readonly=on,multidevs=remap",
+        "-device", f"virtio-9p-pci,fsdev=root,mount_tag={initramfs.TAG_ROOT}",
+        "-fsdev", f"local,id=run,path={_q(rundir)},security_model=none",
+        "-device", f"virtio-9p-pci,fsdev=run,mount_tag={initramfs.TAG_RUN}",
+    ]
+    qargs += vcan_mcu.qemu_args(rundir)
+    for i, d in enumerate(order):
+        qargs += ["-fsdev", f"local,id=rw{i},path={_q(d)},security_model=none,multidevs=remap",
+                  "-device", f"virtio-9p-pci,fsdev=rw{i},mount_tag={initramfs.TAG_WRITABLE.format(i)}"]
+    return qargs
+
+
+def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd=2,
+        share_files=None, extra_args=()):
+    """Boots the guest, runs ARGV in it, returns its exit status.
+
+    SHARE_FILES ({name: text}) go into the run share besides the command
+    (a bus session's tmpfs and rwcache, see vcan_initramfs); EXTRA_ARGS are
+    added to QEMU's command line."""
     qemu = shutil.which(QEMU)
     if qemu is None:
         raise OwmrError(f"{QEMU} is not installed; run: {install_hint(GUEST_PACKAGES)}")
@@ -377,6 +413,9 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         order = sorted(writable, key=lambda d: d.count(os.sep))
         with open(os.path.join(rundir, "writable"), "w") as f:
             f.write("".join(f"{initramfs.TAG_WRITABLE.format(i)} {d}\n" for i, d in enumerate(order)))
+        for name, text in (share_files or {}).items():
+            with open(os.path.join(rundir, name), "w") as f:
+                f.write(text)
         ctl = os.path.join(rundir, "ctl")
         os.mkfifo(ctl + ".in")
         os.mkfifo(ctl + ".out")
@@ -385,29 +424,7 @@ def run(argv, channels, writable, cwd, env, timeout, log, stdout_fd=1, stderr_fd
         err_r, err_w = os.pipe()
         fds += [out_r, err_r]
         console = os.path.join(rundir, "console.log")
-        qargs = [
-            qemu, "-nodefaults", "-no-user-config", "-no-reboot", "-display", "none", "-vga", "none",
-            "-net", "none", "-M", "pc", "-accel", "tcg,thread=multi", "-cpu", os.environ.get("OWMR_VCAN_QEMU_CPU", "max"),
-            "-smp", str(GUEST_CPUS), "-m", str(GUEST_MEMORY_MIB),
-            "-kernel", vmlinuz, "-initrd", image, "-append", " ".join(KERNEL_ARGS),
-            "-chardev", f"file,id=con,path={_q(console)}", "-serial", "chardev:con",
-            "-device", "virtio-serial-pci,id=vser",
-            "-chardev", f"file,id=out,path=/proc/self/fd/{out_w}",
-            "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_STDOUT},chardev=out,name=owmr.stdout",
-            "-chardev", f"file,id=err,path=/proc/self/fd/{err_w}",
-            "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_STDERR},chardev=err,name=owmr.stderr",
-            "-chardev", f"pipe,id=ctl,path={_q(ctl)}",
-            "-device", f"virtserialport,bus=vser.0,nr={initramfs.PORT_CONTROL},chardev=ctl,name=owmr.control",
-            "-device", "virtio-rng-pci",
-            "-fsdev", "local,id=root,path=/,security_model=none,readonly=on,multidevs=remap",
-            "-device", f"virtio-9p-pci,fsdev=root,mount_tag={initramfs.TAG_ROOT}",
-            "-fsdev", f"local,id=run,path={_q(rundir)},security_model=none",
-            "-device", f"virtio-9p-pci,fsdev=run,mount_tag={initramfs.TAG_RUN}",
-        ]
-        qargs += vcan_mcu.qemu_args(rundir)
-        for i, d in enumerate(order):
-            qargs += ["-fsdev", f"local,id=rw{i},path={_q(d)},security_model=none,multidevs=remap",
-                      "-device", f"virtio-9p-pci,fsdev=rw{i},mount_tag={initramfs.TAG_WRITABLE.format(i)}"]
+        qargs = qemu_argv(qemu, vmlinuz, image, rundir, console, out_w, err_w, ctl, order) + list(extra_args)
         with open(os.path.join(rundir, "qemu.log"), "wb") as qlog:
             proc = subprocess.Popen(qargs, stdin=subprocess.DEVNULL, stdout=qlog, stderr=qlog,
                                     pass_fds=(out_w, err_w), preexec_fn=_set_pdeathsig)

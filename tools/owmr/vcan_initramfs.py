@@ -41,6 +41,8 @@ TAG_WRITABLE = "owmr.rw{}"
 #   channels  interface names, one a line
 #   writable  "TAG PATH" lines, mounted read-write at PATH in that order
 #   cmd.sh    the command as a shell script (environment, cd, exec)
+#   tmpfs     optional: the folders to cover with tmpfs (default /tmp /var/tmp /run)
+#   rwcache   optional: the 9p cache mode of the writable folders (default loose)
 # and writes there:
 #   pid       the command's pid, which is also its process group and session
 #   status    the command's exit status (128+n after signal n)
@@ -81,15 +83,21 @@ ln -sf /proc/self/fd $R/dev/fd
 ln -sf /proc/self/fd/0 $R/dev/stdin
 ln -sf /proc/self/fd/1 $R/dev/stdout
 ln -sf /proc/self/fd/2 $R/dev/stderr
-for d in /tmp /var/tmp /run; do
+# A bus session keeps the host's /tmp (a writable folder) and names the rest.
+tmpfs="/tmp /var/tmp /run"
+[ -s /owmr-run/tmpfs ] && tmpfs=$(cat /owmr-run/tmpfs)
+for d in $tmpfs; do
     mount -t tmpfs -o mode=1777 tmp $R$d || die "cannot mount tmpfs on $d"
 done
 chmod 755 $R/run
 mkdir -p $R/run/owmr $R/run/lock
 mount --bind /owmr-run $R/run/owmr || die "cannot bind the run share"
+# A session lives while the host edits its files: it caches nothing (mmap).
+rwcache=loose
+[ -s /owmr-run/rwcache ] && rwcache=$(cat /owmr-run/rwcache)
 while read -r tag dir; do
     mkdir -p "$R$dir" 2>/dev/null
-    mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=loose "$tag" "$R$dir" || die "cannot mount $dir read-write"
+    mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=$rwcache "$tag" "$R$dir" || die "cannot mount $dir read-write"
 done </owmr-run/writable
 hostname owmr-vcan
 ip link set lo up
