@@ -118,7 +118,7 @@ def test_inset_zooms_on_the_settling_of_both(demo_figures):
         x0, x1 = inset.get_xlim()
         assert x0 < marks["settled:BLS"] < marks["settled:PID"] < x1
         legend = [t.get_text() for t in inset.get_legend().get_texts()]
-        assert legend[0] == f"BLS settled at {settles_at(TAU['bls']):.2f} s"
+        assert legend[0] == f"BLS settled at t = {settles_at(TAU['bls']):.2f} s"
         # the zoom is shown on the main axes: a rectangle of the inset's limits
         (zoom,) = [a for a in dist.get_children() if a.get_gid() == "settling zoom"]
         assert np.allclose(zoom.rectangle.get_bbox().extents, (x0, 0.0, x1, 3 * SETTLING_BAND * d0))

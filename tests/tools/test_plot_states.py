@@ -196,3 +196,14 @@ def test_cli_plots_the_synthetic_log(tmp_path, capsys):
     out = capsys.readouterr().out.split()
     assert exc.value.code == 0 and out[0] == str(png)
     assert out[1:] == [str(tmp_path / f"s_{name}.png") for name in ("trajectory", "error", "wheels")]
+
+
+def test_settling_inset_skips_a_run_without_setpoint(tmp_path, figure):
+    _, ax = figure
+    none = read_states(write_log(tmp_path / "n.lcmlog"))
+    none["setpoint_valid"][:] = False
+    approach = read_states(write_log(tmp_path / "a.lcmlog", approach=(5.0, 0.8)))
+    assert plot.draw_settling_inset(ax, [("A", none)]) is None
+    inset = plot.draw_settling_inset(ax, [("A", none), ("B", approach)])
+    marks = [ln.get_gid() for ln in inset.get_lines() if str(ln.get_gid()).startswith("settled:")]
+    assert marks == ["settled:B"]

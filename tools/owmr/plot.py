@@ -258,13 +258,14 @@ def draw_settling_inset(ax, runs):
     for _, s in runs:
         dist, _ = errors(s)
         ok = np.nonzero(np.isfinite(dist))[0]
+        ends.append(float(s["t"][-1]))
         if len(ok) == 0:
+            settle.append(None)
             continue
         d0 = dist[ok[0]] if d0 is None else max(d0, dist[ok[0]])
         sub = {k: v[ok] for k, v in s.items() if isinstance(v, np.ndarray) and len(v) == len(dist)}
         ts = settling_time(sub)
         settle.append(None if ts is None else float(s["t"][ok[0]]) + ts)
-        ends.append(float(s["t"][-1]))
     if d0 is None:
         return None
     band = SETTLING_BAND * d0
@@ -277,9 +278,10 @@ def draw_settling_inset(ax, runs):
     for i, (label, s) in enumerate(runs):
         dist, _ = errors(s)
         inset.plot(s["t"], dist, lw=1.3, **run_style(i, len(dist)))
-        if i < len(settle) and settle[i] is not None:
-            inset.axvline(settle[i], color=RUN_STYLES[i % len(RUN_STYLES)]["color"], ls=RUN_STYLES[i]["ls"], lw=1,
-                          gid=f"settled:{label}", label=f"{label} settled at {settle[i] - float(s['t'][0]):.2f} s")
+        if settle[i] is not None:
+            style = RUN_STYLES[i % len(RUN_STYLES)]
+            inset.axvline(settle[i], color=style["color"], ls=style["ls"], lw=1,
+                          gid=f"settled:{label}", label=f"{label} settled at t = {settle[i]:.2f} s")
     inset.axhline(band, color="0.3", ls="--", lw=0.9, gid="settling band",
                   label=f"{SETTLING_BAND:.0%} band: {band:.2f} m")
     inset.legend(fontsize=6, loc="upper right", framealpha=0.85)
