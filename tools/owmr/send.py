@@ -8,7 +8,14 @@
 
 ``goto`` keeps the commander heartbeat going while it runs. Ctrl-C (or the
 end of the command) stops the heartbeat, and the firmware's commander
-watchdog stops the robot: a dead-man's handle.
+watchdog stops the robot: a dead-man's handle. With no firmware heartbeat on
+the bus within 1 s it gives up at once. Its progress is a status line on a
+terminal, and elsewhere a line per state change or per second.
+
+The one-shot commands send at once (``reset`` first learns the controller, so
+that it keeps it) and then listen briefly for the firmware's confirmation.
+They import nothing beyond python-can and the generated protocol module, so
+they cost about as much as ``python -c "import can"``.
 """
 
 import math
@@ -18,10 +25,23 @@ import time
 
 from . import protocol as p
 from .argtypes import finite_float, positive_float
-from .bus import add_bus_arguments, open_bus
+from .bus import add_bus_arguments, bus_config, open_bus
 from .commander import Commander
 from .errors import OwmrError
-from .progress import Progress
+
+# How long a one-shot command listens for the firmware (its FwStatus comes every 10 ms,
+# its heartbeat every 100 ms): before `reset` to learn the controller, after every
+# command for the confirmation.
+LISTEN_S = 0.3
+# How long goto waits for the first firmware heartbeat before it gives up.
+HEARTBEAT_WAIT_S = 1.0
+# How long goto waits for the firmware to confirm its setpoint (FwStatus.setpoint_valid)
+# before it sends it again.
+SETPOINT_RESEND_S = 0.5
+# Off a terminal, goto prints a line on every change of state, and at least this often.
+LOG_EVERY_S = 1.0
+# The firmware's commander timeout unless it was started with another --cmd-timeout.
+T_CMD_DEFAULT_MS = 500
 
 
 def add_subparser(subparsers):
@@ -70,23 +90,68 @@ def add_subparser(subparsers):
 def cmd_simple(args):
     with open_bus(args) as bus:
         c = Commander(bus)
-        # Learn the current controller so that estop/reset do not change it.
-        c.wait_for(lambda c: c.status is not None, 0.3)
-        if args.action == "estop":
-            c.estop()
-        elif args.action == "reset":
-            c.reset()
-        elif args.action == "start":
-            c.start_node()
-        elif args.action == "stop":
-            c.nmt(p.NmtCommand.STOP)
-        elif args.action == "mode":
-            c.mode(controller=p.CONTROLLERS[args.controller])
-        if c.status is None:
-            print(f"sent {args.action}; no FwStatus seen from the firmware yet", file=sys.stderr)
-        else:
-            print(f"sent {args.action}")
-    return 0
+        if args.action == "reset":
+            # ModeCmd carries the controller: learn the current one so that reset keeps it.
+            c.wait_for(lambda c: c.status is not None, LISTEN_S)
+        _send_simple(c, args)
+        c.status = c.hb_fw = None  # from here on, only what the firmware says after the command
+        expected = _expected(args)
+        confirmed = c.wait_for(lambda c: expected(_seen(c)), LISTEN_S)
+        seen = _seen(c)
+        if confirmed:
+            print(f"sent {args.action}: the firmware is {_describe(seen)}")
+            return 0
+        if seen is None:
+            print(f"sent {args.action}; no FwStatus or heartbeat seen from the firmware within {LISTEN_S:g} s",
+                  file=sys.stderr)
+            return 0
+        raise OwmrError(f"sent {args.action}, but the firmware is {_describe(seen)}")
+
+
+def _send_simple(c, args):
+    if args.action == "estop":
+        c.estop()
+    elif args.action == "reset":
+        c.reset()
+    elif args.action == "start":
+        c.start_node()
+    elif args.action == "stop":
+        c.nmt(p.NmtCommand.STOP)
+    elif args.action == "mode":
+        c.mode(controller=p.CONTROLLERS[args.controller])
+
+
+def _seen(c):
+    """(node state, controller or None, faults or None) of the latest FwStatus, else of the
+    latest heartbeat; None before either."""
+    if c.status is not None:
+        return int(c.status["node_state"]), int(c.status["controller"]), int(c.status["faults"])
+    if c.hb_fw is not None:
+        return int(c.hb_fw["node_state"]), None, None
+    return None
+
+
+def _expected(args):
+    """The predicate on _seen() that confirms the command."""
+    if args.action == "reset":
+        # A latched FAULT or E-STOP goes to PRE-OPERATIONAL; any other state stays.
+        return lambda seen: seen is not None and seen[0] not in (p.NodeState.FAULT, p.NodeState.ESTOP)
+    state = {"estop": p.NodeState.ESTOP, "start": p.NodeState.OPERATIONAL,
+             "stop": p.NodeState.STOPPED}.get(args.action)
+    if state is not None:
+        return lambda seen: seen is not None and seen[0] == state
+    controller = p.CONTROLLERS[args.controller]
+    return lambda seen: seen is not None and seen[1] == controller
+
+
+def _describe(seen):
+    state, controller, faults = seen
+    text = f"in {_state_name(state)}"
+    if controller is not None:
+        text += f", controller {p.GEN['tables']['Controller'].get(controller, controller)}"
+    if faults:
+        text += f", faults {_faults(faults)}"
+    return text
 
 
 def _state_name(value):
@@ -101,61 +166,121 @@ def _faults(bits):
     return ",".join(names) or "none"
 
 
-# How long goto waits for the firmware to confirm its setpoint (FwStatus.setpoint_valid)
-# before it sends it again.
-SETPOINT_RESEND_S = 0.5
-
-
 def cmd_goto(args):
     # SIGTERM (e.g. from `owmr run`) ends the command like Ctrl-C: heartbeat off.
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    channel = bus_config(args)["channel"]
+    with open_bus(args) as bus, Commander(bus) as c:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+        try:
+            return _goto(c, args, channel)
+        except (KeyboardInterrupt, _Terminated) as stop:
+            c.stop_heartbeat()
+            lead = "\n" if sys.stderr.isatty() else ""  # below the status line
+            print(f"{lead}heartbeat stopped, robot stopping (T_cmd after the last heartbeat: "
+                  f"{T_CMD_DEFAULT_MS} ms unless the firmware runs with another --cmd-timeout)", file=sys.stderr)
+            return 143 if isinstance(stop, _Terminated) else 130
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt."""
+
+
+def _terminated(*_):
+    raise _Terminated()
+
+
+def _goto(c, args, channel):
+    from .progress import Progress
+
     tol_head = math.radians(args.tolerance_deg)
-    with open_bus(args) as bus, Commander(bus) as c, Progress(quiet=args.quiet) as progress:
+    report = _Report(args.quiet)
+    with Progress(quiet=args.quiet or not report.tty) as progress:
         c.heartbeat(args.heartbeat_ms / 1000.0)
         c.start_node()
+        if not c.wait_for(lambda c: c.hb_fw is not None or c.status is not None, HEARTBEAT_WAIT_S):
+            raise OwmrError(f"no firmware heartbeat on {channel} within {HEARTBEAT_WAIT_S:g} s "
+                            f"(is the firmware running on this bus? `owmr up` starts it)")
         if args.controller:
             c.mode(controller=p.CONTROLLERS[args.controller])
         else:
-            c.wait_for(lambda c: c.status is not None, 0.3)
+            c.wait_for(lambda c: c.status is not None, LISTEN_S)
             c.mode()
         sid = c.goto(args.x, args.y, args.theta)
+        c.status = c.telem = None  # only what the firmware says after our setpoint counts
         start = last_sent = time.monotonic()
-        reached = confirmed = False
+        confirmed = False
         while True:
             now = time.monotonic()
-            if now - start > args.timeout and not reached:
+            if now - start > args.timeout:
                 break
             c.poll(0.05)
             s, t = c.status, c.telem
             if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
                 raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
                                 f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
+            # The setpoint counts once a FwStatus sent after it says the firmware holds one.
             confirmed = confirmed or bool(s is not None and s["setpoint_valid"])
             if not confirmed and now - last_sent >= SETPOINT_RESEND_S:
                 # Not latched yet (its halves too far apart on a busy machine, or the firmware
                 # not OPERATIONAL yet when they came): the same setpoint again.
                 c.goto(args.x, args.y, args.theta, setpoint_id=sid)
                 last_sent = now
-            ok = (s is not None and t is not None and s["setpoint_valid"]
-                  and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head)
-            progress.update(text=_progress(s, t, now - start))
-            if ok and not reached:
-                reached = True
+            text = _progress(s, t if confirmed else None, now - start, confirmed)
+            progress.update(text=text)
+            report.update(text, _state_key(s, confirmed), now)
+            ok = confirmed and t is not None and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head
+            if ok:
                 if not args.quiet:
                     progress.write(f"reached ({args.x}, {args.y}, {args.theta}) "
                                    f"in {now - start:.2f} s: distance {t['dist'] * 1000:.1f} mm, "
                                    f"heading {math.degrees(t['heading']):.2f} deg")
                 if not args.keep:
                     return 0
-        raise OwmrError(f"target not reached within {args.timeout:g} s "
-                        f"(setpoint id {sid}; {_progress(c.status, c.telem, args.timeout)})")
+                return _keep(c, progress, report, start)
+        raise OwmrError(f"target not reached within {args.timeout:g} s (setpoint id {sid}; "
+                        f"{_progress(c.status, c.telem if confirmed else None, args.timeout, confirmed).strip()})")
 
 
-def _progress(s, t, elapsed):
+def _keep(c, progress, report, start):
+    """--keep: heartbeat on after the target is reached, until Ctrl-C or SIGTERM."""
+    while True:
+        c.poll(0.2)
+        now = time.monotonic()
+        text = _progress(c.status, c.telem, now - start, True)
+        progress.update(text=text)
+        report.update(text, _state_key(c.status, True), now)
+
+
+class _Report:
+    """Off a terminal, goto's progress as plain lines: one on every change of state (node state,
+    faults, setpoint confirmed) and at least one every LOG_EVERY_S."""
+
+    def __init__(self, quiet):
+        self.tty = sys.stderr.isatty()
+        self.on = not quiet and not self.tty
+        self.key, self.last = None, None
+
+    def update(self, text, key, now):
+        if not self.on:
+            return
+        if key != self.key or self.last is None or now - self.last >= LOG_EVERY_S:
+            print(text.strip(), file=sys.stderr, flush=True)
+            self.key, self.last = key, now
+
+
+def _state_key(s, confirmed):
+    return None if s is None else (int(s["node_state"]), int(s["faults"]), confirmed)
+
+
+def _progress(s, t, elapsed, confirmed):
     if s is None:
         return f"{elapsed:6.1f} s  waiting for the firmware's FwStatus ..."
     parts = [f"{elapsed:6.1f} s", _state_name(s["node_state"])]
-    if t is not None:
+    if not confirmed:
+        parts.append("setpoint sent, not latched yet")
+    elif t is not None:
         parts.append(f"distance {t['dist']:.3f} m")
         parts.append(f"heading {math.degrees(t['heading']):+.2f} deg")
     if int(s["faults"]):
