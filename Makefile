@@ -49,6 +49,7 @@ help:
 	@echo "  make bench-firmware flash/RAM and instructions per control step"
 	@echo "  make bench-vcan     CAN runner start-up and AF_CAN throughput"
 	@echo "  make bench-loop     closed-loop speed, latency and bus load"
+	@echo "  make bench-send     one-shot owmr send against python -c 'import can'"
 	@echo "  make bench-pil      lockstep speed of the firmware on an emulated MCU against owmr-fw"
 	@echo "  make bench-world    lockstep speed and bus load of fleets of 1 to 16 robots"
 	@echo "  make bench-sil      the SIL run's speed on the p2p task, beside the bus's"

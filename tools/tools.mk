@@ -29,6 +29,13 @@ test-under-load: setup
 bench-loop: setup $(LOOP_BINS)
 	@$(OWMR) vcan --timeout 1800 -- $(PY) tools/bench_loop.py --out $(OUT)/bench-loop
 
+# One-shot `owmr send estop` against `python -c "import can"`, medians and their ratio
+# (docs/vcan.md: natively or in the guest), on a bus without firmware and on one with
+# owmr-fw answering. BENCH_SEND_ARGS="--runs 15" and the like.
+.PHONY: bench-send
+bench-send: setup $(BUILD)/host/owmr-fw
+	@$(OWMR) vcan --buses 2 --timeout 1800 -- $(PY) tools/bench_send.py --firmware $(BUILD)/host/owmr-fw $(BENCH_SEND_ARGS)
+
 # The RMS tracking error of the moving references against their parameters, BLS and PID
 # over the bus (docs/controller.md "Moving references"): about 15 minutes.
 sweep-reference: setup $(LOOP_BINS)
