@@ -114,6 +114,8 @@ def main():
     ap.add_argument("--firmware", metavar="OWMR_FW",
                     help="also measure with this firmware binary running on --fw-channel")
     ap.add_argument("--fw-channel", help="the firmware's bus (default: the second of $OWMR_CAN_CHANNELS)")
+    ap.add_argument("--skip", action="append", default=[], metavar="WORD",
+                    help="leave out the commands whose label holds WORD (e.g. frame, for a tree without it)")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args()
     if not args.channel:
@@ -125,7 +127,8 @@ def main():
         fw_channel = args.fw_channel or next(iter(os.environ.get("OWMR_CAN_CHANNELS", "").split(",")[1:]), None)
         if not fw_channel:
             sys.exit("error: --firmware needs a second bus: --fw-channel, or `owmr vcan --buses 2`")
-    cmds = commands(args.channel, args.interface, fw_channel)
+    cmds = [(label, argv) for label, argv in commands(args.channel, args.interface, fw_channel)
+            if label in (PEER, SEND) or not any(word in label for word in args.skip)]
     if fw_channel:
         with Firmware(args.firmware, fw_channel):
             times = measure(cmds, args.runs)
@@ -139,7 +142,7 @@ def main():
         print(f"  {label:<28} {medians[label]:7.3f} s  {medians[label] / peer:5.2f} x import can")
     ratio = medians[SEND] / peer
     print(f"send/import-can: {ratio:.2f} without firmware (goal <= {GOAL})")
-    if fw_channel:
+    if SEND_FW in medians:
         print(f"send/import-can: {medians[SEND_FW] / peer:.2f} with the firmware answering")
     if args.json:
         with open(args.json, "w") as f:

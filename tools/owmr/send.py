@@ -210,7 +210,7 @@ def _goto(c, args, channel):
         sid = c.goto(args.x, args.y, args.theta)
         c.status = c.telem = None  # only what the firmware says after our setpoint counts
         start = last_sent = time.monotonic()
-        confirmed = False
+        confirmed, fresh, seen = False, 0, None
         while True:
             now = time.monotonic()
             if now - start > args.timeout:
@@ -220,8 +220,15 @@ def _goto(c, args, channel):
             if s is not None and int(s["node_state"]) in (p.NodeState.FAULT, p.NodeState.ESTOP):
                 raise OwmrError(f"firmware is in {_state_name(s['node_state'])} "
                                 f"(faults {_faults(s['faults'])}); `owmr send reset` clears it")
-            # The setpoint counts once a FwStatus sent after it says the firmware holds one.
-            confirmed = confirmed or bool(s is not None and s["setpoint_valid"])
+            # The setpoint counts once FwStatus says the firmware holds one; the first FwStatus
+            # after ours went out may have been on its way before the firmware read it (and an
+            # earlier setpoint's say so too), so from the second on. The distance counts from
+            # the TelemErr after that.
+            if s is not None and s is not seen:
+                seen, fresh = s, fresh + 1
+            if not confirmed and fresh >= 2 and s["setpoint_valid"]:
+                confirmed, c.telem = True, None
+                t = None
             if not confirmed and now - last_sent >= SETPOINT_RESEND_S:
                 # Not latched yet (its halves too far apart on a busy machine, or the firmware
                 # not OPERATIONAL yet when they came): the same setpoint again.
