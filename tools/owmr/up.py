@@ -48,6 +48,8 @@ HEARTBEAT_TIMEOUT_S = 30.0
 # How long the plant waits for the firmware's heartbeat before it gives up (owmr-world --wait-timeout).
 PLANT_WAIT_S = 60
 PLANT_LCM_LOG = "plant.lcmlog"
+# How long a node that cannot open the bus has to end with its own message.
+NODE_FAIL_S = 2.0
 # The supervisor's look at its children.
 SUPERVISE_POLL_S = 0.2
 
@@ -228,6 +230,7 @@ def _watch(state, group, stop):
     for name, (proc, _) in group.procs.items():
         if name not in ended:
             state.write_exit(name, proc.returncode)
+            print(f"{name} {describe_status(proc.returncode)}", flush=True)
 
 
 def wait_heartbeats(state, doc, args):
@@ -237,17 +240,22 @@ def wait_heartbeats(state, doc, args):
     fw_id, plant_id = p.heartbeat_id(p.NODE_FW), p.heartbeat_id(p.NODE_PLANT)
     seen = set()
     print(f"waiting for the firmware and plant heartbeats on {doc['channel']} ...", file=sys.stderr, flush=True)
-    with open_bus(args) as bus:
+    try:
+        bus = open_bus(args)
+    except OwmrError:
+        # The nodes open the same interface: their own words (no such interface, no
+        # SocketCAN) say more than python-can's, once they have had a moment to say them.
+        deadline = time.monotonic() + NODE_FAIL_S
+        while time.monotonic() < deadline:
+            check_nodes(state, doc)
+            time.sleep(0.05)
+        raise
+    with bus:
         bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in (fw_id, plant_id)])
         c = Commander(bus, on_frame=lambda m: seen.add(m.arbitration_id))
         deadline = time.monotonic() + args.timeout
         while not (c.hb_fw is not None and plant_id in seen):
-            for e in doc["processes"]:
-                if not state.alive(e):
-                    time.sleep(SUPERVISE_POLL_S * 2)  # the supervisor's exit file
-                    st, _ = state.exit_status(e["name"])
-                    raise OwmrError(f"{e['name']} {describe_status(st)} before its heartbeat was seen on "
-                                    f"{doc['channel']}; {state.log_path(e['name'])}:\n{state.tail(e['name'])}")
+            check_nodes(state, doc)
             if time.monotonic() > deadline:
                 missing = [n for n, i in (("firmware", fw_id), ("plant", plant_id))
                            if (c.hb_fw is None if i == fw_id else i not in seen)]
@@ -256,6 +264,17 @@ def wait_heartbeats(state, doc, args):
                                 f"{args.timeout:g} s; everything stopped\n{tails}")
             c.poll(0.1)
         return c.hb_fw
+
+
+def check_nodes(state, doc):
+    """OwmrError with the exit status and log tail of a node that has ended."""
+    for e in doc["processes"]:
+        if not state.alive(e):
+            time.sleep(SUPERVISE_POLL_S * 2)  # the supervisor's exit file
+            st, _ = state.exit_status(e["name"])
+            raise OwmrError(f"{e['name']} {describe_status(st)} before its heartbeat was seen on "
+                            f"{doc['channel']}; everything stopped; {state.log_path(e['name'])}:\n"
+                            f"{state.tail(e['name'])}")
 
 
 def report(doc, folder, fw_hb, explicit_channel):
