@@ -195,3 +195,17 @@ def test_report_off_a_terminal_is_a_line_per_change_or_second(capsys):
         report.update(f"k{key}", key, 3.0 + i * 0.01)
     lines = capsys.readouterr().err.splitlines()
     assert lines == ["t0", "t20", "t40", "ka", "kb", "kc"]
+
+
+def test_bus_errors_say_what_to_do():
+    import errno
+
+    from owmr import bus
+
+    no_af_can = OSError(errno.EAFNOSUPPORT, "Address family not supported by protocol")
+    text = bus.explain(no_af_can, "socketcan", "vcan0")
+    assert "no SocketCAN" in text and "owmr vcan --" in text and "owmr vcan exec" in text
+    text = bus.explain(OSError(errno.ENODEV, "No such device"), "socketcan", "vcan7")
+    assert text.startswith("no CAN interface vcan7 (ip link add dev vcan7 type vcan")
+    # Another interface's failure is its library's own message.
+    assert bus.explain(OSError(errno.ENODEV, "No such device"), "pcan", "PCAN_USBBUS1") == "[Errno 19] No such device"
