@@ -11,12 +11,13 @@ SUITES += vcan
 vcan-cache: | setup-venv
 	@$(PY) -m owmr.vcan --prepare >/dev/null
 
-# From outside: exit codes, streams, files, timeout (several guests at once).
+# From outside: exit codes, streams, files, timeout (several guests at once),
+# and a bus session reached by separate exec and shell clients.
 # Inside one guest with three buses: frames, can-utils, isolation, LCM, and the
 # native path (the guest's kernel has SocketCAN).
 suite-vcan: vcan-cache | setup-venv
 	@s=0; \
-	$(PY) -m pytest -q -m bus tests/tools/test_vcan.py $(call PYTEST_REPORT,vcan-host) $(PYTEST_ARGS) || s=1; \
+	$(PY) -m pytest -q -m bus tests/tools/test_vcan.py tests/tools/test_vcan_session.py $(call PYTEST_REPORT,vcan-host) $(PYTEST_ARGS) || s=1; \
 	$(VCAN_RUN) --buses 3 --timeout 900 -- $(PY) -m pytest -q -m bus tests/tools/vcan_guest $(call PYTEST_REPORT,vcan-guest) $(PYTEST_ARGS) || s=1; \
 	exit $$s
 
