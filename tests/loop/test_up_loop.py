@@ -95,3 +95,22 @@ def test_a_firmware_that_fails_at_start_ends_the_bring_up(channel, tmp_path):
     assert re.search(r"^plant (exited with status \d+|killed by SIGTERM)$", log, re.M), log
     r = run("ps", "--dir", str(folder))
     assert r.returncode == 0 and r.stdout.startswith("nothing is up")
+
+
+def test_the_firmware_node_doc_example(channel, tmp_path):
+    """docs/firmware-node.md "Trying it by hand": up, a hand-built e-stop with cansend, the next
+    heartbeat, ps, down, in one shell line."""
+    with open(os.path.join(paths.ROOT, "docs", "firmware-node.md")) as f:
+        doc = f.read()
+    block = doc[doc.index("## Trying it by hand"):].split("```")[1]
+    line = re.search(r"sh -c '(.*?)'\n", block, re.S).group(1)
+    assert "owmr up" in line and "owmr down" in line
+    owmr_dir = os.path.dirname(owmr_cmd()[0])  # the venv's owmr, as the docs' `owmr`
+    r = subprocess.run(["sh", "-c", line], capture_output=True, text=True, timeout=240,
+                       env={**os.environ, "OWMR_UP_DIR": str(tmp_path / "up"),
+                            "PATH": f"{owmr_dir}{os.pathsep}{os.environ['PATH']}"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(rf"\) {channel} 701#0405[0-9A-F]{{4}}$", r.stdout, re.M), r.stdout
+    assert f"bus {channel}: NMT STOPPED, node state ESTOP" in r.stdout and "faults estop" in r.stdout
+    assert "stopped firmware" in r.stdout and "stopped plant" in r.stdout
+    assert not (tmp_path / "up" / STATE).exists()

@@ -296,7 +296,7 @@ def report(doc, folder, fw_hb, explicit_channel):
                       ("owmr down", "stop it all")):
         print(f"  {cmd:34s} {what}")
     if os.environ.get("OWMR_VCAN") == "guest":
-        print("  (from another terminal of this bus session: owmr vcan exec -- owmr send goto ...)")
+        print("  (from another terminal: `owmr vcan exec [--name SESSION] -- owmr send goto ...`)")
 
 
 def _name(enum, value):
