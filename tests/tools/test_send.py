@@ -21,14 +21,17 @@ PROTO = p.Protocol()
 
 class FakeFirmware(threading.Thread):
     """FwStatus, TelemErr and HbFw on a virtual bus; follows NMT, ModeCmd and setpoints.
-    ``latch`` False: setpoints are never confirmed; ``obey_start`` False: stays in E-STOP."""
+    ``latch`` False: setpoints are never confirmed; ``obey_start`` False: stays in E-STOP;
+    ``pass_through``: the robot is at the target only for that many 10 ms ticks, then beyond it."""
 
-    def __init__(self, channel, latch=True, state=p.NodeState.PRE_OPERATIONAL, obey_start=True):
+    def __init__(self, channel, latch=True, state=p.NodeState.PRE_OPERATIONAL, obey_start=True,
+                 pass_through=None):
         super().__init__(daemon=True)
         self.bus = can.Bus(interface="virtual", channel=channel)
         self.state, self.latch, self.obey_start = state, latch, obey_start
         self.controller, self.setpoint_valid = p.CONTROLLER_BLS, 0
         self.halves = {}
+        self.pass_through, self.latched_ticks = pass_through, 0
         self.received = []
         self.stop = threading.Event()
         self.tx = {n: p.E2ETx(PROTO, n) for n in (p.FW_STATUS, p.TELEM_ERR, p.HB_FW)}
@@ -45,8 +48,10 @@ class FakeFirmware(threading.Thread):
                                      "enabled": 1, "setpoint_valid": self.setpoint_valid, "faults": 0,
                                      "overruns": 0, "tx_drops": 0, "version_minor": 0, "version_major": 1,
                                      "stopping": 0, "lockstep": 0})
-            self._send(p.TELEM_ERR, {"dist": 0.005 if self.setpoint_valid else 0.0, "heading": 0.0,
-                                     "sync_counter": 0})
+            self.latched_ticks += self.setpoint_valid
+            beyond = self.pass_through is not None and self.latched_ticks > self.pass_through
+            dist = (0.3 if beyond else 0.005) if self.setpoint_valid else 0.0
+            self._send(p.TELEM_ERR, {"dist": dist, "heading": 0.0, "sync_counter": 0})
             if tick % 10 == 0:
                 self._send(p.HB_FW, {"nmt_state": 5, "node_state": int(self.state)})
 
@@ -152,6 +157,15 @@ def test_goto_reached(capsys, channel):
     assert "reached (1.0, 2.0, 0.5)" in err
     pos = [v for n, v in fw.received if n == p.POSE_SP_POS]
     assert pos and pos[0]["x"] == 1.0 and pos[0]["y"] == 2.0
+
+
+def test_goto_passing_through_the_target_is_not_reached(capsys, channel):
+    with FakeFirmware(channel, pass_through=20):
+        code, out, err = run(capsys, "send", "goto", "1", "2", "0", "--timeout", "2", *bus_args(channel))
+    assert code == 1
+    assert "reached" not in err.replace("not reached", "")
+    assert err.strip().splitlines()[-1].startswith("error: target not reached within 2 s")
+    assert "distance 0.300 m" in err
 
 
 def test_goto_shows_no_distance_before_the_setpoint_is_latched(capsys, channel):

@@ -38,6 +38,10 @@ HEARTBEAT_WAIT_S = 1.0
 # How long goto waits for the firmware to confirm its setpoint (FwStatus.setpoint_valid)
 # before it sends it again.
 SETPOINT_RESEND_S = 0.5
+# goto's target counts as reached once the robot has stayed inside the tolerances this long:
+# a robot passing through the target at speed leaves them again (and would overshoot in its
+# controlled stop when the heartbeat ends).
+REACHED_HOLD_S = 0.5
 # Off a terminal, goto prints a line on every change of state, and at least this often.
 LOG_EVERY_S = 1.0
 # The firmware's commander timeout unless it was started with another --cmd-timeout.
@@ -61,7 +65,7 @@ def add_subparser(subparsers):
     g.add_argument("--timeout", type=positive_float, default=60.0,
                    help="give up after this many seconds, exit 1 (default 60)")
     g.add_argument("--tolerance", type=positive_float, default=0.02,
-                   help="distance that counts as reached, m (default 0.02)")
+                   help=f"distance that counts as reached once held for {REACHED_HOLD_S:g} s, m (default 0.02)")
     g.add_argument("--tolerance-deg", type=positive_float, default=1.0,
                    help="heading error that counts as reached, degrees (default 1)")
     g.add_argument("--keep", action="store_true",
@@ -210,7 +214,7 @@ def _goto(c, args, channel):
         sid = c.goto(args.x, args.y, args.theta)
         c.status = c.telem = None  # only what the firmware says after our setpoint counts
         start = last_sent = time.monotonic()
-        confirmed, fresh, seen = False, 0, None
+        confirmed, fresh, seen, inside_since = False, 0, None, None
         while True:
             now = time.monotonic()
             if now - start > args.timeout:
@@ -237,8 +241,9 @@ def _goto(c, args, channel):
             text = _progress(s, t if confirmed else None, now - start, confirmed)
             progress.update(text=text)
             report.update(text, _state_key(s, confirmed), now)
-            ok = confirmed and t is not None and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head
-            if ok:
+            inside = confirmed and t is not None and t["dist"] <= args.tolerance and abs(t["heading"]) <= tol_head
+            inside_since = (inside_since or now) if inside else None
+            if inside and now - inside_since >= REACHED_HOLD_S:
                 if not args.quiet:
                     progress.write(f"reached ({args.x}, {args.y}, {args.theta}) "
                                    f"in {now - start:.2f} s: distance {t['dist'] * 1000:.1f} mm, "
