@@ -125,6 +125,9 @@ def test_a_gap_is_not_seen_and_not_rejected(proto):
             stats.add(100.0 + 0.01 * k, fid, data)
     assert stats.frames == len(kept) == 36
     assert stats.not_seen == 4 and stats.rejected == 0
+    events = [text for _, text in stats.take_events()]
+    assert "0x141 WheelCmd4 1 not seen (counter 4 -> 6), 1 in all" in events
+    assert "0x141 WheelCmd4 3 not seen (counter 3 -> 7), 4 in all" in events  # counters 19 -> 23 mod 16
 
 
 def test_a_long_gap_within_the_counter_period_is_not_seen(proto):

@@ -232,6 +232,8 @@ class Sequence:
         self.can_id, self.name, self.gen = can_id, name, gen
         self.count = self.window = self.not_seen = 0
         self.rate = 0.0
+        self.first_t = self.seen_t = None  # receive times of the first and the latest frame
+        self.gap = None  # (counter before, counter after) of the latest gap
         self.rejected = collections.Counter()
         self.data = None  # the last accepted payload
         self.last_counter = self.last_time = None
@@ -282,6 +284,7 @@ class Sequence:
                 return "replayed"  # a few steps behind, too soon for the frames between
             else:
                 status = GAP
+                self.gap = (last, counter)
                 self.not_seen += delta - 1
         self.last_counter, self.last_time = counter, t
         return status
@@ -295,7 +298,7 @@ class Stats:
         self.proto, self.nominal, self.stuffing, self.clock = proto, nominal_bitrate, stuffing, clock
         self.rows = {}
         self.start = self.window_start = clock()
-        self.first_t = None
+        self.epoch = time.time()  # receive times are epoch seconds: events are shown from here
         self.window_bits = self.total_bits = 0
         self.frames = self.window_frames = self.error_frames = 0
         self.events = []
@@ -313,8 +316,6 @@ class Stats:
         """Counts one frame received at ``t`` (epoch s); returns its status."""
         self.frames += 1
         self.window_frames += 1
-        if self.first_t is None:
-            self.first_t = t
         if can_id & CAN_ERR_FLAG:
             self.error_frames += 1
             self._event(t, None, f"error frame 0x{can_id & CAN_ERR_MASK:08X} {data.hex().upper()}")
@@ -328,13 +329,18 @@ class Stats:
             self._event(t, row, "first seen")
         row.count += 1
         row.window += 1
+        if row.first_t is None:
+            row.first_t = t
+        row.seen_t = t
         before = row.data
         status = row.check(t, data)
         if status in REJECTED:
             row.rejected[status] += 1
             self._event(t, row, f"rejected ({status}) {data.hex().upper()}")
         elif status == GAP:
-            self._event(t, row, f"not seen: {row.not_seen} so far (counter now {row.last_counter})")
+            a, b = row.gap
+            missed = (b - a) % (p.SYNC_COUNTER_MAX if row.is_sync else p.COUNTER_MOD) - 1
+            self._event(t, row, f"{missed} not seen (counter {a} -> {b}), {row.not_seen} in all")
         if status not in REJECTED and row.gen is not None:
             self._note_change(t, row, before, data)
         return status
@@ -388,10 +394,12 @@ class Stats:
                 f"kernel drops {self.drops}")
         return text + (f", error frames {self.error_frames}" if self.error_frames else "")
 
-    def table(self, width=None):
-        """The identifiers seen, one row each; values wrapped to ``width`` columns if given."""
+    def table(self, width=None, average=False):
+        """The identifiers seen, one row each; values wrapped to ``width`` columns if given.
+        The rate is the last period's, or with ``average`` the mean from first to last frame."""
         rows = [self.rows[k] for k in sorted(self.rows)]
-        cells = [(f"0x{r.can_id & CAN_EFF_MASK:03X}", r.name, str(r.count), f"{r.rate:.1f}",
+        cells = [(f"0x{r.can_id & CAN_EFF_MASK:03X}", r.name, str(r.count),
+                  f"{_average_rate(r) if average else r.rate:.1f}",
                   str(r.not_seen), _rejected_text(r.rejected), _last_values(r)) for r in rows]
         head = ("ID", "message", "count", "rate/s", "not seen", "rejected", "last values")
         widths = [max([len(head[i])] + [len(c[i]) for c in cells]) for i in range(6)]
@@ -401,6 +409,11 @@ class Stats:
         for c in cells:
             lines += _wrap(fmt.format(*c[:6]), c[6], indent, width)
         return lines
+
+
+def _average_rate(row):
+    span = row.seen_t - row.first_t
+    return (row.count - 1) / span if span > 0 else 0.0
 
 
 def _last_values(row):
@@ -496,7 +509,8 @@ class TableView:
         self.out.flush()
 
     def finish(self, stats):
-        self.out.write("\n".join([stats.summary()] + stats.table(shutil.get_terminal_size().columns)) + "\n")
+        lines = [stats.summary()] + stats.table(shutil.get_terminal_size().columns, average=True)
+        self.out.write("\n".join(lines) + "\n")
         self.out.flush()
 
 
@@ -521,7 +535,7 @@ class LogView:
     def finish(self, stats):
         for t, text in stats.take_events():
             self.out.write(_event_line(stats, t, text) + "\n")
-        self.out.write("\n".join([stats.summary()] + stats.table()) + "\n")
+        self.out.write("\n".join([stats.summary()] + stats.table(average=True)) + "\n")
         self.out.flush()
 
 
@@ -542,7 +556,7 @@ class QuietView:
 
 
 def _event_line(stats, t, text):
-    return f"{t - (stats.first_t or t):8.3f} s  {text}"
+    return f"{t - stats.epoch:8.3f} s  {text}"
 
 
 # ---- the command ------------------------------------------------------------------
