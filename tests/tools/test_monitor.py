@@ -247,3 +247,10 @@ def test_bad_arguments_are_clear_errors(capsys, tmp_path):
     assert run_monitor("-i", "virtual", "-c", "x", "--frames", str(tmp_path / "no" / "such.log"),
                        "--duration", "0.1", status=None) == 1
     assert "error: cannot write" in capsys.readouterr().err
+
+
+def test_the_monitor_loads_no_heavy_library():
+    code = ("import sys; from owmr.cli import build_parser; build_parser(['monitor']); "
+            "print(' '.join(m for m in ('cantools', 'numpy', 'matplotlib', 'lcm') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == ""
