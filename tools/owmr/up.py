@@ -34,6 +34,7 @@ import time
 
 from . import paths, scenario
 from . import protocol as p
+from .argtypes import finite_float, positive_float
 from .bus import add_bus_arguments, bus_config, open_bus
 from .commander import Commander
 from .errors import OwmrError, UsageError
@@ -69,9 +70,9 @@ def add_subparser(subparsers):
     parser.add_argument("--mode", choices=scenario.MODES, default="realtime",
                         help="realtime: wall clock, the firmware sends SYNC (default); lockstep: the plant "
                              "sends SYNC and steps as fast as the firmware answers")
-    parser.add_argument("--noise", type=float, default=None,
+    parser.add_argument("--noise", type=finite_float, default=None,
                         help="localisation noise fraction (default the scenario's; 0 for exact feedback)")
-    parser.add_argument("--timeout", type=float, default=HEARTBEAT_TIMEOUT_S,
+    parser.add_argument("--timeout", type=positive_float, default=HEARTBEAT_TIMEOUT_S,
                         help=f"wait this long for the heartbeats, s (default {HEARTBEAT_TIMEOUT_S:g})")
     add_dir_argument(parser)
     add_bus_arguments(parser)
