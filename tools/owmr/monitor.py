@@ -27,11 +27,14 @@ canplayer, ``python -m can.player`` and ``cantools decode`` read; to stdout
 """
 
 import collections
+import io
 import math
+import os
 import select
 import shutil
 import signal
 import socket
+import stat
 import struct
 import sys
 import time
@@ -642,13 +645,22 @@ def run(args):
     return 0
 
 
+def _is_file(out):
+    try:
+        return stat.S_ISREG(os.fstat(out.fileno()).st_mode)
+    except (OSError, ValueError, io.UnsupportedOperation):
+        return False
+
+
 def _loop(args, source, stats, view, frames_out, stop):
     start = time.monotonic()
     deadline = None if args.duration is None else start + args.duration
     next_period = start + args.interval
     channel, add = source.channel, stats.add
     write = None if frames_out is None else frames_out.write
-    tty = frames_out is not None and frames_out.isatty()
+    # A terminal or a pipe gets each batch at once; a file is flushed once a period
+    # (on the guest's shared folder every write is a round trip to the host).
+    eager = frames_out is not None and not _is_file(frames_out)
 
     def take(batch):
         """Counts (and writes) a batch; True once --count frames are in."""
@@ -658,7 +670,7 @@ def _loop(args, source, stats, view, frames_out, stop):
                 write(candump_line(sec, usec, channel, can_id, data) + "\n")
             if args.count is not None and stats.frames >= args.count:
                 return True
-        if tty and batch:
+        if eager and batch:
             frames_out.flush()
         return False
 
@@ -670,7 +682,7 @@ def _loop(args, source, stats, view, frames_out, stop):
             stats.drops = source.drops
             view.period(stats)
             if frames_out is not None:
-                frames_out.flush()  # a file is flushed once a period: a write per frame costs
+                frames_out.flush()
             next_period = now + args.interval
         until = next_period if deadline is None else min(next_period, deadline)
         if take(source.read(until - now)):
