@@ -43,6 +43,7 @@ TAG_WRITABLE = "owmr.rw{}"
 #   cmd.sh    the command as a shell script (environment, cd, exec)
 #   tmpfs     optional: the folders to cover with tmpfs (default /tmp /var/tmp /run)
 #   rwcache   optional: the 9p cache mode of the writable folders (default loose)
+#   cached    optional: folders inside writable ones to keep read-only and cached
 # and writes there:
 #   pid       the command's pid, which is also its process group and session
 #   status    the command's exit status (128+n after signal n)
@@ -93,12 +94,22 @@ chmod 755 $R/run
 mkdir -p $R/run/owmr $R/run/lock
 mount --bind /owmr-run $R/run/owmr || die "cannot bind the run share"
 # A session lives while the host edits its files: it caches nothing (mmap).
+# The folders in "cached" (a session's virtualenv) stay the cached read-only
+# root's, bound back over the writable folder that holds them.
 rwcache=loose
 [ -s /owmr-run/rwcache ] && rwcache=$(cat /owmr-run/rwcache)
+n=0
+[ -s /owmr-run/cached ] && while read -r dir; do
+    mkdir -p /owmr-ro/$n && mount --bind "$R$dir" /owmr-ro/$n && n=$((n + 1))
+done </owmr-run/cached
 while read -r tag dir; do
     mkdir -p "$R$dir" 2>/dev/null
     mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,cache=$rwcache "$tag" "$R$dir" || die "cannot mount $dir read-write"
 done </owmr-run/writable
+n=0
+[ -s /owmr-run/cached ] && while read -r dir; do
+    mount --bind /owmr-ro/$n "$R$dir" && n=$((n + 1))
+done </owmr-run/cached
 hostname owmr-vcan
 ip link set lo up
 ip link set lo multicast on

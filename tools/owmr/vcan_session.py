@@ -120,10 +120,18 @@ def require(name):
     record = read_record(name)
     if record is None:
         raise OwmrError(f"no bus session '{name}' (start one with `owmr vcan up`)")
-    alive, why = liveness(record)
-    if not alive:
-        raise OwmrError(f"the bus session '{name}' is dead: {why}; `owmr vcan down --name {name}` cleans it up")
-    return record
+    deadline = time.monotonic() + BOOT_LIMIT_S
+    while True:
+        alive, why = liveness(record)
+        if not alive:
+            raise OwmrError(f"the bus session '{name}' is dead: {why}; `owmr vcan down --name {name}` cleans it up")
+        if record.get("state") == "ready":
+            return record
+        if time.monotonic() > deadline:
+            raise OwmrError(f"the bus session '{name}' is still starting after {BOOT_LIMIT_S:g} s")
+        # Another terminal's `owmr vcan up` is still booting it.
+        time.sleep(0.1)
+        record = read_record(name) or record
 
 
 def channel_env(record):

@@ -178,6 +178,17 @@ def _listener(path):
     return sock
 
 
+def cached_folders(writable):
+    """The virtualenv the tools run from, when it lies in a writable folder: it
+    stays on the cached read-only root, so imports from it are as fast as in
+    a throwaway guest (a change to it needs a new session)."""
+    prefix = os.path.realpath(sys.prefix)
+    if prefix != os.path.realpath(sys.base_prefix) and any(
+            prefix.startswith(w.rstrip("/") + "/") for w in writable):
+        return [prefix]
+    return []
+
+
 def read_record(directory):
     import json
     try:
@@ -211,11 +222,12 @@ def serve(directory):
            "OWMR_CAN_CHANNELS": ",".join(channels), "OWMR_CAN_CHANNEL": channels[0]}
     extra = ["-chardev", f"socket,id=agent,path={vcan_guest._q(agent_sock)}",
              "-device", f"virtserialport,bus=vser.0,nr={AGENT_PORT},chardev=agent,name=owmr.agent"]
+    share = {"tmpfs": SESSION_TMPFS + "\n", "rwcache": "mmap\n", "cached": "".join(
+        d + "\n" for d in cached_folders(record["writable"]))}
     reason = None
     try:
         status = vcan_guest.run(argv, channels, record["writable"], "/", env, None, log,
-                                share_files={"tmpfs": SESSION_TMPFS + "\n", "rwcache": "mmap\n"},
-                                extra_args=extra)
+                                share_files=share, extra_args=extra)
         if status != 0:
             reason = f"the exec agent ended with status {status}"
     except OwmrError as exc:
