@@ -146,7 +146,7 @@ def choose_path(mode, keep, create):
 def merge_writable(dirs):
     """The folders to mount read-write: real paths, each once, none inside another."""
     merged = []
-    for d in sorted({os.path.realpath(d) for d in dirs}, key=len):
+    for d in sorted({os.path.realpath(d) for d in dirs}, key=lambda d: (len(d), d)):
         if not any(_inside(d, m) for m in merged):
             merged.append(d)
     return merged
