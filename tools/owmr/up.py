@@ -140,7 +140,7 @@ def claim(state, doc):
             names = ", ".join(f"{e['name']} pid {e['pid']}" for e in old["processes"]) or "starting"
             raise OwmrError(f"owmr up already runs on {old.get('channel')} ({names}; {state.dir}): "
                             "`owmr ps` shows it, `owmr down` stops it")
-        where = "on another kernel (a bus session or guest that is gone)" if state.foreign(old) else "and has ended"
+        where = "on another kernel (a guest's, or before a reboot)" if state.foreign(old) else "and has ended"
         print(f"note: the last bring-up ran {where}; its state is replaced", file=sys.stderr)
         state.remove()
 
