@@ -84,6 +84,20 @@ def test_a_dead_record_is_shown_dead_and_cleaned_by_down(tmp_path):
     assert not folder.exists()
 
 
+def test_down_all_cleans_every_session(tmp_path):
+    env = session_env(tmp_path)
+    assert vcan("down", "--all", env=env).stdout == "no bus sessions\n"
+    for name in ("one", "two"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "session.json").write_text(json.dumps({
+            "name": name, "path": "guest", "channels": ["vcan0"], "pid": 2 ** 22 + 9, "pid_start": 1,
+            "started": time.time(), "state": "ready", "writable": [ROOT]}))
+    r = vcan("down", "--all", env=env)
+    assert r.returncode == 0
+    assert sorted(l.split("'")[1] for l in r.stdout.splitlines()) == ["one", "two"]
+    assert os.listdir(tmp_path) == []
+
+
 def test_writable_folders_are_merged():
     from owmr.vcan import merge_writable
     assert merge_writable(["/a/b", "/a", "/c", "/a/b/"]) == ["/a", "/c"]

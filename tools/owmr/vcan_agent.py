@@ -187,7 +187,12 @@ class Agent:
 
     def on_frame(self, chan, kind, payload):
         if kind == OPEN:
-            self.open(chan, json.loads(payload))
+            try:
+                self.open(chan, json.loads(payload))
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                # The command cannot start (no descriptors, no memory, a bad request): its client hears why.
+                self.send(chan, ERR, f"owmr vcan: cannot start the command: {exc}\n".encode())
+                self.send(chan, EXIT, b"126")
             return
         ch = self.channels.get(chan)
         if ch is None:

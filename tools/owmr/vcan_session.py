@@ -454,6 +454,8 @@ def cmd_down(args):
     records = all_records() if args.all else [read_record(args.name)]
     if not args.all and records[0] is None:
         raise OwmrError(f"no bus session '{args.name}' (start one with `owmr vcan up`)")
+    if not records:
+        print("no bus sessions")
     for record in records:
         alive, why = liveness(record)
         stop(record)

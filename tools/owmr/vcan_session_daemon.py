@@ -18,9 +18,11 @@ other reason the record says "dead" with the reason, for ``status``.
 import contextlib
 import os
 import selectors
+import signal
 import socket
 import sys
 import threading
+import traceback
 
 from . import vcan_agent as wire
 from . import vcan_guest
@@ -213,7 +215,17 @@ def serve(directory):
         log(f"owmr vcan: session '{record['name']}' ready; channels {','.join(record['channels'])}")
 
     mux = Mux(agent_listener, client_listener, ready)
-    thread = threading.Thread(target=mux.run, name="mux", daemon=True)
+    failed = []
+
+    def relay():
+        try:
+            mux.run()
+        except Exception as exc:  # noqa: BLE001 - a broken relay must end the session, not leave it mute
+            traceback.print_exc()
+            failed.append(f"the relay to the guest failed: {exc!r}")
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    thread = threading.Thread(target=relay, name="mux", daemon=True)
     thread.start()
     agent = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vcan_agent.py")
     argv = [sys.executable, "-I", "-S", agent, GUEST_AGENT_DEVICE]
@@ -233,7 +245,8 @@ def serve(directory):
     except OwmrError as exc:
         reason = str(exc)
     thread.join(5)
-    if os.path.exists(os.path.join(directory, "stop")):
+    reason = failed[0] if failed else reason
+    if not failed and os.path.exists(os.path.join(directory, "stop")):
         log("owmr vcan: session stopped")
         return 0
     record.update(state="dead", reason=reason or "the guest powered off")
