@@ -161,8 +161,13 @@ def start_supervisor(state, commands):
         os.close(rfd)
         _supervisor(state, commands, wfd)  # never returns
     os.close(wfd)
-    with os.fdopen(rfd) as r:
-        answer = r.read()
+    try:
+        with os.fdopen(rfd) as r:
+            answer = r.read()
+    except BaseException:  # Ctrl-C or SIGTERM while it starts them: it stops what it started
+        os.kill(pid, signal.SIGTERM)
+        os.waitpid(pid, 0)
+        raise
     try:
         started = json.loads(answer)
     except ValueError:
