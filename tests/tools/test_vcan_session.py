@@ -330,6 +330,45 @@ def test_bring_up_goto_and_down_in_three_execs(session, tmp_path):
     subprocess.run(["rm", "-rf", folder])
 
 
+def _children(pid):
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    if int(f.read().rpartition(")")[2].split()[1]) == pid:
+                        found.append(int(entry))
+            except OSError:
+                pass
+    return found
+
+
+@pytest.mark.bus
+def test_a_guest_that_dies_makes_a_dead_session_that_down_cleans(session):
+    """Another session whose QEMU is killed: status shows it dead, exec says so, down cleans it."""
+    env, name = session["env"], session["name"] + "x"
+    up = vcan("up", "--name", name, env=env)
+    assert up.returncode == 0, up.stderr
+    with open(os.path.join(session["folder"], name, "session.json")) as f:
+        rec = json.load(f)
+    if rec["path"] != "guest":
+        pytest.skip("a native session has no guest to die")
+    for pid in _children(rec["pid"]):
+        os.kill(pid, signal.SIGKILL)
+    for _ in range(100):
+        st = vcan("status", env=env)
+        line = [l for l in st.stdout.splitlines() if l.startswith(name + " ")][0]
+        if "dead" in line:
+            break
+        time.sleep(0.2)
+    assert "dead: " in line
+    r = ex(dict(session, name=name), "true")
+    assert r.returncode == 1 and f"the bus session '{name}' is dead" in r.stderr
+    dn = vcan("down", "--name", name, env=env)
+    assert dn.returncode == 0 and "was dead" in dn.stdout
+    assert name + " " not in vcan("status", env=env).stdout
+
+
 @pytest.mark.bus
 def test_down_stops_the_session(session):
     rec = record(session)

@@ -100,7 +100,7 @@ def liveness(record):
         gone = [c for c in record["channels"] if not os.path.exists(f"/sys/class/net/{c}")]
         return (False, f"interface {gone[0]} is gone") if gone else (True, "")
     if record.get("state") == "dead":
-        return False, record.get("reason") or "the guest stopped"
+        return False, (record.get("reason") or "the guest stopped").splitlines()[0]
     start = process_start(record["pid"])
     if start is None or start != record.get("pid_start"):
         return False, "its daemon is not running (killed?)"
