@@ -325,13 +325,13 @@ def usage_lines(record):
     name = record["name"]
     opt = "" if name == DEFAULT_NAME else f" --name {name}"
     chans = ",".join(record["channels"])
-    return [
-        f"bus session '{name}' up ({record['path']}): channels {chans}",
-        f"  owmr vcan exec{opt} -- candump {record['channels'][0]}     run a command on the bus",
-        f"  owmr vcan shell{opt}                    an interactive shell on the bus",
-        f"  owmr vcan status                         list the sessions",
-        f"  owmr vcan down{opt}                     stop it",
-    ]
+    uses = [(f"owmr vcan exec{opt} -- candump {record['channels'][0]}", "run a command on the bus"),
+            (f"owmr vcan shell{opt}", "an interactive shell on the bus"),
+            ("owmr vcan status", "list the sessions"),
+            (f"owmr vcan down{opt}", "stop it")]
+    width = max(len(cmd) for cmd, _ in uses)
+    return [f"bus session '{name}' up ({record['path']}): channels {chans}"] + [
+        f"  {cmd.ljust(width)}   {what}" for cmd, what in uses]
 
 
 def cmd_up(args):
