@@ -162,6 +162,7 @@ for i in 1 2 3; do echo "out $i"; echo "err $i" >&2; done
   echo "lo=$(ip link show lo | grep -c MULTICAST)"
   for ch in $(echo "$OWMR_CAN_CHANNELS" | tr , ' '); do echo "link $ch $(cat /sys/class/net/$ch/type)"; done
 } > "$MARK.tmp"
+echo added > "$SCRATCH/added.txt"
 mv "$MARK.tmp" "$MARK"
 """
 
@@ -189,10 +190,10 @@ def runs(tmp_path_factory):
     os.makedirs(mark_dir)
     scratch = tmp_path_factory.mktemp(f"vcan-{token}")
     env = dict(os.environ, OWMR_VCAN_CACHE=str(cache), OWMR_TEST_TOKEN=token,
-               MARK=os.path.join(mark_dir, "mark.txt"))
+               MARK=os.path.join(mark_dir, "mark.txt"), SCRATCH=str(scratch))
     env.pop("OWMR_CAN_CHANNELS", None)
     started = [
-        Run("exit0", ["--buses", "2", "--", "sh", "-c", EXIT0_SCRIPT], env=env),
+        Run("exit0", ["--buses", "2", "--writable", str(scratch), "--", "sh", "-c", EXIT0_SCRIPT], env=env),
         Run("exit3", ["--", "sh", "-c",
                       "head -c 1000000 /dev/zero | tr '\\0' x; echo; echo bye >&2; exit 3"], env=env),
         Run("signal", ["--", "sh", "-c", "echo before; kill -TERM $$; echo after"], env=env),
@@ -244,6 +245,9 @@ def test_exit_status_zero_and_output_streams(runs):
 def test_file_written_in_the_project_folder_survives(runs):
     with open(runs["mark"]) as f:
         facts = f.read().splitlines()
+    # --writable added a folder: the project folder stayed writable beside it.
+    with open(os.path.join(runs["scratch"], "added.txt")) as f:
+        assert f.read() == "added\n"
     channels = facts[0].split()[0][len("channels="):].split(",")
     assert len(channels) == 2 and channels[0] != channels[1]
     assert facts[0] == f"channels={','.join(channels)} first={channels[0]} token={runs['token']}"
