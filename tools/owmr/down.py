@@ -8,6 +8,7 @@ guest of a bus session) names no process here: it is left for that kernel's
 ``owmr down``.
 """
 
+from .argtypes import finite_float
 from .errors import UsageError
 from .up_state import GRACE_S, State, add_dir_argument, default_dir, describe_status
 
@@ -16,7 +17,7 @@ def add_subparser(subparsers):
     parser = subparsers.add_parser(
         "down", help="stop what `owmr up` started (SIGTERM, then SIGKILL after a grace)",
         description=__doc__.split("\n\n")[1])
-    parser.add_argument("--grace", type=float, default=GRACE_S,
+    parser.add_argument("--grace", type=finite_float, default=GRACE_S,
                         help=f"seconds between SIGTERM and SIGKILL (default {GRACE_S:g})")
     add_dir_argument(parser)
     parser.set_defaults(func=cmd_down)
