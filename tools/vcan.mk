@@ -17,7 +17,7 @@ vcan-cache: | setup-venv
 # native path (the guest's kernel has SocketCAN).
 suite-vcan: vcan-cache | setup-venv
 	@s=0; \
-	$(PY) -m pytest -q -m bus tests/tools/test_vcan.py tests/tools/test_vcan_session.py $(call PYTEST_REPORT,vcan-host) $(PYTEST_ARGS) || s=1; \
+	$(PY) -m pytest -q -m bus tests/tools/test_vcan.py tests/tools/test_vcan_session.py tests/loop/test_bus_doc.py::test_session_recipe $(call PYTEST_REPORT,vcan-host) $(PYTEST_ARGS) || s=1; \
 	$(VCAN_RUN) --buses 3 --timeout 900 -- $(PY) -m pytest -q -m bus tests/tools/vcan_guest $(call PYTEST_REPORT,vcan-guest) $(PYTEST_ARGS) || s=1; \
 	exit $$s
 
