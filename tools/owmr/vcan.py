@@ -97,14 +97,19 @@ def _add_arguments(parser):
     parser.add_argument("--writable", action="append", default=[], metavar="DIR",
                         help="guest only: another folder mounted read-write at its own path, besides "
                              "the project folder around the working directory; repeatable")
-    parser.add_argument("--mode", choices=("auto", "native", "guest"),
-                        default=os.environ.get("OWMR_VCAN_MODE", "auto"),
-                        help="force a path (default auto, or $OWMR_VCAN_MODE)")
+    add_mode_argument(parser)
     parser.add_argument("--prepare", action="store_true",
                         help="only build the guest's cached kernel and initramfs, then exit")
     parser.add_argument("command", nargs=argparse.REMAINDER, metavar="-- COMMAND [ARGS...]",
                         help="the command to run")
     parser.set_defaults(func=main)
+
+
+def add_mode_argument(parser):
+    """--mode: the native path, the guest, or the first that works here."""
+    parser.add_argument("--mode", choices=("auto", "native", "guest"),
+                        default=os.environ.get("OWMR_VCAN_MODE", "auto"),
+                        help="force a path (default auto, or $OWMR_VCAN_MODE)")
 
 
 def project_folder(cwd):

@@ -501,9 +501,7 @@ def build_parser(verb):
         parser.add_argument("--writable", action="append", default=[], metavar="DIR",
                             help="guest only: another folder mounted read-write at its own path, besides "
                                  "the project folder and /tmp; repeatable")
-        parser.add_argument("--mode", choices=("auto", "native", "guest"),
-                            default=os.environ.get("OWMR_VCAN_MODE", "auto"),
-                            help="force a path (default auto, or $OWMR_VCAN_MODE)")
+        vcan.add_mode_argument(parser)
     if verb == "down":
         parser.add_argument("--all", action="store_true", help="stop every session")
     if verb == "exec":
