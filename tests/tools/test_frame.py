@@ -106,6 +106,20 @@ def test_decode_round_trip_names_units_and_verdict(capsys):
     assert re.search(r"^  controller +1  PID$", out, re.M)
 
 
+def test_decode_names_fault_bits_and_shows_emcy_codes_in_hex(capsys):
+    # FwStatus with faults = estop (8) | overrun (32); an EMCY with code 0xFF20 (e-stop), as the node sends.
+    status = {"node_state": 5, "controller": 0, "enabled": 0, "setpoint_valid": 0, "faults": 8 | 32,
+              "overruns": 0, "tx_drops": 0, "version_minor": 0, "version_major": 1, "stopping": 0, "lockstep": 0}
+    code, out, _ = _run(["frame", "--decode", _independent("FwStatus", status, 2, 1)], capsys)
+    assert code == 0
+    assert re.search(r"^  faults +40  estop\|overrun$", out, re.M), out
+    emcy = {"error_code": 0xFF20, "error_register": 0, "faults": 0, "node_state": 5}
+    code, out, _ = _run(["frame", "--decode", _independent("EmcyFw", emcy, 0, 1)], capsys)
+    assert code == 0
+    assert re.search(r"^  error_code +0xFF20  estop$", out, re.M), out
+    assert re.search(r"^  faults +0$", out, re.M), out
+
+
 def test_decode_reports_a_bad_crc_and_a_bad_dlc(capsys):
     good = _independent("ModeCmd", {"controller": 0, "enable": 0, "estop": 1, "reset": 0}, 0, 1)
     bad = good[:-2] + f"{int(good[-2:], 16) ^ 0x01:02X}"

@@ -162,6 +162,10 @@ def decode(proto, text):
     for signal, value, unit, choice in proto.describe(name, values):
         s = proto.signal(name, signal)
         shown = f"0x{value:02X}" if signal == "crc" and proto.is_protected(name) else _shown(s, value)
+        if s["table"] in p.HEX_TABLES:
+            shown = f"0x{int(value):0{p.HEX_TABLES[s['table']]}X}"
+        elif s["name"] in p.BIT_TABLES:
+            choice = proto.bit_names(s, value) if value else None
         extra = "  ".join(x for x in (unit, choice) if x)
         print(f"  {signal:<{width}}  {shown}" + (f"  {extra}" if extra else ""))
     verdict, ok = _verdict(proto, name, frame_id, data, dlc)

@@ -65,10 +65,6 @@ OK, INITIAL, GAP = "ok", "initial", "not-seen"
 REJECTED = ("dlc", "crc", "repeated", "replayed")
 UNKNOWN, ERROR_FRAME = "unknown", "error-frame"
 
-# Bit-field signals, shown as the names of the bits set.
-BIT_TABLES = {"faults": "FaultBit", "error_register": "ErrorRegisterBit"}
-# Value tables shown in hex beside the name (digits): CANopen EMCY codes.
-HEX_TABLES = {"EmcyCode": 4}
 HEARTBEATS = (p.HB_FW, p.HB_CMD, p.HB_PLANT)
 EVENTS_PER_PERIOD = 3  # event lines per identifier and period in the plain log
 MESSAGES = {m["name"]: m for m in p.GEN["messages"]}
@@ -471,14 +467,12 @@ def format_value(s, raw):
     bit fields as the names of the bits set, numbers scaled with the unit."""
     if s["table"]:
         label = p.GEN["tables"][s["table"]].get(raw)
-        if s["table"] in HEX_TABLES:
-            code = f"0x{raw:0{HEX_TABLES[s['table']]}X}"
+        if s["table"] in p.HEX_TABLES:
+            code = f"0x{raw:0{p.HEX_TABLES[s['table']]}X}"
             return f"{code} {label}" if label else code
         return label if label is not None else str(raw)
-    if s["name"] in BIT_TABLES:
-        bits = p.GEN["tables"][BIT_TABLES[s["name"]]]
-        set_bits = [bits.get(1 << i, f"bit{i}") for i in range(s["length"]) if raw >> i & 1]
-        return "|".join(set_bits) if set_bits else "0"
+    if s["name"] in p.BIT_TABLES:
+        return p.Protocol.bit_names(s, raw)
     if s["signed"] and raw >> (s["length"] - 1):
         raw -= 1 << s["length"]
     scale, offset = s["scale"], s["offset"]

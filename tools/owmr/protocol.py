@@ -151,6 +151,10 @@ CONTROLLER_BLS = CONTROLLERS["bls"]
 CONTROLLER_PID = CONTROLLERS["pid"]
 
 # FwStatus.faults bits.
+# Bit-field signals and the value tables naming their bits.
+BIT_TABLES = {"faults": "FaultBit", "error_register": "ErrorRegisterBit"}
+# Value tables whose codes read in hex (digits): CANopen EMCY codes.
+HEX_TABLES = {"EmcyCode": 4}
 FAULT_NAMES = {k: v.replace("_", "-") for k, v in GEN["tables"]["FaultBit"].items()}
 _FAULT = {v.upper(): k for k, v in GEN["tables"]["FaultBit"].items()}
 FAULT_POSE_TIMEOUT = _FAULT["POSE_TIMEOUT"]
@@ -338,6 +342,13 @@ class Protocol:
         """A signal's value table as {raw value: name}, or None."""
         table = self.signal(name, signal)["table"]
         return dict(GEN["tables"][table]) if table else None
+
+    @staticmethod
+    def bit_names(signal, raw):
+        """The names of the bits set in a bit-field signal (``faults``...), "|"-joined; "0" for none."""
+        bits = GEN["tables"][BIT_TABLES[signal["name"]]]
+        names = [bits.get(1 << i, f"bit{i}") for i in range(signal["length"]) if int(raw) >> i & 1]
+        return "|".join(names) if names else "0"
 
     def describe(self, name, values):
         """[(signal, value, unit, choice name or None)] of decoded ``values``, in DBC order."""
