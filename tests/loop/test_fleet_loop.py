@@ -44,13 +44,17 @@ def test_two_robots_one_bus_each_node_hears_only_its_own(channel, bus, procs, tm
     hb_steps = round(p.GEN_CYCLE_MS[p.HB_CMD] * 1e-3 / DT)
     syncs = 0
     estopped = False
+    # The plant's heartbeat says its socket is open: a setpoint sent before it would be
+    # heard by the firmware only, and the plant would wait for one in vain.
+    hb_plant, plant_heard = proto.frame_id(p.HB_PLANT), False
 
     def pump(timeout):
         """Reads the bus; every Sync gets each commander's heartbeat (simulated time) and ack."""
-        nonlocal syncs, estopped
+        nonlocal syncs, estopped, plant_heard
         msg = bus.recv(timeout=timeout)
         if msg is None or msg.is_error_frame:
             return
+        plant_heard = plant_heard or msg.arbitration_id == hb_plant
         if msg.arbitration_id == p.SYNC_ID and len(msg.data) == 1:
             if syncs == ESTOP_STEP and not estopped:
                 cmds["R2"].estop()
@@ -66,8 +70,8 @@ def test_two_robots_one_bus_each_node_hears_only_its_own(channel, bus, procs, tm
     import time
 
     deadline = time.monotonic() + 60.0
-    while not all(c.hb_fw is not None for c in cmds.values()):
-        assert time.monotonic() < deadline, "no heartbeat from both firmware nodes"
+    while not (plant_heard and all(c.hb_fw is not None for c in cmds.values())):
+        assert time.monotonic() < deadline, "no heartbeat from both firmware nodes and the plant"
         procs.check_alive("plant")
         for c in cmds.values():
             c.send_heartbeat()

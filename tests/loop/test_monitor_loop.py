@@ -77,7 +77,9 @@ def test_monitor_receives_every_frame_candump_receives(channel, tmp_path):
     assert counts["080"] >= 250, counts
     assert counts["141"] >= 250 and counts["201"] >= 250, counts
     assert per_id(ours) == counts
-    assert ours == theirs
+    # The same frames with the same kernel receive times. The order may differ between two
+    # sockets: with two CPUs, two senders' frames can reach the sockets in either order.
+    assert sorted(ours) == sorted(theirs)
     print(summary)
     assert re.search(r"not seen 0, rejected 0, kernel drops 0\b", summary), summary
 
