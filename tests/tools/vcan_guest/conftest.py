@@ -4,6 +4,8 @@ import os
 
 import pytest
 
+from owmr import vcan_native
+
 
 @pytest.fixture(scope="session")
 def channels():
@@ -12,3 +14,11 @@ def channels():
     if len(names) < 2:
         pytest.skip("needs two buses: run inside `owmr vcan --buses 2 -- ...`")
     return names
+
+
+@pytest.fixture(scope="module")
+def native_possible(channels):
+    """Skips a module of native-path tests where this kernel cannot make vcan interfaces."""
+    reason = vcan_native.unavailable_reason([], 1)
+    if reason:
+        pytest.skip(f"the native path cannot run here: {reason}")

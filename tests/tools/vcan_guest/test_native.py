@@ -13,21 +13,12 @@ import sys
 
 import pytest
 
-from owmr import vcan_native
-
-pytestmark = pytest.mark.bus
+pytestmark = [pytest.mark.bus, pytest.mark.usefixtures("native_possible")]
 
 # `python -m owmr.vcan` is `owmr vcan` without importing the other subcommands.
 OWMR = [sys.executable, "-m", "owmr.vcan", "--mode", "native"]
 NAME_RE = re.compile(r"owmr[0-9a-f]{8}_\d+")
 LIMIT_S = 300
-
-
-@pytest.fixture(scope="module", autouse=True)
-def native_possible(channels):
-    reason = vcan_native.unavailable_reason([], 1)
-    if reason:
-        pytest.skip(f"the native path cannot run here: {reason}")
 
 
 def exists(name):

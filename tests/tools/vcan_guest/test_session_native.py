@@ -12,20 +12,11 @@ import sys
 
 import pytest
 
-from owmr import vcan_native
-
-pytestmark = pytest.mark.bus
+pytestmark = [pytest.mark.bus, pytest.mark.usefixtures("native_possible")]
 
 OWMR = [sys.executable, "-m", "owmr.vcan"]
 NAME_RE = re.compile(r"owmr[0-9a-f]{8}_\d+")
 LIMIT_S = 120
-
-
-@pytest.fixture(scope="module", autouse=True)
-def native_possible(channels):
-    reason = vcan_native.unavailable_reason([], 1)
-    if reason:
-        pytest.skip(f"the native path cannot run here: {reason}")
 
 
 def vcan(*args, env, timeout=LIMIT_S):
